@@ -1,0 +1,1 @@
+"""Sub-commands of the ``rled-control`` command line, one module each."""

@@ -1,0 +1,139 @@
+"""Exceptions of rled-control.
+
+Every exception derives from :class:`RLEDControlError` and from the built-in exception a caller
+would naturally catch (``KeyError`` for an unknown name, ``ValueError`` for a bad value,
+``FileNotFoundError`` for a missing file), as python-control does. Each carries the data that
+explains it as attributes, and its message names what was wrong and what is valid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+
+class RLEDControlError(Exception):
+    """Base class of every error raised by rled-control."""
+
+
+class _MessageKeyError(KeyError):
+    """A ``KeyError`` whose ``str`` is its message, not the repr of its key."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+def _listing(names: Iterable[str], limit: int = 60) -> str:
+    names = list(names)
+    shown = ", ".join(repr(n) for n in names[:limit])
+    if len(names) > limit:
+        shown += f", ... ({len(names) - limit} more)"
+    return f"[{shown}]"
+
+
+class UrdfNotFoundError(RLEDControlError, FileNotFoundError):
+    """The URDF file does not exist."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        super().__init__(f"URDF file not found: '{path}'")
+
+
+class UrdfParseError(RLEDControlError, ValueError):
+    """The URDF could not be parsed; carries the parser's own message."""
+
+    def __init__(self, path: str, parser_message: str) -> None:
+        self.path = path
+        self.parser_message = parser_message
+        super().__init__(f"malformed URDF '{path}': {parser_message}")
+
+
+class UnknownFrameError(RLEDControlError, _MessageKeyError):
+    """A frame name (tip) is not in the model; lists the valid frames."""
+
+    def __init__(self, name: str, available: Sequence[str], what: str = "frame") -> None:
+        self.name = name
+        self.available = tuple(available)
+        super().__init__(
+            f"{what} '{name}' does not exist in the model. "
+            f"Available frame names: {_listing(self.available)}"
+        )
+
+
+class UnknownJointError(RLEDControlError, _MessageKeyError):
+    """A joint name is not in the model; lists the valid joints."""
+
+    def __init__(self, name: str, available: Sequence[str], what: str = "joint") -> None:
+        self.name = name
+        self.available = tuple(available)
+        super().__init__(
+            f"{what} '{name}' does not exist in the model. "
+            f"Available joint names: {_listing(self.available)}"
+        )
+
+
+class InvalidTaskAxesError(RLEDControlError, ValueError):
+    """Task axes are not a non-empty, duplicate-free subset of 'xyz', or exceed the DOF."""
+
+    def __init__(self, task_axes: str, reason: str) -> None:
+        self.task_axes = task_axes
+        self.reason = reason
+        super().__init__(f"invalid task axes '{task_axes}': {reason}")
+
+
+class MeshNotFoundError(RLEDControlError, FileNotFoundError):
+    """A visual mesh referenced by the URDF could not be resolved."""
+
+    def __init__(self, mesh_uri: str, searched: Sequence[str]) -> None:
+        self.mesh_uri = mesh_uri
+        self.searched = tuple(searched)
+        super().__init__(
+            f"mesh '{mesh_uri}' could not be resolved; package_dirs searched: "
+            f"{_listing(self.searched)}. Pass package_dirs=[...] pointing at the folder that "
+            "contains the package (dynamics and kinematics do not need meshes)."
+        )
+
+
+class InvalidParameterError(RLEDControlError, ValueError):
+    """A physical parameter, gain or estimate has the wrong sign, shape or value."""
+
+    def __init__(self, name: str, value: Any, requirement: str) -> None:
+        self.name = name
+        self.value = value
+        self.requirement = requirement
+        super().__init__(f"invalid {name} = {value!r}: {requirement}")
+
+
+class UnsupportedChainError(RLEDControlError, ValueError):
+    """The URDF chain cannot be handled (mimic joint, closed chain, unreachable tip, ...)."""
+
+
+class UnreachableTargetError(RLEDControlError, ValueError):
+    """The task-space target lies outside the arm's reach."""
+
+
+class ConfigError(RLEDControlError, ValueError):
+    """A scenario configuration is invalid; ``path`` names the offending key."""
+
+    def __init__(self, path: str, message: str, source: str | None = None) -> None:
+        self.path = path
+        self.source = source
+        prefix = f"{source}: " if source else ""
+        super().__init__(f"{prefix}{path}: {message}")
+
+
+class SimulationDivergedError(RLEDControlError, RuntimeError):
+    """The closed loop diverged or produced a non-finite value.
+
+    Attributes:
+        time: simulated time [s] at which the divergence was detected.
+        state: the full closed-loop state at that time.
+        result: the trajectory computed up to that time (a ``SimulationResult``).
+    """
+
+    def __init__(self, time: float, state: Any, reason: str, result: Any = None) -> None:
+        self.time = time
+        self.state = state
+        self.reason = reason
+        self.result = result
+        super().__init__(f"simulation diverged at t = {time:.6g} s: {reason}; state = {state!r}")
