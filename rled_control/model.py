@@ -622,3 +622,57 @@ def example_robot_data_urdf(name: str) -> tuple[Path, Path]:
     subpath = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
     model_dir = Path(robots_loader.getModelPath(subpath))
     return (model_dir / subpath).resolve(), (model_dir / ".." / "..").resolve()
+
+
+@dataclass(frozen=True)
+class FrameInfo:
+    """A frame of a URDF that may serve as tip.
+
+    Attributes:
+        name: the link or joint name.
+        kind: ``"link"`` or ``"joint"``.
+        dof: number of moving (revolute, continuous, prismatic) joints from the base to it.
+        leaf: whether it is a link that is no joint's parent (an end of the kinematic tree).
+        chain: the moving joints from the base to it, base first.
+    """
+
+    name: str
+    kind: str
+    dof: int
+    leaf: bool
+    chain: tuple[str, ...]
+
+
+def describe_frames(path: str | os.PathLike[str]) -> tuple[FrameInfo, ...]:
+    """Every link and joint of a URDF file, with the moving chain that leads to it.
+
+    Raises:
+        UrdfNotFoundError: the file does not exist.
+        UrdfParseError: the URDF is malformed.
+    """
+    urdf_path = Path(path).expanduser()
+    if not urdf_path.is_file():
+        raise UrdfNotFoundError(str(urdf_path))
+    description = UrdfDescription.parse(urdf_path.read_text(), str(urdf_path))
+    joint_of_child = {joint.child: joint for joint in description.joints.values()}
+    parents = {joint.parent for joint in description.joints.values()}
+
+    def chain_to_link(link: str) -> tuple[str, ...]:
+        moving: list[str] = []
+        seen: set[str] = set()
+        while link in joint_of_child and link not in seen:
+            seen.add(link)
+            joint = joint_of_child[link]
+            if joint.type in MOVING_JOINT_TYPES:
+                moving.append(joint.name)
+            link = joint.parent
+        return tuple(reversed(moving))
+
+    frames: list[FrameInfo] = []
+    for link in description.links:
+        chain = chain_to_link(link)
+        frames.append(FrameInfo(link, "link", len(chain), link not in parents, chain))
+    for joint in description.joints.values():
+        chain = chain_to_link(joint.child)
+        frames.append(FrameInfo(joint.name, "joint", len(chain), False, chain))
+    return tuple(frames)
