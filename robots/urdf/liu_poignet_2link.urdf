@@ -3,7 +3,7 @@
   Two-link RLED arm holding an object: the robot of Liu & Poignet, "SP-ID Regulation of
   Rigid-Link Electrically-Driven Robots with Uncertain Kinematics", Section IV (Fig. 2).
 
-  Sources of the numbers (see the design notes, shared/DESIGN.md section 3):
+  Sources of the numbers (see docs/DESIGN.md, section 3):
     [paper] Section IV: m1 = 17.4 kg, m2 = 4.8 kg, m_o = 2 kg; l1 = l2 = 0.4318 m, l_o = 0.2 m;
             l_c1 = 0.068 m, l_c2 = 0.07 m, l_co = 0.1 m; grasp angle q0 = 30 deg.
     [A1] Vertical plane: both joints rotate about the base z axis, so the arm moves in the
