@@ -1,0 +1,867 @@
+r"""The task-space SP-ID controller of Liu & Poignet for RLED arms (eqs. 9-15 and 36-40).
+
+Desired current (backstepping step 1), with :math:`e = X - X_d`:
+
+.. math::
+
+    I_d &= -\hat K_N^{-1}\left(\hat J^T(q) K_p s(e) + K_v v + K_I z\right), \quad
+        \dot z = y \qquad (9) \\
+    \dot v &= -\Lambda v + \dot q + \alpha \hat J^T(q) s(e) \qquad (10) \\
+    y &= \dot q + \alpha \hat J^T(q) s(e) \qquad (11) \\
+    \dot{\hat\theta}_J &= \Phi_1 L_1 Y_J^T(q, \dot q) s(e) \qquad (12) \\
+    \dot{\hat\theta}_K &= -\Phi_2 L_2 \operatorname{diag}(\dot q) \hat J^T(q) s(e) \qquad (13)
+
+Voltage (step 2), with :math:`\tilde I = I - I_d`:
+
+.. math::
+
+    u &= \hat L \dot I_d + \hat R I_d + \hat K_E \dot q - K_D \tilde I
+        - \operatorname{diag}(y)\hat\theta_{K'_N} \qquad (36) \\
+    \dot{\hat\theta}_L &= -L_L \operatorname{diag}(\dot I_d)\tilde I, \quad
+    \dot{\hat\theta}_R = -L_R \operatorname{diag}(I_d)\tilde I, \quad
+    \dot{\hat\theta}_{K_E} = -L_E \operatorname{diag}(\dot q)\tilde I, \quad
+    \dot{\hat\theta}_{K'_N} = L_N \operatorname{diag}(y)\tilde I \qquad (37-40)
+
+:math:`\dot I_d` is computed analytically from what the controller has, without
+:math:`\ddot q` and without the true Jacobian. Writing :math:`w = \hat J^T k_p s(e) + K_v v +
+K_I z` so that :math:`I_d = -w / \hat\theta_K` (elementwise; :math:`\hat K_N` is diagonal),
+
+.. math::
+
+    \dot I_d &= -\dot w / \hat\theta_K + w\, \dot{\hat\theta}_K / \hat\theta_K^2 \\
+    \dot w &= \dot{\hat J}^T k_p s(e) + \hat J^T k_p \left(s'(e) \odot \hat{\dot e}\right)
+        + K_v \dot v + K_I y, \qquad \hat{\dot e} = \hat J(q)\dot q,
+
+where :math:`\dot{\hat J}` is the total derivative of :math:`\hat J(q, \hat\theta_J)` along
+:math:`(\dot q, \dot{\hat\theta}_J)` with the projected rate (``regressor.jacobian_dot``).
+The only approximation is :math:`\hat{\dot e}`: the true :math:`\dot e = J(q)\dot q` needs the
+unknown kinematics (DESIGN notes); it is exact when :math:`\hat\theta_J = \theta_J`.
+
+The controller is built from a kinematic regressor, a target and its own gains and estimates:
+it has no access to the plant or the true arm model (it cannot read M, C, g, B, L, R, K_E,
+K_N or θ_J), and :meth:`SPIDController.step` sees only a
+:class:`~rled_control.plant.Measurement` and the controller state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from rled_control.adaptation import project_kinematic, project_positive
+from rled_control.controllers.base import Controller
+from rled_control.errors import InvalidParameterError
+from rled_control.plant import Measurement
+from rled_control.saturation import SaturationFunction, Tanh
+
+__all__ = [
+    "KinematicRegressorLike",
+    "SPIDBounds",
+    "SPIDController",
+    "SPIDEstimates",
+    "SPIDGains",
+    "SPIDOutput",
+    "SPIDState",
+]
+
+
+class KinematicRegressorLike(Protocol):
+    """What the controller needs of :class:`rled_control.kinematics.KinematicRegressor`."""
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Kinematic parameter names (l,)."""
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+
+    @property
+    def m(self) -> int:
+        """Task-space dimension."""
+
+    @property
+    def l(self) -> int:  # noqa: E743 (the paper's symbol)
+        """Number of kinematic parameters."""
+
+    def jacobian(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Ĵ(q, θ) (m, n)."""
+
+    def Y(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:  # noqa: N802
+        """Y_J(q, q̇) (m, l)."""
+
+    def jacobian_dot(
+        self, q: np.ndarray, qd: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray
+    ) -> np.ndarray:
+        """d/dt Ĵ along (q̇, θ̇) (m, n)."""
+
+
+# --------------------------------------------------------------------------------------------
+# Validation helpers
+
+
+def _array(name: str, value: Any) -> np.ndarray:
+    if isinstance(value, str | bytes):
+        raise InvalidParameterError(name, value, "must be a number or a sequence of numbers")
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(
+            name, value, "must be a number or a sequence of numbers"
+        ) from exc
+    return array
+
+
+def _gain(name: str, value: Any, allow_zero: bool = False) -> np.ndarray:
+    """A diagonal gain: a scalar (times identity), a 1-D diagonal or a diagonal matrix."""
+    array = _array(name, value)
+    if array.ndim == 2:
+        if array.shape[0] != array.shape[1] or np.any(array - np.diag(np.diag(array))):
+            raise InvalidParameterError(
+                name, value, "must be diagonal (give a scalar, its diagonal, or a diagonal matrix)"
+            )
+        array = np.diag(array).copy()
+    elif array.ndim > 2:
+        raise InvalidParameterError(name, value, f"must be a scalar or 1-D, got {array.shape}")
+    if array.size == 0:
+        raise InvalidParameterError(name, value, "must not be empty")
+    if not np.all(np.isfinite(array)):
+        raise InvalidParameterError(name, value, "every entry must be finite")
+    if allow_zero:
+        if not np.all(array >= 0.0):
+            raise InvalidParameterError(name, value, "every entry must be >= 0")
+    elif not np.all(array > 0.0):
+        raise InvalidParameterError(name, value, "every entry must be positive (> 0)")
+    array.setflags(write=False)
+    return array
+
+
+def _scalar_gain(name: str, value: Any) -> float:
+    array = _array(name, value)
+    if array.ndim != 0:
+        raise InvalidParameterError(name, value, "must be a scalar")
+    number = float(array)
+    if not (math.isfinite(number) and number > 0.0):
+        raise InvalidParameterError(name, value, "must be positive (> 0) and finite")
+    return number
+
+
+def _sized(name: str, array: np.ndarray, size: int, what: str) -> np.ndarray:
+    """Broadcast a 0-d array to (size,) or check a 1-D array has ``size`` entries."""
+    if array.ndim == 0:
+        out = np.full(size, float(array))
+    elif array.shape == (size,):
+        out = np.array(array, dtype=float)
+    else:
+        raise InvalidParameterError(
+            name,
+            array.tolist(),
+            f"must be a scalar or have {size} entries ({what}), got shape {array.shape}",
+        )
+    out.setflags(write=False)
+    return out
+
+
+def _vector(name: str, value: Any, finite: bool = True) -> np.ndarray:
+    array = _array(name, value)
+    if array.ndim > 1:
+        raise InvalidParameterError(name, value, f"must be a scalar or 1-D, got {array.shape}")
+    if np.any(np.isnan(array)) or (finite and not np.all(np.isfinite(array))):
+        raise InvalidParameterError(name, value, "every entry must be finite")
+    array.setflags(write=False)
+    return array
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+# --------------------------------------------------------------------------------------------
+# Values
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDGains:
+    """Feedback and adaptation gains of the SP-ID law (all diagonal, paper Section III).
+
+    Every gain except ``k_p`` and ``alpha`` is a positive diagonal matrix, given as a scalar
+    (times the identity), its diagonal, or a diagonal matrix; after construction it is a
+    read-only array (0-d for a scalar). Sizes are checked by :class:`SPIDController`.
+
+    Attributes:
+        k_p: proportional gain, K_p = k_p I (eq. 9).
+        K_v: gain on the filtered velocity v (eq. 9), (n,).
+        K_I: integral gain (eq. 9), (n,); zero only with ``allow_zero_integral``.
+        Lambda: filter pole Λ of v (eq. 10), (n,). [1/s]
+        alpha: the positive constant α of eqs. (10)-(11).
+        K_D: current-error gain (eq. 36), (n,). [V/A]
+        L_1: kinematic adaptation gain (eq. 12), (l,).
+        L_2: torque-constant adaptation gain in I_d (eq. 13), (n,).
+        L_L: inductance adaptation gain (eq. 37), (n,).
+        L_R: resistance adaptation gain (eq. 38), (n,).
+        L_E: back-EMF adaptation gain (eq. 39), (n,).
+        L_N: K'_N adaptation gain (eq. 40), (n,).
+        allow_zero_integral: permit K_I = 0 (integrator off; e.g. to show the gravity offset
+            the integrator removes).
+
+    Raises:
+        InvalidParameterError: a gain is not positive, finite, scalar/1-D or diagonal (the
+            message names the gain).
+    """
+
+    k_p: float
+    K_v: np.ndarray
+    K_I: np.ndarray
+    Lambda: np.ndarray
+    alpha: float
+    K_D: np.ndarray
+    L_1: np.ndarray
+    L_2: np.ndarray
+    L_L: np.ndarray
+    L_R: np.ndarray
+    L_E: np.ndarray
+    L_N: np.ndarray
+    allow_zero_integral: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "k_p", _scalar_gain("k_p", self.k_p))
+        object.__setattr__(self, "alpha", _scalar_gain("alpha", self.alpha))
+        for f in fields(self):
+            if f.name in ("k_p", "alpha", "allow_zero_integral"):
+                continue
+            allow_zero = f.name == "K_I" and bool(self.allow_zero_integral)
+            object.__setattr__(self, f.name, _gain(f.name, getattr(self, f.name), allow_zero))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary of the gains."""
+        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDEstimates:
+    """Initial estimates of the uncertain parameters (the adaptive states at t = 0).
+
+    Attributes:
+        theta_J: kinematic parameters θ̂_J (l,) in the regressor's order. [m]
+        theta_K: diagonal of K̂_N used in I_d (eq. 9), > 0, (n,). [N·m/A]
+        L: diagonal of L̂ (eq. 36), > 0, (n,). [H]
+        R: diagonal of R̂, > 0, (n,). [Ω]
+        K_E: diagonal of K̂_E, > 0, (n,). [V·s/rad]
+        K_N_prime: diagonal of K̂'_N used in u (eq. 36), > 0, (n,). [N·m/A]
+
+    The n-sized fields may be scalars (broadcast by the controller).
+
+    Raises:
+        InvalidParameterError: a value is not finite, not 1-D, or (actuator estimates) not
+            positive.
+    """
+
+    theta_J: np.ndarray
+    theta_K: np.ndarray
+    L: np.ndarray
+    R: np.ndarray
+    K_E: np.ndarray
+    K_N_prime: np.ndarray
+
+    def __post_init__(self) -> None:
+        theta_J = _vector("theta_J", self.theta_J)
+        if theta_J.ndim != 1:
+            raise InvalidParameterError("theta_J", self.theta_J, "must be a 1-D sequence (l,)")
+        object.__setattr__(self, "theta_J", theta_J)
+        for name in ("theta_K", "L", "R", "K_E", "K_N_prime"):
+            value = _vector(name, getattr(self, name))
+            if not np.all(value > 0.0):
+                raise InvalidParameterError(
+                    name, getattr(self, name), "every entry must be positive (> 0)"
+                )
+            object.__setattr__(self, name, value)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary of the estimates."""
+        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDBounds:
+    """Projection bounds: θ̂_J ∈ [theta_J_min, theta_J_max] (eq. 14), θ̂_K ≥ theta_K_min (15).
+
+    Attributes:
+        theta_J_min: lower bounds (l,) (``-inf`` allowed). [m]
+        theta_J_max: upper bounds (l,) (``+inf`` allowed), > theta_J_min. [m]
+        theta_K_min: lower bound of every θ̂_K entry, > 0 so that K̂_N stays invertible.
+
+    Raises:
+        InvalidParameterError: NaN, mismatched lengths, min ≥ max, or theta_K_min ≤ 0.
+    """
+
+    theta_J_min: np.ndarray
+    theta_J_max: np.ndarray
+    theta_K_min: float = 1e-3  # [N·m/A]
+
+    def __post_init__(self) -> None:
+        lower = _vector("theta_J_min", self.theta_J_min, finite=False)
+        upper = _vector("theta_J_max", self.theta_J_max, finite=False)
+        if lower.ndim != 1 or upper.ndim != 1 or lower.shape != upper.shape:
+            raise InvalidParameterError(
+                "theta_J_min/theta_J_max",
+                (self.theta_J_min, self.theta_J_max),
+                "must be 1-D sequences of the same length (l,)",
+            )
+        if not np.all(lower < upper):
+            raise InvalidParameterError(
+                "theta_J_min/theta_J_max",
+                (lower.tolist(), upper.tolist()),
+                "every lower bound must be < its upper bound",
+            )
+        theta_K_min = float(self.theta_K_min)
+        if not (math.isfinite(theta_K_min) and theta_K_min > 0.0):
+            raise InvalidParameterError("theta_K_min", self.theta_K_min, "must be > 0, finite")
+        object.__setattr__(self, "theta_J_min", lower)
+        object.__setattr__(self, "theta_J_max", upper)
+        object.__setattr__(self, "theta_K_min", theta_K_min)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary (``±inf`` become ``±Infinity`` floats)."""
+        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+
+
+class SPIDState(NamedTuple):
+    """The controller state split into its blocks (views into the state vector).
+
+    Attributes:
+        v: filtered velocity of eq. (10) (n,).
+        z: integral ∫y of eq. (9) (n,).
+        theta_J: kinematic estimate θ̂_J (l,). [m]
+        theta_K: diagonal of K̂_N (n,). [N·m/A]
+        theta_L: diagonal of L̂ (n,). [H]
+        theta_R: diagonal of R̂ (n,). [Ω]
+        theta_KE: diagonal of K̂_E (n,). [V·s/rad]
+        theta_KN_prime: diagonal of K̂'_N (n,). [N·m/A]
+    """
+
+    v: np.ndarray
+    z: np.ndarray
+    theta_J: np.ndarray
+    theta_K: np.ndarray
+    theta_L: np.ndarray
+    theta_R: np.ndarray
+    theta_KE: np.ndarray
+    theta_KN_prime: np.ndarray
+
+
+class SPIDOutput(NamedTuple):
+    """One evaluation of the SP-ID law.
+
+    Attributes:
+        voltage: armature voltages u of eq. (36) (n,), before any voltage limit. [V]
+        state_derivative: time derivative of the controller state (state_size,).
+        desired_current: I_d of eq. (9) (n,). [A]
+        desired_current_rate: İ_d (n,), analytic (module docstring). [A/s]
+        error: e = X − X_d (m,). [m]
+        y: the signal y of eq. (11) (n,).
+    """
+
+    voltage: np.ndarray
+    state_derivative: np.ndarray
+    desired_current: np.ndarray
+    desired_current_rate: np.ndarray
+    error: np.ndarray
+    y: np.ndarray
+
+
+# --------------------------------------------------------------------------------------------
+# The controller
+
+
+@dataclass(frozen=True)
+class _Slices:
+    """Where each block of :class:`SPIDState` lies in the state vector."""
+
+    v: slice
+    z: slice
+    theta_J: slice
+    theta_K: slice
+    theta_L: slice
+    theta_R: slice
+    theta_KE: slice
+    theta_KN_prime: slice
+    size: int
+
+
+class SPIDController(Controller):
+    """Task-space SP-ID regulation of an RLED arm with uncertain kinematics and actuators.
+
+    State layout (length 7n + l): ``[v, z, theta_J, theta_K, theta_L, theta_R, theta_KE,
+    theta_KN_prime]`` (see :class:`SPIDState`).
+
+    Args:
+        regressor: the kinematic regressor of the arm (Ĵ, Y_J, dĴ/dt); it carries the chain
+            structure only, never the true parameters or dynamics.
+        target: the desired task position X_d (m,). [m]
+        gains: :class:`SPIDGains`; sizes must match n (joints) and l (parameters).
+        initial_estimates: :class:`SPIDEstimates` at t = 0.
+        bounds: :class:`SPIDBounds` of the projections (14)-(15).
+        saturation: the saturated function s(e) (default tanh).
+        adapt: when False every adaptation rate is zero (estimates frozen at their initial
+            values): the non-adaptive law, e.g. for an exact-estimates sanity check.
+
+    Raises:
+        InvalidParameterError: wrong target shape or non-finite target, wrong gain sizes
+            (the message names the gain), initial θ̂_J outside its bounds, θ̂_K below
+            theta_K_min, or sizes that do not match the regressor.
+    """
+
+    def __init__(
+        self,
+        regressor: KinematicRegressorLike,
+        target: ArrayLike,
+        gains: SPIDGains,
+        initial_estimates: SPIDEstimates,
+        bounds: SPIDBounds,
+        saturation: SaturationFunction | None = None,
+        adapt: bool = True,
+    ) -> None:
+        n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
+        if not isinstance(gains, SPIDGains):
+            raise InvalidParameterError("gains", gains, "must be an SPIDGains")
+        if not isinstance(initial_estimates, SPIDEstimates):
+            raise InvalidParameterError(
+                "initial_estimates", initial_estimates, "must be an SPIDEstimates"
+            )
+        if not isinstance(bounds, SPIDBounds):
+            raise InvalidParameterError("bounds", bounds, "must be an SPIDBounds")
+        saturation = Tanh() if saturation is None else saturation
+        if not isinstance(saturation, SaturationFunction):
+            raise InvalidParameterError(
+                "saturation", saturation, "must be a rled_control.saturation.SaturationFunction"
+            )
+        target_array = _vector("target", target)
+        if target_array.shape != (m,):
+            raise InvalidParameterError(
+                "target", target, f"must have shape ({m},) (task axes of the regressor)"
+            )
+        self._regressor = regressor
+        self._target = target_array
+        self._saturation = saturation
+        self._adapt = bool(adapt)
+        self._n, self._m, self._l = n, m, l
+        self._parameter_names = tuple(regressor.names)
+
+        joints = f"n = {n} joints"
+        params = f"l = {l} kinematic parameters {self._parameter_names}"
+        self._k_p = float(gains.k_p)
+        self._alpha = float(gains.alpha)
+        self._K_v = _sized("K_v", gains.K_v, n, joints)
+        self._K_I = _sized("K_I", gains.K_I, n, joints)
+        self._Lambda = _sized("Lambda", gains.Lambda, n, joints)
+        self._K_D = _sized("K_D", gains.K_D, n, joints)
+        self._L_1 = _sized("L_1", gains.L_1, l, params)
+        self._L_2 = _sized("L_2", gains.L_2, n, joints)
+        self._L_L = _sized("L_L", gains.L_L, n, joints)
+        self._L_R = _sized("L_R", gains.L_R, n, joints)
+        self._L_E = _sized("L_E", gains.L_E, n, joints)
+        self._L_N = _sized("L_N", gains.L_N, n, joints)
+        self._gains = gains
+
+        if bounds.theta_J_min.shape != (l,):
+            raise InvalidParameterError(
+                "theta_J_min/theta_J_max",
+                bounds.theta_J_min.tolist(),
+                f"must have {l} entries ({params})",
+            )
+        self._bounds = bounds
+        self._theta_J_min = bounds.theta_J_min
+        self._theta_J_max = bounds.theta_J_max
+        self._theta_K_min = bounds.theta_K_min
+
+        est = initial_estimates
+        theta_J0 = est.theta_J
+        if theta_J0.shape != (l,):
+            raise InvalidParameterError(
+                "theta_J", theta_J0.tolist(), f"must have {l} entries ({params})"
+            )
+        outside = (theta_J0 < bounds.theta_J_min) | (theta_J0 > bounds.theta_J_max)
+        if np.any(outside):
+            names = [p for p, o in zip(self._parameter_names, outside, strict=True) if o]
+            raise InvalidParameterError(
+                "theta_J",
+                theta_J0.tolist(),
+                f"initial estimate outside its projection bounds for {names}: "
+                f"[{bounds.theta_J_min.tolist()}, {bounds.theta_J_max.tolist()}]",
+            )
+        theta_K0 = _sized("theta_K", est.theta_K, n, joints)
+        if np.any(theta_K0 < bounds.theta_K_min):
+            raise InvalidParameterError(
+                "theta_K", theta_K0.tolist(), f"must be >= theta_K_min = {bounds.theta_K_min}"
+            )
+        self._initial_estimates = est
+        blocks = (
+            np.zeros(n),  # v
+            np.zeros(n),  # z
+            theta_J0,
+            theta_K0,
+            _sized("L", est.L, n, joints),
+            _sized("R", est.R, n, joints),
+            _sized("K_E", est.K_E, n, joints),
+            _sized("K_N_prime", est.K_N_prime, n, joints),
+        )
+        self._initial_state = np.concatenate(blocks)
+        self._initial_state.setflags(write=False)
+        edges = np.cumsum([0] + [b.size for b in blocks]).tolist()
+        span = {name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields)}
+        self._slices = _Slices(size=edges[-1], **span)
+        # Hot-path shortcuts (bound methods of the regressor and the saturation).
+        self._jacobian = regressor.jacobian
+        self._Y = regressor.Y
+        self._jacobian_dot = regressor.jacobian_dot
+        self._s_and_prime = saturation.s_and_prime
+        self._state_shape = (self._slices.size,)
+        self._KvKI = np.hstack((np.diag(self._K_v), np.diag(self._K_I)))  # (n, 2n)
+        self._neg_L_2 = -self._L_2
+        self._signs_4 = np.array([1.0, 1.0, 1.0, -1.0])  # u = L̂İ_d + R̂I_d + K̂_E q̇ − K̂'_N y
+        self._actuator_start = self._slices.theta_L.start
+        # Hot-path test "θ̂_J and θ̂_K strictly inside their bounds" as |θ̂ − mid| < half on the
+        # contiguous block [θ̂_J, θ̂_K], conservative (it may send an interior estimate
+        # through the exact projections, never the reverse): infinite bounds are replaced by
+        # finite surrogates 1e6 beyond the other bound (θ̂_K: [θ_K,min, θ_K,min + 2e6]).
+        lower = np.concatenate((self._theta_J_min, np.full(n, self._theta_K_min)))
+        upper = np.concatenate((self._theta_J_max, np.full(n, np.inf)))
+        other = np.where(np.isfinite(upper), upper, np.where(np.isfinite(lower), lower, 0.0))
+        lower_s = np.where(np.isfinite(lower), lower, other - 1e6)
+        other = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper, 0.0))
+        upper_s = np.where(np.isfinite(upper), upper, other + 2e6)
+        self._JK = slice(self._slices.theta_J.start, self._slices.theta_K.stop)
+        self._JK_mid = 0.5 * (lower_s + upper_s)
+        self._JK_half = 0.5 * (upper_s - lower_s) * (1.0 - 1e-12)
+        self._actuator_gains = np.vstack((-self._L_L, -self._L_R, -self._L_E, self._L_N))
+        self._zero_l = np.zeros(l)
+        self._zero_l.setflags(write=False)
+        self._zero_n = np.zeros(n)
+        self._zero_n.setflags(write=False)
+
+    # ---------------------------------------------------------------------------------- API
+
+    @property
+    def regressor(self) -> KinematicRegressorLike:
+        """The kinematic regressor (structure only; no true parameters)."""
+        return self._regressor
+
+    @property
+    def target(self) -> np.ndarray:
+        """The desired task position X_d (m,), read-only [m]."""
+        return self._target
+
+    @property
+    def gains(self) -> SPIDGains:
+        """The gains as given."""
+        return self._gains
+
+    @property
+    def bounds(self) -> SPIDBounds:
+        """The projection bounds."""
+        return self._bounds
+
+    @property
+    def initial_estimates(self) -> SPIDEstimates:
+        """The estimates at t = 0 as given."""
+        return self._initial_estimates
+
+    @property
+    def saturation(self) -> SaturationFunction:
+        """The saturated function s(e)."""
+        return self._saturation
+
+    @property
+    def adapt(self) -> bool:
+        """Whether the estimates adapt (False: all adaptation rates are zero)."""
+        return self._adapt
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self._n
+
+    @property
+    def m(self) -> int:
+        """Task-space dimension."""
+        return self._m
+
+    @property
+    def l(self) -> int:  # noqa: E743
+        """Number of kinematic parameters."""
+        return self._l
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the kinematic parameters θ_J (the regressor's)."""
+        return self._parameter_names
+
+    @property
+    def state_size(self) -> int:
+        """7n + l."""
+        return self._slices.size
+
+    def initial_state(self) -> np.ndarray:
+        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0), L̂(0), R̂(0), K̂_E(0), K̂'_N(0)]`` (DESIGN A9)."""
+        return self._initial_state.copy()
+
+    def unpack_state(self, state: np.ndarray) -> SPIDState:
+        """Split a controller state (state_size,) into views of its blocks.
+
+        Raises:
+            InvalidParameterError: wrong shape.
+        """
+        x = np.asarray(state, dtype=float)
+        if x.shape != (self._slices.size,):
+            raise InvalidParameterError(
+                "state", state, f"controller state must have shape ({self._slices.size},)"
+            )
+        sl = self._slices
+        return SPIDState(
+            x[sl.v],
+            x[sl.z],
+            x[sl.theta_J],
+            x[sl.theta_K],
+            x[sl.theta_L],
+            x[sl.theta_R],
+            x[sl.theta_KE],
+            x[sl.theta_KN_prime],
+        )
+
+    def step(self, measurement: Measurement, state: np.ndarray) -> SPIDOutput:
+        """Evaluate eqs. (9)-(15) and (36)-(40) on a measurement and the controller state.
+
+        This is the hot path of every simulation (optimised: few NumPy calls, no per-call
+        validation beyond the state shape). :meth:`evaluate_many` is the same law written
+        plainly over a batch; the tests check that the two agree.
+
+        Args:
+            measurement: X (m,), q, q̇, I (n,): everything the controller may see.
+            state: the controller state (state_size,).
+
+        Returns:
+            :class:`SPIDOutput` of arrays allocated by this call (``y`` is a view of
+            ``state_derivative``; ``desired_current`` and ``desired_current_rate`` share one
+            buffer); the inputs are not modified.
+
+        Raises:
+            InvalidParameterError: ``state`` has the wrong shape.
+        """
+        x = state
+        if x.shape != self._state_shape:
+            raise InvalidParameterError(
+                "state", state, f"controller state must have shape {self._state_shape}"
+            )
+        n = self._n
+        n2 = 2 * n
+        sl = self._slices
+        q = measurement.q
+        qd = measurement.qd
+        theta_J = x[sl.theta_J]
+        theta_K = x[sl.theta_K]
+
+        s, s_prime = self._s_and_prime(measurement.X - self._target)  # s(e), s'(e)
+        J = self._jacobian(q, theta_J)  # Ĵ (m, n)
+        JTs = s.dot(J)  # Ĵᵀ s(e)   (s.dot(J) == J.T @ s)
+
+        derivative = np.empty(sl.size)
+        y = derivative[n:n2]  # ż = y  (9)
+        np.multiply(JTs, self._alpha, out=y)
+        y += qd  # y = q̇ + α Ĵᵀ s(e)  (11)
+        v_dot = derivative[:n]
+        np.multiply(self._Lambda, x[:n], out=v_dot)
+        np.subtract(y, v_dot, out=v_dot)  # v̇ = −Λ v + y  (10)
+
+        if self._adapt:
+            theta_J_dot = derivative[sl.theta_J]  # L₁ Y_Jᵀ s(e)  (12)
+            np.multiply(self._L_1, s.dot(self._Y(q, qd)), out=theta_J_dot)
+            theta_K_dot = derivative[sl.theta_K]  # −L₂ diag(q̇) Ĵᵀ s(e)  (13)
+            np.multiply(self._neg_L_2, qd, out=theta_K_dot)
+            theta_K_dot *= JTs
+            # Φ₁ (14), Φ₂ (15): only needed when θ̂_J or θ̂_K touches a bound
+            if np.count_nonzero(np.abs(x[self._JK] - self._JK_mid) >= self._JK_half):
+                derivative[sl.theta_J] = project_kinematic(
+                    theta_J, theta_J_dot, self._theta_J_min, self._theta_J_max
+                )
+                derivative[sl.theta_K] = project_positive(theta_K, theta_K_dot, self._theta_K_min)
+        else:
+            theta_J_dot = self._zero_l
+            theta_K_dot = self._zero_n
+            derivative[sl.theta_J.start :] = 0.0
+
+        # w = Ĵᵀ k_p s(e) + K_v v + K_I z,  I_d = −w / θ̂_K  (9)
+        w = self._KvKI.dot(x[:n2])
+        w += self._k_p * JTs
+        minus_inverse_K = np.divide(-1.0, theta_K)
+        signals = np.empty((4, n))  # rows İ_d, I_d, q̇, y: the regressors of (36)-(40)
+        I_d = signals[1]
+        np.multiply(w, minus_inverse_K, out=I_d)  # [A]
+
+        # ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ Ĵ q̇) + K_v v̇ + K_I y,  with (v̇, y) = derivative[:2n]
+        J_dot = self._jacobian_dot(q, qd, theta_J, theta_J_dot)
+        w_dot = s.dot(J_dot)
+        w_dot += (s_prime * J.dot(qd)).dot(J)
+        w_dot *= self._k_p
+        w_dot += self._KvKI.dot(derivative[:n2])
+        # İ_d = −ẇ/θ̂_K + w θ̂̇_K/θ̂_K² = −(ẇ + I_d θ̂̇_K)/θ̂_K  [A/s]
+        I_d_dot = signals[0]
+        if self._adapt:
+            np.multiply(I_d, theta_K_dot, out=I_d_dot)
+            I_d_dot += w_dot
+            I_d_dot *= minus_inverse_K
+        else:
+            np.multiply(w_dot, minus_inverse_K, out=I_d_dot)
+        signals[2] = qd
+        signals[3] = y
+
+        I_tilde = measurement.I - I_d  # Ĩ [A]
+        # u = L̂ İ_d + R̂ I_d + K̂_E q̇ − diag(y) θ̂_K'N − K_D Ĩ  (36) [V]
+        u = self._signs_4.dot(x[self._actuator_start :].reshape(4, n) * signals)
+        u -= self._K_D * I_tilde
+        if self._adapt:
+            # (37)-(40): rates = (−L_L, −L_R, −L_E, +L_N) ⊙ (İ_d, I_d, q̇, y) ⊙ Ĩ
+            rates = derivative[self._actuator_start :].reshape(4, n)
+            np.multiply(signals, I_tilde, out=rates)
+            rates *= self._actuator_gains
+        return SPIDOutput(u, derivative, I_d, I_d_dot, measurement.X - self._target, y)
+
+    def evaluate_many(
+        self,
+        X: ArrayLike,  # noqa: N803 (paper symbol)
+        q: ArrayLike,
+        qd: ArrayLike,
+        I: ArrayLike,  # noqa: E741, N803
+        states: ArrayLike,
+    ) -> SPIDOutput:
+        """The law of :meth:`step` on a batch of N samples, written plainly (reference form).
+
+        Used to record outputs after a continuous-time run (one pass instead of one
+        :meth:`step` per output sample) and as an independent check of :meth:`step`.
+
+        Args:
+            X: task positions (N, m). [m]
+            q: joint positions (N, n).
+            qd: joint velocities (N, n).
+            I: currents (N, n). [A]
+            states: controller states (N, state_size).
+
+        Returns:
+            :class:`SPIDOutput` with a leading batch axis on every field.
+        """
+        X = np.asarray(X, dtype=float)
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        current = np.asarray(I, dtype=float)
+        x = np.asarray(states, dtype=float)
+        if x.ndim != 2 or x.shape[1] != self.state_size:
+            raise InvalidParameterError(
+                "states", x.shape, f"must have shape (N, {self.state_size})"
+            )
+        count = x.shape[0]
+        blocks = self.unpack_state_many(x)
+        e = X - self._target
+        s = self._saturation.s(e)
+        s_prime = self._saturation.s_prime(e)
+        J = np.array([self._jacobian(q[i], blocks.theta_J[i]) for i in range(count)])
+        J = J.reshape(count, self._m, self._n)
+        JTs = np.einsum("kmn,km->kn", J, s)  # Ĵᵀ s(e)
+        y = qd + self._alpha * JTs  # (11)
+        v_dot = -self._Lambda * blocks.v + y  # (10)
+        if self._adapt:
+            Y = np.array([self._Y(q[i], qd[i]) for i in range(count)])
+            Y = Y.reshape(count, self._m, self._l)
+            theta_J_dot = project_kinematic(  # (12), (14)
+                blocks.theta_J,
+                self._L_1 * np.einsum("kml,km->kl", Y, s),
+                self._theta_J_min,
+                self._theta_J_max,
+            )
+            theta_K_dot = project_positive(  # (13), (15)
+                blocks.theta_K, -self._L_2 * qd * JTs, self._theta_K_min
+            )
+        else:
+            theta_J_dot = np.zeros((count, self._l))
+            theta_K_dot = np.zeros((count, self._n))
+        w = self._k_p * JTs + self._K_v * blocks.v + self._K_I * blocks.z
+        I_d = -w / blocks.theta_K  # (9)
+        J_dot = np.array(
+            [
+                self._jacobian_dot(q[i], qd[i], blocks.theta_J[i], theta_J_dot[i])
+                for i in range(count)
+            ]
+        ).reshape(count, self._m, self._n)
+        e_dot_hat = np.einsum("kmn,kn->km", J, qd)  # Ĵ q̇
+        w_dot = (
+            self._k_p * np.einsum("kmn,km->kn", J_dot, s)
+            + self._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)
+            + self._K_v * v_dot
+            + self._K_I * y
+        )
+        I_d_dot = -w_dot / blocks.theta_K + w * theta_K_dot / blocks.theta_K**2
+        I_tilde = current - I_d
+        u = (  # (36)
+            blocks.theta_L * I_d_dot
+            + blocks.theta_R * I_d
+            + blocks.theta_KE * qd
+            - self._K_D * I_tilde
+            - y * blocks.theta_KN_prime
+        )
+        if self._adapt:
+            rates = [
+                -self._L_L * I_d_dot * I_tilde,  # (37)
+                -self._L_R * I_d * I_tilde,  # (38)
+                -self._L_E * qd * I_tilde,  # (39)
+                self._L_N * y * I_tilde,  # (40)
+            ]
+        else:
+            rates = [np.zeros((count, self._n))] * 4
+        derivative = np.concatenate((v_dot, y, theta_J_dot, theta_K_dot, *rates), axis=1)
+        return SPIDOutput(u, derivative, I_d, I_d_dot, e, y)
+
+    def unpack_state_many(self, states: np.ndarray) -> SPIDState:
+        """Split a batch of states (N, state_size) into (N, ·) views of the blocks."""
+        sl = self._slices
+        x = np.asarray(states, dtype=float)
+        return SPIDState(
+            x[:, sl.v],
+            x[:, sl.z],
+            x[:, sl.theta_J],
+            x[:, sl.theta_K],
+            x[:, sl.theta_L],
+            x[:, sl.theta_R],
+            x[:, sl.theta_KE],
+            x[:, sl.theta_KN_prime],
+        )
+
+    def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
+        r"""One forward-Euler step of the digital controller, with discrete projection.
+
+        Forward Euler can step an estimate past a projection bound within one period
+        (Φ₁, Φ₂ act on the rate, which is only sampled); the discrete counterpart of (14)-(15)
+        clips θ̂_J back into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min.
+
+        .. math::
+
+            \xi_{k+1} = \Pi\left(\xi_k + \Delta t\, \dot\xi_k\right)
+        """
+        new = state + dt * state_derivative
+        sl = self._slices
+        theta_J = new[sl.theta_J]
+        np.minimum(theta_J, self._theta_J_max, out=theta_J)
+        np.maximum(theta_J, self._theta_J_min, out=theta_J)
+        theta_K = new[sl.theta_K]
+        np.maximum(theta_K, self._theta_K_min, out=theta_K)
+        return new
+
+    def __repr__(self) -> str:
+        return (
+            f"SPIDController(n={self._n}, m={self._m}, l={self._l}, "
+            f"target={self._target.tolist()}, saturation={self._saturation!r}, "
+            f"adapt={self._adapt})"
+        )

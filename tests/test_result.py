@@ -1,0 +1,181 @@
+"""SimulationResult: summary figures against their definitions, and the .npz round trip."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rled_control.errors import SimulationDivergedError
+from rled_control.result import ResultFileError, SimulationResult
+from rled_control.simulation import run_closed_loop
+from tests import spid_setup as paper
+
+
+@pytest.fixture(scope="module")
+def short_run() -> SimulationResult:
+    """A 0.3 s run of the paper's case 1 (metadata with bounds, actuators, scenario text)."""
+    return run_closed_loop(
+        paper.plant(),
+        paper.controller(1),
+        paper.initial_joints(),
+        0.3,
+        progress=False,
+        metadata={"scenario_yaml": "horizon: 0.3\n", "note": np.array([1.0, 2.0])},
+    )
+
+
+def _synthetic(
+    e: np.ndarray, theta_J: np.ndarray | None = None, **metadata: object
+) -> SimulationResult:
+    """A hand-made result with error e (N, 2) on a 0.1 s grid."""
+    count = e.shape[0]
+    t = np.arange(count) * 0.1
+    rng = np.random.default_rng(0)
+    current = rng.normal(size=(count, 2))
+    return SimulationResult(
+        t=t,
+        q=np.zeros((count, 2)),
+        qd=np.zeros((count, 2)),
+        I=current,
+        I_d=current - 0.5,
+        u=rng.normal(size=(count, 2)) * 10.0,
+        X=e + 1.0,
+        e=e,
+        X_d=np.ones(2),
+        theta_J=np.full((count, 3), 0.5) if theta_J is None else theta_J,
+        theta_K=np.full((count, 2), 3.0),
+        theta_L=np.ones((count, 2)),
+        theta_R=np.ones((count, 2)),
+        theta_KE=np.ones((count, 2)),
+        theta_KN_prime=np.ones((count, 2)),
+        parameter_names=("a", "b", "c"),
+        joint_names=("j1", "j2"),
+        task_axes="xy",
+        metadata=dict(metadata),
+    )
+
+
+def test_save_and_load_round_trip_every_field(short_run: SimulationResult, tmp_path: Path) -> None:
+    """save/load round-trips every field.
+
+    load(save(r)) reproduces every array, name, the metadata (JSON) and the marker;
+    '.npz' is appended when missing.
+    """
+    written = short_run.save(tmp_path / "sub" / "run")
+    assert written == tmp_path / "sub" / "run.npz" and written.exists()
+    loaded = SimulationResult.load(written)
+    for name in (
+        "t",
+        "q",
+        "qd",
+        "I",
+        "I_d",
+        "u",
+        "X",
+        "e",
+        "X_d",
+        "theta_J",
+        "theta_K",
+        "theta_L",
+        "theta_R",
+        "theta_KE",
+        "theta_KN_prime",
+    ):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(short_run, name), err_msg=name)
+    assert loaded.parameter_names == short_run.parameter_names
+    assert loaded.joint_names == short_run.joint_names
+    assert loaded.task_axes == short_run.task_axes
+    assert loaded.metadata == short_run.metadata
+    assert loaded.metadata["note"] == [1.0, 2.0]  # numpy converted to JSON lists
+    assert loaded.metadata["scenario_yaml"] == "horizon: 0.3\n"
+    assert loaded.truncated is False
+    assert loaded.summary() == short_run.summary()
+
+
+def test_truncated_result_round_trips_with_its_marker(tmp_path: Path) -> None:
+    """The partial result of a diverged run keeps truncated=True and the divergence data."""
+    with pytest.raises(SimulationDivergedError) as info:
+        run_closed_loop(
+            paper.plant(),
+            paper.controller(1),
+            paper.initial_joints(),
+            1.0,
+            max_joint_velocity=0.05,
+            progress=False,
+        )
+    partial = info.value.result
+    loaded = SimulationResult.load(partial.save(tmp_path / "partial.npz"))
+    assert loaded.truncated is True
+    assert loaded.metadata["divergence"]["reason"] == info.value.reason
+    np.testing.assert_array_equal(loaded.t, partial.t)
+
+
+def test_load_rejects_files_that_are_not_results(tmp_path: Path) -> None:
+    """A foreign .npz, a text file and a missing file give clear errors."""
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    with pytest.raises(ResultFileError, match="format marker"):
+        SimulationResult.load(tmp_path / "other.npz")
+    (tmp_path / "text.npz").write_text("not a zip")
+    with pytest.raises(ResultFileError, match="cannot be read"):
+        SimulationResult.load(tmp_path / "text.npz")
+    with pytest.raises(FileNotFoundError):
+        SimulationResult.load(tmp_path / "missing.npz")
+
+
+def test_settling_time_is_the_first_time_after_which_the_error_stays_in_the_band() -> None:
+    """The settling time agrees with a brute-force search.
+
+    summary()['settling_time'] equals a brute-force search over the samples; None when
+    the last sample is outside the band; t[0] when it never leaves it.
+    """
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        magnitude = rng.uniform(0.0, 2e-3, size=30)
+        e = np.stack((magnitude, np.zeros(30)), axis=1)
+        result = _synthetic(e)
+        inside = magnitude <= 1e-3
+        expected = next((result.t[k] for k in range(30) if np.all(inside[k:])), None)
+        assert result.summary()["settling_time"] == expected
+    assert _synthetic(np.zeros((5, 2))).summary()["settling_time"] == 0.0
+    assert _synthetic(np.full((5, 2), 1.0)).summary()["settling_time"] is None
+    tolerant = _synthetic(np.full((5, 2), 1.0)).summary(tolerance=2.0)
+    assert tolerant["settling_time"] == 0.0 and tolerant["tolerance"] == 2.0
+
+
+def test_summary_figures_match_their_definitions() -> None:
+    """Final error norm, peaks, RMS and final current error, horizon, bound checks."""
+    rng = np.random.default_rng(9)
+    e = rng.normal(size=(12, 2)) * 1e-3
+    result = _synthetic(
+        e, theta_J_min=[0.0, 0.0, 0.0], theta_J_max=[1.0, 1.0, 1.0], horizon=1.1, wall_time=0.25
+    )
+    summary = result.summary()
+    assert summary["final_error_norm"] == pytest.approx(float(np.hypot(*e[-1])))
+    assert summary["peak_current"] == pytest.approx(float(np.max(np.abs(result.I))))
+    assert summary["peak_voltage"] == pytest.approx(float(np.max(np.abs(result.u))))
+    norms = np.linalg.norm(result.I - result.I_d, axis=1)
+    assert summary["rms_current_error"] == pytest.approx(float(np.sqrt(np.mean(norms**2))))
+    assert summary["final_current_error"] == pytest.approx(float(norms[-1]))
+    assert summary["horizon"] == 1.1 and summary["wall_time"] == 0.25
+    assert summary["simulated_time"] == pytest.approx(1.1)
+    assert summary["theta_J_in_bounds"] is True and summary["theta_K_positive"] is True
+    outside = np.full((12, 3), 0.5)
+    outside[4, 1] = 1.01
+    assert (
+        _synthetic(e, outside, theta_J_min=[0, 0, 0], theta_J_max=[1, 1, 1]).summary()[
+            "theta_J_in_bounds"
+        ]
+        is False
+    )
+    assert _synthetic(e).summary()["theta_J_in_bounds"] is None  # no bounds stored
+
+
+def test_result_arrays_are_read_only_and_shapes_are_checked() -> None:
+    """Arrays are frozen; a series with the wrong number of rows is rejected."""
+    result = _synthetic(np.zeros((4, 2)))
+    with pytest.raises(ValueError):
+        result.q[0, 0] = 1.0
+    with pytest.raises(ValueError, match="rows"):
+        SimulationResult(**{**result.__dict__, "u": np.zeros((3, 2))})
