@@ -1,0 +1,207 @@
+"""``rled-control run CONFIG``: simulate a scenario and write its summary, trajectory, figures.
+
+Writes, under ``--out`` (default ``out/<config stem>/``):
+
+* ``summary.json`` — the key figures of :func:`run_summary`,
+* ``result.npz`` — the trajectory (:meth:`SimulationResult.save`; read it back with
+  :meth:`SimulationResult.load`),
+* the PNG figures of :func:`rled_control.plots.save_figures`.
+
+``--html FILE`` also exports a self-contained HTML playback and ``--view`` plays the run in a
+live meshcat viewer (both from :mod:`rled_control.viz`). If the closed loop diverges, the
+time and state are printed, the partial trajectory and its figures are still written, and the
+exit code is 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rled_control.errors import SimulationDivergedError
+
+if TYPE_CHECKING:
+    from rled_control.result import SimulationResult
+
+#: Error band of the "within 1 mm" figure [m].
+TOLERANCE = 1e-3
+#: File name of the trajectory inside the output folder.
+RESULT_FILE = "result.npz"
+#: File name of the summary inside the output folder.
+SUMMARY_FILE = "summary.json"
+
+
+def _positive_seconds(text: str) -> float:
+    value = float(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0 seconds, got {text}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the command's arguments."""
+    parser.add_argument("config", type=Path, help="scenario YAML file (see configs/)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: out/<config stem>/)"
+    )
+    parser.add_argument(
+        "--html", type=Path, default=None, help="also export a self-contained HTML playback"
+    )
+    parser.add_argument(
+        "--view", action="store_true", help="play the result in a live meshcat viewer"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--horizon",
+        type=_positive_seconds,
+        default=None,
+        help="override the scenario's horizon [s]",
+    )
+
+
+def run_summary(result: SimulationResult, tolerance: float = TOLERANCE) -> dict[str, Any]:
+    """The key figures of a run: :meth:`SimulationResult.summary` plus the final values.
+
+    Adds ``scenario``, ``final_error`` (e at the end, per task axis) [m],
+    ``final_current_error_vector`` (Ĩ at the end) [A], ``max_error_norm_after_settling``
+    [m] and the final estimates ``theta_J`` {name: value} [m] (with ``theta_J_true`` when
+    known), ``theta_K``, ``L_hat``, ``R_hat``, ``K_E_hat``, ``K_N_prime_hat``.
+    """
+    summary: dict[str, Any] = {"scenario": result.metadata.get("scenario_name")}
+    summary.update(result.summary(tolerance))
+    if result.t.size == 0:
+        return summary
+    settling = summary.get("settling_time")
+    after = result.error_norm[result.t >= settling] if settling is not None else None
+    summary.update(
+        {
+            "final_error": result.e[-1].tolist(),
+            "final_current_error_vector": result.current_error[-1].tolist(),
+            "max_error_norm_after_settling": None if after is None else float(np.max(after)),
+            "theta_J": dict(zip(result.parameter_names, result.theta_J[-1].tolist(), strict=True)),
+            "theta_K": result.theta_K[-1].tolist(),
+            "L_hat": result.theta_L[-1].tolist(),
+            "R_hat": result.theta_R[-1].tolist(),
+            "K_E_hat": result.theta_KE[-1].tolist(),
+            "K_N_prime_hat": result.theta_KN_prime[-1].tolist(),
+        }
+    )
+    truth = result.metadata.get("theta_J_true")
+    if truth is not None:
+        summary["theta_J_true"] = dict(zip(result.parameter_names, truth, strict=True))
+    return summary
+
+
+def _format(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_format(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_format(v)}" for k, v in value.items())
+    return str(value)
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """A two-column text table of :func:`run_summary`'s figures, units included."""
+    rows = [
+        ("scenario", _format(summary.get("scenario"))),
+        (
+            "simulated",
+            f"{_format(summary.get('simulated_time'))} s of {_format(summary.get('horizon'))} s"
+            f" (wall time {_format(summary.get('wall_time'))} s)",
+        ),
+        (
+            "final |e|",
+            f"{_format(summary.get('final_error_norm'))} m  "
+            f"(e = {_format(summary.get('final_error'))} m)",
+        ),
+        (
+            f"within {1e3 * summary.get('tolerance', TOLERANCE):g} mm",
+            "never"
+            if summary.get("settling_time") is None
+            else f"from t = {_format(summary['settling_time'])} s",
+        ),
+        ("final |I - I_d|", f"{_format(summary.get('final_current_error'))} A"),
+        ("rms |I - I_d|", f"{_format(summary.get('rms_current_error'))} A"),
+        (
+            "peak |I|, |u|",
+            f"{_format(summary.get('peak_current'))} A, {_format(summary.get('peak_voltage'))} V",
+        ),
+        ("theta_J final [m]", _format(summary.get("theta_J"))),
+        ("theta_J true [m]", _format(summary.get("theta_J_true"))),
+        ("theta_J in bounds", _format(summary.get("theta_J_in_bounds"))),
+        ("theta_K final", f"{_format(summary.get('theta_K'))} N·m/A"),
+        ("theta_K > 0", _format(summary.get("theta_K_positive"))),
+    ]
+    if summary.get("truncated"):
+        rows.append(("DIVERGED", "the record is partial"))
+    width = max(len(name) for name, _ in rows)
+    return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+def write_outputs(result: SimulationResult, out_dir: Path) -> tuple[dict[str, Any], list[Path]]:
+    """Write ``result.npz``, the PNG figures and ``summary.json`` into ``out_dir``."""
+    from rled_control.plots import save_figures
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = [result.save(out_dir / RESULT_FILE)]
+    files.extend(save_figures(result, out_dir))
+    summary = run_summary(result)
+    summary["files"] = [path.name for path in files]
+    summary_path = out_dir / SUMMARY_FILE
+    summary_path.write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+    files.append(summary_path)
+    return summary, files
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load, simulate, report; return 0, or 1 if the closed loop diverged."""
+    from rled_control.scenario import load_scenario, simulate
+
+    config: Path = args.config
+    scenario = load_scenario(config)
+    if args.horizon is not None:
+        scenario = scenario.model_copy(update={"horizon": float(args.horizon)})
+    out_dir: Path = args.out if args.out is not None else Path("out") / config.stem
+    progress = False if args.no_progress else None
+    try:
+        result = simulate(scenario, progress=progress)
+    except SimulationDivergedError as error:
+        print(
+            f"rled-control run: the closed loop diverged at t = {error.time:.6g} s: {error.reason}",
+            file=sys.stderr,
+        )
+        partial = error.result
+        if partial is not None:
+            n = partial.q.shape[1]
+            state = np.asarray(error.state, dtype=float)
+            print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
+            print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
+            print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
+            summary, files = write_outputs(partial, out_dir)
+            print(format_summary(summary))
+            print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
+        return 1
+    summary, files = write_outputs(result, out_dir)
+    print(format_summary(summary))
+    print(f"\nwrote {', '.join(path.name for path in files)} to {out_dir}/")
+    if args.html is not None:
+        from rled_control.viz import to_html
+
+        to_html(result, args.html)
+        print(f"wrote {args.html}")
+    if args.view:
+        from rled_control.viz import play
+
+        play(result)
+    return 0

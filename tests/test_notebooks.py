@@ -1,0 +1,79 @@
+"""The notebooks run from top to bottom without error, in a kernel of this interpreter.
+
+Each notebook is executed with nbclient (kernel ``python3``) in its own folder. jupyter_client
+starts a ``python3`` kernel whose argv names ``python`` with this process's interpreter, so
+the kernel must report the same ``sys.executable`` as the test (the venv's python).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+REPO = Path(__file__).resolve().parent.parent
+TIMEOUT = 600  # [s] per cell
+
+
+def execute(path: Path) -> nbformat.NotebookNode:
+    """Run a notebook in its folder with the python3 kernel; return the executed copy."""
+    notebook = nbformat.read(path, as_version=4)
+    client = NotebookClient(
+        notebook,
+        kernel_name="python3",
+        timeout=TIMEOUT,
+        resources={"metadata": {"path": str(path.parent)}},
+    )
+    client.execute(env={**os.environ, "MPLBACKEND": "Agg"})
+    return notebook
+
+
+def _text(cell: nbformat.NotebookNode) -> str:
+    return "".join(
+        output.get("text", "")
+        for output in cell.get("outputs", [])
+        if output["output_type"] == "stream"
+    )
+
+
+@pytest.fixture(scope="module")
+def paper_notebook() -> nbformat.NotebookNode:
+    """notebooks/01_paper_reproduction.ipynb, executed once."""
+    return execute(REPO / "notebooks" / "01_paper_reproduction.ipynb")
+
+
+@pytest.mark.slow
+def test_paper_notebook_runs_in_this_interpreter(paper_notebook: nbformat.NotebookNode) -> None:
+    """The kernel that ran the notebook is this test's (venv) interpreter."""
+    printed = "\n".join(_text(cell) for cell in paper_notebook.cells if cell.cell_type == "code")
+    executables = [
+        line.split(" ", 1)[1] for line in printed.splitlines() if line.startswith("python ")
+    ]
+    assert executables, "the notebook prints `python <sys.executable>`"
+    assert Path(executables[0]).resolve() == Path(sys.executable).resolve()
+
+
+@pytest.mark.slow
+def test_paper_notebook_shows_all_figures(paper_notebook: nbformat.NotebookNode) -> None:
+    """Every code cell ran without error, and Figs. 3-6 plus 4 estimate figures are images."""
+    images = 0
+    for cell in paper_notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        for output in cell.get("outputs", []):
+            assert output["output_type"] != "error", output
+            if "image/png" in output.get("data", {}):
+                images += 1
+    assert images == 8
+
+
+@pytest.mark.slow
+def test_paper_notebook_reports_both_cases(paper_notebook: nbformat.NotebookNode) -> None:
+    """The summary cell prints the converged error of both paper cases."""
+    printed = "\n".join(_text(cell) for cell in paper_notebook.cells if cell.cell_type == "code")
+    assert "paper_case1" in printed and "paper_case2" in printed
+    assert printed.count("within 1 mm") == 2 and "never" not in printed
