@@ -26,11 +26,8 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 install: $(STAMP_RUN)
 
 demo: $(STAMP_RUN)
-	@if [ -f configs/paper_case1.yaml ] && $(BIN)/python -c "import rled_control.scenario" 2>/dev/null; then \
-	  $(BIN)/rled-control run configs/paper_case1.yaml --out $(OUT)/paper_case1 --html $(OUT)/paper_case1.html; \
-	else \
-	  $(BIN)/rled-control info robots/urdf/liu_poignet_2link.urdf --tip tip --task-axes xy --gravity 0 -9.81 0; \
-	fi
+	$(BIN)/rled-control run configs/paper_case1.yaml --out $(OUT)/paper_case1 --html $(OUT)/paper_case1.html
+	@echo "demo: summary, trajectory and figures in $(OUT)/paper_case1/; playback in $(OUT)/paper_case1.html"
 
 lint: $(STAMP_TEST)
 	$(BIN)/ruff check .

@@ -2,12 +2,44 @@
 
 Implements Liu & Poignet, "SP-ID Regulation of Rigid-Link Electrically-Driven Robots with
 Uncertain Kinematics", for any serial URDF arm loaded through Pinocchio.
+
+The layers, each its own module: :class:`ArmModel` (the arm from a URDF),
+:class:`KinematicRegressor` (Y_J of its chain), :class:`Actuators` and :class:`RLEDPlant`
+(the plant), :class:`SPIDController` (the paper's law), :func:`run_closed_loop` (the
+simulation), :class:`Scenario` / :func:`load_scenario` / :func:`simulate` (YAML entry points)
+and :mod:`rled_control.viz` (meshcat playback, imported on demand).
 """
 
 from rled_control.actuators import Actuators
+from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
 from rled_control.errors import RLEDControlError
+from rled_control.kinematics import KinematicRegressor
 from rled_control.model import ArmModel
 from rled_control.plant import Measurement, RLEDPlant
+from rled_control.result import SimulationResult
+from rled_control.saturation import LinearSaturation, Tanh, get_saturation
+from rled_control.scenario import Scenario, load_scenario, simulate
+from rled_control.simulation import MeasurementNoise, run_closed_loop
 
-__all__ = ["Actuators", "ArmModel", "Measurement", "RLEDControlError", "RLEDPlant"]
+__all__ = [
+    "Actuators",
+    "ArmModel",
+    "KinematicRegressor",
+    "LinearSaturation",
+    "Measurement",
+    "MeasurementNoise",
+    "RLEDControlError",
+    "RLEDPlant",
+    "SPIDBounds",
+    "SPIDController",
+    "SPIDEstimates",
+    "SPIDGains",
+    "Scenario",
+    "SimulationResult",
+    "Tanh",
+    "get_saturation",
+    "load_scenario",
+    "run_closed_loop",
+    "simulate",
+]
 __version__ = "0.1.0"
