@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 import os
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,14 +39,13 @@ from rled_control.errors import (
     UrdfParseError,
     _MessageKeyError,
 )
+from rled_control.urdf import MOVING_JOINT_TYPES, UrdfDescription, parse_urdf
 
 Array = np.ndarray
 
 #: Task axis letter -> row of the translational Jacobian.
 AXIS_INDEX: Mapping[str, int] = MappingProxyType({"x": 0, "y": 1, "z": 2})
 
-#: URDF joint types that give one degree of freedom.
-MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
 
 #: example-robot-data loader overrides for upstream registry mistakes
 #: (``ROBOTS["ur3"]`` is the UR5 loader in example-robot-data-loaders 5.0.0).
@@ -63,102 +61,6 @@ class UnknownRobotError(RLEDControlError, _MessageKeyError):
         super().__init__(
             f"example-robot-data has no URDF robot named '{name}'. "
             f"Available names: {list(self.available)}"
-        )
-
-
-@dataclass(frozen=True)
-class UrdfJoint:
-    """One ``<joint>`` of a URDF, as written in the file.
-
-    Attributes:
-        name: joint name.
-        type: URDF joint type (``revolute``, ``continuous``, ``prismatic``, ``fixed``, ...).
-        parent: parent link name.
-        child: child link name.
-        lower: lower position limit [rad or m], ``-inf`` where the URDF gives none.
-        upper: upper position limit [rad or m], ``+inf`` where the URDF gives none.
-        mimic: name of the joint this one mimics, or ``None``.
-    """
-
-    name: str
-    type: str
-    parent: str
-    child: str
-    lower: float
-    upper: float
-    mimic: str | None
-
-
-@dataclass(frozen=True)
-class UrdfDescription:
-    """The structural content of a URDF that Pinocchio does not keep.
-
-    Attributes:
-        robot_name: the ``<robot name>``.
-        joints: every joint by name, in file order.
-        links: every link name, in file order.
-        links_with_inertia: links that carry an ``<inertial>`` element.
-        mesh_uris: every ``<visual>`` mesh filename, in file order.
-    """
-
-    robot_name: str
-    joints: Mapping[str, UrdfJoint]
-    links: tuple[str, ...]
-    links_with_inertia: frozenset[str]
-    mesh_uris: tuple[str, ...]
-
-    @staticmethod
-    def parse(text: str, source: str) -> UrdfDescription:
-        """Parse URDF text; raise :class:`UrdfParseError` with the parser's message."""
-        try:
-            root = ElementTree.fromstring(text)
-        except ElementTree.ParseError as error:
-            raise UrdfParseError(source, f"XML parser: {error}") from error
-        if root.tag != "robot":
-            raise UrdfParseError(source, f"root element is <{root.tag}>, expected <robot>")
-        joints: dict[str, UrdfJoint] = {}
-        for element in root.findall("joint"):
-            name = element.get("name")
-            joint_type = element.get("type")
-            parent = element.find("parent")
-            child = element.find("child")
-            if not name or not joint_type or parent is None or child is None:
-                raise UrdfParseError(
-                    source,
-                    f"joint {name!r} lacks a name, a type, a <parent> or a <child> element",
-                )
-            limit = element.find("limit")
-            lower, upper = -math.inf, math.inf
-            if limit is not None and joint_type in ("revolute", "prismatic"):
-                lower = float(limit.get("lower", "-inf"))
-                upper = float(limit.get("upper", "inf"))
-                if lower == 0.0 and upper == 0.0:  # URDF convention: no limits given
-                    lower, upper = -math.inf, math.inf
-            mimic = element.find("mimic")
-            joints[name] = UrdfJoint(
-                name=name,
-                type=joint_type,
-                parent=parent.get("link", ""),
-                child=child.get("link", ""),
-                lower=lower,
-                upper=upper,
-                mimic=mimic.get("joint") if mimic is not None else None,
-            )
-        links = tuple(link.get("name", "") for link in root.findall("link"))
-        with_inertia = frozenset(
-            link.get("name", "")
-            for link in root.findall("link")
-            if link.find("inertial") is not None
-        )
-        meshes = tuple(
-            mesh.get("filename", "") for mesh in root.findall("link/visual/geometry/mesh")
-        )
-        return UrdfDescription(
-            robot_name=root.get("name", ""),
-            joints=MappingProxyType(joints),
-            links=links,
-            links_with_inertia=with_inertia,
-            mesh_uris=meshes,
         )
 
 
@@ -261,7 +163,7 @@ class ArmModel:
     ) -> None:
         """Build the arm; prefer :meth:`from_urdf`, which validates the path first."""
         source = str(urdf_path)
-        self.urdf = UrdfDescription.parse(urdf_text, source)
+        self.urdf: UrdfDescription = parse_urdf(urdf_text, source)
         self.urdf_path = urdf_path
         self.urdf_text = urdf_text
         self.package_dirs = tuple(Path(p) for p in package_dirs)
@@ -653,7 +555,7 @@ def describe_frames(path: str | os.PathLike[str]) -> tuple[FrameInfo, ...]:
     urdf_path = Path(path).expanduser()
     if not urdf_path.is_file():
         raise UrdfNotFoundError(str(urdf_path))
-    description = UrdfDescription.parse(urdf_path.read_text(), str(urdf_path))
+    description = parse_urdf(urdf_path.read_text(), str(urdf_path))
     joint_of_child = {joint.child: joint for joint in description.joints.values()}
     parents = {joint.parent for joint in description.joints.values()}
 

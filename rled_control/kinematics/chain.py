@@ -16,7 +16,6 @@ have a constant motion. The tip position is the translation of :math:`\prod_k T_
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -29,8 +28,8 @@ from rled_control.errors import (
     UnknownFrameError,
     UnknownJointError,
     UnsupportedChainError,
-    UrdfParseError,
 )
+from rled_control.urdf import UrdfJoint, parse_urdf
 
 #: Task axis letter -> component of the base-frame position.
 AXIS_INDEX: Mapping[str, int] = {"x": 0, "y": 1, "z": 2}
@@ -239,77 +238,6 @@ def snap(matrix: np.ndarray) -> np.ndarray:
     return out
 
 
-def _floats(text: str | None, count: int, what: str, source: str) -> tuple[float, ...]:
-    if text is None:
-        return (0.0,) * count
-    try:
-        values = tuple(float(token) for token in text.split())
-    except ValueError as error:
-        raise UrdfParseError(source, f"{what}: cannot read numbers from {text!r}") from error
-    if len(values) != count or not all(math.isfinite(v) for v in values):
-        raise UrdfParseError(source, f"{what}: expected {count} finite numbers, got {text!r}")
-    return values
-
-
-@dataclass(frozen=True)
-class _RawJoint:
-    name: str
-    type: str
-    parent: str
-    child: str
-    xyz: tuple[float, float, float]
-    rpy: tuple[float, float, float]
-    axis: tuple[float, float, float]
-    mimic: str | None
-
-
-def _read_joints(text: str, source: str) -> tuple[list[str], dict[str, _RawJoint]]:
-    try:
-        root = ElementTree.fromstring(text)
-    except ElementTree.ParseError as error:
-        raise UrdfParseError(source, f"XML parser: {error}") from error
-    if root.tag != "robot":
-        raise UrdfParseError(source, f"root element is <{root.tag}>, expected <robot>")
-    links = [link.get("name", "") for link in root.findall("link")]
-    joints: dict[str, _RawJoint] = {}
-    for element in root.findall("joint"):
-        name = element.get("name")
-        joint_type = element.get("type")
-        parent = element.find("parent")
-        child = element.find("child")
-        if not name or not joint_type or parent is None or child is None:
-            raise UrdfParseError(
-                source, f"joint {name!r} lacks a name, a type, a <parent> or a <child> element"
-            )
-        if name in joints:
-            raise UrdfParseError(source, f"joint '{name}' is defined twice")
-        origin = element.find("origin")
-        xyz = _floats(
-            origin.get("xyz") if origin is not None else None, 3, f"joint '{name}' xyz", source
-        )
-        rpy = _floats(
-            origin.get("rpy") if origin is not None else None, 3, f"joint '{name}' rpy", source
-        )
-        axis_element = element.find("axis")
-        axis = (
-            _floats(axis_element.get("xyz"), 3, f"joint '{name}' axis", source)
-            if axis_element is not None and axis_element.get("xyz") is not None
-            else (1.0, 0.0, 0.0)
-        )
-        mimic = element.find("mimic")
-        joints[name] = _RawJoint(
-            name=name,
-            type=joint_type,
-            parent=parent.get("link", ""),
-            child=child.get("link", ""),
-            xyz=(xyz[0], xyz[1], xyz[2]),
-            rpy=(rpy[0], rpy[1], rpy[2]),
-            axis=(axis[0], axis[1], axis[2]),
-            mimic=mimic.get("joint") if mimic is not None else None,
-        )
-    return links, joints
-
-
 def _tree_size(root: str, children: Mapping[str, list[str]]) -> int:
     size, stack, seen = 0, [root], set()
     while stack:
@@ -354,7 +282,8 @@ def parse_chain(
         InvalidTaskAxesError: malformed ``task_axes``.
     """
     axes = parse_task_axes(task_axes)
-    links, joints = _read_joints(urdf_text, source)
+    description = parse_urdf(urdf_text, source)
+    links, joints = list(description.links), dict(description.joints)
     locked = {name: float(value) for name, value in (locked_joints or {}).items()}
     for name, value in locked.items():
         if name not in joints:
@@ -384,7 +313,7 @@ def parse_chain(
         raise ClosedChainError(all_links[0] if all_links else tip_link, list(joints))
     base = max(roots, key=lambda root: _tree_size(root, children_of))
 
-    path: list[_RawJoint] = []
+    path: list[UrdfJoint] = []
     link, seen = tip_link, {tip_link}
     while link in parents_of:
         joint = joints[parents_of[link][0]]

@@ -1,0 +1,156 @@
+"""The structure of a URDF file, read straight from its XML (no Pinocchio).
+
+Both the arm model (joint types, limits, meshes, inertias) and the kinematic regressor (joint
+origins and axes, which Pinocchio folds into frames) read a URDF through :func:`parse_urdf`,
+so that a file means the same thing to both.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from rled_control.errors import UrdfParseError
+
+#: URDF joint types that give one degree of freedom.
+MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One ``<joint>`` of a URDF, as written in the file.
+
+    Attributes:
+        name: joint name.
+        type: URDF joint type (``revolute``, ``continuous``, ``prismatic``, ``fixed``, ...).
+        parent: parent link name.
+        child: child link name.
+        xyz: ``<origin xyz>``, the child frame's origin in the parent link frame [m].
+        rpy: ``<origin rpy>``, roll-pitch-yaw of the child frame [rad].
+        axis: ``<axis xyz>`` in the joint frame, as written (``(1, 0, 0)`` when absent).
+        lower: lower position limit [rad or m], ``-inf`` where the URDF gives none.
+        upper: upper position limit [rad or m], ``+inf`` where the URDF gives none.
+        mimic: name of the joint this one mimics, or ``None``.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    lower: float
+    upper: float
+    mimic: str | None
+
+
+@dataclass(frozen=True)
+class UrdfDescription:
+    """The structural content of a URDF.
+
+    Attributes:
+        robot_name: the ``<robot name>``.
+        joints: every joint by name, in file order.
+        links: every link name, in file order.
+        links_with_inertia: links that carry an ``<inertial>`` element.
+        mesh_uris: every ``<visual>`` mesh filename, in file order.
+    """
+
+    robot_name: str
+    joints: Mapping[str, UrdfJoint]
+    links: tuple[str, ...]
+    links_with_inertia: frozenset[str]
+    mesh_uris: tuple[str, ...]
+
+
+def _floats(text: str | None, what: str, source: str) -> tuple[float, float, float]:
+    if text is None:
+        return (0.0, 0.0, 0.0)
+    try:
+        values = tuple(float(token) for token in text.split())
+    except ValueError as error:
+        raise UrdfParseError(source, f"{what}: cannot read numbers from {text!r}") from error
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise UrdfParseError(source, f"{what}: expected 3 finite numbers, got {text!r}")
+    return (values[0], values[1], values[2])
+
+
+def _limits(element: ElementTree.Element, joint_type: str) -> tuple[float, float]:
+    limit = element.find("limit")
+    if limit is None or joint_type not in ("revolute", "prismatic"):
+        return -math.inf, math.inf
+    lower = float(limit.get("lower", "-inf"))
+    upper = float(limit.get("upper", "inf"))
+    if lower == 0.0 and upper == 0.0:  # URDF convention: no limits given
+        return -math.inf, math.inf
+    return lower, upper
+
+
+def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
+    """Parse URDF text.
+
+    Args:
+        text: the URDF's XML.
+        source: where it came from (a file name), for error messages.
+
+    Raises:
+        UrdfParseError: malformed XML (with the parser's message and position), a root other
+            than ``<robot>``, a joint without name, type, parent or child, a joint defined
+            twice, or an origin or axis that is not three finite numbers.
+    """
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as error:
+        raise UrdfParseError(source, f"XML parser: {error}") from error
+    if root.tag != "robot":
+        raise UrdfParseError(source, f"root element is <{root.tag}>, expected <robot>")
+    joints: dict[str, UrdfJoint] = {}
+    for element in root.findall("joint"):
+        name = element.get("name")
+        joint_type = element.get("type")
+        parent = element.find("parent")
+        child = element.find("child")
+        if not name or not joint_type or parent is None or child is None:
+            raise UrdfParseError(
+                source, f"joint {name!r} lacks a name, a type, a <parent> or a <child> element"
+            )
+        if name in joints:
+            raise UrdfParseError(source, f"joint '{name}' is defined twice")
+        origin = element.find("origin")
+        origin_xyz = origin.get("xyz") if origin is not None else None
+        origin_rpy = origin.get("rpy") if origin is not None else None
+        axis = element.find("axis")
+        lower, upper = _limits(element, joint_type)
+        mimic = element.find("mimic")
+        joints[name] = UrdfJoint(
+            name=name,
+            type=joint_type,
+            parent=parent.get("link", ""),
+            child=child.get("link", ""),
+            xyz=_floats(origin_xyz, f"joint '{name}' xyz", source),
+            rpy=_floats(origin_rpy, f"joint '{name}' rpy", source),
+            axis=(
+                _floats(axis.get("xyz"), f"joint '{name}' axis", source)
+                if axis is not None and axis.get("xyz") is not None
+                else (1.0, 0.0, 0.0)
+            ),
+            lower=lower,
+            upper=upper,
+            mimic=mimic.get("joint") if mimic is not None else None,
+        )
+    link_elements = root.findall("link")
+    return UrdfDescription(
+        robot_name=root.get("name", ""),
+        joints=MappingProxyType(joints),
+        links=tuple(link.get("name", "") for link in link_elements),
+        links_with_inertia=frozenset(
+            link.get("name", "") for link in link_elements if link.find("inertial") is not None
+        ),
+        mesh_uris=tuple(
+            mesh.get("filename", "") for mesh in root.findall("link/visual/geometry/mesh")
+        ),
+    )

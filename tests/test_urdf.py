@@ -1,0 +1,95 @@
+"""The URDF structure reader shared by the arm model and the kinematic regressor."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from rled_control.errors import UrdfParseError
+from rled_control.urdf import parse_urdf
+
+from .arms import PAPER_URDF, load_arm
+
+JOINT = (
+    "<joint name='{name}' type='{type}'><parent link='a'/><child link='{child}'/>"
+    "<origin xyz='{xyz}' rpy='0 0 0.5'/><axis xyz='0 0 1'/>{limit}</joint>"
+)
+
+
+def robot(*joints: str) -> str:
+    """URDF text with links a, b, c and the given joint elements."""
+    return (
+        "<robot name='r'><link name='a'/><link name='b'/><link name='c'/>"
+        + "".join(joints)
+        + "</robot>"
+    )
+
+
+def test_origins_axes_and_limits_are_read_as_written() -> None:
+    """xyz, rpy, axis and limits come back as written; absent or 0/0 limits are infinite."""
+    text = robot(
+        JOINT.format(
+            name="j1",
+            type="revolute",
+            child="b",
+            xyz="0.1 0.2 0.3",
+            limit="<limit lower='-1' upper='2' effort='1' velocity='1'/>",
+        ),
+        JOINT.format(
+            name="j2",
+            type="prismatic",
+            child="c",
+            xyz="0 0 0",
+            limit="<limit lower='0' upper='0' effort='1' velocity='1'/>",
+        ),
+    )
+    description = parse_urdf(text)
+    j1, j2 = description.joints["j1"], description.joints["j2"]
+    assert (j1.xyz, j1.rpy, j1.axis, j1.lower, j1.upper) == (
+        (0.1, 0.2, 0.3),
+        (0.0, 0.0, 0.5),
+        (0.0, 0.0, 1.0),
+        -1.0,
+        2.0,
+    )
+    assert j2.lower == -math.inf and j2.upper == math.inf
+    assert description.links == ("a", "b", "c")
+
+
+def test_paper_robot_joints_match_the_arm_model() -> None:
+    """The reader's moving joints of the paper's URDF are the ArmModel's joints, in order."""
+    description = parse_urdf(PAPER_URDF.read_text())
+    moving = [j.name for j in description.joints.values() if j.type != "fixed"]
+    assert tuple(moving) == load_arm("paper").joint_names
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            robot(JOINT.format(name="j", type="fixed", child="b", xyz="0 0", limit="")),
+            "expected 3 finite numbers, got '0 0'",
+        ),
+        (
+            robot(JOINT.format(name="j", type="fixed", child="b", xyz="0 x 0", limit="")),
+            "cannot read numbers from '0 x 0'",
+        ),
+        (
+            robot(
+                JOINT.format(name="j", type="fixed", child="b", xyz="0 0 0", limit=""),
+                JOINT.format(name="j", type="fixed", child="c", xyz="0 0 0", limit=""),
+            ),
+            "joint 'j' is defined twice",
+        ),
+        (
+            "<robot name='r'><joint name='j' type='fixed'><parent link='a'/></joint></robot>",
+            "lacks a name, a type, a <parent> or a <child>",
+        ),
+        ("<model/>", "root element is <model>, expected <robot>"),
+    ],
+)
+def test_malformed_joints_are_reported(text: str, message: str) -> None:
+    """Each malformed element raises UrdfParseError naming the joint and what is wrong."""
+    with pytest.raises(UrdfParseError, match=message):
+        parse_urdf(text, "bad.urdf")
