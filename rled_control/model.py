@@ -369,6 +369,17 @@ class ArmModel:
         parents = {joint.parent for joint in self.urdf.joints.values()}
         return tuple(link for link in self.urdf.links if link not in parents)
 
+    def massless_joints(self) -> tuple[str, ...]:
+        """Moving joints whose body (child link and the links fixed to it) has zero mass.
+
+        The joint-space inertia M(q) needs mass beyond every moving joint; a URDF without
+        ``<inertial>`` on its moving links gives a singular M, so simulations refuse it.
+        """
+        model = self.pinocchio_model
+        return tuple(
+            model.names[j] for j in range(1, model.njoints) if not model.inertias[j].mass > 0.0
+        )
+
     def links_without_inertia(self) -> tuple[str, ...]:
         """Links moved by the chain's joints that carry no ``<inertial>``."""
         children = {

@@ -190,7 +190,8 @@ class SimulationResult:
             ``peak_voltage`` max |u| [V], ``rms_current_error`` RMS over time of ‖I − I_d‖
             [A], ``final_current_error`` ‖I − I_d‖ at the end [A], ``theta_J_in_bounds``
             (None without bounds in the metadata), ``theta_K_positive``, ``horizon`` (the
-            requested horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``.
+            requested horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
+            ``joint_limit_violations`` (see :meth:`joint_limit_violations`).
         """
         empty = self.t.size == 0
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
@@ -211,6 +212,28 @@ class SimulationResult:
             "simulated_time": None if empty else float(self.t[-1]),
             "wall_time": self.metadata.get("wall_time"),
             "truncated": self.truncated,
+            "joint_limit_violations": self.joint_limit_violations(),
+        }
+
+    def joint_limit_violations(self) -> dict[str, float] | None:
+        """Joints that left their URDF limits during the run, with the largest excursion.
+
+        Returns:
+            ``{joint name: largest distance beyond its limit}`` [rad or m] (empty when every
+            joint stayed inside), or ``None`` when the metadata carries no limits
+            (``joint_lower_limits`` / ``joint_upper_limits``, ``None`` for no limit).
+        """
+        lower = self.metadata.get("joint_lower_limits")
+        upper = self.metadata.get("joint_upper_limits")
+        if lower is None or upper is None or self.t.size == 0:
+            return None
+        low = np.array([-np.inf if v is None else v for v in lower], dtype=float)
+        high = np.array([np.inf if v is None else v for v in upper], dtype=float)
+        excess = np.maximum(np.max(low - self.q, axis=0), np.max(self.q - high, axis=0))
+        return {
+            name: float(value)
+            for name, value in zip(self.joint_names, excess, strict=True)
+            if value > 0.0
         }
 
     # ---------------------------------------------------------------------------------- I/O

@@ -846,6 +846,20 @@ def _element(value: tuple[float, ...] | dict[str, float], index: int, name: str)
 
 
 def _load_arm(robot: RobotConfig, check: _Checker) -> ArmModel:
+    arm = _load_arm_model(robot, check)
+    massless = arm.massless_joints()
+    if massless:
+        links = [arm.urdf.joints[name].child for name in massless if name in arm.urdf.joints]
+        raise check.fail(
+            "robot",
+            f"the URDF gives no mass to the links moved by joints {list(massless)} "
+            f"(links {links}): the dynamics need an <inertial> with a positive mass on every "
+            "moving link",
+        )
+    return arm
+
+
+def _load_arm_model(robot: RobotConfig, check: _Checker) -> ArmModel:
     from rled_control.errors import (
         InvalidTaskAxesError,
         UnknownFrameError,
@@ -1111,6 +1125,8 @@ def scenario_metadata(resolved: ResolvedScenario) -> dict[str, Any]:
         "theta_K_min": float(resolved.bounds.theta_K_min),
         "theta_J_true": resolved.theta_J_true.tolist(),
         "q0": resolved.q0.tolist(),
+        "joint_lower_limits": [float(v) if np.isfinite(v) else None for v in arm.lower_limits],
+        "joint_upper_limits": [float(v) if np.isfinite(v) else None for v in arm.upper_limits],
         "X0": resolved.arm.position(resolved.q0).tolist(),
         "saturation": {"name": scenario.saturation.name, **scenario.saturation.params},
     }

@@ -115,7 +115,8 @@ def test_divergence_saves_the_partial_record_and_exits_1(
     real_simulate = scenario_module.simulate
 
     def diverging(scenario: Any, *, progress: bool | None = None) -> SimulationResult:
-        short = real_simulate(scenario.model_copy(update={"horizon": 0.05}), progress=False)
+        base = getattr(scenario, "scenario", scenario)  # a ResolvedScenario or a Scenario
+        short = real_simulate(base.model_copy(update={"horizon": 0.05}), progress=False)
         partial = SimulationResult(
             **{
                 name: getattr(short, name)

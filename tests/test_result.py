@@ -179,3 +179,29 @@ def test_result_arrays_are_read_only_and_shapes_are_checked() -> None:
         result.q[0, 0] = 1.0
     with pytest.raises(ValueError, match="rows"):
         SimulationResult(**{**result.__dict__, "u": np.zeros((3, 2))})
+
+
+def test_joint_limit_violations_report_the_largest_excursion() -> None:
+    """Joints beyond their limits are named with max(lower − q, q − upper); None without limits."""
+    import dataclasses
+
+    from rled_control.scenario import load_scenario, simulate
+
+    scenario = load_scenario(
+        Path(__file__).resolve().parent.parent / "configs" / "paper_case1.yaml"
+    )
+    result = simulate(scenario.model_copy(update={"horizon": 0.05}), progress=False)
+    assert result.joint_limit_violations() == {}
+    q = result.q
+    narrowed = dict(
+        result.metadata,
+        joint_lower_limits=[float(q[:, 0].min()) + 0.01, None],
+        joint_upper_limits=[None, float(q[:, 1].max()) - 0.02],
+    )
+    violations = dataclasses.replace(result, metadata=narrowed).joint_limit_violations()
+    assert violations is not None
+    assert set(violations) == set(result.joint_names)
+    assert violations[result.joint_names[0]] == pytest.approx(0.01)
+    assert violations[result.joint_names[1]] == pytest.approx(0.02)
+    no_limits = {k: v for k, v in result.metadata.items() if not k.startswith("joint_")}
+    assert dataclasses.replace(result, metadata=no_limits).joint_limit_violations() is None

@@ -380,3 +380,22 @@ def test_edited_scenario_differs_after_round_trip(tmp_path: Path) -> None:
     changed = Scenario.from_yaml_text(scenario.to_yaml().replace("k_p: 200.0", "k_p: 201.0"))
     assert changed != scenario
     assert changed.gains.k_p == 201.0
+
+
+def test_urdf_without_inertia_on_a_moving_link(tmp_path: Path, base_config: dict) -> None:
+    """A moving link without <inertial> is refused before simulating, naming joint and link."""
+    import re
+
+    text = PAPER_URDF.read_text()
+    link2 = re.search(r'<link name="link2">.*?</link>', text, flags=re.S)
+    assert link2 is not None
+    stripped = link2.group(0)
+    stripped = re.sub(r"<inertial>.*?</inertial>", "", stripped, flags=re.S)
+    text = text.replace(link2.group(0), stripped)
+    text = re.sub(r'(<link name="object">.*?)<inertial>.*?</inertial>', r"\1", text, flags=re.S)
+    urdf = tmp_path / "massless.urdf"
+    urdf.write_text(text)
+    error = config_error(tmp_path, base_config, _set("robot", "urdf", value=str(urdf)))
+    assert error.path == "robot"
+    assert "no mass to the links moved by joints ['joint2']" in str(error)
+    assert "'link2'" in str(error)
