@@ -517,7 +517,7 @@ def _record_states(
     voltage = np.asarray(output.voltage, dtype=float)
     if limit is not None:  # the batch form of Actuators.clip_voltage
         voltage = np.clip(voltage, -limit, limit)
-    estimates = controller.unpack_state_many(controller_states)
+    estimates = controller.estimates_many(controller_states)
     recorder.add_many(times, batch, output.desired_current, voltage, estimates)
 
 
@@ -633,5 +633,5 @@ def _run_sampled(
             measurements,
             record_I_d[:recorded],
             record_u[:recorded],
-            controller.unpack_state_many(record_x[:recorded, split:]),
+            controller.estimates_many(record_x[:recorded, split:]),
         )

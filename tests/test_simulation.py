@@ -361,3 +361,27 @@ def test_non_finite_voltage_is_reported_as_divergence(mode: str) -> None:
     partial = info.value.result
     assert partial.truncated and 0.05 < info.value.time < 0.5
     assert partial.X[-1, 1] <= 0.405 and np.all(np.isfinite(partial.X))
+
+
+def test_estimates_stay_inside_tight_bounds_with_a_loose_solver() -> None:
+    """Recorded estimates lie inside tight bounds exactly, even with a loose solver.
+
+    The adaptation presses θ̂_J against bounds 2 mm around its start; LSODA at 1e-4 may carry
+    the integrator's state past a bound by its tolerance, and the controller uses (and the
+    record shows) the projection of that state onto the bounds.
+    """
+    from rled_control.controllers import SPIDBounds
+
+    start = paper.estimates(1).theta_J
+    tight = SPIDBounds(theta_J_min=start - 0.002, theta_J_max=start + 0.002, theta_K_min=1e-3)
+    controller = SPIDController(
+        paper.regressor(), paper.TARGET, paper.gains(), paper.estimates(1), tight
+    )
+    result = _run(controller, horizon=2.0, rtol=1e-4, atol=1e-4)
+    on_bound = np.isclose(result.theta_J, tight.theta_J_min) | np.isclose(
+        result.theta_J, tight.theta_J_max
+    )
+    assert on_bound.any(), "the projection must be active for this test to mean anything"
+    assert np.all(result.theta_J >= tight.theta_J_min)
+    assert np.all(result.theta_J <= tight.theta_J_max)
+    assert result.summary()["theta_J_in_bounds"] is True

@@ -265,7 +265,8 @@ def test_desired_current_rate_is_the_total_derivative_along_believed_dynamics(
     controller's own estimate of Ẋ and its own state rates, by central differences.
 
     I_d depends on the measurement only through X and q, so this is exact in principle
-    (with projection active too, at_bound=True, where θ̂̇_J has zeroed components).
+    (with projection active too, at_bound=True, where θ̂̇_J has zeroed components and a
+    one-sided difference is used).
     """
     r = rig(name)
     controller = r.controller()
@@ -276,14 +277,30 @@ def test_desired_current_rate_is_the_total_derivative_along_believed_dynamics(
         out = controller.step(m, xc)
         theta_J = controller.unpack_state(xc).theta_J
         X_dot_hat = r.regressor.jacobian(m.q, theta_J) @ m.qd
+        derivative = out.state_derivative
         h = 1e-6
-        plus = _desired_current(
-            controller, m.X + h * X_dot_hat, m.q + h * m.qd, m, xc + h * out.state_derivative
-        )
-        minus = _desired_current(
-            controller, m.X - h * X_dot_hat, m.q - h * m.qd, m, xc - h * out.state_derivative
-        )
-        numeric = (plus - minus) / (2.0 * h)
+
+        def along(
+            step: float,
+            m: Measurement = m,
+            xc: np.ndarray = xc,
+            X_dot_hat: np.ndarray = X_dot_hat,
+            derivative: np.ndarray = derivative,
+        ) -> np.ndarray:
+            return _desired_current(
+                controller,
+                m.X + step * X_dot_hat,
+                m.q + step * m.qd,
+                m,
+                xc + step * derivative,
+            )
+
+        if at_bound:
+            # Forward, second order: backwards along ξ̇ a θ̂_J on its bound would leave the
+            # box (where the controller uses the projection); forwards it stays inside.
+            numeric = (-3.0 * along(0.0) + 4.0 * along(h) - along(2.0 * h)) / (2.0 * h)
+        else:
+            numeric = (along(h) - along(-h)) / (2.0 * h)
         scale = max(1.0, float(np.max(np.abs(out.desired_current_rate))))
         np.testing.assert_allclose(out.desired_current_rate, numeric, rtol=0, atol=1e-6 * scale)
 

@@ -88,6 +88,10 @@ class Controller(ABC):
         first = blocks[0]
         return type(first)(*(np.array(values) for values in zip(*blocks, strict=True)))
 
+    def estimates_many(self, states: np.ndarray) -> Any:
+        """The estimates the controller uses for a batch of states (default: the raw blocks)."""
+        return self.unpack_state_many(states)
+
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         r"""Advance the state by one sample period of a digital controller (forward Euler).
 

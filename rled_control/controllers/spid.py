@@ -665,6 +665,12 @@ class SPIDController(Controller):
         qd = measurement.qd
         theta_J = x[sl.theta_J]
         theta_K = x[sl.theta_K]
+        # Near a bound (hot-path test), the estimate is the projection of the integrator's
+        # state onto the box: an ODE solver's step may cross a bound by its tolerance.
+        near_bound = bool(np.count_nonzero(np.abs(x[self._JK] - self._JK_mid) >= self._JK_half))
+        if near_bound:
+            theta_J = np.clip(theta_J, self._theta_J_min, self._theta_J_max)
+            theta_K = np.maximum(theta_K, self._theta_K_min)
 
         s, s_prime = self._s_and_prime(measurement.X - self._target)  # s(e), s'(e)
         J = self._jacobian(q, theta_J)  # Ĵ (m, n)
@@ -685,7 +691,7 @@ class SPIDController(Controller):
             np.multiply(self._neg_L_2, qd, out=theta_K_dot)
             theta_K_dot *= JTs
             # Φ₁ (14), Φ₂ (15): only needed when θ̂_J or θ̂_K touches a bound
-            if np.count_nonzero(np.abs(x[self._JK] - self._JK_mid) >= self._JK_half):
+            if near_bound:
                 derivative[sl.theta_J] = project_kinematic(
                     theta_J, theta_J_dot, self._theta_J_min, self._theta_J_max
                 )
@@ -764,7 +770,7 @@ class SPIDController(Controller):
                 "states", x.shape, f"must have shape (N, {self.state_size})"
             )
         count = x.shape[0]
-        blocks = self.unpack_state_many(x)
+        blocks = self.estimates_many(x)
         e = X - self._target
         s = self._saturation.s(e)
         s_prime = self._saturation.s_prime(e)
@@ -837,6 +843,19 @@ class SPIDController(Controller):
             x[:, sl.theta_R],
             x[:, sl.theta_KE],
             x[:, sl.theta_KN_prime],
+        )
+
+    def estimates_many(self, states: np.ndarray) -> SPIDState:
+        """The estimates the controller uses, for a batch of states (N, state_size).
+
+        Like :meth:`unpack_state_many`, with θ̂_J and θ̂_K projected onto their bounds: an ODE
+        solver may step the integrator's state past a bound by its tolerance, and the
+        controller (:meth:`step`) then uses the projection.
+        """
+        blocks = self.unpack_state_many(states)
+        return blocks._replace(
+            theta_J=np.clip(blocks.theta_J, self._theta_J_min, self._theta_J_max),
+            theta_K=np.maximum(blocks.theta_K, self._theta_K_min),
         )
 
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
