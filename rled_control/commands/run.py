@@ -1,7 +1,17 @@
-"""``rled-control run CONFIG``: simulate a scenario and write its summary, trajectory, figures.
+"""``rled-control run``: simulate a scenario and write its summary, trajectory, figures.
 
-Writes, under ``--out`` (default ``out/<config stem>/``):
+Two ways to say what to run:
 
+* ``rled-control run CONFIG``: a scenario YAML file (see ``configs/``);
+* ``rled-control run --robot NAME | --urdf PATH --tip FRAME --target X [Y [Z]]``: any arm
+  without a config file; motors, damping, gains and the start configuration follow the
+  documented rules of :mod:`rled_control.builder` and :mod:`rled_control.defaults`, and
+  ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates.
+
+Writes, under ``--out`` (default ``out/<config stem>/`` or ``out/<robot>_<tip>/``):
+
+* ``scenario.yaml`` — the scenario that was run, complete: ``rled-control run`` on it repeats
+  the run exactly,
 * ``summary.json`` — the key figures of :func:`run_summary`,
 * ``result.npz`` — the trajectory (:meth:`SimulationResult.save`; read it back with
   :meth:`SimulationResult.load`),
@@ -23,10 +33,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.errors import SimulationDivergedError
+from rled_control.errors import RLEDControlError, SimulationDivergedError
 
 if TYPE_CHECKING:
     from rled_control.result import SimulationResult
+    from rled_control.scenario import Scenario
 
 #: Error band of the "within 1 mm" figure [m].
 TOLERANCE = 1e-3
@@ -34,6 +45,8 @@ TOLERANCE = 1e-3
 RESULT_FILE = "result.npz"
 #: File name of the summary inside the output folder.
 SUMMARY_FILE = "summary.json"
+#: File name of the scenario that was run, inside the output folder.
+SCENARIO_FILE = "scenario.yaml"
 
 
 def _positive_seconds(text: str) -> float:
@@ -43,11 +56,63 @@ def _positive_seconds(text: str) -> float:
     return value
 
 
+def _relative_error(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(
+            f"a relative error lies in [0, 1) (e.g. 0.2 for ±20 %), got {text}"
+        )
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    parser.add_argument("config", type=Path, help="scenario YAML file (see configs/)")
     parser.add_argument(
-        "--out", type=Path, default=None, help="output folder (default: out/<config stem>/)"
+        "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
+    )
+    arm = parser.add_argument_group("any arm without a config file (instead of CONFIG)")
+    source = arm.add_mutually_exclusive_group()
+    source.add_argument("--urdf", type=Path, default=None, help="URDF file of the arm")
+    source.add_argument("--robot", default=None, help="example-robot-data robot name")
+    arm.add_argument("--tip", default=None, help="tip frame (see `rled-control frames`)")
+    arm.add_argument(
+        "--target",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="X",
+        help="X_d, one value per task axis [m]",
+    )
+    arm.add_argument("--task-axes", default="xyz", help="task axes, e.g. xy (default xyz)")
+    arm.add_argument(
+        "--gravity",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, -9.81),
+        metavar=("GX", "GY", "GZ"),
+        help="gravity in the base frame [m/s²] (default 0 0 -9.81)",
+    )
+    arm.add_argument(
+        "--q0", type=float, nargs="+", default=None, help="start joint positions [rad or m]"
+    )
+    arm.add_argument(
+        "--kinematic-error",
+        type=_relative_error,
+        default=0.0,
+        help="relative error of the initial link-length estimates (e.g. 0.2)",
+    )
+    arm.add_argument(
+        "--actuator-error",
+        type=_relative_error,
+        default=0.0,
+        help="relative error of the initial L, R, K_E, K_N estimates (e.g. 0.3)",
+    )
+    arm.add_argument("--seed", type=int, default=0, help="seed of the drawn estimates")
+    arm.add_argument(
+        "--mode", choices=("continuous", "sampled"), default="continuous", help="simulation mode"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: out/<scenario name>/)"
     )
     parser.add_argument(
         "--html", type=Path, default=None, help="also export a self-contained HTML playback"
@@ -56,6 +121,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--view", action="store_true", help="play the result in a live meshcat viewer"
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-figures", action="store_true", help="write the summary and trajectory only"
+    )
     parser.add_argument(
         "--horizon",
         type=_positive_seconds,
@@ -143,19 +211,25 @@ def format_summary(summary: dict[str, Any]) -> str:
         ("theta_K final", f"{_format(summary.get('theta_K'))} N·m/A"),
         ("theta_K > 0", _format(summary.get("theta_K_positive"))),
     ]
+    violations = summary.get("joint_limit_violations")
+    if violations:
+        rows.append(("JOINT LIMITS", "left by " + _format(violations) + " [rad or m]"))
     if summary.get("truncated"):
         rows.append(("DIVERGED", "the record is partial"))
     width = max(len(name) for name, _ in rows)
     return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
 
-def write_outputs(result: SimulationResult, out_dir: Path) -> tuple[dict[str, Any], list[Path]]:
-    """Write ``result.npz``, the PNG figures and ``summary.json`` into ``out_dir``."""
+def write_outputs(
+    result: SimulationResult, out_dir: Path, figures: bool = True
+) -> tuple[dict[str, Any], list[Path]]:
+    """Write ``result.npz``, the PNG figures (unless ``figures`` is false) and ``summary.json``."""
     from rled_control.plots import save_figures
 
     out_dir.mkdir(parents=True, exist_ok=True)
     files = [result.save(out_dir / RESULT_FILE)]
-    files.extend(save_figures(result, out_dir))
+    if figures:
+        files.extend(save_figures(result, out_dir))
     summary = run_summary(result)
     summary["files"] = [path.name for path in files]
     summary_path = out_dir / SUMMARY_FILE
@@ -164,18 +238,71 @@ def write_outputs(result: SimulationResult, out_dir: Path) -> tuple[dict[str, An
     return summary, files
 
 
-def run(args: argparse.Namespace) -> int:
-    """Load, simulate, report; return 0, or 1 if the closed loop diverged."""
-    from rled_control.scenario import load_scenario, simulate
+class UsageError(RLEDControlError, ValueError):
+    """The command line names no scenario, or mixes a config file with arm options."""
 
-    config: Path = args.config
-    scenario = load_scenario(config)
+
+def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
+    """The scenario the command line asks for, and the default name of its output folder.
+
+    Raises:
+        UsageError: neither CONFIG nor ``--urdf``/``--robot``, both, or arm options missing.
+    """
+    from rled_control.scenario import load_scenario
+
+    arm_options = args.urdf is not None or args.robot is not None
+    if args.config is not None and arm_options:
+        raise UsageError("give either CONFIG or --urdf/--robot with --tip and --target, not both")
+    if args.config is not None:
+        return load_scenario(args.config), Path(args.config).stem
+    if not arm_options:
+        raise UsageError(
+            "say what to run: a scenario file (rled-control run configs/paper_case1.yaml) or "
+            "an arm (rled-control run --robot ur5 --tip tool0 --target 0.4 0.2 0.5)"
+        )
+    missing = [
+        flag for flag, value in (("--tip", args.tip), ("--target", args.target)) if value is None
+    ]
+    if missing:
+        raise UsageError(f"with --urdf/--robot, also give {' and '.join(missing)}")
+    from rled_control.builder import scenario_from_arm
+    from rled_control.model import ArmModel
+
+    gravity = tuple(args.gravity)
+    if args.robot is not None:
+        arm = ArmModel.from_example_robot_data(
+            args.robot, tip=args.tip, task_axes=args.task_axes, gravity=gravity
+        )
+    else:
+        arm = ArmModel.from_urdf(args.urdf, tip=args.tip, task_axes=args.task_axes, gravity=gravity)
+    scenario = scenario_from_arm(
+        arm,
+        args.target,
+        q0=args.q0,
+        kinematic_error=args.kinematic_error,
+        actuator_error=args.actuator_error,
+        seed=args.seed,
+        mode=args.mode,
+        example_robot_data=args.robot,
+    )
+    return scenario, str(scenario.name)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load or build the scenario, simulate, report; return 0, or 1 if the loop diverged."""
+    from rled_control.scenario import simulate
+
+    scenario, default_name = scenario_from_arguments(args)
     if args.horizon is not None:
         scenario = scenario.model_copy(update={"horizon": float(args.horizon)})
-    out_dir: Path = args.out if args.out is not None else Path("out") / config.stem
+    resolved = scenario.resolve()  # every model-level check (reach, inertias) before simulating
+    out_dir: Path = args.out if args.out is not None else Path("out") / default_name
+    out_dir.mkdir(parents=True, exist_ok=True)
+    scenario_path = out_dir / SCENARIO_FILE
+    scenario_path.write_text(scenario.to_yaml())
     progress = False if args.no_progress else None
     try:
-        result = simulate(scenario, progress=progress)
+        result = simulate(resolved, progress=progress)
     except SimulationDivergedError as error:
         print(
             f"rled-control run: the closed loop diverged at t = {error.time:.6g} s: {error.reason}",
@@ -188,13 +315,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
             print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
             print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
-            summary, files = write_outputs(partial, out_dir)
+            summary, files = write_outputs(partial, out_dir, not args.no_figures)
             print(format_summary(summary))
             print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
         return 1
-    summary, files = write_outputs(result, out_dir)
+    summary, files = write_outputs(result, out_dir, not args.no_figures)
     print(format_summary(summary))
-    print(f"\nwrote {', '.join(path.name for path in files)} to {out_dir}/")
+    names = ", ".join([scenario_path.name] + [path.name for path in files])
+    print(f"\nwrote {names} to {out_dir}/")
     if args.html is not None:
         from rled_control.viz import to_html
 

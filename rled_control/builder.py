@@ -1,0 +1,215 @@
+r"""A complete scenario from an arm and a target, without a config file.
+
+:func:`scenario_from_arm` (also :meth:`rled_control.scenario.Scenario.from_arm`) fills in what
+the user did not give by the documented rules of :mod:`rled_control.defaults` (motors, gains,
+damping, and the threshold γ of the default ``linear_saturation``, which limits the
+joint-velocity reference) and :mod:`rled_control.uncertainty` (initial estimates and bounds),
+and picks the start configuration by the rule of :func:`start_configuration`; the
+continuous-time solver runs at :data:`SOLVER_RTOL`. The result is an ordinary
+:class:`~rled_control.scenario.Scenario`: ``scenario.to_yaml()`` writes it out so the run can
+be repeated exactly with ``rled-control run``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rled_control.actuators import Actuators
+from rled_control.defaults import (
+    SATURATION_KNEE,
+    default_actuators,
+    default_damping,
+    default_gains,
+)
+from rled_control.errors import InvalidParameterError
+from rled_control.model import ArmModel
+from rled_control.uncertainty import draw_estimates
+
+if TYPE_CHECKING:
+    from rled_control.scenario import Scenario
+
+#: Number of seeded configurations :func:`start_configuration` chooses from.
+START_SAMPLE_COUNT = 256
+#: Relative tolerance of the continuous-time solver (LSODA) [-]. The Scenario default 1e-8
+#: changes no result at the 1 mm scale and can make LSODA crawl (a z1 run did not finish in
+#: 5 min) where the projection (14) switches the adaptation rate.
+SOLVER_RTOL = 1e-6
+#: Absolute tolerance of the continuous-time solver [rad, m, A, ...]: 1000× below the 1 mm
+#: the runs are judged on; it halves the wall time against 1e-8 with the same errors.
+SOLVER_ATOL = 1e-6
+#: Default horizon of a run built from an arm [s].
+DEFAULT_HORIZON = 10.0
+
+
+def manipulability(arm: ArmModel, q: np.ndarray) -> float:
+    """Yoshikawa's measure sqrt(det(J Jᵀ)) of the task Jacobian at q."""
+    jacobian = arm.jacobian(q)
+    return float(np.sqrt(max(np.linalg.det(jacobian @ jacobian.T), 0.0)))
+
+
+def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
+    """The default start q(0): the best-conditioned of a seeded sample of configurations.
+
+    The sample has :data:`START_SAMPLE_COUNT` configurations drawn uniformly inside the joint
+    limits (±π where there are none), at least 10 % of the range away from every limit; the
+    one with the largest smallest singular value σ_min(J) (the distance to the nearest
+    singularity) is returned. The transposed-Jacobian law of (9) moves the tip at a rate
+    α σ² along each singular direction, so the gain rule of :mod:`rled_control.defaults`
+    sets α from σ_min(J(q0)) and bounds Λ by α σ_max²: a start with a small condition
+    number (1.3-1.9 for the arms tested, against 3.3-4.3 for Yoshikawa's
+    :func:`manipulability`, which favours stretched arms) needs the smallest range of rates.
+    """
+    lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
+    upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
+    margin = 0.1 * (upper - lower)
+    rng = np.random.default_rng(seed)
+    sample = rng.uniform(lower + margin, upper - margin, size=(START_SAMPLE_COUNT, arm.n))
+    scores = [float(np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1]) for q in sample]
+    return np.asarray(sample[int(np.argmax(scores))])
+
+
+def _floats(values: Any) -> list[float]:
+    return [float(v) for v in np.asarray(values, dtype=float).ravel()]
+
+
+def scenario_from_arm(
+    arm: ArmModel,
+    target: Sequence[float],
+    *,
+    q0: Sequence[float] | None = None,
+    kinematic_error: float = 0.0,
+    actuator_error: float = 0.0,
+    seed: int = 0,
+    actuators: Actuators | None = None,
+    damping: Sequence[float] | None = None,
+    horizon: float = DEFAULT_HORIZON,
+    mode: str = "continuous",
+    name: str | None = None,
+    example_robot_data: str | None = None,
+) -> Scenario:
+    """Build a scenario that regulates ``arm``'s tip to ``target`` with default rules.
+
+    Args:
+        arm: the true arm (its URDF is what the scenario names).
+        target: X_d, one value per task axis.  # [m]
+        q0: start joint positions; by default :func:`start_configuration`.  # [rad] or [m]
+        kinematic_error: relative error of the initial θ̂_J (0.2 for ±20 %).
+        actuator_error: relative error of the initial L̂, R̂, K̂_E, K̂_N.
+        seed: seed of the drawn estimates.
+        actuators: the true motors; by default :func:`rled_control.defaults.default_actuators`.
+        damping: the true damping B (n,); by default
+            :func:`rled_control.defaults.default_damping`.  # [N·m·s/rad]
+        horizon: simulated duration.  # [s]
+        mode: ``continuous`` or ``sampled`` (1 kHz).
+        name: a name for the scenario.
+        example_robot_data: the robot's example-robot-data name, when it is one (the scenario
+            then names the robot rather than the file).
+
+    Raises:
+        InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
+        ConfigError: the target is out of reach (checked on the true model when resolved).
+    """
+    from rled_control.kinematics import KinematicRegressor
+    from rled_control.scenario import Scenario
+
+    target_vector = np.asarray(target, dtype=float)
+    if target_vector.shape != (arm.m,):
+        raise InvalidParameterError(
+            "target",
+            list(np.atleast_1d(target_vector)),
+            f"give {arm.m} values, one per task axis '{arm.task_axes}'",
+        )
+    true_actuators = actuators if actuators is not None else default_actuators(arm)
+    true_damping = np.asarray(damping, dtype=float) if damping is not None else default_damping(arm)
+    regressor = KinematicRegressor(arm)
+    drawn = draw_estimates(
+        regressor.theta_nominal, true_actuators, kinematic_error, actuator_error, seed
+    )
+    start = np.asarray(q0, dtype=float) if q0 is not None else start_configuration(arm)
+    gains = default_gains(
+        arm,
+        start=start,
+        parameter_count=regressor.l,
+        inductance=drawn.inductance,
+        resistance=drawn.resistance,
+        back_emf=drawn.back_emf,
+        torque_constant=drawn.torque_constant,
+        saturation_constant=0.5,
+    )
+    names = list(regressor.names)
+
+    robot: dict[str, Any] = {
+        "tip": arm.tip,
+        "task_axes": arm.task_axes,
+        "gravity": _floats(arm.gravity),
+        "locked_joints": {k: float(v) for k, v in arm.locked_joints.items()},
+    }
+    if example_robot_data is not None:
+        robot["example_robot_data"] = example_robot_data
+    else:
+        robot["urdf"] = str(arm.urdf_path)
+        robot["package_dirs"] = [str(p) for p in arm.package_dirs]
+
+    def per_parameter(values: np.ndarray) -> dict[str, float]:
+        return dict(zip(names, _floats(values), strict=True))
+
+    data: dict[str, Any] = {
+        "name": name or f"{arm.urdf.robot_name}_{arm.tip}",
+        "description": (
+            f"regulate '{arm.tip}' of {arm.urdf.robot_name} to {target_vector.tolist()} m; "
+            f"kinematic error {kinematic_error:g}, actuator error {actuator_error:g}, "
+            f"seed {seed}; motors, damping and gains by the rules of rled_control.defaults"
+        ),
+        "robot": robot,
+        "actuators": {
+            "L": _floats(true_actuators.inductance),
+            "R": _floats(true_actuators.resistance),
+            "K_E": _floats(true_actuators.back_emf),
+            "K_N": _floats(true_actuators.torque_constant),
+            "voltage_limit": (
+                _floats(true_actuators.voltage_limit)
+                if true_actuators.voltage_limit is not None
+                else None
+            ),
+        },
+        "damping": _floats(true_damping),
+        "estimates": {
+            "theta_J": per_parameter(drawn.theta_J),
+            "L_hat": _floats(drawn.inductance),
+            "R_hat": _floats(drawn.resistance),
+            "K_E_hat": _floats(drawn.back_emf),
+            "K_N_hat": _floats(drawn.torque_constant),
+            "K_N_prime_hat": _floats(drawn.torque_constant),
+        },
+        "bounds": {
+            "theta_J_min": per_parameter(drawn.theta_J_min),
+            "theta_J_max": per_parameter(drawn.theta_J_max),
+            "theta_K_min": 1e-3 * float(np.min(drawn.torque_constant)),
+        },
+        "gains": {
+            "k_p": gains.k_p,
+            "K_v": _floats(gains.K_v),
+            "K_I": _floats(gains.K_I),
+            "Lambda": _floats(gains.Lambda),
+            "alpha": gains.alpha,
+            "K_D": _floats(gains.K_D),
+            "L_1": _floats(gains.L_1),
+            "L_2": _floats(gains.L_2),
+            "L_L": _floats(gains.L_L),
+            "L_R": _floats(gains.L_R),
+            "L_E": _floats(gains.L_E),
+            "L_N": _floats(gains.L_N),
+        },
+        "saturation": {
+            "name": "linear_saturation",
+            "params": {"gamma": gains.gamma, "knee": SATURATION_KNEE},
+        },
+        "initial_state": {"q0": _floats(start)},
+        "target": _floats(target_vector),
+        "horizon": float(horizon),
+        "simulation": {"mode": mode, "rtol": SOLVER_RTOL, "atol": SOLVER_ATOL},
+    }
+    return Scenario.from_dict(data)
