@@ -110,6 +110,7 @@ def scenario_from_arm(
 
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
+        MissingInertiaError: a moving link without mass (the rules need the inertias).
         ConfigError: the target is out of reach (checked on the true model when resolved).
     """
     from rled_control.kinematics import KinematicRegressor
@@ -119,9 +120,10 @@ def scenario_from_arm(
     if target_vector.shape != (arm.m,):
         raise InvalidParameterError(
             "target",
-            list(np.atleast_1d(target_vector)),
+            np.atleast_1d(target_vector).tolist(),
             f"give {arm.m} values, one per task axis '{arm.task_axes}'",
         )
+    arm.check_inertias()  # the default rules divide by the inertias
     true_actuators = actuators if actuators is not None else default_actuators(arm)
     true_damping = np.asarray(damping, dtype=float) if damping is not None else default_damping(arm)
     regressor = KinematicRegressor(arm)

@@ -52,6 +52,24 @@ AXIS_INDEX: Mapping[str, int] = MappingProxyType({"x": 0, "y": 1, "z": 2})
 _LOADER_OVERRIDES: Mapping[str, str] = MappingProxyType({"ur3": "UR3Loader"})
 
 
+class MissingInertiaError(RLEDControlError, ValueError):
+    """Moving links without mass: M(q) would be singular, so the arm cannot be simulated.
+
+    Attributes:
+        joints: the moving joints whose bodies have no mass.
+        links: their child links.
+    """
+
+    def __init__(self, joints: Sequence[str], links: Sequence[str]) -> None:
+        self.joints = tuple(joints)
+        self.links = tuple(links)
+        super().__init__(
+            f"the URDF gives no mass to the links moved by joints {list(self.joints)} "
+            f"(links {list(self.links)}): the dynamics need an <inertial> with a positive "
+            "mass on every moving link"
+        )
+
+
 class UnknownRobotError(RLEDControlError, _MessageKeyError):
     """An example-robot-data name that has no URDF loader; lists the valid names."""
 
@@ -379,6 +397,13 @@ class ArmModel:
         return tuple(
             model.names[j] for j in range(1, model.njoints) if not model.inertias[j].mass > 0.0
         )
+
+    def check_inertias(self) -> None:
+        """Raise :class:`MissingInertiaError` if a moving joint's body has no mass."""
+        massless = self.massless_joints()
+        if massless:
+            links = [self.urdf.joints[name].child for name in massless if name in self.urdf.joints]
+            raise MissingInertiaError(massless, links)
 
     def links_without_inertia(self) -> tuple[str, ...]:
         """Links moved by the chain's joints that carry no ``<inertial>``."""

@@ -846,16 +846,13 @@ def _element(value: tuple[float, ...] | dict[str, float], index: int, name: str)
 
 
 def _load_arm(robot: RobotConfig, check: _Checker) -> ArmModel:
+    from rled_control.model import MissingInertiaError
+
     arm = _load_arm_model(robot, check)
-    massless = arm.massless_joints()
-    if massless:
-        links = [arm.urdf.joints[name].child for name in massless if name in arm.urdf.joints]
-        raise check.fail(
-            "robot",
-            f"the URDF gives no mass to the links moved by joints {list(massless)} "
-            f"(links {links}): the dynamics need an <inertial> with a positive mass on every "
-            "moving link",
-        )
+    try:
+        arm.check_inertias()
+    except MissingInertiaError as error:
+        raise check.fail("robot", str(error)) from None
     return arm
 
 

@@ -22,13 +22,17 @@ from rled_control.result import SimulationResult
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
+PAPER_URDF = REPO / "robots" / "urdf" / "liu_poignet_2link.urdf"
 
 
 def run_cli(*argv: str) -> tuple[int, str, str]:
     """Run ``rled-control ARGV`` in-process; return (exit code, stdout, stderr)."""
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(list(argv))
+        try:
+            code = main(list(argv))
+        except SystemExit as exit_:  # argparse's own usage errors
+            code = int(exit_.code or 0)
     return code, out.getvalue(), err.getvalue()
 
 
@@ -165,3 +169,85 @@ def test_html_option_calls_the_viz_exporter(
     assert code == 0
     assert len(calls) == 1 and calls[0][1] == html
     assert calls[0][0].t[-1] == pytest.approx(0.1)
+
+
+# ---------------------------------------------------------------------- any arm, no config
+
+
+def test_scenario_written_back_reproduces_the_trajectory(tmp_path: Path) -> None:
+    """The scenario.yaml a run writes, run again, gives the same trajectory to the bit."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    code, _, _ = run_cli(
+        "run", "--urdf", str(PAPER_URDF), "--tip", "tip", "--task-axes", "xy",
+        "--gravity", "0", "-9.81", "0", "--target", "0.5", "0.55",
+        "--kinematic-error", "0.2", "--actuator-error", "0.3", "--seed", "2",
+        "--horizon", "2", "--out", str(first), "--no-progress", "--no-figures",
+    )  # fmt: skip
+    assert code == 0
+    code, _, _ = run_cli(
+        "run", str(first / "scenario.yaml"), "--out", str(second), "--no-progress", "--no-figures"
+    )
+    assert code == 0
+    a = SimulationResult.load(first / "result.npz")
+    b = SimulationResult.load(second / "result.npz")
+    for name in ("t", "q", "qd", "I", "u", "theta_J", "theta_K", "theta_R"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (
+            ["--robot", "ur5", "--tip", "tool0", "--target", "2.0", "0.0", "0.5"],
+            "target: X_d = [2.0, 0.0, 0.5] m is out of reach",
+        ),
+        (
+            ["--robot", "ur5", "--tip", "tool0", "--target", "0.4", "0.2"],
+            "invalid target = [0.4, 0.2]: give 3 values, one per task axis 'xyz'",
+        ),
+        (
+            ["--robot", "double_pendulum", "--tip", "link2", "--target", "0", "0", "0"],
+            "3 task axes but the chain to 'link2' has only 2 moving joint(s)",
+        ),
+        (["--robot", "ur5", "--target", "0.4", "0.2", "0.5"], "also give --tip"),
+        (
+            [
+                "--robot",
+                "ur5",
+                "--tip",
+                "tool0",
+                "--target",
+                "0.4",
+                "0.2",
+                "0.5",
+                "--kinematic-error",
+                "1.5",
+            ],
+            "a relative error lies in [0, 1)",
+        ),
+    ],
+)
+def test_bad_arm_runs_fail_before_simulating(
+    tmp_path: Path, arguments: list[str], message: str
+) -> None:
+    """Unreachable target, wrong target length, too few DOF, missing tip, bad error: exit 2."""
+    code, stdout, stderr = run_cli("run", *arguments, "--out", str(tmp_path), "--no-progress")
+    assert code == 2
+    assert message in stderr
+    assert not (tmp_path / "result.npz").exists()
+
+
+def test_urdf_without_inertias_fails_before_simulating(tmp_path: Path) -> None:
+    """A URDF whose moving links carry no <inertial> is refused naming the joints, exit 2."""
+    import re
+
+    text = re.sub(r"<inertial>.*?</inertial>", "", PAPER_URDF.read_text(), flags=re.S)
+    urdf = tmp_path / "no_inertia.urdf"
+    urdf.write_text(text)
+    code, _, stderr = run_cli(
+        "run", "--urdf", str(urdf), "--tip", "tip", "--task-axes", "xy",
+        "--target", "0.5", "0.55", "--out", str(tmp_path / "out"), "--no-progress",
+    )  # fmt: skip
+    assert code == 2
+    assert "no mass to the links moved by joints ['joint1', 'joint2']" in stderr
+    assert not (tmp_path / "out" / "result.npz").exists()

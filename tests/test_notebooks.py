@@ -77,3 +77,37 @@ def test_paper_notebook_reports_both_cases(paper_notebook: nbformat.NotebookNode
     printed = "\n".join(_text(cell) for cell in paper_notebook.cells if cell.cell_type == "code")
     assert "paper_case1" in printed and "paper_case2" in printed
     assert printed.count("within 1 mm") == 2 and "never" not in printed
+
+
+@pytest.fixture(scope="module")
+def any_urdf_notebook() -> nbformat.NotebookNode:
+    """notebooks/02_any_urdf.ipynb, executed once."""
+    return execute(REPO / "notebooks" / "02_any_urdf.ipynb")
+
+
+@pytest.mark.slow
+def test_any_urdf_notebook_regulates_and_embeds_the_playback(
+    any_urdf_notebook: nbformat.NotebookNode,
+) -> None:
+    """The UR5 notebook runs without error, converges to 1 mm, plots, and embeds the player.
+
+    Three figures are PNG outputs; the last cell's output is an HTML iframe holding the
+    self-contained meshcat page (the same one ``to_html`` writes).
+    """
+    images = 0
+    html = []
+    for cell in any_urdf_notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        for output in cell.get("outputs", []):
+            assert output["output_type"] != "error", output
+            data = output.get("data", {})
+            images += "image/png" in data
+            if "text/html" in data:
+                html.append(data["text/html"])
+    assert images == 3
+    assert html and "<iframe srcdoc=" in html[-1] and "meshcat" in html[-1].lower()
+    printed = "\n".join(_text(cell) for cell in any_urdf_notebook.cells if cell.cell_type == "code")
+    assert "within 1 mm" in printed
+    within = [line for line in printed.splitlines() if line.startswith("within 1 mm")]
+    assert within and "never" not in within[0]
