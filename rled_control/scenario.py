@@ -518,6 +518,47 @@ class Scenario(_Config):
     horizon: PositiveReal  # [s]
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
 
+    # ------------------------------------------------------------------ from an arm
+    @classmethod
+    def from_arm(
+        cls,
+        arm: ArmModel,
+        target: Sequence[float],
+        *,
+        q0: Sequence[float] | None = None,
+        kinematic_error: float = 0.0,
+        actuator_error: float = 0.0,
+        seed: int = 0,
+        actuators: Actuators | None = None,
+        damping: Sequence[float] | None = None,
+        horizon: float | None = None,
+        mode: str = "continuous",
+        name: str | None = None,
+        example_robot_data: str | None = None,
+    ) -> Scenario:
+        """A complete scenario for ``arm`` without a config file, by the default rules.
+
+        The same as :func:`rled_control.builder.scenario_from_arm`, which documents the
+        arguments (``horizon=None``: its default); ``scenario.to_yaml()`` writes the result
+        out so the run can be repeated exactly.
+        """
+        from rled_control.builder import DEFAULT_HORIZON, scenario_from_arm
+
+        return scenario_from_arm(
+            arm,
+            target,
+            q0=q0,
+            kinematic_error=kinematic_error,
+            actuator_error=actuator_error,
+            seed=seed,
+            actuators=actuators,
+            damping=damping,
+            horizon=DEFAULT_HORIZON if horizon is None else horizon,
+            mode=mode,
+            name=name,
+            example_robot_data=example_robot_data,
+        )
+
     # ------------------------------------------------------------------ YAML
     @classmethod
     def from_yaml_text(

@@ -184,3 +184,14 @@ def test_scenario_from_arm_is_reproducible(arms: tuple[ArmModel, ArmModel]) -> N
     other = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=5)
     assert other.to_yaml() != one.to_yaml()
     assert type(one).from_yaml_text(one.to_yaml()).to_yaml() == one.to_yaml()
+
+
+def test_scenario_from_arm_is_the_builder(arms: tuple[ArmModel, ArmModel]) -> None:
+    """Scenario.from_arm gives the same scenario as builder.scenario_from_arm."""
+    from rled_control.builder import scenario_from_arm
+    from rled_control.scenario import Scenario
+
+    arm = arms[0]
+    target = arm.position(start_configuration(arm)) + np.array([0.2, 0.25])
+    options = {"kinematic_error": 0.2, "actuator_error": 0.3, "seed": 3}
+    assert Scenario.from_arm(arm, target, **options) == scenario_from_arm(arm, target, **options)
