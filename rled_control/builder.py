@@ -192,18 +192,9 @@ def scenario_from_arm(
             "theta_K_min": 1e-3 * float(np.min(drawn.torque_constant)),
         },
         "gains": {
-            "k_p": gains.k_p,
-            "K_v": _floats(gains.K_v),
-            "K_I": _floats(gains.K_I),
-            "Lambda": _floats(gains.Lambda),
-            "alpha": gains.alpha,
-            "K_D": _floats(gains.K_D),
-            "L_1": _floats(gains.L_1),
-            "L_2": _floats(gains.L_2),
-            "L_L": _floats(gains.L_L),
-            "L_R": _floats(gains.L_R),
-            "L_E": _floats(gains.L_E),
-            "L_N": _floats(gains.L_N),
+            name: value
+            for name, value in gains.gains.to_dict().items()
+            if name != "allow_zero_integral"
         },
         "saturation": {
             "name": "linear_saturation",

@@ -85,6 +85,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rled_control.actuators import Actuators
+from rled_control.controllers.spid import SPIDGains
 from rled_control.model import ArmModel
 
 #: Rated current [A] of every default motor.
@@ -131,21 +132,10 @@ GRAVITY_STEP = 1e-5
 
 @dataclass(frozen=True)
 class DefaultGains:
-    """SP-ID gains chosen by the documented rule; the fields follow the paper's symbols.
+    """SP-ID gains chosen by the documented rule, with the quantities the rule used.
 
     Attributes:
-        k_p: task stiffness, K_p = k_p I (9).
-        K_v: velocity-filter gain (n,) (9).
-        K_I: integral gain (n,) (9).
-        Lambda: velocity-filter bandwidth (n,) (10) [1/s].
-        alpha: coupling α of (10)-(11).
-        K_D: current-error gain (n,) (36) [V/A].
-        L_1: kinematic adaptation rate (l,) (12).
-        L_2: torque-constant adaptation rate (n,) (13).
-        L_L: inductance adaptation rate (n,) (37).
-        L_R: resistance adaptation rate (n,) (38).
-        L_E: back-EMF adaptation rate (n,) (39).
-        L_N: K'_N adaptation rate (n,) (40).
+        gains: the controller gains (paper symbols; see :class:`SPIDGains`).
         gamma: threshold γ of the default ``linear_saturation`` [m].
         inertia_max: M̄_j (n,) [kg·m² or kg].
         sigma_start: σ_min(J(q0)) [m/rad].
@@ -153,18 +143,7 @@ class DefaultGains:
         lambda_m: λ_m = max λ_max(J M Jᵀ) over the sample, of the paper's condition (20).
     """
 
-    k_p: float
-    K_v: np.ndarray
-    K_I: np.ndarray
-    Lambda: np.ndarray
-    alpha: float
-    K_D: np.ndarray
-    L_1: np.ndarray
-    L_2: np.ndarray
-    L_L: np.ndarray
-    L_R: np.ndarray
-    L_E: np.ndarray
-    L_N: np.ndarray
+    gains: SPIDGains
     gamma: float
     inertia_max: np.ndarray
     sigma_start: float
@@ -295,18 +274,20 @@ def default_gains(
     k_p = TASK_STIFFNESS_RATIO * alpha * float(np.min(damping))
     rate = ACTUATOR_RATE_RATIO
     return DefaultGains(
-        k_p=k_p,
-        K_v=K_v,
-        K_I=K_I,
-        Lambda=Lambda,
-        alpha=alpha,
-        K_D=CURRENT_GAIN_RATIO * np.asarray(resistance, dtype=float),
-        L_1=np.full(parameter_count, KINEMATIC_RATE),
-        L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
-        L_L=rate * np.asarray(inductance, dtype=float),
-        L_R=rate * np.asarray(resistance, dtype=float),
-        L_E=rate * np.asarray(back_emf, dtype=float),
-        L_N=rate * np.asarray(torque_constant, dtype=float),
+        gains=SPIDGains(
+            k_p=k_p,
+            K_v=K_v,
+            K_I=K_I,
+            Lambda=Lambda,
+            alpha=alpha,
+            K_D=CURRENT_GAIN_RATIO * np.asarray(resistance, dtype=float),
+            L_1=np.full(parameter_count, KINEMATIC_RATE),
+            L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
+            L_L=rate * np.asarray(inductance, dtype=float),
+            L_R=rate * np.asarray(resistance, dtype=float),
+            L_E=rate * np.asarray(back_emf, dtype=float),
+            L_N=rate * np.asarray(torque_constant, dtype=float),
+        ),
         gamma=2.0 * NOMINAL_JOINT_SPEED / (alpha * reference_gain * (1.0 + SATURATION_KNEE)),
         inertia_max=bounds.inertia,
         sigma_start=sigma_start,

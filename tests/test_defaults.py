@@ -83,9 +83,10 @@ def test_doubling_every_link_mass_doubles_gains_motors_and_damping(
     np.testing.assert_allclose(default_damping(heavy), 2 * default_damping(arm))
     gains, heavy_gains = _gains(arm, motors), _gains(heavy, motors)
     for name in ("K_I", "K_v", "k_p"):
-        np.testing.assert_allclose(getattr(heavy_gains, name), 2 * getattr(gains, name))
-    for name in ("alpha", "Lambda", "gamma"):
-        np.testing.assert_allclose(getattr(heavy_gains, name), getattr(gains, name))
+        np.testing.assert_allclose(getattr(heavy_gains.gains, name), 2 * getattr(gains.gains, name))
+    for name in ("alpha", "Lambda"):
+        np.testing.assert_allclose(getattr(heavy_gains.gains, name), getattr(gains.gains, name))
+    assert heavy_gains.gamma == pytest.approx(gains.gamma)
 
 
 def test_rated_current_holds_twice_gravity_and_the_nominal_acceleration(
@@ -105,7 +106,7 @@ def test_alpha_sets_the_start_rate_and_lambda_bounds_every_outer_rate(
 ) -> None:
     """α σ_min(J(q0))² = 3 r, and α σ_max(J(q))² < Λ K_v/(K_v + K_I) over the sample (Routh)."""
     arm = arms[0]
-    gains = _gains(arm, default_actuators(arm))
+    gains = _gains(arm, default_actuators(arm)).gains
     q0 = start_configuration(arm)
     sigma = np.linalg.svd(arm.jacobian(q0), compute_uv=False)
     assert gains.alpha * sigma[-1] ** 2 == pytest.approx(OUTER_RATE_RATIO * INTEGRAL_RATE)
