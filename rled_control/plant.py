@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 
 from rled_control.actuators import Actuators
 from rled_control.errors import InvalidParameterError
+from rled_control.joint_stops import JointStops
 
 if TYPE_CHECKING:
     from rled_control.model import ArmModel
@@ -120,22 +121,34 @@ class RLEDPlant:
 
     .. math::
 
-        \ddot q &= M(q)^{-1} \left(K_N I - B \dot q - C(q, \dot q) \dot q - g(q)\right)
-        \quad \text{(Pinocchio ABA)}, \\
-        \dot I &= L^{-1} \left(u - R I - K_E \dot q\right).
+        \ddot q &= M(q)^{-1} \left(K_N I - B \dot q + \tau_{\mathrm{stop}}(q, \dot q)
+        - C(q, \dot q) \dot q - g(q)\right) \quad \text{(Pinocchio ABA)}, \\
+        \dot I &= L^{-1} \left(u - R I - K_E \dot q\right),
+
+    with :math:`\tau_{\mathrm{stop}}` the hard stops at the joint limits
+    (:mod:`rled_control.joint_stops`) when ``stops`` is given, zero otherwise (the paper's
+    unlimited model).
 
     Args:
         arm: the true arm model (kinematics and dynamics).
         actuators: the true motor parameters, one per joint (``actuators.n == arm.n``).
         damping: viscous joint damping :math:`B`, a positive (n,) diagonal or a symmetric
             positive-definite (n, n) matrix.  # [N·m·s/rad]
+        stops: hard stops at the joint limits, or ``None`` for none.
 
     Raises:
         InvalidParameterError: ``actuators`` is not an :class:`Actuators` for ``arm.n``
-            joints, or ``damping`` has the wrong shape or is not positive definite.
+            joints, ``damping`` has the wrong shape or is not positive definite, or
+            ``stops`` is not a :class:`JointStops` for ``arm.n`` joints.
     """
 
-    def __init__(self, arm: ArmModel, actuators: Actuators, damping: ArrayLike) -> None:
+    def __init__(
+        self,
+        arm: ArmModel,
+        actuators: Actuators,
+        damping: ArrayLike,
+        stops: JointStops | None = None,
+    ) -> None:
         n = int(arm.n)
         if not isinstance(actuators, Actuators):
             raise InvalidParameterError(
@@ -148,8 +161,13 @@ class RLEDPlant:
                 f"has {actuators.n} joints but the arm has n = {n} "
                 f"(joints {tuple(arm.joint_names)})",
             )
+        if stops is not None and (not isinstance(stops, JointStops) or stops.n != n):
+            raise InvalidParameterError(
+                "stops", stops, f"must be a rled_control.joint_stops.JointStops for n = {n} joints"
+            )
         self._arm = arm
         self._actuators = actuators
+        self._stops = stops
         self._n = n
         self._damping, self._damping_diagonal = _damping_matrix(damping, n)
         # Per-step constants and scratch buffers for derivative().
@@ -172,6 +190,11 @@ class RLEDPlant:
     def actuators(self) -> Actuators:
         """The true actuator parameters."""
         return self._actuators
+
+    @property
+    def stops(self) -> JointStops | None:
+        """The hard stops at the joint limits, or ``None`` (no limits enforced)."""
+        return self._stops
 
     @property
     def damping(self) -> np.ndarray:
@@ -272,6 +295,10 @@ class RLEDPlant:
         else:
             np.dot(self._damping, qd, out=self._scratch)
         tau -= self._scratch
+        if self._stops is not None:
+            stop_torque = self._stops.torque(q, qd)
+            if stop_torque is not None:
+                tau += stop_torque
         out[n : 2 * n] = self._acceleration(q, qd, tau)
         # dI/dt = L⁻¹ (u − R I − K_E q̇). [A/s]
         current_rate = out[2 * n :]
@@ -298,15 +325,16 @@ class RLEDPlant:
         return Measurement(np.asarray(self._arm.position(q), dtype=float), q, qd, current)
 
     def energy(self, state: ArrayLike) -> float:
-        r"""Total stored energy: kinetic + potential + magnetic.
+        r"""Total stored energy: kinetic + potential + magnetic (+ the stops' elastic energy).
 
         .. math::
 
-            E = \tfrac12 \dot q^T M(q) \dot q + P(q) + \tfrac12 I^T L I
+            E = \tfrac12 \dot q^T M(q) \dot q + P(q) + \tfrac12 I^T L I + E_{\mathrm{stop}}(q)
 
         Along solutions, with :math:`K_E = K_N`,
-        :math:`\dot E = u^T I - I^T R I - \dot q^T B \dot q` (in general an extra
-        :math:`\dot q^T (K_N - K_E) I`).
+        :math:`\dot E = u^T I - I^T R I - \dot q^T B \dot q - D_{\mathrm{stop}}` (in general
+        an extra :math:`\dot q^T (K_N - K_E) I`), with :math:`D_{\mathrm{stop}} \ge 0` of
+        :meth:`stop_dissipation`.
 
         Args:
             state: ``[q, qd, I]``, shape (3n,).
@@ -319,13 +347,24 @@ class RLEDPlant:
         """
         q, qd, current = self.unpack_state(state)
         magnetic = 0.5 * float(np.dot(self._inductance * current, current))  # [J]
+        stop = 0.0 if self._stops is None else self._stops.energy(q)  # [J]
         return (
-            float(self._arm.kinetic_energy(q, qd)) + float(self._arm.potential_energy(q)) + magnetic
+            float(self._arm.kinetic_energy(q, qd))
+            + float(self._arm.potential_energy(q))
+            + magnetic
+            + stop
         )
+
+    def stop_dissipation(self, state: ArrayLike) -> float:
+        """D_stop ≥ 0, the power the hard stops dissipate at ``state`` [W] (0 without stops)."""
+        if self._stops is None:
+            return 0.0
+        q, qd, _ = self.unpack_state(state)
+        return self._stops.dissipation(q, qd)
 
     def __repr__(self) -> str:
         return (
             f"RLEDPlant(n={self._n}, joints={tuple(self._arm.joint_names)}, "
             f"tip={self._arm.tip!r}, actuators={self._actuators!r}, "
-            f"damping={self._damping.tolist()!r})"
+            f"damping={self._damping.tolist()!r}, stops={self._stops!r})"
         )
