@@ -55,6 +55,7 @@ from numpy.typing import ArrayLike
 from rled_control.adaptation import project_kinematic, project_positive
 from rled_control.controllers.base import Controller
 from rled_control.errors import InvalidParameterError
+from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.plant import Measurement
 from rled_control.saturation import SaturationFunction, Tanh
 
@@ -410,6 +411,9 @@ class SPIDController(Controller):
         saturation: the saturated function s(e) (default tanh).
         adapt: when False every adaptation rate is zero (estimates frozen at their initial
             values): the non-adaptive law, e.g. for an exact-estimates sanity check.
+        limit_avoidance: an **extension of the paper's law**: the joint-limit barrier of
+            :mod:`rled_control.limit_avoidance`, whose gradient joins Ĵᵀ s(e) in (9)-(11) and
+            (13); ``None`` (default) is the paper's law exactly.
 
     Raises:
         InvalidParameterError: wrong target shape or non-finite target, wrong gain sizes
@@ -426,8 +430,18 @@ class SPIDController(Controller):
         bounds: SPIDBounds,
         saturation: SaturationFunction | None = None,
         adapt: bool = True,
+        limit_avoidance: LimitAvoidance | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
+        if limit_avoidance is not None and (
+            not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
+        ):
+            raise InvalidParameterError(
+                "limit_avoidance",
+                limit_avoidance,
+                f"must be a rled_control.limit_avoidance.LimitAvoidance for n = {n} joints",
+            )
+        self._barrier = limit_avoidance
         if not isinstance(gains, SPIDGains):
             raise InvalidParameterError("gains", gains, "must be an SPIDGains")
         if not isinstance(initial_estimates, SPIDEstimates):
@@ -578,6 +592,11 @@ class SPIDController(Controller):
         return self._saturation
 
     @property
+    def limit_avoidance(self) -> LimitAvoidance | None:
+        """The joint-limit barrier (an extension of the paper's law), or ``None``."""
+        return self._barrier
+
+    @property
     def adapt(self) -> bool:
         """Whether the estimates adapt (False: all adaptation rates are zero)."""
         return self._adapt
@@ -675,6 +694,12 @@ class SPIDController(Controller):
         s, s_prime = self._s_and_prime(measurement.X - self._target)  # s(e), s'(e)
         J = self._jacobian(q, theta_J)  # Ĵ (m, n)
         JTs = s.dot(J)  # Ĵᵀ s(e)   (s.dot(J) == J.T @ s)
+        barrier_curvature = None
+        if self._barrier is not None and self._barrier.inside_zone(q):
+            # extension: p = Ĵᵀ s(e) + ∇𝓑(q) replaces Ĵᵀ s(e) in (9)-(11), (13)
+            barrier = self._barrier.terms(q)
+            JTs = JTs + barrier.gradient
+            barrier_curvature = barrier.curvature
 
         derivative = np.empty(sl.size)
         y = derivative[n:n2]  # ż = y  (9)
@@ -713,6 +738,8 @@ class SPIDController(Controller):
         J_dot = self._jacobian_dot(q, qd, theta_J, theta_J_dot)
         w_dot = s.dot(J_dot)
         w_dot += (s_prime * J.dot(qd)).dot(J)
+        if barrier_curvature is not None:  # d/dt ∇𝓑 = diag(∇²𝓑) q̇
+            w_dot += barrier_curvature * qd
         w_dot *= self._k_p
         w_dot += self._KvKI.dot(derivative[:n2])
         # İ_d = −ẇ/θ̂_K + w θ̂̇_K/θ̂_K² = −(ẇ + I_d θ̂̇_K)/θ̂_K  [A/s]
@@ -777,6 +804,11 @@ class SPIDController(Controller):
         J = np.array([self._jacobian(q[i], blocks.theta_J[i]) for i in range(count)])
         J = J.reshape(count, self._m, self._n)
         JTs = np.einsum("kmn,km->kn", J, s)  # Ĵᵀ s(e)
+        barrier_rate = np.zeros_like(qd)
+        if self._barrier is not None:  # extension: p = Ĵᵀ s(e) + ∇𝓑(q)
+            barrier = self._barrier.terms(q)
+            JTs = JTs + barrier.gradient
+            barrier_rate = barrier.curvature * qd
         y = qd + self._alpha * JTs  # (11)
         v_dot = -self._Lambda * blocks.v + y  # (10)
         if self._adapt:
@@ -806,6 +838,7 @@ class SPIDController(Controller):
         w_dot = (
             self._k_p * np.einsum("kmn,km->kn", J_dot, s)
             + self._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)
+            + self._k_p * barrier_rate
             + self._K_v * v_dot
             + self._K_I * y
         )
@@ -882,5 +915,5 @@ class SPIDController(Controller):
         return (
             f"SPIDController(n={self._n}, m={self._m}, l={self._l}, "
             f"target={self._target.tolist()}, saturation={self._saturation!r}, "
-            f"adapt={self._adapt})"
+            f"adapt={self._adapt}, limit_avoidance={self._barrier!r})"
         )
