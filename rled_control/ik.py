@@ -1,13 +1,14 @@
-"""Inverse kinematics on an arm's true model: h(q) = X within the joint limits.
+"""Inverse kinematics on an arm's model: h(q) = X within the joint limits.
 
-Used to place the arm at a task position X_0 (assumption A9) and to tell, before any
-simulation, whether a target X_d is within reach.
+Used to place the arm at a task position X_0 (assumption A9), to tell, before any
+simulation, whether a target X_d is within reach (both on the true model), and by the default
+gain rules to find where the controller *believes* the target lies (on h(q, θ̂_J)).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -52,6 +53,8 @@ def inverse_kinematics(
     branches: Sequence[tuple[int, int]] = (),
     tolerance: float = 1e-9,
     attempts: int = 48,
+    position_function: Callable[[Array], Array] | None = None,
+    jacobian_function: Callable[[Array], Array] | None = None,
 ) -> IKSolution:
     r"""Solve :math:`h(q) = X` on an arm's true kinematics within its joint limits.
 
@@ -67,6 +70,10 @@ def inverse_kinematics(
         branches: ``(joint index, ±1)`` constraints: ``sign(q[index]) == ±1``.
         tolerance: largest accepted ‖h(q) − X‖.  # [m]
         attempts: number of random starts (a fixed seed makes the result reproducible).
+        position_function: h(q) to solve instead of ``arm.position`` (e.g. the believed
+            kinematics ``lambda q: regressor.position(q, theta_hat)``); give it together with
+            ``jacobian_function``.
+        jacobian_function: ∂h/∂q matching ``position_function``.
 
     Returns:
         The solution, or the closest configuration found with ``converged=False``.
@@ -74,6 +81,8 @@ def inverse_kinematics(
     from scipy.optimize import least_squares
 
     target = np.asarray(position, dtype=float)
+    forward = arm.position if position_function is None else position_function
+    derivative = arm.jacobian if jacobian_function is None else jacobian_function
     lower = np.array(arm.lower_limits, dtype=float)
     upper = np.array(arm.upper_limits, dtype=float)
     box_low = np.where(np.isfinite(lower), lower, -math.pi)
@@ -98,9 +107,9 @@ def inverse_kinematics(
             np.where(np.isfinite(upper), upper - margin, np.inf),
         )
         solution = least_squares(
-            lambda q: arm.position(q) - target,
+            lambda q: forward(q) - target,
             x0,
-            jac=lambda q: arm.jacobian(q),
+            jac=derivative,
             bounds=(lower, upper),
             method="trf",
             xtol=1e-15,
@@ -109,7 +118,7 @@ def inverse_kinematics(
             max_nfev=200,
         )
         q = _wrap(arm, solution.x)
-        residual = float(np.linalg.norm(arm.position(q) - target))
+        residual = float(np.linalg.norm(forward(q) - target))
         converged = residual <= tolerance and branch_ok(q)
         if converged:
             return IKSolution(q=q, residual=residual, converged=True)
