@@ -163,6 +163,9 @@ class ArmModel:
         locked_joints: every locked 1-DOF URDF joint and its value [rad or m].
         lower_limits: lower joint limits [rad or m], ``-inf`` where none.
         upper_limits: upper joint limits [rad or m], ``+inf`` where none.
+        velocity_limits: the URDF's ``<limit velocity>`` [rad/s or m/s], ``+inf`` where none
+            (continuous joints may have one).
+        effort_limits: the URDF's ``<limit effort>`` [N·m or N], ``+inf`` where none.
         pinocchio_model: the reduced fixed-base Pinocchio model of the chain.
         tip_frame_id: the tip's frame index in :attr:`pinocchio_model`.
         urdf: the URDF's structure (joints, links, meshes) as parsed here.
@@ -266,14 +269,10 @@ class ArmModel:
             urdf_joint = self.urdf.joints.get(name)
             types.append(urdf_joint.type if urdf_joint is not None else "revolute")
         self.joint_types = tuple(types)
-        self.lower_limits = np.array(
-            [self.urdf.joints[n].lower if n in self.urdf.joints else -np.inf for n in names]
-        )
-        self.upper_limits = np.array(
-            [self.urdf.joints[n].upper if n in self.urdf.joints else np.inf for n in names]
-        )
-        for array in (self.lower_limits, self.upper_limits):
-            array.setflags(write=False)
+        self.lower_limits = self._joint_values(names, "lower", -np.inf)
+        self.upper_limits = self._joint_values(names, "upper", np.inf)
+        self.velocity_limits = self._joint_values(names, "velocity", np.inf)
+        self.effort_limits = self._joint_values(names, "effort", np.inf)
 
         self._continuous = tuple(
             (model.joints[j].idx_q, model.joints[j].idx_v)
@@ -292,6 +291,18 @@ class ArmModel:
         self._visual_model: Any = None
 
     # ------------------------------------------------------------------ construction
+    def _joint_values(self, names: Sequence[str], field: str, absent: float) -> Array:
+        """A read-only (n,) array of one :class:`~rled_control.urdf.UrdfJoint` field."""
+        values = np.array(
+            [
+                getattr(self.urdf.joints[n], field) if n in self.urdf.joints else absent
+                for n in names
+            ],
+            dtype=float,
+        )
+        values.setflags(write=False)
+        return values
+
     @staticmethod
     def _chain_joint_ids(model: pin.Model, frame_id: int) -> set[int]:
         joint_id = model.frames[frame_id].parentJoint

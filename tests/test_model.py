@@ -293,3 +293,57 @@ def test_unresolvable_mesh_still_loads_dynamics(tmp_path: Path) -> None:
     assert str(wrong_dir) in str(caught.value)
     good = ArmModel.from_urdf(urdf_path, tip="tool0", package_dirs=[package_dir])
     assert good.visual_model().ngeoms > 0
+
+
+@pytest.mark.parametrize("case", ARMS)
+def test_velocity_and_effort_limits_agree_with_pinocchio(case: str) -> None:
+    """velocity_limits and effort_limits are Pinocchio's reading of the URDF, joint by joint.
+
+    Except where the URDF writes 0 (no limit): there Pinocchio keeps 0 and the arm +inf.
+    """
+    arm = load_arm(case)
+    model = arm.pinocchio_model
+    for limits, pinocchio_limits in (
+        (arm.velocity_limits, model.velocityLimit),
+        (arm.effort_limits, model.effortLimit),
+    ):
+        expected = np.where(np.asarray(pinocchio_limits) > 0, pinocchio_limits, np.inf)
+        assert limits.shape == (arm.n,)
+        np.testing.assert_array_equal(limits, expected)
+        assert not limits.flags.writeable
+
+
+def test_velocity_limits_follow_the_joint_vector(tmp_path: Path) -> None:
+    """Velocity and effort limits come in joint-vector order, on a hand-written URDF.
+
+    A locked joint's are left out, a continuous joint's kept, a joint without <limit> unlimited.
+    """
+    joint = (
+        "<joint name='{name}' type='{kind}'><parent link='{parent}'/><child link='{child}'/>"
+        "<origin xyz='0 0 0.1'/><axis xyz='0 1 0'/>{limit}</joint>"
+    )
+    link = (
+        "<link name='{}'><inertial><mass value='1'/>"
+        "<inertia ixx='0.01' ixy='0' ixz='0' iyy='0.01' iyz='0' izz='0.01'/></inertial></link>"
+    )
+    joints = (
+        ("a", "revolute", "base", "l1", "<limit lower='-1' upper='1' effort='40' velocity='1.5'/>"),
+        ("b", "revolute", "l1", "l2", "<limit lower='-1' upper='1' effort='30' velocity='2.5'/>"),
+        ("c", "continuous", "l2", "l3", "<limit effort='20' velocity='3.5'/>"),
+        ("d", "continuous", "l3", "l4", ""),
+    )
+    text = (
+        "<robot name='r'>"
+        + "".join(link.format(name) for name in ("base", "l1", "l2", "l3", "l4"))
+        + "".join(
+            joint.format(name=name, kind=kind, parent=parent, child=child, limit=limit)
+            for name, kind, parent, child, limit in joints
+        )
+        + "</robot>"
+    )
+    path = tmp_path / "four.urdf"
+    path.write_text(text)
+    arm = ArmModel.from_urdf(path, tip="l4", locked_joints={"b": 0.3})
+    assert arm.joint_names == ("a", "c", "d")
+    np.testing.assert_array_equal(arm.velocity_limits, [1.5, 3.5, np.inf])
+    np.testing.assert_array_equal(arm.effort_limits, [40.0, 20.0, np.inf])

@@ -93,3 +93,66 @@ def test_malformed_joints_are_reported(text: str, message: str) -> None:
     """Each malformed element raises UrdfParseError naming the joint and what is wrong."""
     with pytest.raises(UrdfParseError, match=message):
         parse_urdf(text, "bad.urdf")
+
+
+def test_velocity_and_effort_limits_are_read_as_written() -> None:
+    """<limit velocity effort> come back as written, continuous joints included.
+
+    0 or absent is +inf (the URDF convention of "no limit" that the position limits follow).
+    """
+    text = robot(
+        JOINT.format(
+            name="j1",
+            type="revolute",
+            child="b",
+            xyz="0 0 0",
+            limit="<limit lower='-1' upper='1' effort='12.5' velocity='2.5'/>",
+        ),
+        JOINT.format(
+            name="j2",
+            type="continuous",
+            child="c",
+            xyz="0 0 0",
+            limit="<limit effort='0' velocity='7'/>",
+        ),
+    )
+    j1, j2 = parse_urdf(text).joints.values()
+    assert (j1.velocity, j1.effort) == (2.5, 12.5)
+    assert (j2.velocity, j2.effort) == (7.0, math.inf)
+    unlimited = parse_urdf(
+        robot(JOINT.format(name="j", type="continuous", child="b", xyz="0 0 0", limit=""))
+    )
+    assert (unlimited.joints["j"].velocity, unlimited.joints["j"].effort) == (math.inf, math.inf)
+
+
+@pytest.mark.parametrize(
+    ("limit", "message"),
+    [
+        ("<limit lower='-1' upper='1' effort='1' velocity='-2'/>", "velocity limit is -2"),
+        ("<limit lower='-1' upper='1' effort='fast' velocity='1'/>", "effort limit: cannot read"),
+        ("<limit lower='low' upper='1' effort='1' velocity='1'/>", "lower limit: cannot read"),
+        (
+            "<limit lower='-1' upper='nan' effort='1' velocity='1'/>",
+            "upper limit: expected a finite number",
+        ),
+    ],
+)
+def test_malformed_limits_are_reported(limit: str, message: str) -> None:
+    """A negative rate limit or a limit that is not a number raises UrdfParseError naming it."""
+    text = robot(JOINT.format(name="j", type="revolute", child="b", xyz="0 0 0", limit=limit))
+    with pytest.raises(UrdfParseError, match=f"joint 'j' {message}"):
+        parse_urdf(text, "bad.urdf")
+
+
+def test_inertials_are_read_as_written() -> None:
+    """<inertial> mass, origin and the six inertia entries come back as written."""
+    text = (
+        "<robot name='r'><link name='a'><inertial><origin xyz='0.1 0 0.2' rpy='0 0.5 0'/>"
+        "<mass value='2.5'/><inertia ixx='1' ixy='0.1' ixz='0.2' iyy='2' iyz='0.3' izz='3'/>"
+        "</inertial></link><link name='b'/></robot>"
+    )
+    description = parse_urdf(text)
+    inertial = description.inertials["a"]
+    assert (inertial.mass, inertial.xyz, inertial.rpy) == (2.5, (0.1, 0.0, 0.2), (0.0, 0.5, 0.0))
+    assert inertial.inertia_matrix() == ((1.0, 0.1, 0.2), (0.1, 2.0, 0.3), (0.2, 0.3, 3.0))
+    assert description.links_with_inertia == {"a"}
