@@ -16,6 +16,10 @@ class RLEDControlError(Exception):
     """Base class of every error raised by rled-control."""
 
 
+class RLEDControlWarning(Warning):
+    """Base class of every warning issued by rled-control."""
+
+
 class _MessageKeyError(KeyError):
     """A ``KeyError`` whose ``str`` is its message, not the repr of its key."""
 
@@ -137,3 +141,45 @@ class SimulationDivergedError(RLEDControlError, RuntimeError):
         self.reason = reason
         self.result = result
         super().__init__(f"simulation diverged at t = {time:.6g} s: {reason}; state = {state!r}")
+
+
+class InertiaWarning(RLEDControlWarning, UserWarning):
+    """A link's ``<inertial>`` tensor is not that of a rigid body; the URDF is used as written.
+
+    Issued once per offending link when an arm is loaded (see :mod:`rled_control.inertia`).
+
+    Attributes:
+        source: the URDF file.
+        link: the link's name.
+        mass: its ``<mass>`` [kg].
+        inertia: ``(ixx, ixy, ixz, iyy, iyz, izz)`` as written [kg·m²].
+        principal_moments: the tensor's eigenvalues, ascending [kg·m²].
+        problems: what is wrong, one sentence each.
+    """
+
+    def __init__(
+        self,
+        source: str,
+        link: str,
+        mass: float,
+        inertia: Sequence[float],
+        principal_moments: Sequence[float],
+        problems: Sequence[str],
+    ) -> None:
+        self.source = source
+        self.link = link
+        self.mass = mass
+        self.inertia = tuple(inertia)
+        self.principal_moments = tuple(principal_moments)
+        self.problems = tuple(problems)
+        written = ", ".join(
+            f"{name}={value:.6g}"
+            for name, value in zip(
+                ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), self.inertia, strict=True
+            )
+        )
+        super().__init__(
+            f"URDF '{source}': link '{link}' (mass {mass:.6g} kg, inertia {written} kg·m²): "
+            + "; ".join(self.problems)
+            + ". The dynamics use it as written."
+        )

@@ -39,6 +39,7 @@ from rled_control.errors import (
     UrdfParseError,
     _MessageKeyError,
 )
+from rled_control.inertia import InertiaProblem, warn_about_inertias
 from rled_control.urdf import MOVING_JOINT_TYPES, UrdfDescription, parse_urdf
 
 Array = np.ndarray
@@ -169,6 +170,10 @@ class ArmModel:
         pinocchio_model: the reduced fixed-base Pinocchio model of the chain.
         tip_frame_id: the tip's frame index in :attr:`pinocchio_model`.
         urdf: the URDF's structure (joints, links, meshes) as parsed here.
+        inertia_problems: links whose ``<inertial>`` tensor is not a rigid body's (not positive
+            definite, or against the triangle inequality; :mod:`rled_control.inertia`): each
+            was warned about (:class:`~rled_control.errors.InertiaWarning`) on loading and is
+            used as written.
     """
 
     def __init__(
@@ -185,6 +190,7 @@ class ArmModel:
         """Build the arm; prefer :meth:`from_urdf`, which validates the path first."""
         source = str(urdf_path)
         self.urdf: UrdfDescription = parse_urdf(urdf_text, source)
+        self.inertia_problems: tuple[InertiaProblem, ...] = warn_about_inertias(self.urdf, source)
         self.urdf_path = urdf_path
         self.urdf_text = urdf_text
         self.package_dirs = tuple(Path(p) for p in package_dirs)

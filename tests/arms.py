@@ -6,11 +6,13 @@
 
 from __future__ import annotations
 
+import warnings
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 from rled_control import ArmModel
+from rled_control.errors import InertiaWarning
 
 REPO = Path(__file__).resolve().parent.parent
 PAPER_URDF = REPO / "robots" / "urdf" / "liu_poignet_2link.urdf"
@@ -39,8 +41,14 @@ ARM_CASES: dict[str, dict[str, Any]] = {
 
 @cache
 def load_arm(case: str) -> ArmModel:
-    """Load (once per test session) the arm of ``ARM_CASES[case]``."""
+    """Load (once per test session) the arm of ``ARM_CASES[case]``.
+
+    The inertia warnings of so101, finger_edu and baxter are silenced here: which links warn
+    is checked by ``tests/test_inertia.py``.
+    """
     kwargs = dict(ARM_CASES[case])
-    if "urdf" in kwargs:
-        return ArmModel.from_urdf(kwargs.pop("urdf"), **kwargs)
-    return ArmModel.from_example_robot_data(**kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        if "urdf" in kwargs:
+            return ArmModel.from_urdf(kwargs.pop("urdf"), **kwargs)
+        return ArmModel.from_example_robot_data(**kwargs)
