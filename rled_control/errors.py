@@ -86,7 +86,7 @@ class InvalidTaskAxesError(RLEDControlError, ValueError):
 
 
 class MeshNotFoundError(RLEDControlError, FileNotFoundError):
-    """A visual mesh referenced by the URDF could not be resolved."""
+    """A visual or collision mesh referenced by the URDF could not be resolved."""
 
     def __init__(self, mesh_uri: str, searched: Sequence[str]) -> None:
         self.mesh_uri = mesh_uri

@@ -295,6 +295,7 @@ class ArmModel:
         )
         self._axes = np.array(self.task_axis_indices, dtype=int)
         self._visual_model: Any = None
+        self._collision_model: Any = None
 
     # ------------------------------------------------------------------ construction
     def _joint_values(self, names: Sequence[str], field: str, absent: float) -> Array:
@@ -337,7 +338,7 @@ class ArmModel:
             gravity: gravity in the base frame [m/s²].
             package_dirs: folders holding the packages that ``package://`` mesh URIs name;
                 by default the URDF's folder, its parents and ``ROS_PACKAGE_PATH``. Only
-                :meth:`visual_model` needs meshes.
+                :meth:`visual_model` and :meth:`collision_model` need meshes.
             locked_joints: joint name → value [rad or m] for joints to lock; joints off the
                 chain not named here are locked at 0.
 
@@ -529,33 +530,57 @@ class ArmModel:
             pin.computePotentialEnergy(self.pinocchio_model, self._data, self.to_pinocchio(q))
         )
 
-    # ------------------------------------------------------------------ visuals
+    # ------------------------------------------------------------------ geometry
     def visual_model(self) -> Any:
         """Pinocchio ``GeometryModel`` of the visual geometry, attached to the reduced model.
+
+        Built on the first call and kept.
 
         Raises:
             MeshNotFoundError: a mesh URI cannot be resolved (names the folders searched).
         """
         if self._visual_model is None:
-            urdf_dir = self.urdf_path.parent
-            for uri in self.urdf.mesh_uris:
-                if resolve_mesh_uri(uri, urdf_dir, self.package_dirs) is None:
-                    searched = [str(d) for d in self.package_dirs]
-                    if not uri.startswith("package://"):
-                        searched = [str(urdf_dir)]
-                    raise MeshNotFoundError(uri, searched)
-            geometry = pin.buildGeomFromUrdfString(
-                self._full_model,
-                self.urdf_text,
-                pin.GeometryType.VISUAL,
-                package_dirs=[str(d) for d in self.package_dirs],
+            self._visual_model = self._reduced_geometry(
+                pin.GeometryType.VISUAL, self.urdf.mesh_uris
             )
-            if self._lock_ids:
-                _, (geometry,) = pin.buildReducedModel(
-                    self._full_model, [geometry], list(self._lock_ids), self._q_reference
-                )
-            self._visual_model = geometry
         return self._visual_model
+
+    def collision_model(self) -> Any:
+        """Pinocchio ``GeometryModel`` of the ``<collision>`` geometry, on the reduced model.
+
+        Built on the first call (loading collision meshes can take a while) and kept; it has
+        no collision pairs: :class:`rled_control.collision.SelfCollisionChecker` chooses them
+        on a copy. Empty when the URDF has no ``<collision>`` element.
+
+        Raises:
+            MeshNotFoundError: a collision mesh URI cannot be resolved.
+        """
+        if self._collision_model is None:
+            self._collision_model = self._reduced_geometry(
+                pin.GeometryType.COLLISION, self.urdf.collision_mesh_uris
+            )
+        return self._collision_model
+
+    def _reduced_geometry(self, kind: Any, mesh_uris: Sequence[str]) -> Any:
+        """The URDF's geometry of one kind, reduced as the model is (locked joints folded)."""
+        urdf_dir = self.urdf_path.parent
+        for uri in mesh_uris:
+            if resolve_mesh_uri(uri, urdf_dir, self.package_dirs) is None:
+                searched = [str(d) for d in self.package_dirs]
+                if not uri.startswith("package://"):
+                    searched = [str(urdf_dir)]
+                raise MeshNotFoundError(uri, searched)
+        geometry = pin.buildGeomFromUrdfString(
+            self._full_model,
+            self.urdf_text,
+            kind,
+            package_dirs=[str(d) for d in self.package_dirs],
+        )
+        if self._lock_ids:
+            _, (geometry,) = pin.buildReducedModel(
+                self._full_model, [geometry], list(self._lock_ids), self._q_reference
+            )
+        return geometry
 
 
 def example_robot_data_urdf(name: str) -> tuple[Path, Path]:
