@@ -1,17 +1,19 @@
-"""``rled-control frames URDF``: the frames a tip may be, the chain's leaf links marked."""
+"""``rled-control frames --urdf PATH | --robot NAME``: the frames a tip may be, leaves marked.
+
+The URDF may also be given as a positional argument (``rled-control frames URDF``).
+"""
 
 from __future__ import annotations
 
 import argparse
 
-from rled_control.model import describe_frames, example_robot_data_urdf
+from rled_control.commands.arm_options import add_arm_arguments, urdf_from_arguments
+from rled_control.model import describe_frames
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("urdf", nargs="?", help="URDF file")
-    source.add_argument("--robot", help="example-robot-data robot name instead of a URDF file")
+    add_arm_arguments(parser, positional=True, tip=False)
     parser.add_argument(
         "--leaves", action="store_true", help="list only the leaf links (ends of the tree)"
     )
@@ -19,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print one row per frame: name, link/joint, DOF from the base, leaf marker."""
-    path = example_robot_data_urdf(args.robot)[0] if args.robot else args.urdf
+    path = urdf_from_arguments(args)
+    if path is None:  # argparse requires one of them
+        raise ValueError("no URDF named")
     frames = describe_frames(path)
     if args.leaves:
         frames = tuple(frame for frame in frames if frame.leaf)

@@ -1,56 +1,25 @@
-"""``rled-control info URDF|--robot NAME --tip FRAME``: the summary of an arm model.
+"""``rled-control info --urdf PATH | --robot NAME --tip FRAME``: the summary of an arm model.
 
 Prints the chain's size (n joints, m task axes), its joints with types and limits, the tip,
 gravity, the moving mass, locked joints, links without inertia, and the kinematic parameters
-θ_J of the regressor (nominal values, unidentifiable and merged ones).
+θ_J of the regressor (nominal values, unidentifiable and merged ones). The URDF may also be
+given as a positional argument (``rled-control info URDF --tip FRAME``).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-
-def _lock(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {text!r}")
-    try:
-        return name, float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number after '=', got {value!r}") from None
+from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("urdf", nargs="?", type=Path, help="URDF file")
-    source.add_argument("--robot", help="example-robot-data robot name instead of a URDF file")
-    parser.add_argument("--tip", required=True, help="tip frame (see `rled-control frames URDF`)")
-    parser.add_argument("--task-axes", default="xyz", help="task axes, e.g. xy (default xyz)")
-    parser.add_argument(
-        "--gravity",
-        type=float,
-        nargs=3,
-        metavar=("GX", "GY", "GZ"),
-        default=(0.0, 0.0, -9.81),
-        help="gravity in the base frame [m/s²] (default 0 0 -9.81)",
-    )
-    parser.add_argument(
-        "--package-dir", action="append", default=None, help="folder with package:// meshes"
-    )
-    parser.add_argument(
-        "--lock",
-        action="append",
-        type=_lock,
-        default=[],
-        metavar="JOINT=VALUE",
-        help="lock a joint at a value [rad or m] (repeatable)",
-    )
+    add_arm_arguments(parser, positional=True)
 
 
 def _limit(value: float, prismatic: bool) -> str:
@@ -100,6 +69,12 @@ def describe(arm: Any) -> str:
     without = arm.links_without_inertia()
     if without:
         lines += ["", f"no inertia   {', '.join(without)} (moving links without <inertial>)"]
+    if arm.inertia_problems:
+        lines.append("")
+        lines += [
+            f"inertia      link '{problem.link}': {'; '.join(problem.problems)} (used as written)"
+            for problem in arm.inertia_problems
+        ]
     lines += ["", _regressor_summary(arm)]
     return "\n".join(lines)
 
@@ -131,25 +106,5 @@ def _regressor_summary(arm: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Load the arm and print its summary."""
-    from rled_control.model import ArmModel
-
-    locked = dict(args.lock) or None
-    if args.robot:
-        arm = ArmModel.from_example_robot_data(
-            args.robot,
-            tip=args.tip,
-            task_axes=args.task_axes,
-            gravity=tuple(args.gravity),
-            locked_joints=locked,
-        )
-    else:
-        arm = ArmModel.from_urdf(
-            args.urdf,
-            tip=args.tip,
-            task_axes=args.task_axes,
-            gravity=tuple(args.gravity),
-            package_dirs=args.package_dir,
-            locked_joints=locked,
-        )
-    print(describe(arm))
+    print(describe(arm_from_arguments(args)))
     return 0

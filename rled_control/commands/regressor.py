@@ -1,4 +1,7 @@
-"""``rled-control regressor URDF --tip FRAME``: derive and describe the kinematic regressor.
+"""``rled-control regressor --urdf PATH | --robot NAME --tip FRAME``: the kinematic regressor.
+
+Derives it (or loads it from the cache) and describes it. The URDF may also be given as a
+positional argument (``rled-control regressor URDF --tip FRAME``).
 
 Prints the parameter table (name, nominal value, unit), the parameters dropped as
 unidentifiable and those identifiable only as a sum, and the build and evaluation timings.
@@ -7,22 +10,17 @@ unidentifiable and those identifiable only as a sum, and the build and evaluatio
 from __future__ import annotations
 
 import argparse
-import math
 import timeit
 from collections.abc import Callable
 
 import numpy as np
 
-from rled_control.errors import InvalidParameterError
+from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments to ``parser``."""
-    parser.add_argument("urdf", metavar="URDF", help="the URDF file")
-    parser.add_argument("--tip", required=True, metavar="FRAME", help="tip link or joint")
-    parser.add_argument(
-        "--task-axes", default="xyz", metavar="AXES", help="task axes, e.g. xy (default xyz)"
-    )
+    add_arm_arguments(parser, positional=True, dynamics=False)
     parser.add_argument(
         "--param",
         action="append",
@@ -32,31 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "translation of the chain)",
     )
     parser.add_argument(
-        "--lock",
-        action="append",
-        default=[],
-        metavar="JOINT=VALUE",
-        help="lock a joint at a value [rad or m] (repeatable)",
-    )
-    parser.add_argument(
         "--backend", choices=("auto", "c", "python"), default="auto", help="numeric backend"
     )
     parser.add_argument("--cache-dir", metavar="DIR", help="regressor cache folder")
     parser.add_argument("--no-cache", action="store_true", help="always rebuild, write nothing")
-
-
-def _locks(entries: list[str]) -> dict[str, float]:
-    locked: dict[str, float] = {}
-    for entry in entries:
-        name, separator, value = entry.partition("=")
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        if not separator or not name or not math.isfinite(number):
-            raise InvalidParameterError("--lock", entry, "give JOINT=VALUE with a finite value")
-        locked[name] = number
-    return locked
 
 
 def _median_microseconds(function: Callable[[], object], repeats: int = 5) -> float:
@@ -72,18 +49,13 @@ def run(args: argparse.Namespace) -> int:
     from rled_control.kinematics import KinematicRegressor
 
     cache_dir: str | bool | None = False if args.no_cache else args.cache_dir
-    regressor = KinematicRegressor.from_urdf(
-        args.urdf,
-        args.tip,
-        task_axes=args.task_axes,
-        locked_joints=_locks(args.lock),
-        parameters=args.parameters,
-        cache_dir=cache_dir,
-        backend=args.backend,
+    arm = arm_from_arguments(args)
+    regressor = KinematicRegressor(
+        arm, parameters=args.parameters, cache_dir=cache_dir, backend=args.backend
     )
     chain = regressor.chain
     print(
-        f"kinematic regressor of {args.urdf}: base '{chain.base}' -> tip '{regressor.tip}', "
+        f"kinematic regressor of {arm.urdf_path}: base '{chain.base}' -> tip '{regressor.tip}', "
         f"task axes '{regressor.task_axes}'"
     )
     print(f"joint vector (n = {regressor.n}): {', '.join(regressor.joint_names)}")

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
 from rled_control.errors import RLEDControlError, SimulationDivergedError
 
 if TYPE_CHECKING:
@@ -71,10 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
     )
     arm = parser.add_argument_group("any arm without a config file (instead of CONFIG)")
-    source = arm.add_mutually_exclusive_group()
-    source.add_argument("--urdf", type=Path, default=None, help="URDF file of the arm")
-    source.add_argument("--robot", default=None, help="example-robot-data robot name")
-    arm.add_argument("--tip", default=None, help="tip frame (see `rled-control frames`)")
+    add_arm_arguments(arm, required=False, tip_required=False)
     arm.add_argument(
         "--target",
         type=float,
@@ -82,15 +80,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="X",
         help="X_d, one value per task axis [m]",
-    )
-    arm.add_argument("--task-axes", default="xyz", help="task axes, e.g. xy (default xyz)")
-    arm.add_argument(
-        "--gravity",
-        type=float,
-        nargs=3,
-        default=(0.0, 0.0, -9.81),
-        metavar=("GX", "GY", "GZ"),
-        help="gravity in the base frame [m/s²] (default 0 0 -9.81)",
     )
     arm.add_argument(
         "--q0", type=float, nargs="+", default=None, help="start joint positions [rad or m]"
@@ -266,17 +255,9 @@ def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
     if missing:
         raise UsageError(f"with --urdf/--robot, also give {' and '.join(missing)}")
     from rled_control.builder import scenario_from_arm
-    from rled_control.model import ArmModel
 
-    gravity = tuple(args.gravity)
-    if args.robot is not None:
-        arm = ArmModel.from_example_robot_data(
-            args.robot, tip=args.tip, task_axes=args.task_axes, gravity=gravity
-        )
-    else:
-        arm = ArmModel.from_urdf(args.urdf, tip=args.tip, task_axes=args.task_axes, gravity=gravity)
     scenario = scenario_from_arm(
-        arm,
+        arm_from_arguments(args),
         args.target,
         q0=args.q0,
         kinematic_error=args.kinematic_error,
