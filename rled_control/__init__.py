@@ -5,14 +5,16 @@ Uncertain Kinematics", for any serial URDF arm loaded through Pinocchio.
 
 The layers, each its own module: :class:`ArmModel` (the arm from a URDF),
 :class:`KinematicRegressor` (Y_J of its chain), :class:`Actuators` and :class:`RLEDPlant`
-(the plant), :class:`SPIDController` (the paper's law), :func:`run_closed_loop` (the
+(the plant), :class:`SelfCollisionChecker` (self-collision of the arm's links),
+:class:`SPIDController` (the paper's law), :func:`run_closed_loop` (the
 simulation), :class:`Scenario` / :func:`load_scenario` / :func:`simulate` (YAML entry points)
 and :mod:`rled_control.viz` (meshcat playback, imported on demand).
 """
 
 from rled_control.actuators import Actuators
+from rled_control.collision import SelfCollisionChecker
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
-from rled_control.errors import RLEDControlError
+from rled_control.errors import RLEDControlError, RLEDControlWarning
 from rled_control.kinematics import KinematicRegressor
 from rled_control.model import ArmModel
 from rled_control.plant import Measurement, RLEDPlant
@@ -29,12 +31,14 @@ __all__ = [
     "Measurement",
     "MeasurementNoise",
     "RLEDControlError",
+    "RLEDControlWarning",
     "RLEDPlant",
     "SPIDBounds",
     "SPIDController",
     "SPIDEstimates",
     "SPIDGains",
     "Scenario",
+    "SelfCollisionChecker",
     "SimulationResult",
     "Tanh",
     "get_saturation",
