@@ -126,6 +126,7 @@ def test_jacobian_dot_matches_central_differences(
 
 
 @pytest.mark.parametrize("case", ARMS)
+@pytest.mark.filterwarnings("ignore::rled_control.errors.InertiaWarning")  # tests/test_inertia.py
 def test_perturbed_kinematics_equal_pinocchio_of_rewritten_urdf(
     case: str, regressors: dict[str, KinematicRegressor], tmp_path: Path
 ) -> None:
