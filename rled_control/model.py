@@ -39,6 +39,7 @@ from rled_control.errors import (
     UrdfParseError,
     _MessageKeyError,
 )
+from rled_control.inertia import InertiaProblem, warn_about_inertias
 from rled_control.urdf import MOVING_JOINT_TYPES, UrdfDescription, parse_urdf
 
 Array = np.ndarray
@@ -163,9 +164,16 @@ class ArmModel:
         locked_joints: every locked 1-DOF URDF joint and its value [rad or m].
         lower_limits: lower joint limits [rad or m], ``-inf`` where none.
         upper_limits: upper joint limits [rad or m], ``+inf`` where none.
+        velocity_limits: the URDF's ``<limit velocity>`` [rad/s or m/s], ``+inf`` where none
+            (continuous joints may have one).
+        effort_limits: the URDF's ``<limit effort>`` [N·m or N], ``+inf`` where none.
         pinocchio_model: the reduced fixed-base Pinocchio model of the chain.
         tip_frame_id: the tip's frame index in :attr:`pinocchio_model`.
         urdf: the URDF's structure (joints, links, meshes) as parsed here.
+        inertia_problems: links whose ``<inertial>`` tensor is not a rigid body's (not positive
+            definite, or against the triangle inequality; :mod:`rled_control.inertia`): each
+            was warned about (:class:`~rled_control.errors.InertiaWarning`) on loading and is
+            used as written.
     """
 
     def __init__(
@@ -182,6 +190,7 @@ class ArmModel:
         """Build the arm; prefer :meth:`from_urdf`, which validates the path first."""
         source = str(urdf_path)
         self.urdf: UrdfDescription = parse_urdf(urdf_text, source)
+        self.inertia_problems: tuple[InertiaProblem, ...] = warn_about_inertias(self.urdf, source)
         self.urdf_path = urdf_path
         self.urdf_text = urdf_text
         self.package_dirs = tuple(Path(p) for p in package_dirs)
@@ -266,14 +275,10 @@ class ArmModel:
             urdf_joint = self.urdf.joints.get(name)
             types.append(urdf_joint.type if urdf_joint is not None else "revolute")
         self.joint_types = tuple(types)
-        self.lower_limits = np.array(
-            [self.urdf.joints[n].lower if n in self.urdf.joints else -np.inf for n in names]
-        )
-        self.upper_limits = np.array(
-            [self.urdf.joints[n].upper if n in self.urdf.joints else np.inf for n in names]
-        )
-        for array in (self.lower_limits, self.upper_limits):
-            array.setflags(write=False)
+        self.lower_limits = self._joint_values(names, "lower", -np.inf)
+        self.upper_limits = self._joint_values(names, "upper", np.inf)
+        self.velocity_limits = self._joint_values(names, "velocity", np.inf)
+        self.effort_limits = self._joint_values(names, "effort", np.inf)
 
         self._continuous = tuple(
             (model.joints[j].idx_q, model.joints[j].idx_v)
@@ -290,8 +295,21 @@ class ArmModel:
         )
         self._axes = np.array(self.task_axis_indices, dtype=int)
         self._visual_model: Any = None
+        self._collision_model: Any = None
 
     # ------------------------------------------------------------------ construction
+    def _joint_values(self, names: Sequence[str], field: str, absent: float) -> Array:
+        """A read-only (n,) array of one :class:`~rled_control.urdf.UrdfJoint` field."""
+        values = np.array(
+            [
+                getattr(self.urdf.joints[n], field) if n in self.urdf.joints else absent
+                for n in names
+            ],
+            dtype=float,
+        )
+        values.setflags(write=False)
+        return values
+
     @staticmethod
     def _chain_joint_ids(model: pin.Model, frame_id: int) -> set[int]:
         joint_id = model.frames[frame_id].parentJoint
@@ -320,7 +338,7 @@ class ArmModel:
             gravity: gravity in the base frame [m/s²].
             package_dirs: folders holding the packages that ``package://`` mesh URIs name;
                 by default the URDF's folder, its parents and ``ROS_PACKAGE_PATH``. Only
-                :meth:`visual_model` needs meshes.
+                :meth:`visual_model` and :meth:`collision_model` need meshes.
             locked_joints: joint name → value [rad or m] for joints to lock; joints off the
                 chain not named here are locked at 0.
 
@@ -512,33 +530,57 @@ class ArmModel:
             pin.computePotentialEnergy(self.pinocchio_model, self._data, self.to_pinocchio(q))
         )
 
-    # ------------------------------------------------------------------ visuals
+    # ------------------------------------------------------------------ geometry
     def visual_model(self) -> Any:
         """Pinocchio ``GeometryModel`` of the visual geometry, attached to the reduced model.
+
+        Built on the first call and kept.
 
         Raises:
             MeshNotFoundError: a mesh URI cannot be resolved (names the folders searched).
         """
         if self._visual_model is None:
-            urdf_dir = self.urdf_path.parent
-            for uri in self.urdf.mesh_uris:
-                if resolve_mesh_uri(uri, urdf_dir, self.package_dirs) is None:
-                    searched = [str(d) for d in self.package_dirs]
-                    if not uri.startswith("package://"):
-                        searched = [str(urdf_dir)]
-                    raise MeshNotFoundError(uri, searched)
-            geometry = pin.buildGeomFromUrdfString(
-                self._full_model,
-                self.urdf_text,
-                pin.GeometryType.VISUAL,
-                package_dirs=[str(d) for d in self.package_dirs],
+            self._visual_model = self._reduced_geometry(
+                pin.GeometryType.VISUAL, self.urdf.mesh_uris
             )
-            if self._lock_ids:
-                _, (geometry,) = pin.buildReducedModel(
-                    self._full_model, [geometry], list(self._lock_ids), self._q_reference
-                )
-            self._visual_model = geometry
         return self._visual_model
+
+    def collision_model(self) -> Any:
+        """Pinocchio ``GeometryModel`` of the ``<collision>`` geometry, on the reduced model.
+
+        Built on the first call (loading collision meshes can take a while) and kept; it has
+        no collision pairs: :class:`rled_control.collision.SelfCollisionChecker` chooses them
+        on a copy. Empty when the URDF has no ``<collision>`` element.
+
+        Raises:
+            MeshNotFoundError: a collision mesh URI cannot be resolved.
+        """
+        if self._collision_model is None:
+            self._collision_model = self._reduced_geometry(
+                pin.GeometryType.COLLISION, self.urdf.collision_mesh_uris
+            )
+        return self._collision_model
+
+    def _reduced_geometry(self, kind: Any, mesh_uris: Sequence[str]) -> Any:
+        """The URDF's geometry of one kind, reduced as the model is (locked joints folded)."""
+        urdf_dir = self.urdf_path.parent
+        for uri in mesh_uris:
+            if resolve_mesh_uri(uri, urdf_dir, self.package_dirs) is None:
+                searched = [str(d) for d in self.package_dirs]
+                if not uri.startswith("package://"):
+                    searched = [str(urdf_dir)]
+                raise MeshNotFoundError(uri, searched)
+        geometry = pin.buildGeomFromUrdfString(
+            self._full_model,
+            self.urdf_text,
+            kind,
+            package_dirs=[str(d) for d in self.package_dirs],
+        )
+        if self._lock_ids:
+            _, (geometry,) = pin.buildReducedModel(
+                self._full_model, [geometry], list(self._lock_ids), self._q_reference
+            )
+        return geometry
 
 
 def example_robot_data_urdf(name: str) -> tuple[Path, Path]:
