@@ -188,6 +188,7 @@ def test_constructor_takes_no_plant_or_arm() -> None:
         "bounds",
         "saturation",
         "adapt",
+        "limit_avoidance",
     ]
 
 
