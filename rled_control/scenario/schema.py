@@ -1,0 +1,444 @@
+r"""The scenario schema: the sections of a scenario YAML file as immutable pydantic models.
+
+A :class:`Scenario` names the *true* system (the arm's URDF, its motors and damping, paper
+eqs. 4-5), what the controller initially *believes* (the estimates :math:`\hat\theta_J, \hat L,
+\hat R, \hat K_E, \hat K_N, \hat K'_N` of eqs. 9-15 and 36-40), the projection bounds, the
+gains, the saturation function, the initial state, the task-space target :math:`X_d`, and how
+to integrate. Validation here is structural (keys, types, signs); what depends on the arm is
+checked by :mod:`rled_control.scenario.resolution`.
+
+The entry points :meth:`Scenario.from_yaml_text`, :meth:`Scenario.from_dict`,
+:meth:`Scenario.resolve` and :meth:`Scenario.from_arm` are the public face of the later stages
+(:mod:`~rled_control.scenario.loading`, :mod:`~rled_control.scenario.resolution`,
+:mod:`rled_control.builder`); each imports its stage when called, so this module imports none
+of them and the package's modules import one way.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import yaml
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+
+from rled_control.scenario.values import (
+    ConfigSection,
+    Damping,
+    NonNegativeReal,
+    ParameterVector,
+    PositiveReal,
+    PositiveVector,
+    Real,
+    Vector,
+    absolute_path,
+    config_value_error,
+)
+
+if TYPE_CHECKING:
+    from rled_control.actuators import Actuators
+    from rled_control.model import ArmModel
+    from rled_control.scenario.resolution import ResolvedScenario
+
+__all__ = [
+    "ActuatorsConfig",
+    "BoundsConfig",
+    "EstimatesConfig",
+    "GainsConfig",
+    "IKBranch",
+    "InitialStateConfig",
+    "NoiseConfig",
+    "RobotConfig",
+    "SaturationConfig",
+    "Scenario",
+    "SimulationConfig",
+]
+
+
+class RobotConfig(ConfigSection):
+    """The true arm: a URDF file or an ``example-robot-data`` robot, and its task map.
+
+    Attributes:
+        urdf: URDF file; a relative path is relative to the config file's folder.
+        example_robot_data: name of an ``example-robot-data`` robot (instead of ``urdf``).
+        tip: the task point's frame (a URDF link or joint).
+        task_axes: world axes of the task coordinates X, e.g. ``"xy"``.
+        gravity: gravity in the base frame.  # [m/s²]
+        package_dirs: folders holding ``package://`` meshes (visualisation only).
+        locked_joints: URDF joint → value at which it is locked.  # [rad] or [m]
+    """
+
+    urdf: Path | None = None
+    example_robot_data: str | None = None
+    tip: str
+    task_axes: str = "xyz"
+    gravity: Vector = (0.0, 0.0, -9.81)  # [m/s²]
+    package_dirs: tuple[Path, ...] = ()
+    locked_joints: dict[str, Real] = Field(default_factory=dict)
+
+    _absolute_urdf = field_validator("urdf", mode="before")(absolute_path)
+
+    @field_validator("package_dirs", mode="before")
+    @classmethod
+    def _absolute_package_dirs(cls, value: Any, info: ValidationInfo) -> Any:
+        if isinstance(value, list | tuple):
+            return tuple(absolute_path(item, info) for item in value)
+        return value
+
+    @field_validator("gravity")
+    @classmethod
+    def _three_components(cls, value: tuple[float, ...]) -> tuple[float, ...]:
+        if len(value) != 3:
+            raise config_value_error(
+                "shape", f"expected 3 values (x, y, z) [m/s²], got {len(value)}"
+            )
+        return value
+
+    @model_validator(mode="after")
+    def _one_source(self) -> RobotConfig:
+        if (self.urdf is None) == (self.example_robot_data is None):
+            raise config_value_error(
+                "robot_source",
+                "give exactly one of 'urdf' (a file) or 'example_robot_data' (a robot name)",
+            )
+        return self
+
+
+class ActuatorsConfig(ConfigSection):
+    """The true motors (paper eq. 5), unknown to the controller.
+
+    Attributes:
+        L: armature inductances.  # [H]
+        R: armature resistances.  # [Ω]
+        K_E: back-EMF constants.  # [V·s/rad]
+        K_N: torque constants.  # [N·m/A]
+        voltage_limit: symmetric voltage bound, or ``None`` for none.  # [V]
+    """
+
+    L: PositiveVector  # [H]
+    R: PositiveVector  # [Ω]
+    K_E: PositiveVector  # [V·s/rad]
+    K_N: PositiveVector  # [N·m/A]
+    voltage_limit: PositiveVector | None = None  # [V]
+
+
+class EstimatesConfig(ConfigSection):
+    r"""The controller's initial estimates.
+
+    Attributes:
+        theta_J: :math:`\hat\theta_J(0)`, kinematic parameters (eq. 12), a list in the
+            regressor's order or ``{name: value}``.  # [m]
+        L_hat: :math:`\hat L(0)` (eq. 37).  # [H]
+        R_hat: :math:`\hat R(0)` (eq. 38).  # [Ω]
+        K_E_hat: :math:`\hat K_E(0)` (eq. 39).  # [V·s/rad]
+        K_N_hat: :math:`\hat\theta_K(0)`, diagonal of :math:`\hat K_N` in
+            :math:`I_d` (eqs. 9, 13).  # [N·m/A]
+        K_N_prime_hat: :math:`\hat K'_N(0)` in the voltage law (eqs. 36, 40); ``None``
+            means the same as ``K_N_hat`` (as in the paper).  # [N·m/A]
+    """
+
+    theta_J: ParameterVector  # [m]
+    L_hat: PositiveVector  # [H]
+    R_hat: PositiveVector  # [Ω]
+    K_E_hat: PositiveVector  # [V·s/rad]
+    K_N_hat: PositiveVector  # [N·m/A]
+    K_N_prime_hat: PositiveVector | None = None  # [N·m/A]
+
+
+class BoundsConfig(ConfigSection):
+    r"""Projection bounds (eqs. 14-15).
+
+    Attributes:
+        theta_J_min: lower bounds of :math:`\hat\theta_J`, list or mapping.  # [m]
+        theta_J_max: upper bounds of :math:`\hat\theta_J`, list or mapping.  # [m]
+        theta_K_min: lower bound of every :math:`\hat\theta_K` entry.  # [N·m/A]
+    """
+
+    theta_J_min: ParameterVector  # [m]
+    theta_J_max: ParameterVector  # [m]
+    theta_K_min: PositiveReal = 1e-3  # [N·m/A]
+
+
+class GainsConfig(ConfigSection):
+    r"""SP-ID gains; each vector gain is a number (every joint) or one value per joint.
+
+    Attributes:
+        k_p: :math:`K_p = k_p I` (eq. 9).
+        K_v: :math:`K_v` (eq. 9).
+        K_I: :math:`K_I` (eq. 9).
+        Lambda: :math:`\Lambda` (eq. 10).
+        alpha: :math:`\alpha` (eqs. 10-11).
+        K_D: current feedback :math:`K_D` (eq. 36).
+        L_1: :math:`L_1`, one value per kinematic parameter (eq. 12).
+        L_2: :math:`L_2` (eq. 13).
+        L_L: :math:`L_L` (eq. 37).
+        L_R: :math:`L_R` (eq. 38).
+        L_E: :math:`L_E` (eq. 39).
+        L_N: :math:`L_N` (eq. 40).
+    """
+
+    k_p: PositiveReal
+    K_v: PositiveVector
+    K_I: PositiveVector
+    Lambda: PositiveVector
+    alpha: PositiveReal
+    K_D: PositiveVector
+    L_1: PositiveVector
+    L_2: PositiveVector
+    L_L: PositiveVector
+    L_R: PositiveVector
+    L_E: PositiveVector
+    L_N: PositiveVector
+
+
+class SaturationConfig(ConfigSection):
+    """The saturated function s(e) of eqs. 9-13 (see :mod:`rled_control.saturation`).
+
+    Attributes:
+        name: registry name, e.g. ``"tanh"`` or ``"linear_saturation"``.
+        params: the function's parameters (``gamma``, ...).
+    """
+
+    name: str = "tanh"
+    params: dict[str, Real] = Field(default_factory=dict)
+
+
+class IKBranch(ConfigSection):
+    """Chooses an inverse-kinematics solution by the sign of one joint.
+
+    Attributes:
+        joint: URDF name of a moving joint.
+        sign: ``positive`` (q > 0) or ``negative`` (q < 0); angles are wrapped to (−π, π]
+            first for joints without finite limits.
+    """
+
+    joint: str
+    sign: Literal["positive", "negative"]
+
+
+class InitialStateConfig(ConfigSection):
+    """The initial joint position: given, or from inverse kinematics of a task position.
+
+    The joint velocities, currents and controller states start at zero.
+
+    Attributes:
+        q0: joint positions.  # [rad] or [m]
+        X0: task position; q0 is then solved on the true model.  # [m]
+        ik_branch: one or several joint-sign constraints choosing the IK solution.
+        ik_seed: joint positions to start the IK from (the solution nearest it wins).
+    """
+
+    q0: Vector | None = None
+    X0: Vector | None = None
+    ik_branch: tuple[IKBranch, ...] | None = None
+    ik_seed: Vector | None = None
+
+    @field_validator("ik_branch", mode="before")
+    @classmethod
+    def _branch_list(cls, value: Any) -> Any:
+        return [value] if isinstance(value, dict) else value
+
+    @model_validator(mode="after")
+    def _one_of(self) -> InitialStateConfig:
+        if (self.q0 is None) == (self.X0 is None):
+            raise config_value_error(
+                "initial_state", "give exactly one of 'q0' (joints) or 'X0' (task position)"
+            )
+        if self.q0 is not None and (self.ik_branch is not None or self.ik_seed is not None):
+            raise config_value_error(
+                "initial_state", "'ik_branch' and 'ik_seed' only apply with 'X0', not 'q0'"
+            )
+        return self
+
+
+class NoiseConfig(ConfigSection):
+    """Gaussian measurement noise of the sampled-data controller, and its seed.
+
+    Attributes:
+        position_std: standard deviation on each task coordinate of X.  # [m]
+        velocity_std: standard deviation on each joint velocity.  # [rad/s]
+        seed: seed of the noise generator.
+    """
+
+    position_std: NonNegativeReal = 0.0  # [m]
+    velocity_std: NonNegativeReal = 0.0  # [rad/s]
+    seed: int = 0
+
+
+class SimulationConfig(ConfigSection):
+    """How to integrate the closed loop (see :func:`rled_control.simulation.run_closed_loop`).
+
+    Attributes:
+        mode: ``continuous`` (controller inside the ODE) or ``sampled`` (zero-order hold).
+        method: :func:`scipy.integrate.solve_ivp` method.
+        rtol: relative tolerance.
+        atol: absolute tolerance.
+        sample_rate: controller rate in ``sampled`` mode.  # [Hz]
+        output_rate: rate of the stored trajectory.  # [Hz]
+        noise: measurement noise, or ``None``.
+    """
+
+    mode: Literal["continuous", "sampled"] = "continuous"
+    method: Literal["RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"] = "LSODA"
+    rtol: PositiveReal = 1e-8
+    atol: PositiveReal = 1e-10
+    sample_rate: PositiveReal = 1000.0  # [Hz]
+    output_rate: PositiveReal = 1000.0  # [Hz]
+    noise: NoiseConfig | None = None
+
+    @model_validator(mode="after")
+    def _noise_needs_sampling(self) -> SimulationConfig:
+        if self.noise is not None and self.mode != "sampled":
+            raise config_value_error(
+                "noise_mode",
+                "measurement noise needs mode: sampled (the continuous-time loop is noise-free)",
+            )
+        return self
+
+
+class Scenario(ConfigSection):
+    """One closed-loop simulation: true system, controller, initial state and target.
+
+    Attributes:
+        name: a short name (used for output folders and titles).
+        description: free text.
+        robot: the true arm.
+        actuators: the true motors.
+        damping: the true viscous damping B.  # [N·m·s/rad]
+        estimates: the controller's initial estimates.
+        bounds: projection bounds.
+        gains: controller gains.
+        saturation: the saturated function.
+        initial_state: q(0) or X(0).
+        target: the task-space set point X_d.  # [m]
+        horizon: simulated duration.  # [s]
+        simulation: integration settings.
+    """
+
+    name: str | None = None
+    description: str | None = None
+    robot: RobotConfig
+    actuators: ActuatorsConfig
+    damping: Damping  # [N·m·s/rad]
+    estimates: EstimatesConfig
+    bounds: BoundsConfig
+    gains: GainsConfig
+    saturation: SaturationConfig = Field(default_factory=SaturationConfig)
+    initial_state: InitialStateConfig
+    target: Vector  # [m]
+    horizon: PositiveReal  # [s]
+    simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+
+    # ------------------------------------------------------------------ from an arm
+    @classmethod
+    def from_arm(
+        cls,
+        arm: ArmModel,
+        target: Sequence[float],
+        *,
+        q0: Sequence[float] | None = None,
+        kinematic_error: float = 0.0,
+        actuator_error: float = 0.0,
+        seed: int = 0,
+        actuators: Actuators | None = None,
+        damping: Sequence[float] | None = None,
+        horizon: float | None = None,
+        mode: str = "continuous",
+        name: str | None = None,
+        example_robot_data: str | None = None,
+    ) -> Scenario:
+        """A complete scenario for ``arm`` without a config file, by the default rules.
+
+        The same as :func:`rled_control.builder.scenario_from_arm`, which documents the
+        arguments (``horizon=None``: its default); ``scenario.to_yaml()`` writes the result
+        out so the run can be repeated exactly.
+        """
+        from rled_control.builder import DEFAULT_HORIZON, scenario_from_arm
+
+        return scenario_from_arm(
+            arm,
+            target,
+            q0=q0,
+            kinematic_error=kinematic_error,
+            actuator_error=actuator_error,
+            seed=seed,
+            actuators=actuators,
+            damping=damping,
+            horizon=DEFAULT_HORIZON if horizon is None else horizon,
+            mode=mode,
+            name=name,
+            example_robot_data=example_robot_data,
+        )
+
+    # ------------------------------------------------------------------ entry points
+    @classmethod
+    def from_yaml_text(
+        cls,
+        text: str,
+        *,
+        base_dir: str | os.PathLike[str] | None = None,
+        source: str | None = None,
+    ) -> Scenario:
+        """Parse and validate a scenario from YAML text (structure only, no model loaded).
+
+        Args:
+            text: the YAML document.
+            base_dir: folder that relative paths are relative to (default: the current one).
+            source: name of the text's origin (a file name) for error messages.
+
+        Raises:
+            ConfigError: malformed YAML, an unknown key, a wrong type or a bad value;
+                ``error.path`` names the key.
+        """
+        from rled_control.scenario.loading import scenario_from_yaml_text
+
+        return scenario_from_yaml_text(text, base_dir=base_dir, source=source)
+
+    @classmethod
+    def from_dict(
+        cls,
+        data: Any,
+        *,
+        base_dir: str | os.PathLike[str] | None = None,
+        source: str | None = None,
+    ) -> Scenario:
+        """Validate a scenario from plain data (as parsed from YAML or JSON).
+
+        Raises:
+            ConfigError: an unknown key, a wrong type or a bad value (``error.path``).
+        """
+        from rled_control.scenario.loading import scenario_from_data
+
+        return scenario_from_data(data, base_dir=base_dir, source=source)
+
+    def to_yaml(self, *, base_dir: str | os.PathLike[str] | None = None) -> str:
+        """The scenario as YAML text that :meth:`from_yaml_text` reads back to an equal one.
+
+        Args:
+            base_dir: if given, file paths are written relative to this folder (pass the
+                folder the text will be saved in); otherwise they are absolute.
+        """
+        data = self.model_dump(mode="json")
+        if base_dir is not None:
+            base = Path(base_dir).resolve()
+            robot = data["robot"]
+            if robot.get("urdf") is not None:
+                robot["urdf"] = os.path.relpath(robot["urdf"], base)
+            robot["package_dirs"] = [os.path.relpath(p, base) for p in robot["package_dirs"]]
+        return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
+
+    def resolve(self, *, source: str | None = None) -> ResolvedScenario:
+        """Load the true arm and the regressor; check and convert every value against them.
+
+        Args:
+            source: name of the config file, for error messages.
+
+        Raises:
+            ConfigError: a wrong vector length, an unknown parameter or joint name, bounds
+                that do not contain the initial estimate, an unreachable X0 or target, ...
+        """
+        from rled_control.scenario.resolution import resolve_scenario
+
+        return resolve_scenario(self, source)
