@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates  # noqa: E402
 from rled_control.kinematics import KinematicRegressor  # noqa: E402
 from rled_control.plant import Measurement  # noqa: E402
+from rled_control.settings import SimulationSettings  # noqa: E402
 from rled_control.simulation import run_closed_loop  # noqa: E402
 from tests import spid_setup as paper  # noqa: E402
 from tests.arms import load_arm  # noqa: E402
@@ -43,7 +44,8 @@ def time_runs(case: int, mode: str, repeat: int) -> tuple[float, float]:
     for _ in range(repeat):
         controller = paper.controller(case)
         start = time.perf_counter()
-        result = run_closed_loop(plant, controller, q0, paper.HORIZON, mode=mode, progress=False)
+        settings = SimulationSettings(mode=mode)
+        result = run_closed_loop(plant, controller, q0, paper.HORIZON, settings, progress=False)
         times.append(time.perf_counter() - start)
         error = float(result.error_norm[-1])
     return statistics.median(times), error

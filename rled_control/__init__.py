@@ -5,9 +5,11 @@ Uncertain Kinematics", for any serial URDF arm loaded through Pinocchio.
 
 The layers, each its own module: :class:`ArmModel` (the arm from a URDF),
 :class:`KinematicRegressor` (Y_J of its chain), :class:`Actuators` and :class:`RLEDPlant`
-(the plant), :class:`SPIDController` (the paper's law), :func:`run_closed_loop` (the
-simulation), :class:`Scenario` / :func:`load_scenario` / :func:`simulate` (YAML entry points)
-and :mod:`rled_control.viz` (meshcat playback, imported on demand).
+(the plant), :class:`SPIDController` (the paper's law), :func:`run_closed_loop` with its
+:class:`SimulationSettings` (the simulation), :class:`SimulationResult` with its
+:class:`RunRecord` (what was run), :class:`Scenario` / :func:`load_scenario` /
+:func:`simulate` (YAML entry points) and :mod:`rled_control.viz` (meshcat playback, imported
+on demand).
 """
 
 from rled_control.actuators import Actuators
@@ -16,9 +18,11 @@ from rled_control.errors import RLEDControlError
 from rled_control.kinematics import KinematicRegressor
 from rled_control.model import ArmModel
 from rled_control.plant import Measurement, RLEDPlant
+from rled_control.record import RunRecord
 from rled_control.result import SimulationResult
 from rled_control.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.scenario import Scenario, load_scenario, simulate
+from rled_control.settings import SimulationSettings
 from rled_control.simulation import MeasurementNoise, run_closed_loop
 
 __all__ = [
@@ -30,12 +34,14 @@ __all__ = [
     "MeasurementNoise",
     "RLEDControlError",
     "RLEDPlant",
+    "RunRecord",
     "SPIDBounds",
     "SPIDController",
     "SPIDEstimates",
     "SPIDGains",
     "Scenario",
     "SimulationResult",
+    "SimulationSettings",
     "Tanh",
     "get_saturation",
     "load_scenario",

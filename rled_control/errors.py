@@ -104,6 +104,42 @@ class InvalidParameterError(RLEDControlError, ValueError):
         super().__init__(f"invalid {name} = {value!r}: {requirement}")
 
 
+class OutsideBoundsError(InvalidParameterError):
+    """One entry of a value lies outside a bound it must respect.
+
+    Raised for an initial estimate outside its projection bounds (paper eqs. 14-15) and for a
+    lower bound that is not below its upper bound. Besides the message it carries the entry,
+    so a caller (the scenario layer) can name the offending config key.
+
+    Attributes:
+        name: the value (``theta_J``, ``theta_K``, ``theta_J_min``).
+        index: the offending entry's index.
+        entry: the offending entry's name (a kinematic parameter), or ``None``.
+        entry_value: the entry's value.
+        bound_name: the bound it violates (``theta_J_max``, ``theta_K_min``, ...).
+        bound: that bound's value at the same entry.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        value: Any,
+        requirement: str,
+        *,
+        index: int,
+        entry: str | None,
+        entry_value: float,
+        bound_name: str,
+        bound: float,
+    ) -> None:
+        self.index = index
+        self.entry = entry
+        self.entry_value = entry_value
+        self.bound_name = bound_name
+        self.bound = bound
+        super().__init__(name, value, requirement)
+
+
 class UnsupportedChainError(RLEDControlError, ValueError):
     """The URDF chain cannot be handled (mimic joint, closed chain, unreachable tip, ...)."""
 
@@ -113,10 +149,17 @@ class UnreachableTargetError(RLEDControlError, ValueError):
 
 
 class ConfigError(RLEDControlError, ValueError):
-    """A scenario configuration is invalid; ``path`` names the offending key."""
+    """A scenario configuration is invalid; ``path`` names the offending key.
+
+    Attributes:
+        path: the offending key's path, e.g. ``controller.gains.K_v[1]``.
+        message: what is wrong and what is valid (without the path and the source).
+        source: the config file, or ``None``.
+    """
 
     def __init__(self, path: str, message: str, source: str | None = None) -> None:
         self.path = path
+        self.message = message
         self.source = source
         prefix = f"{source}: " if source else ""
         super().__init__(f"{prefix}{path}: {message}")

@@ -4,14 +4,19 @@ r"""Figures of a closed-loop run, after the paper's Figs. 3-6, plus the adaptive
   (paper Figs. 3 and 5), with :math:`\|e\|` on a log scale below.
 * :func:`plot_currents` — current tracking errors :math:`\tilde I = I - I_d` (Figs. 4 and 6,
   top) and real vs desired currents (Figs. 4 and 6, bottom).
-* :func:`plot_kinematic_estimates` — :math:`\hat\theta_J(t)` with its projection bounds and
-  the true values when the result's metadata holds them.
-* :func:`plot_actuator_estimates` — :math:`\hat\theta_K, \hat L, \hat R, \hat K_E,
-  \hat K'_N` over time, with the true motor constants when known.
+* :func:`plot_kinematic_estimates` — the estimates with one entry per kinematic parameter
+  (SP-ID's :math:`\hat\theta_J(t)`), with their projection bounds and the true values.
+* :func:`plot_actuator_estimates` — the estimates with one entry per joint (SP-ID's
+  :math:`\hat\theta_K, \hat K'_N, \hat L, \hat R, \hat K_E`), with their bounds and the
+  true motor constants.
 * :func:`plot_voltages` — the armature voltages u(t).
 
+The estimate figures draw whatever the run's controller describes
+(``result.record.controller.estimates``: names, symbols, units, bounds, the true quantity);
+the true values and bounds come from the result's :class:`~rled_control.record.RunRecord`.
 Every function returns a :class:`matplotlib.figure.Figure` built without ``pyplot`` (no
-global figure registry, no GUI backend needed); :func:`save_figures` writes them all as PNG.
+global figure registry, no GUI backend needed); :func:`save_figures` writes them as PNG, each
+figure whose data the run has (:func:`available_figures`).
 """
 
 from __future__ import annotations
@@ -24,11 +29,15 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from rled_control.errors import InvalidParameterError
+
 if TYPE_CHECKING:
+    from rled_control.controllers.base import EstimateInfo
     from rled_control.result import SimulationResult
 
 __all__ = [
     "FIGURES",
+    "available_figures",
     "plot_actuator_estimates",
     "plot_currents",
     "plot_kinematic_estimates",
@@ -45,7 +54,7 @@ _BOUND_STYLE: dict[str, Any] = {"linestyle": ":", "linewidth": 1.0, "color": "0.
 
 
 def _title(result: SimulationResult, what: str) -> str:
-    name = result.metadata.get("scenario_name")
+    name = result.record.name
     title = f"{what} — {name}" if name else what
     if result.truncated:
         title += f" (diverged at t = {result.t[-1]:.4g} s)" if result.t.size else " (diverged)"
@@ -58,28 +67,6 @@ def _figure(rows: int, columns: int = 1, *, height: float = 2.6) -> tuple[Figure
     )
     axes = figure.subplots(rows, columns, squeeze=False, sharex=True)
     return figure, axes
-
-
-#: Metadata key of each true value: ``theta_J_true`` (set by :func:`rled_control.simulate`)
-#: and the true motors under ``actuators`` (set by the simulator).
-_TRUE_KEYS: dict[str, tuple[str, ...]] = {
-    "theta_J": ("theta_J_true",),
-    "L": ("actuators", "inductance"),
-    "R": ("actuators", "resistance"),
-    "K_E": ("actuators", "back_emf"),
-    "K_N": ("actuators", "torque_constant"),
-}
-
-
-def _true_values(result: SimulationResult, key: str, size: int) -> np.ndarray | None:
-    """The true values of a parameter from the result's metadata, if stored there."""
-    values: Any = result.metadata
-    for part in _TRUE_KEYS[key]:
-        values = values.get(part) if isinstance(values, dict) else None
-    if values is None:
-        return None
-    array = np.asarray(values, dtype=float).reshape(-1)
-    return array if array.shape == (size,) else None
 
 
 def _finish(axes: Axes, ylabel: str, *, legend: bool = True) -> None:
@@ -153,63 +140,89 @@ def plot_currents(result: SimulationResult) -> Figure:
     return figure
 
 
-def plot_kinematic_estimates(result: SimulationResult) -> Figure:
-    r"""The kinematic estimates :math:`\hat\theta_J(t)` (eq. 12), one panel per parameter.
+def _estimates(result: SimulationResult, entries: str) -> list[EstimateInfo]:
+    return [info for info in result.estimate_info if info.entries == entries]
 
-    Dotted: the projection bounds (eq. 14); dashed: the true value, when the metadata has
-    them (``theta_J_min``, ``theta_J_max``, ``theta_J_true``).
+
+def _label(info: EstimateInfo, entry: str = "") -> str:
+    name = f" {entry}" if entry else ""
+    return rf"${info.symbol}${name} ({info.meaning}) [{info.unit}]"
+
+
+def _bound_lines(panel: Axes, info: EstimateInfo, index: int) -> None:
+    """Dotted lines at the finite bounds of entry ``index`` of an estimate."""
+    label: str | None = "bounds"
+    for bounds in (info.lower, info.upper):
+        if bounds is not None and np.isfinite(bounds[index]):
+            panel.axhline(float(bounds[index]), label=label, **_BOUND_STYLE)
+            label = None
+
+
+def plot_kinematic_estimates(result: SimulationResult) -> Figure:
+    r"""The estimates with one entry per kinematic parameter, one panel per parameter.
+
+    For SP-ID, :math:`\hat\theta_J(t)` (eq. 12). Dotted: the projection bounds (eq. 14);
+    dashed: the true value, when the record knows it (runs from a scenario).
+
+    Raises:
+        InvalidParameterError: the run's controller has no such estimate.
     """
-    count = max(1, result.theta_J.shape[1])
-    figure, axes = _figure(count, height=1.9)
-    lower = result.metadata.get("theta_J_min")
-    upper = result.metadata.get("theta_J_max")
-    truth = _true_values(result, "theta_J", result.theta_J.shape[1])
-    for j, name in enumerate(result.parameter_names):
-        panel = axes[j, 0]
-        panel.plot(result.t, result.theta_J[:, j], color="tab:blue", label="estimate")
+    infos = _estimates(result, "kinematic_parameter")
+    if not infos:
+        raise InvalidParameterError(
+            "result", result.record.controller.type, "the controller has no kinematic estimate"
+        )
+    names = result.parameter_names
+    panels = [(info, j) for info in infos for j in range(info.size)]
+    figure, axes = _figure(len(panels), height=1.9)
+    truths = {info.name: result.record.true_values(info) for info in infos}
+    for row, (info, j) in enumerate(panels):
+        panel = axes[row, 0]
+        panel.plot(result.t, result.estimates[info.name][:, j], color="tab:blue", label="estimate")
+        truth = truths[info.name]
         if truth is not None:
             panel.axhline(truth[j], color="tab:green", label="true", **_TRUE_STYLE)
-        for bound, label in ((lower, "bounds"), (upper, None)):
-            if bound is not None and np.isfinite(bound[j]):
-                panel.axhline(float(bound[j]), label=label, **_BOUND_STYLE)
-        _finish(panel, rf"$\hat\theta_J$ {name} [m]", legend=j == 0)
-    axes[0, 0].set_title(_title(result, r"Kinematic estimates $\hat\theta_J$"))
+        _bound_lines(panel, info, j)
+        entry = names[j] if j < len(names) else f"[{j}]"
+        _finish(panel, rf"${info.symbol}$ {entry} [{info.unit}]", legend=row == 0)
+    symbols = ", ".join(rf"${info.symbol}$" for info in infos)
+    axes[0, 0].set_title(_title(result, f"Kinematic estimates {symbols}"))
     axes[-1, 0].set_xlabel(_TIME_LABEL)
     return figure
 
 
-#: (result field, true-value key, label) of the actuator estimates, in panel order.
-_ACTUATOR_PANELS: tuple[tuple[str, str, str], ...] = (
-    ("theta_K", "K_N", r"$\hat\theta_K$ (diag $\hat K_N$, eq. 13) [N·m/A]"),
-    ("theta_KN_prime", "K_N", r"$\hat K'_N$ (eq. 40) [N·m/A]"),
-    ("theta_L", "L", r"$\hat L$ (eq. 37) [H]"),
-    ("theta_R", "R", r"$\hat R$ (eq. 38) [Ω]"),
-    ("theta_KE", "K_E", r"$\hat K_E$ (eq. 39) [V·s/rad]"),
-)
-
-
 def plot_actuator_estimates(result: SimulationResult) -> Figure:
-    r"""The actuator estimates over time, one panel each, one line per joint.
+    r"""The estimates with one entry per joint, one panel each, one line per joint.
 
-    :math:`\hat\theta_K` (diagonal of :math:`\hat K_N` in :math:`I_d`), :math:`\hat K'_N`,
-    :math:`\hat L`, :math:`\hat R`, :math:`\hat K_E`; dashed: the true motor constants when the
-    metadata has them (``actuators``). The paper's laws do not make these estimates
-    converge to the truth; they only keep the Lyapunov function (43) decreasing.
+    For SP-ID: :math:`\hat\theta_K` (diagonal of :math:`\hat K_N` in :math:`I_d`),
+    :math:`\hat K'_N`, :math:`\hat L`, :math:`\hat R`, :math:`\hat K_E`; dashed: the true
+    motor constants (from the record). Bounds are not drawn here: θ̂_K's floor (15), a
+    thousandth of the estimate, would squash its panel. The paper's laws do not make these
+    estimates converge to the truth; they only keep the Lyapunov function (43) decreasing.
+
+    Raises:
+        InvalidParameterError: the run's controller has no per-joint estimate.
     """
-    figure, axes = _figure(3, 2, height=2.3)
+    infos = _estimates(result, "joint")
+    if not infos:
+        raise InvalidParameterError(
+            "result", result.record.controller.type, "the controller has no per-joint estimate"
+        )
+    figure, axes = _figure((len(infos) + 1) // 2, 2, height=2.3)
     panels = axes.reshape(-1)
-    for panel, (field, key, label) in zip(panels, _ACTUATOR_PANELS, strict=False):
-        values = np.asarray(getattr(result, field))
-        truth = _true_values(result, key, values.shape[1])
+    for index, (panel, info) in enumerate(zip(panels, infos, strict=False)):
+        values = result.estimates[info.name]
+        truth = result.record.true_values(info)
         for k, joint in enumerate(result.joint_names):
             (line,) = panel.plot(result.t, values[:, k], label=f"joint {k + 1} ({joint})")
             if truth is not None:
                 panel.axhline(truth[k], color=line.get_color(), **_TRUE_STYLE)
-        _finish(panel, label, legend=field == "theta_K")
+        _finish(panel, _label(info), legend=index == 0)
         panel.tick_params(labelbottom=True)
         panel.set_xlabel(_TIME_LABEL)
-    panels[-1].set_visible(False)
-    figure.suptitle(_title(result, "Actuator estimates (dashed: true values)"))
+    for panel in panels[len(infos) :]:
+        panel.set_visible(False)
+    figure.suptitle(_title(result, "Per-joint estimates (dashed: true values)"))
     return figure
 
 
@@ -235,6 +248,16 @@ FIGURES: dict[str, Callable[[SimulationResult], Figure]] = {
 }
 
 
+def available_figures(result: SimulationResult) -> list[str]:
+    """The names of :data:`FIGURES` that have data in ``result``, in :data:`FIGURES` order.
+
+    An estimate figure needs the run's controller to have estimates of its kind.
+    """
+    entries = {info.entries for info in result.estimate_info}
+    needs = {"kinematic_estimates": "kinematic_parameter", "actuator_estimates": "joint"}
+    return [name for name in FIGURES if name not in needs or needs[name] in entries]
+
+
 def save_figures(
     result: SimulationResult,
     out_dir: str | Path,
@@ -248,7 +271,7 @@ def save_figures(
         result: the run to plot.
         out_dir: folder to write into (created if needed).
         dpi: resolution of the PNG files.
-        names: a subset of :data:`FIGURES` to write (default: all).
+        names: a subset of :data:`FIGURES` to write (default: :func:`available_figures`).
 
     Returns:
         The files written, in :data:`FIGURES` order.
@@ -258,7 +281,7 @@ def save_figures(
     """
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    selected = list(FIGURES) if names is None else list(names)
+    selected = available_figures(result) if names is None else list(names)
     unknown = [name for name in selected if name not in FIGURES]
     if unknown:
         raise KeyError(f"unknown figure(s) {unknown}; available: {list(FIGURES)}")

@@ -1,46 +1,41 @@
-"""The record of one closed-loop simulation: time series, estimates, metadata, summary, I/O.
+"""The record of one closed-loop simulation: time series, estimates, run record, summary, I/O.
 
 A :class:`SimulationResult` is immutable (its arrays are read-only). It stores what a plot,
 a replay or a regression check needs: the plant's true state (q, q̇, I) and task position,
-the controller's desired current and voltage, the adaptive estimates, and JSON-able metadata
-describing the arm and the run (URDF path, tip, task axes, package dirs, locked joints,
-gravity, projection bounds, the scenario YAML when there is one, solver settings, wall time).
+the controller's desired current and voltage, the controller's adaptive estimates (whatever
+the controller describes in its :attr:`~rled_control.controllers.base.Controller.estimate_info`),
+and the typed :class:`~rled_control.record.RunRecord` of what was run (arm, motors, damping,
+controller and its settings, solver settings, target, q(0), horizon, the scenario YAML when
+there is one).
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
+from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError, RLEDControlError
+from rled_control.record import RunRecord
 
-__all__ = ["SimulationResult", "ResultFileError"]
+__all__ = ["Divergence", "ResultFileError", "SimulationResult"]
 
-#: the time-series fields, with their array rank
-_SERIES = (
-    "t",
-    "q",
-    "qd",
-    "I",
-    "I_d",
-    "u",
-    "X",
-    "e",
-    "theta_J",
-    "theta_K",
-    "theta_L",
-    "theta_R",
-    "theta_KE",
-    "theta_KN_prime",
-)
+#: the time-series fields, (N,) for t and (N, ·) for the others
+_SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "e")
 
 #: format marker written into every file
-_FORMAT = "rled-control-result/1"
+_FORMAT = "rled-control-result/2"
+#: the markers of older formats this version recognises but does not read
+_OLD_FORMATS = ("rled-control-result/1",)
+#: prefix of an estimate's array in the file
+_ESTIMATE_PREFIX = "estimate."
 
 
 class ResultFileError(RLEDControlError, ValueError):
@@ -69,32 +64,42 @@ def to_jsonable(value: Any) -> Any:
     return json.loads(json.dumps(value, default=_json_default))
 
 
+@dataclass(frozen=True)
+class Divergence:
+    """Where and why a run stopped early (:class:`~rled_control.errors.SimulationDivergedError`).
+
+    Attributes:
+        time: simulated time of the detection. [s]
+        reason: what was detected (non-finite state, a bound exceeded, a solver failure).
+    """
+
+    time: float
+    reason: str
+
+
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
     """Time series of a closed-loop run (N output samples).
+
+    An estimate's series is also an attribute of its name: ``result.theta_K`` is
+    ``result.estimates["theta_K"]``.
 
     Attributes:
         t: output times (N,). [s]
         q: joint positions (N, n). [rad] or [m]
         qd: joint velocities (N, n). [rad/s] or [m/s]
         I: armature currents (N, n). [A]
-        I_d: desired currents of eq. (9) (N, n). [A]
+        I_d: desired currents (N, n). [A]
         u: applied armature voltages (after any voltage limit) (N, n). [V]
         X: true task position (N, m). [m]
         e: true task error X − X_d (N, m). [m]
-        X_d: the target (m,). [m]
-        theta_J: kinematic estimate θ̂_J (N, l). [m]
-        theta_K: diagonal of K̂_N (N, n). [N·m/A]
-        theta_L: diagonal of L̂ (N, n). [H]
-        theta_R: diagonal of R̂ (N, n). [Ω]
-        theta_KE: diagonal of K̂_E (N, n). [V·s/rad]
-        theta_KN_prime: diagonal of K̂'_N (N, n). [N·m/A]
-        parameter_names: names of θ_J (l,).
-        joint_names: names of the joints (n,).
-        task_axes: the task axes, e.g. ``"xy"``.
-        metadata: JSON-able description of the arm and the run.
-        truncated: True for a partial record (the run diverged; see
-            ``metadata["divergence"]``).
+        estimates: each recorded estimate's series (N, size), by its name (the names and
+            units are in ``record.controller.estimates``).
+        record: what was run (:class:`~rled_control.record.RunRecord`).
+        metadata: the caller's own JSON-able notes (``run_closed_loop(metadata=...)``).
+        truncated: True for a partial record (the run diverged; see :attr:`divergence`).
+        wall_time: wall-clock duration of the run. [s]
+        divergence: where and why a truncated run stopped, or ``None``.
     """
 
     t: np.ndarray
@@ -105,42 +110,87 @@ class SimulationResult:
     u: np.ndarray
     X: np.ndarray
     e: np.ndarray
-    X_d: np.ndarray
-    theta_J: np.ndarray
-    theta_K: np.ndarray
-    theta_L: np.ndarray
-    theta_R: np.ndarray
-    theta_KE: np.ndarray
-    theta_KN_prime: np.ndarray
-    parameter_names: tuple[str, ...]
-    joint_names: tuple[str, ...]
-    task_axes: str
+    estimates: Mapping[str, np.ndarray]
+    record: RunRecord
     metadata: dict[str, Any] = field(default_factory=dict)
     truncated: bool = False
+    wall_time: float | None = None
+    divergence: Divergence | None = None
 
     def __post_init__(self) -> None:
         t = np.array(self.t, dtype=float)
         if t.ndim != 1:
             raise InvalidParameterError("t", self.t, "must be 1-D")
         count = t.shape[0]
-        for name in _SERIES:
-            array = np.array(getattr(self, name), dtype=float)
+
+        def series(name: str, value: Any, columns: int | None = None) -> np.ndarray:
+            array = np.array(value, dtype=float)
             if name != "t" and (array.ndim != 2 or array.shape[0] != count):
                 raise InvalidParameterError(
                     name, array.shape, f"must be 2-D with {count} rows (one per output time)"
                 )
+            if columns is not None and array.shape[1] != columns:
+                raise InvalidParameterError(
+                    name, array.shape, f"must have {columns} columns (the estimate's size)"
+                )
             array.setflags(write=False)
-            object.__setattr__(self, name, array)
-        X_d = np.array(self.X_d, dtype=float)
-        X_d.setflags(write=False)
-        object.__setattr__(self, "X_d", X_d)
-        object.__setattr__(self, "parameter_names", tuple(self.parameter_names))
-        object.__setattr__(self, "joint_names", tuple(self.joint_names))
-        object.__setattr__(self, "task_axes", str(self.task_axes))
+            return array
+
+        for name in _SERIES:
+            object.__setattr__(self, name, series(name, getattr(self, name)))
+        infos = self.record.controller.estimates
+        names = [info.name for info in infos]
+        if sorted(self.estimates) != sorted(names):
+            raise InvalidParameterError(
+                "estimates",
+                sorted(self.estimates),
+                f"must be the controller's estimates {names} (record.controller.estimates)",
+            )
+        estimates = {
+            info.name: series(info.name, self.estimates[info.name], info.size) for info in infos
+        }
+        object.__setattr__(self, "estimates", MappingProxyType(estimates))
         object.__setattr__(self, "metadata", to_jsonable(dict(self.metadata)))
         object.__setattr__(self, "truncated", bool(self.truncated))
+        if self.wall_time is not None:
+            object.__setattr__(self, "wall_time", float(self.wall_time))
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        """An estimate's series by its name (``result.theta_J``)."""
+        estimates = self.__dict__.get("estimates")
+        if estimates is not None and name in estimates:
+            return estimates[name]
+        known = [] if estimates is None else sorted(estimates)
+        raise AttributeError(
+            f"{type(self).__name__!r} has no attribute {name!r} (this run's estimates: {known})"
+        )
 
     # ------------------------------------------------------------------------------ derived
+
+    @property
+    def X_d(self) -> np.ndarray:  # noqa: N802 (paper symbol)
+        """The target (m,) [m]."""
+        return np.array(self.record.target)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the moving joints (n,)."""
+        return self.record.arm.joint_names
+
+    @property
+    def task_axes(self) -> str:
+        """The task axes, e.g. ``"xy"``."""
+        return self.record.arm.task_axes
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the kinematic parameters θ_J the estimates refer to (empty: none)."""
+        return self.record.controller.parameter_names
+
+    @property
+    def estimate_info(self) -> tuple[EstimateInfo, ...]:
+        """The descriptions of :attr:`estimates` (names, symbols, units, bounds, ...)."""
+        return self.record.controller.estimates
 
     @property
     def current_error(self) -> np.ndarray:
@@ -167,16 +217,24 @@ class SimulationResult:
             return None
         return float(self.t[last + 1])
 
-    def theta_J_in_bounds(self, tolerance: float = 1e-9) -> bool | None:
-        """Whether θ̂_J stayed within the bounds stored in the metadata (None if absent)."""
-        lower = self.metadata.get("theta_J_min")
-        upper = self.metadata.get("theta_J_max")
-        if lower is None or upper is None or self.theta_J.shape[1] == 0:
+    def in_bounds(self, name: str, tolerance: float = 1e-9) -> bool | None:
+        """Whether estimate ``name`` stayed within the bounds its law keeps it in.
+
+        Returns:
+            None for an estimate the law does not bound (or an empty record).
+
+        Raises:
+            KeyError: no estimate of that name.
+        """
+        info = self.record.controller.estimate(name)
+        values = self.estimates[name]
+        if not info.bounded or values.size == 0:
             return None
-        lo = np.asarray(lower, dtype=float)
-        hi = np.asarray(upper, dtype=float)
-        slack = tolerance * np.maximum(1.0, np.abs(np.where(np.isfinite(hi - lo), hi - lo, 1.0)))
-        return bool(np.all(self.theta_J >= lo - slack) and np.all(self.theta_J <= hi + slack))
+        lo = np.full(info.size, -np.inf) if info.lower is None else np.array(info.lower)
+        hi = np.full(info.size, np.inf) if info.upper is None else np.array(info.upper)
+        width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+        slack = tolerance * np.maximum(1.0, np.abs(width))
+        return bool(np.all(values >= lo - slack) and np.all(values <= hi + slack))
 
     def summary(self, tolerance: float = 1e-3) -> dict[str, Any]:
         """Key figures of the run (JSON-able).
@@ -188,17 +246,18 @@ class SimulationResult:
             ``final_error_norm`` [m], ``settling_time`` [s] (time to reach and stay within
             ``tolerance``; None if never), ``tolerance`` [m], ``peak_current`` max |I| [A],
             ``peak_voltage`` max |u| [V], ``rms_current_error`` RMS over time of ‖I − I_d‖
-            [A], ``final_current_error`` ‖I − I_d‖ at the end [A], ``theta_J_in_bounds``
-            (None without bounds in the metadata), ``theta_K_positive``, ``horizon`` (the
-            requested horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
+            [A], ``final_current_error`` ‖I − I_d‖ at the end [A]; for every estimate the
+            law bounds, ``<name>_in_bounds`` (:meth:`in_bounds`), and for every estimate it
+            needs positive, ``<name>_positive`` (for SP-ID: ``theta_J_in_bounds``,
+            ``theta_K_in_bounds``, ``theta_K_positive``); ``horizon`` (the requested
+            horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
             ``joint_limit_violations`` (see :meth:`joint_limit_violations`).
         """
         empty = self.t.size == 0
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
             current_error = np.linalg.norm(self.current_error, axis=1)
             rms_current_error = math.sqrt(float(np.mean(current_error**2))) if not empty else None
-        horizon = self.metadata.get("horizon")
-        return {
+        summary: dict[str, Any] = {
             "final_error_norm": None if empty else float(self.error_norm[-1]),
             "settling_time": None if empty else self.settling_time(tolerance),
             "tolerance": float(tolerance),
@@ -206,29 +265,34 @@ class SimulationResult:
             "peak_voltage": None if empty else float(np.max(np.abs(self.u))),
             "rms_current_error": rms_current_error,
             "final_current_error": None if empty else float(current_error[-1]),
-            "theta_J_in_bounds": self.theta_J_in_bounds(),
-            "theta_K_positive": bool(np.all(self.theta_K > 0.0)),
-            "horizon": None if horizon is None else float(horizon),
-            "simulated_time": None if empty else float(self.t[-1]),
-            "wall_time": self.metadata.get("wall_time"),
-            "truncated": self.truncated,
-            "joint_limit_violations": self.joint_limit_violations(),
         }
+        for info in self.estimate_info:
+            if info.bounded:
+                summary[f"{info.name}_in_bounds"] = self.in_bounds(info.name)
+            if info.positive:
+                summary[f"{info.name}_positive"] = bool(np.all(self.estimates[info.name] > 0.0))
+        summary.update(
+            {
+                "horizon": self.record.horizon,
+                "simulated_time": None if empty else float(self.t[-1]),
+                "wall_time": self.wall_time,
+                "truncated": self.truncated,
+                "joint_limit_violations": self.joint_limit_violations(),
+            }
+        )
+        return summary
 
-    def joint_limit_violations(self) -> dict[str, float] | None:
+    def joint_limit_violations(self) -> dict[str, float]:
         """Joints that left their URDF limits during the run, with the largest excursion.
 
         Returns:
-            ``{joint name: largest distance beyond its limit}`` [rad or m] (empty when every
-            joint stayed inside), or ``None`` when the metadata carries no limits
-            (``joint_lower_limits`` / ``joint_upper_limits``, ``None`` for no limit).
+            ``{joint name: largest distance beyond its limit}`` [rad or m], empty when every
+            joint stayed inside (or the record is empty).
         """
-        lower = self.metadata.get("joint_lower_limits")
-        upper = self.metadata.get("joint_upper_limits")
-        if lower is None or upper is None or self.t.size == 0:
-            return None
-        low = np.array([-np.inf if v is None else v for v in lower], dtype=float)
-        high = np.array([np.inf if v is None else v for v in upper], dtype=float)
+        if self.t.size == 0:
+            return {}
+        low = np.array(self.record.arm.lower_limits, dtype=float)
+        high = np.array(self.record.arm.upper_limits, dtype=float)
         excess = np.maximum(np.max(low - self.q, axis=0), np.max(self.q - high, axis=0))
         return {
             name: float(value)
@@ -239,7 +303,7 @@ class SimulationResult:
     # ---------------------------------------------------------------------------------- I/O
 
     def save(self, path: str | Path) -> Path:
-        """Write the result to a compressed ``.npz`` (metadata as a JSON string inside).
+        """Write the result to a compressed ``.npz`` (the record as a JSON string inside).
 
         Args:
             path: file name; ``.npz`` is appended when missing.
@@ -252,13 +316,15 @@ class SimulationResult:
             target = target.with_name(target.name + ".npz")
         target.parent.mkdir(parents=True, exist_ok=True)
         arrays: dict[str, Any] = {name: getattr(self, name) for name in _SERIES}
-        arrays["X_d"] = self.X_d
+        for name, values in self.estimates.items():
+            arrays[_ESTIMATE_PREFIX + name] = values
         arrays["format"] = np.array(_FORMAT)
-        arrays["parameter_names"] = np.array(json.dumps(list(self.parameter_names)))
-        arrays["joint_names"] = np.array(json.dumps(list(self.joint_names)))
-        arrays["task_axes"] = np.array(self.task_axes)
+        arrays["record"] = np.array(json.dumps(self.record.to_json()))
         arrays["metadata"] = np.array(json.dumps(self.metadata, default=_json_default))
         arrays["truncated"] = np.array(self.truncated)
+        arrays["wall_time"] = np.array(np.nan if self.wall_time is None else self.wall_time)
+        divergence = None if self.divergence is None else vars(self.divergence)
+        arrays["divergence"] = np.array(json.dumps(divergence))
         with target.open("wb") as handle:
             np.savez_compressed(handle, **arrays)
         return target
@@ -269,7 +335,8 @@ class SimulationResult:
 
         Raises:
             FileNotFoundError: no such file.
-            ResultFileError: the file is not a result file or misses a field.
+            ResultFileError: the file is not a result file, is of an older format (the
+                message says how to rewrite it), or misses a field.
         """
         source = Path(path)
         try:
@@ -279,27 +346,43 @@ class SimulationResult:
                 raise
             raise ResultFileError(str(source), f"cannot be read as .npz ({exc})") from exc
         with archive:
-            if "format" not in archive.files or str(archive["format"]) != _FORMAT:
+            marker = str(archive["format"]) if "format" in archive.files else None
+            if marker in _OLD_FORMATS:
+                raise ResultFileError(
+                    str(source),
+                    f"it has the older format '{marker}' (metadata by string keys, six fixed "
+                    f"SP-ID estimates), which this version does not read ('{_FORMAT}'); run "
+                    "the scenario.yaml saved beside it again to rewrite it",
+                )
+            if marker != _FORMAT:
                 raise ResultFileError(str(source), f"missing format marker '{_FORMAT}'")
-            missing = [
-                name
-                for name in (*_SERIES, "X_d", "parameter_names", "joint_names", "task_axes")
-                if name not in archive.files
-            ]
+            required = (*_SERIES, "record", "metadata", "truncated", "wall_time", "divergence")
+            missing = [name for name in required if name not in archive.files]
             if missing:
                 raise ResultFileError(str(source), f"missing fields {missing}")
+            try:
+                record = RunRecord.from_json(json.loads(str(archive["record"])))
+            except (ValueError, RLEDControlError) as exc:
+                raise ResultFileError(str(source), f"unreadable run record ({exc})") from exc
+            names = [info.name for info in record.controller.estimates]
+            absent = [name for name in names if _ESTIMATE_PREFIX + name not in archive.files]
+            if absent:
+                raise ResultFileError(str(source), f"missing estimates {absent}")
             values: dict[str, Any] = {name: archive[name] for name in _SERIES}
-            values["X_d"] = archive["X_d"]
-            values["parameter_names"] = tuple(json.loads(str(archive["parameter_names"])))
-            values["joint_names"] = tuple(json.loads(str(archive["joint_names"])))
-            values["task_axes"] = str(archive["task_axes"])
+            values["estimates"] = {name: archive[_ESTIMATE_PREFIX + name] for name in names}
+            values["record"] = record
             values["metadata"] = json.loads(str(archive["metadata"]))
             values["truncated"] = bool(archive["truncated"])
+            wall_time = float(archive["wall_time"])
+            values["wall_time"] = None if math.isnan(wall_time) else wall_time
+            divergence = json.loads(str(archive["divergence"]))
+            values["divergence"] = None if divergence is None else Divergence(**divergence)
         return cls(**values)
 
     def __repr__(self) -> str:
         span = f"t = [{self.t[0]:.4g}, {self.t[-1]:.4g}] s" if self.t.size else "empty"
         return (
             f"SimulationResult({self.t.size} samples, {span}, n={self.q.shape[1]}, "
-            f"task_axes={self.task_axes!r}, truncated={self.truncated})"
+            f"task_axes={self.task_axes!r}, controller={self.record.controller.type!r}, "
+            f"truncated={self.truncated})"
         )

@@ -21,6 +21,11 @@ Two modes:
     one forward-Euler step (:meth:`Controller.advance`); the plant is integrated between
     samples by fixed-step RK4 with ``substeps`` steps per sample.
 
+How to integrate is one value, :class:`~rled_control.settings.SimulationSettings`. The run
+writes its :class:`~rled_control.record.RunRecord` (arm, motors, damping, controller,
+settings, initial state, horizon) into the result, and records exactly the estimates the
+controller describes (:attr:`Controller.estimate_info`).
+
 Divergence (a non-finite state, a state entry beyond ``max_state``, or a joint velocity
 beyond ``max_joint_velocity``) raises :class:`~rled_control.errors.SimulationDivergedError`
 carrying the time, the state and the partial :class:`SimulationResult`.
@@ -31,62 +36,36 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import integrate
 from tqdm import tqdm
 
 from rled_control.controllers.base import Controller
 from rled_control.errors import InvalidParameterError, SimulationDivergedError
 from rled_control.plant import Measurement, RLEDPlant
-from rled_control.result import SimulationResult
+from rled_control.record import RunRecord, ScenarioRecord
+from rled_control.result import Divergence, SimulationResult
+from rled_control.settings import (
+    MODES,
+    SOLVERS,
+    MeasurementNoise,
+    SimulationSettings,
+    require_positive,
+)
 
-__all__ = ["MeasurementNoise", "run_closed_loop", "SOLVERS", "MODES"]
-
-#: ODE methods accepted in continuous mode
-SOLVERS: dict[str, type[integrate.OdeSolver]] = {
-    "LSODA": integrate.LSODA,
-    "Radau": integrate.Radau,
-    "BDF": integrate.BDF,
-    "RK45": integrate.RK45,
-    "RK23": integrate.RK23,
-    "DOP853": integrate.DOP853,
-}
-
-#: simulation modes
-MODES = ("continuous", "sampled")
+__all__ = [
+    "MODES",
+    "SOLVERS",
+    "MeasurementNoise",
+    "SimulationSettings",
+    "run_closed_loop",
+]
 
 #: wall time [s] after which an automatic progress bar appears
 PROGRESS_DELAY = 2.0
-
-_ESTIMATE_FIELDS = ("theta_J", "theta_K", "theta_L", "theta_R", "theta_KE", "theta_KN_prime")
-
-
-@dataclass(frozen=True)
-class MeasurementNoise:
-    """Gaussian measurement noise of a sampled-data controller (seeded, reproducible).
-
-    Attributes:
-        position_std: standard deviation of the noise on each task coordinate of X. [m]
-        velocity_std: standard deviation of the noise on each joint velocity q̇. [rad/s]
-        seed: seed of the noise generator (``numpy.random.default_rng``).
-    """
-
-    position_std: float = 0.0  # [m]
-    velocity_std: float = 0.0  # [rad/s]
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for name in ("position_std", "velocity_std"):
-            value = float(getattr(self, name))
-            if not (math.isfinite(value) and value >= 0.0):
-                raise InvalidParameterError(name, getattr(self, name), "must be >= 0, finite")
-            object.__setattr__(self, name, value)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
-            raise InvalidParameterError("seed", self.seed, "must be an integer")
 
 
 class _Diverged(Exception):
@@ -136,31 +115,23 @@ class _Recorder:
 
     def result(
         self,
-        target: np.ndarray,
-        parameter_names: tuple[str, ...],
-        joint_names: tuple[str, ...],
-        task_axes: str,
+        record: RunRecord,
         metadata: dict[str, Any],
-        truncated: bool,
+        wall_time: float,
+        divergence: Divergence | None,
     ) -> SimulationResult:
         k = self.count
         series = {name: getattr(self, name)[:k] for name in ("t", "q", "qd", "I", "I_d", "u")}
-        n = self.q.shape[1]
-        estimates = {
-            name: self.blocks[name][:k] if name in self.blocks else np.zeros((k, n))
-            for name in _ESTIMATE_FIELDS
-        }
         return SimulationResult(
             X=self.X[:k],
-            e=self.X[:k] - target,
-            X_d=target,
-            parameter_names=parameter_names,
-            joint_names=joint_names,
-            task_axes=task_axes,
+            e=self.X[:k] - np.array(record.target),
+            estimates={name: block[:k] for name, block in self.blocks.items()},
+            record=record,
             metadata=metadata,
-            truncated=truncated,
+            truncated=divergence is not None,
+            wall_time=wall_time,
+            divergence=divergence,
             **series,
-            **estimates,
         )
 
 
@@ -172,52 +143,18 @@ def _output_times(horizon: float, rate: float) -> np.ndarray:
     return times
 
 
-def _positive(name: str, value: float) -> float:
-    number = float(value)
-    if not (math.isfinite(number) and number > 0.0):
-        raise InvalidParameterError(name, value, "must be positive (> 0) and finite")
-    return number
+@dataclass(frozen=True)
+class _Loop:
+    """What one run's integration needs: plant, controller, initial states, settings, output."""
 
-
-def _arm_metadata(plant: RLEDPlant) -> dict[str, Any]:
-    """What a viewer or a replay needs to rebuild the arm (JSON-able)."""
-    arm = plant.arm
-    actuators = plant.actuators
-    info: dict[str, Any] = {
-        "urdf_path": str(getattr(arm, "urdf_path", "")),
-        "tip": getattr(arm, "tip", None),
-        "task_axes": getattr(arm, "task_axes", None),
-        "package_dirs": [str(p) for p in getattr(arm, "package_dirs", ())],
-        "locked_joints": dict(getattr(arm, "locked_joints", {})),
-        "gravity": np.asarray(getattr(arm, "gravity", np.zeros(3))).tolist(),
-        "actuators": {
-            "inductance": actuators.inductance.tolist(),
-            "resistance": actuators.resistance.tolist(),
-            "back_emf": actuators.back_emf.tolist(),
-            "torque_constant": actuators.torque_constant.tolist(),
-            "voltage_limit": None
-            if actuators.voltage_limit is None
-            else actuators.voltage_limit.tolist(),
-        },
-        "damping": np.asarray(plant.damping).tolist(),
-    }
-    return info
-
-
-def _controller_metadata(controller: Controller) -> dict[str, Any]:
-    info: dict[str, Any] = {"controller": type(controller).__name__}
-    for name in ("gains", "initial_estimates", "bounds", "saturation"):
-        value = getattr(controller, name, None)
-        if value is not None and hasattr(value, "to_dict"):
-            info[name] = value.to_dict()
-    bounds = getattr(controller, "bounds", None)
-    if bounds is not None:
-        info["theta_J_min"] = np.asarray(bounds.theta_J_min).tolist()
-        info["theta_J_max"] = np.asarray(bounds.theta_J_max).tolist()
-        info["theta_K_min"] = float(bounds.theta_K_min)
-    if hasattr(controller, "adapt"):
-        info["adapt"] = bool(controller.adapt)
-    return info
+    plant: RLEDPlant
+    controller: Controller
+    plant_state0: np.ndarray
+    controller_state0: np.ndarray
+    horizon: float
+    settings: SimulationSettings
+    recorder: _Recorder
+    bar: Any
 
 
 def run_closed_loop(
@@ -225,22 +162,13 @@ def run_closed_loop(
     controller: Controller,
     q0: ArrayLike,
     horizon: float,
+    settings: SimulationSettings | None = None,
     *,
-    mode: str = "continuous",
-    method: str = "LSODA",
-    rtol: float = 1e-8,
-    atol: float = 1e-10,
-    sample_rate: float = 1000.0,
-    output_rate: float = 1000.0,
-    noise: MeasurementNoise | None = None,
     progress: bool | None = None,
     metadata: dict[str, Any] | None = None,
     qd0: ArrayLike | None = None,
     I0: ArrayLike | None = None,  # noqa: N803 (paper symbol)
-    substeps: int = 1,
-    max_step: float = math.inf,
-    max_state: float = 1e6,
-    max_joint_velocity: float = 1e3,
+    scenario: ScenarioRecord | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` for ``horizon`` seconds.
 
@@ -252,104 +180,55 @@ def run_closed_loop(
         controller: the controller (sees only ``plant.measure`` and its own state).
         q0: initial joint positions (n,). [rad] or [m]
         horizon: simulated duration (> 0). [s]
-        mode: ``"continuous"`` (one ODE) or ``"sampled"`` (digital controller, ZOH).
-        method: ODE method in continuous mode, one of :data:`SOLVERS`.
-        rtol: relative tolerance of the ODE solver (continuous mode).
-        atol: absolute tolerance of the ODE solver (continuous mode).
-        sample_rate: controller rate in sampled mode. [Hz]
-        output_rate: rate of the recorded samples (sampled mode: rounded to a whole number
-            of controller samples). [Hz]
-        noise: measurement noise on X and q̇ (sampled mode only).
+        settings: how to integrate (mode, solver, tolerances, rates, noise, divergence
+            bounds); the defaults of :class:`SimulationSettings` when ``None``.
         progress: show a tqdm bar: None = only once the run has taken more than
             :data:`PROGRESS_DELAY` s of wall time, True = always, False = never.
-        metadata: extra JSON-able metadata stored in the result (e.g. ``scenario_yaml``);
-            its keys override the automatic ones.
+        metadata: the caller's own JSON-able notes, stored as ``result.metadata``.
         qd0: initial joint velocities (default zero). [rad/s]
         I0: initial currents (default zero). [A]
-        substeps: RK4 steps of the plant per controller sample (sampled mode, >= 1).
-        max_step: largest ODE step (continuous mode). [s]
-        max_state: divergence bound on |state entries|.
-        max_joint_velocity: divergence bound on |q̇|. [rad/s]
+        scenario: what the run's scenario knows (name, YAML, true θ_J), for the record.
 
     Returns:
-        The :class:`SimulationResult` (true X, q, q̇, I; controller I_d, applied u, estimates)
-        with metadata: arm description, bounds, settings, ``wall_time``.
+        The :class:`SimulationResult` (true X, q, q̇, I; controller I_d, applied u, the
+        controller's estimates) with its :class:`~rled_control.record.RunRecord`.
 
     Raises:
-        InvalidParameterError: unknown mode or method, bad rates, tolerances, horizon or q0
-            shape, or noise in continuous mode.
+        InvalidParameterError: a bad horizon or q0 shape (the settings check their own).
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
             (``truncated=True``).
     """
-    if mode not in MODES:
-        raise InvalidParameterError("mode", mode, f"must be one of {list(MODES)}")
-    if mode == "continuous" and method not in SOLVERS:
-        raise InvalidParameterError("method", method, f"must be one of {list(SOLVERS)}")
-    horizon = _positive("horizon", horizon)
-    output_rate = _positive("output_rate", output_rate)
-    sample_rate = _positive("sample_rate", sample_rate)
-    rtol = _positive("rtol", rtol)
-    atol = _positive("atol", atol)
-    max_state = _positive("max_state", max_state)
-    max_joint_velocity = _positive("max_joint_velocity", max_joint_velocity)
-    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
-        raise InvalidParameterError("substeps", substeps, "must be an integer >= 1")
-    if noise is not None and mode != "sampled":
-        raise InvalidParameterError(
-            "noise",
-            noise,
-            "measurement noise needs mode='sampled' (a continuous-time ODE "
-            "right-hand side must be deterministic)",
-        )
+    settings = SimulationSettings() if settings is None else settings
+    if not isinstance(settings, SimulationSettings):
+        raise InvalidParameterError("settings", settings, "must be a SimulationSettings")
+    horizon = require_positive("horizon", horizon)
 
     n = plant.n
     zeros = np.zeros(n)
-    plant_state0 = plant.pack_state(q0, zeros if qd0 is None else qd0, zeros if I0 is None else I0)
+    qd0 = zeros if qd0 is None else qd0
+    I0 = zeros if I0 is None else I0  # noqa: N806 (paper symbol)
+    plant_state0 = plant.pack_state(q0, qd0, I0)
     controller_state0 = np.asarray(controller.initial_state(), dtype=float)
-    target = np.asarray(getattr(controller, "target", np.zeros(plant.m)), dtype=float)
-    blocks = {
-        name: np.asarray(value).size
-        for name, value in controller.unpack_state(controller_state0)._asdict().items()
-        if name in _ESTIMATE_FIELDS
-    }
-    arm = plant.arm
-    parameter_names = tuple(getattr(controller, "parameter_names", ()))
-    joint_names = tuple(arm.joint_names)
-    task_axes = str(arm.task_axes)
-
-    info: dict[str, Any] = _arm_metadata(plant)
-    info.update(_controller_metadata(controller))
-    info.update(
-        {
-            "target": target.tolist(),
-            "q0": np.asarray(q0, dtype=float).tolist(),
-            "horizon": horizon,
-            "mode": mode,
-            "noise": None if noise is None else asdict(noise),
-        }
+    record = RunRecord.of(
+        plant,
+        controller,
+        q0=plant_state0[:n],
+        qd0=plant_state0[n : 2 * n],
+        I0=plant_state0[2 * n :],
+        horizon=horizon,
+        settings=settings,
+        scenario=scenario,
     )
-    stride = 1
-    if mode == "continuous":
-        info.update({"method": method, "rtol": rtol, "atol": atol, "max_step": max_step})
-    else:
-        stride = max(1, int(round(sample_rate / output_rate)))
-        output_rate = sample_rate / stride
-        info.update({"sample_rate": sample_rate, "substeps": int(substeps)})
-    info["output_rate"] = output_rate
-    if metadata:
-        info.update(metadata)
-
-    times = _output_times(horizon, output_rate)
+    blocks = {info.name: info.size for info in controller.estimate_info}
+    times = _output_times(horizon, settings.recorded_rate)
     recorder = _Recorder(times.size + 1, n, plant.m, blocks)
+    notes = dict(metadata or {})
     clock = time.perf_counter()
 
-    def finish(truncated: bool, extra: dict[str, Any] | None = None) -> SimulationResult:
-        meta = dict(info)
-        meta["wall_time"] = time.perf_counter() - clock
-        if extra:
-            meta.update(extra)
-        return recorder.result(target, parameter_names, joint_names, task_axes, meta, truncated)
+    def finish(divergence: Divergence | None = None) -> SimulationResult:
+        return recorder.result(record, notes, time.perf_counter() - clock, divergence)
 
+    mode = settings.mode
     bar = tqdm(
         total=horizon,
         unit="s",
@@ -360,51 +239,23 @@ def run_closed_loop(
         leave=False,
         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]",
     )
+    loop = _Loop(
+        plant, controller, plant_state0, controller_state0, horizon, settings, recorder, bar
+    )
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             if mode == "continuous":
-                _run_continuous(
-                    plant,
-                    controller,
-                    plant_state0,
-                    controller_state0,
-                    horizon,
-                    times,
-                    recorder,
-                    target,
-                    bar,
-                    method,
-                    rtol,
-                    atol,
-                    max_step,
-                    max_state,
-                    max_joint_velocity,
-                )
+                _run_continuous(loop, times)
             else:
-                _run_sampled(
-                    plant,
-                    controller,
-                    plant_state0,
-                    controller_state0,
-                    horizon,
-                    stride,
-                    recorder,
-                    target,
-                    bar,
-                    sample_rate,
-                    int(substeps),
-                    noise,
-                    max_state,
-                    max_joint_velocity,
-                )
+                _run_sampled(loop)
     except _Diverged as diverged:
-        partial = finish(True, {"divergence": {"time": diverged.t, "reason": diverged.reason}})
+        partial = finish(Divergence(time=diverged.t, reason=diverged.reason))
         raise SimulationDivergedError(
             diverged.t, diverged.state, diverged.reason, result=partial
         ) from None
     finally:
         bar.close()
-    return finish(False)
+    return finish()
 
 
 def _check(
@@ -424,28 +275,17 @@ def _check(
         )
 
 
-def _run_continuous(
-    plant: RLEDPlant,
-    controller: Controller,
-    plant_state0: np.ndarray,
-    controller_state0: np.ndarray,
-    horizon: float,
-    times: np.ndarray,
-    recorder: _Recorder,
-    target: np.ndarray,
-    bar: Any,
-    method: str,
-    rtol: float,
-    atol: float,
-    max_step: float,
-    max_state: float,
-    max_joint_velocity: float,
-) -> None:
+def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     """Integrate the closed loop as one ODE; record states at ``times`` from dense output.
 
     The controller outputs (I_d, u) of the recorded states are computed afterwards in one
     batch (:meth:`Controller.evaluate_many`), also when the run diverges.
     """
+    plant, controller, horizon, bar = loop.plant, loop.controller, loop.horizon, loop.bar
+    plant_state0, controller_state0 = loop.plant_state0, loop.controller_state0
+    method, rtol, atol = loop.settings.method, loop.settings.rtol, loop.settings.atol
+    max_step = loop.settings.max_step
+    max_state, max_joint_velocity = loop.settings.max_state, loop.settings.max_joint_velocity
     n = plant.n
     split = plant.state_size
     size = split + controller_state0.size
@@ -494,7 +334,7 @@ def _run_continuous(
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
     finally:
-        _record_states(plant, controller, times[:index], states[:index], recorder, target)
+        _record_states(plant, controller, times[:index], states[:index], loop.recorder)
 
 
 def _record_states(
@@ -503,7 +343,6 @@ def _record_states(
     times: np.ndarray,
     states: np.ndarray,
     recorder: _Recorder,
-    target: np.ndarray,
 ) -> None:
     """Measure the recorded closed-loop states and evaluate the controller on all of them."""
     if times.size == 0:
@@ -543,23 +382,14 @@ def _rk4(
     return k1
 
 
-def _run_sampled(
-    plant: RLEDPlant,
-    controller: Controller,
-    plant_state0: np.ndarray,
-    controller_state0: np.ndarray,
-    horizon: float,
-    stride: int,
-    recorder: _Recorder,
-    target: np.ndarray,
-    bar: Any,
-    sample_rate: float,
-    substeps: int,
-    noise: MeasurementNoise | None,
-    max_state: float,
-    max_joint_velocity: float,
-) -> None:
+def _run_sampled(loop: _Loop) -> None:
     """Digital controller with zero-order hold; the plant by fixed-step RK4 between samples."""
+    plant, controller, horizon, bar = loop.plant, loop.controller, loop.horizon, loop.bar
+    plant_state0, controller_state0 = loop.plant_state0, loop.controller_state0
+    settings = loop.settings
+    stride, sample_rate, substeps = settings.output_stride, settings.sample_rate, settings.substeps
+    noise: MeasurementNoise | None = settings.noise
+    max_state, max_joint_velocity = settings.max_state, settings.max_joint_velocity
     n = plant.n
     split = plant.state_size
     measure = plant.measure
@@ -628,7 +458,7 @@ def _run_sampled(
             plant_states[:, n : 2 * n],
             plant_states[:, 2 * n :],
         )
-        recorder.add_many(
+        loop.recorder.add_many(
             record_t[:recorded],
             measurements,
             record_I_d[:recorded],

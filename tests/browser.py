@@ -241,10 +241,12 @@ def synthetic_result(
     """A smooth move q_start → q_end with a kinematic estimate converging to nominal.
 
     θ̂_J(t) = θ_nominal (1 + 0.3 e^{-t}) (the regressor's parameters), X_d = h(q_end); the
-    other series are zeros. The metadata is what ``run_closed_loop`` records for the arm, so
-    the viewer rebuilds the arm from it.
+    other series are zeros. The record describes the arm as ``run_closed_loop`` does, so the
+    viewer rebuilds the arm from it.
     """
+    from rled_control.controllers.spid import SPIDBounds, spid_estimate_info
     from rled_control.kinematics import KinematicRegressor
+    from tests.records import run_record
 
     regressor = KinematicRegressor(arm)
     t = np.linspace(0.0, horizon, samples)
@@ -254,6 +256,11 @@ def synthetic_result(
     zeros_n = np.zeros((samples, arm.n))
     X = np.array([arm.position(qk) for qk in q])
     X_d = arm.position(q_end)
+    spread = np.abs(regressor.theta_nominal) + 1.0
+    bounds = SPIDBounds(regressor.theta_nominal - spread, regressor.theta_nominal + spread)
+    infos = spid_estimate_info(arm.n, regressor.l, bounds)
+    series = {info.name: zeros_n + 1.0 for info in infos}
+    series["theta_J"] = theta
     return SimulationResult(
         t=t,
         q=q,
@@ -263,22 +270,12 @@ def synthetic_result(
         u=zeros_n,
         X=X,
         e=X - X_d,
-        X_d=X_d,
-        theta_J=theta,
-        theta_K=zeros_n + 1.0,
-        theta_L=zeros_n + 1.0,
-        theta_R=zeros_n + 1.0,
-        theta_KE=zeros_n + 1.0,
-        theta_KN_prime=zeros_n + 1.0,
-        parameter_names=regressor.names,
-        joint_names=arm.joint_names,
-        task_axes=arm.task_axes,
-        metadata={
-            "urdf_path": str(arm.urdf_path),
-            "tip": arm.tip,
-            "task_axes": arm.task_axes,
-            "package_dirs": [str(p) for p in arm.package_dirs],
-            "locked_joints": dict(arm.locked_joints),
-            "gravity": arm.gravity.tolist(),
-        },
+        estimates=series,
+        record=run_record(
+            arm,
+            target=X_d,
+            horizon=horizon,
+            estimates=infos,
+            parameter_names=regressor.names,
+        ),
     )

@@ -64,19 +64,19 @@ def estimates(case: int) -> SPIDEstimates:
         return SPIDEstimates(
             theta_J=theta_J_from_paper(0.5, 0.5, 0.25, 45.0),
             theta_K=[15.0, 12.0],
-            L=[2.5, 2.5],
-            R=[10.0, 12.0],
-            K_E=[15.0, 10.0],
-            K_N_prime=[15.0, 12.0],
+            theta_L=[2.5, 2.5],
+            theta_R=[10.0, 12.0],
+            theta_KE=[15.0, 10.0],
+            theta_KN_prime=[15.0, 12.0],
         )
     if case == 2:
         return SPIDEstimates(
             theta_J=theta_J_from_paper(0.6, 0.6, 0.35, 60.0),
             theta_K=[15.0, 15.0],
-            L=[3.5, 3.5],
-            R=[10.0, 10.0],
-            K_E=[15.0, 15.0],
-            K_N_prime=[15.0, 15.0],
+            theta_L=[3.5, 3.5],
+            theta_R=[10.0, 10.0],
+            theta_KE=[15.0, 15.0],
+            theta_KN_prime=[15.0, 15.0],
         )
     raise ValueError(f"case must be 1 or 2, got {case}")
 
@@ -86,10 +86,10 @@ def exact_estimates() -> SPIDEstimates:
     return SPIDEstimates(
         theta_J=theta_J_from_paper(0.4318, 0.4318, 0.2, 30.0),
         theta_K=ACTUATORS.torque_constant,
-        L=ACTUATORS.inductance,
-        R=ACTUATORS.resistance,
-        K_E=ACTUATORS.back_emf,
-        K_N_prime=ACTUATORS.torque_constant,
+        theta_L=ACTUATORS.inductance,
+        theta_R=ACTUATORS.resistance,
+        theta_KE=ACTUATORS.back_emf,
+        theta_KN_prime=ACTUATORS.torque_constant,
     )
 
 

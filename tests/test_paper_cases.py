@@ -114,15 +114,22 @@ def test_theta_K_positive_throughout(case: str, results: dict) -> None:
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_metadata_describes_the_scenario(case: str, results: dict, scenarios: dict) -> None:
-    """The result's metadata holds the absolute URDF, the task map and the scenario's YAML."""
-    meta = results[case].metadata
-    assert Path(meta["urdf_path"]).is_absolute() and Path(meta["urdf_path"]).is_file()
-    assert (meta["tip"], meta["task_axes"]) == ("tip", "xy")
-    assert meta["gravity"] == [0.0, -9.81, 0.0]
-    assert meta["locked_joints"] == {} and isinstance(meta["package_dirs"], list)
-    assert Scenario.from_yaml_text(meta["scenario_yaml"]) == scenarios[case]
-    assert meta["theta_J_min"] == [0.1, 0.1, -0.5] and meta["theta_J_max"] == [1.0, 1.2, 0.5]
+def test_record_describes_the_scenario(case: str, results: dict, scenarios: dict) -> None:
+    """The result's record holds the absolute URDF, the task map and the scenario's YAML."""
+    record = results[case].record
+    arm = record.arm
+    assert Path(arm.urdf_path).is_absolute() and Path(arm.urdf_path).is_file()
+    assert (arm.tip, arm.task_axes) == ("tip", "xy")
+    assert arm.gravity == (0.0, -9.81, 0.0)
+    assert arm.locked_joints == {} and isinstance(arm.package_dirs, tuple)
+    assert record.scenario is not None and record.name == case
+    assert Scenario.from_yaml_text(record.scenario.yaml) == scenarios[case]
+    theta_J = record.controller.estimate("theta_J")
+    assert theta_J.lower == (0.1, 0.1, -0.5) and theta_J.upper == (1.0, 1.2, 0.5)
+    resolved = scenarios[case].resolve()
+    truth = record.true_values(theta_J)
+    assert truth is not None
+    np.testing.assert_array_equal(truth, resolved.theta_J_true)
 
 
 def test_cases_differ_only_in_their_estimates() -> None:

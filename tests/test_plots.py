@@ -26,27 +26,44 @@ from rled_control.result import SimulationResult
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def synthetic_result(*, metadata: dict | None = None, truncated: bool = False) -> SimulationResult:
-    """A 2-joint, 2-axis, 3-parameter result filled with seeded random walks."""
+def synthetic_result(*, described: bool = True, truncated: bool = False) -> SimulationResult:
+    """A 2-joint, 2-axis, 3-parameter result filled with seeded random walks.
+
+    Its record describes SP-ID's estimates with the paper's bounds, the paper's true motors
+    and the true θ_J; with ``described=False`` the estimates have neither bounds nor a true
+    quantity and the run knows no θ_J.
+    """
+    import dataclasses
+
+    from rled_control.actuators import Actuators
+    from rled_control.controllers.spid import SPIDBounds, spid_estimate_info
+    from tests.arms import load_arm
+    from tests.records import run_record
+
     rng = np.random.default_rng(1234)
     t = np.linspace(0.0, 4.0, 401)
 
     def walk(columns: int, offset: float = 0.0) -> np.ndarray:
         return offset + np.cumsum(rng.normal(scale=0.01, size=(t.size, columns)), axis=0)
 
-    if metadata is None:
-        metadata = {
-            "scenario_name": "synthetic",
-            "theta_J_min": [0.1, 0.1, -0.5],
-            "theta_J_max": [1.0, 1.2, 0.5],
-            "theta_J_true": [0.4318, 0.605, 0.1],
-            "actuators": {
-                "inductance": [1.0, 1.0],
-                "resistance": [15.0, 15.0],
-                "back_emf": [10.0, 8.0],
-                "torque_constant": [10.0, 8.0],
-            },
-        }
+    bounds = SPIDBounds([0.1, 0.1, -0.5], [1.0, 1.2, 0.5], theta_K_min=1e-3)
+    infos = spid_estimate_info(2, 3, bounds)
+    names = ("joint2.x", "tip_joint.x", "tip_joint.y")
+    truth: dict[str, float] | None = dict(zip(names, (0.4318, 0.605, 0.1), strict=True))
+    if not described:
+        infos = tuple(
+            dataclasses.replace(info, lower=None, upper=None, positive=False, truth=None)
+            for info in infos
+        )
+        truth = None
+    offsets = {
+        "theta_J": 0.5,
+        "theta_K": 12.0,
+        "theta_L": 2.5,
+        "theta_R": 11.0,
+        "theta_KE": 12.0,
+        "theta_KN_prime": 13.0,
+    }
     return SimulationResult(
         t=t,
         q=walk(2),
@@ -56,17 +73,22 @@ def synthetic_result(*, metadata: dict | None = None, truncated: bool = False) -
         u=walk(2),
         X=walk(2),
         e=np.exp(-t)[:, None] * np.array([0.3, -0.23]) + walk(2) * 1e-3,
-        X_d=np.array([0.5, 0.55]),
-        theta_J=walk(3, 0.5),
-        theta_K=walk(2, 12.0),
-        theta_L=walk(2, 2.5),
-        theta_R=walk(2, 11.0),
-        theta_KE=walk(2, 12.0),
-        theta_KN_prime=walk(2, 13.0),
-        parameter_names=("joint2.x", "tip_joint.x", "tip_joint.y"),
-        joint_names=("joint1", "joint2"),
-        task_axes="xy",
-        metadata=metadata,
+        estimates={info.name: walk(info.size, offsets[info.name]) for info in infos},
+        record=run_record(
+            load_arm("paper"),
+            target=(0.5, 0.55),
+            horizon=4.0,
+            estimates=infos,
+            parameter_names=names,
+            actuators=Actuators(
+                inductance=[1.0, 1.0],
+                resistance=[15.0, 15.0],
+                back_emf=[10.0, 8.0],
+                torque_constant=[10.0, 8.0],
+            ),
+            kinematic_parameters=truth,
+            name="synthetic",
+        ),
         truncated=truncated,
     )
 
@@ -118,20 +140,23 @@ def test_kinematic_estimates_show_bounds_and_true_values() -> None:
     result = synthetic_result()
     figure = plot_kinematic_estimates(result)
     assert len(figure.axes) == 3
+    info = result.record.controller.estimate("theta_J")
+    truth = result.record.true_values(info)
+    assert info.lower is not None and info.upper is not None and truth is not None
     for j, axes in enumerate(figure.axes):
         curves = _line_data(figure, j)
         assert any(
             c.shape == result.t.shape and np.allclose(c, result.theta_J[:, j]) for c in curves
         )
         levels = {float(c[0]) for c in curves if c.size == 2 and c[0] == c[1]}
-        for key in ("theta_J_min", "theta_J_max", "theta_J_true"):
-            assert result.metadata[key][j] in levels, (key, j, levels)
+        for key, value in (("lower", info.lower[j]), ("upper", info.upper[j]), ("true", truth[j])):
+            assert value in levels, (key, j, levels)
         assert result.parameter_names[j] in axes.get_ylabel()
 
 
 def test_estimate_plots_without_metadata_draw_no_reference_lines() -> None:
-    """Without bounds or true values in the metadata, only the estimate curves are drawn."""
-    result = synthetic_result(metadata={})
+    """Without bounds or true values in the record, only the estimate curves are drawn."""
+    result = synthetic_result(described=False)
     kinematic = plot_kinematic_estimates(result)
     for j in range(3):
         assert len(kinematic.axes[j].get_lines()) == 1
@@ -157,7 +182,7 @@ def test_actuator_estimates_plot_each_estimate_with_true_constants() -> None:
         levels = {float(c[0]) for c in curves if c.size == 2}
         for k in range(2):
             assert any(c.shape == result.t.shape and np.allclose(c, values[:, k]) for c in curves)
-            assert result.metadata["actuators"][key][k] in levels
+            assert getattr(result.record.actuators, key)[k] in levels
 
 
 def test_truncated_result_is_marked_in_the_title() -> None:

@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from rled_control.controllers.spid import SPIDBounds, spid_estimate_info
 from rled_control.errors import SimulationDivergedError
+from rled_control.record import RunRecord
 from rled_control.result import ResultFileError, SimulationResult
+from rled_control.settings import SimulationSettings
 from rled_control.simulation import run_closed_loop
 from tests import spid_setup as paper
+from tests.records import run_record
 
 
 @pytest.fixture(scope="module")
@@ -27,13 +33,27 @@ def short_run() -> SimulationResult:
 
 
 def _synthetic(
-    e: np.ndarray, theta_J: np.ndarray | None = None, **metadata: object
+    e: np.ndarray,
+    theta_J: np.ndarray | None = None,
+    *,
+    bounds: SPIDBounds | None = None,
+    horizon: float = 1.0,
+    wall_time: float | None = None,
 ) -> SimulationResult:
-    """A hand-made result with error e (N, 2) on a 0.1 s grid."""
+    """A hand-made result with error e (N, 2) on a 0.1 s grid, SP-ID's estimates recorded.
+
+    Without ``bounds`` the record describes θ̂_J as unbounded.
+    """
     count = e.shape[0]
     t = np.arange(count) * 0.1
     rng = np.random.default_rng(0)
     current = rng.normal(size=(count, 2))
+    infos = spid_estimate_info(2, 3, bounds if bounds is not None else paper.BOUNDS)
+    if bounds is None:
+        infos = (dataclasses.replace(infos[0], lower=None, upper=None), *infos[1:])
+    estimates = {info.name: np.ones((count, info.size)) for info in infos}
+    estimates["theta_J"] = np.full((count, 3), 0.5) if theta_J is None else theta_J
+    estimates["theta_K"] = np.full((count, 2), 3.0)
     return SimulationResult(
         t=t,
         q=np.zeros((count, 2)),
@@ -43,17 +63,15 @@ def _synthetic(
         u=rng.normal(size=(count, 2)) * 10.0,
         X=e + 1.0,
         e=e,
-        X_d=np.ones(2),
-        theta_J=np.full((count, 3), 0.5) if theta_J is None else theta_J,
-        theta_K=np.full((count, 2), 3.0),
-        theta_L=np.ones((count, 2)),
-        theta_R=np.ones((count, 2)),
-        theta_KE=np.ones((count, 2)),
-        theta_KN_prime=np.ones((count, 2)),
-        parameter_names=("a", "b", "c"),
-        joint_names=("j1", "j2"),
-        task_axes="xy",
-        metadata=dict(metadata),
+        estimates=estimates,
+        record=run_record(
+            paper.arm(),
+            target=(1.0, 1.0),
+            horizon=horizon,
+            estimates=infos,
+            parameter_names=("a", "b", "c"),
+        ),
+        wall_time=wall_time,
     )
 
 
@@ -84,14 +102,43 @@ def test_save_and_load_round_trip_every_field(short_run: SimulationResult, tmp_p
         "theta_KN_prime",
     ):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(short_run, name), err_msg=name)
+    assert sorted(loaded.estimates) == sorted(short_run.estimates)
     assert loaded.parameter_names == short_run.parameter_names
     assert loaded.joint_names == short_run.joint_names
     assert loaded.task_axes == short_run.task_axes
+    assert loaded.record == short_run.record
     assert loaded.metadata == short_run.metadata
     assert loaded.metadata["note"] == [1.0, 2.0]  # numpy converted to JSON lists
     assert loaded.metadata["scenario_yaml"] == "horizon: 0.3\n"
     assert loaded.truncated is False
+    assert loaded.wall_time == short_run.wall_time and loaded.divergence is None
     assert loaded.summary() == short_run.summary()
+
+
+def test_run_record_round_trips_through_json(short_run: SimulationResult) -> None:
+    """RunRecord.from_json(to_json()) through a JSON text gives an equal record.
+
+    Checked on a real run's record, and again with a scenario part and a sampled-mode noise
+    setting so that every optional part is exercised; a changed field gives an unequal one.
+    """
+    from rled_control.record import ScenarioRecord
+    from rled_control.settings import MeasurementNoise
+
+    record = short_run.record
+    noisy = dataclasses.replace(
+        record,
+        simulation=SimulationSettings(mode="sampled", noise=MeasurementNoise(1e-4, 1e-3, 7)),
+        scenario=ScenarioRecord("case", "name: case\n", "ur5", {"joint2.x": 0.4318}),
+    )
+    for original in (record, noisy):
+        again = RunRecord.from_json(json.loads(json.dumps(original.to_json())))
+        assert again == original
+    assert dataclasses.replace(record, horizon=0.4) != record
+    assert record.arm.joint_names == ("joint1", "joint2")
+    assert record.controller.type == "spid"
+    assert [info.name for info in record.controller.estimates] == [
+        info.name for info in paper.controller(1).estimate_info
+    ]
 
 
 def test_truncated_result_round_trips_with_its_marker(tmp_path: Path) -> None:
@@ -102,21 +149,25 @@ def test_truncated_result_round_trips_with_its_marker(tmp_path: Path) -> None:
             paper.controller(1),
             paper.initial_joints(),
             1.0,
-            max_joint_velocity=0.05,
+            SimulationSettings(max_joint_velocity=0.05),
             progress=False,
         )
     partial = info.value.result
     loaded = SimulationResult.load(partial.save(tmp_path / "partial.npz"))
     assert loaded.truncated is True
-    assert loaded.metadata["divergence"]["reason"] == info.value.reason
+    assert loaded.divergence is not None and loaded.divergence.reason == info.value.reason
+    assert loaded.divergence == partial.divergence
     np.testing.assert_array_equal(loaded.t, partial.t)
 
 
 def test_load_rejects_files_that_are_not_results(tmp_path: Path) -> None:
-    """A foreign .npz, a text file and a missing file give clear errors."""
+    """A foreign .npz, a text file, an old-format file and a missing file give clear errors."""
     np.savez(tmp_path / "other.npz", a=np.zeros(3))
     with pytest.raises(ResultFileError, match="format marker"):
         SimulationResult.load(tmp_path / "other.npz")
+    np.savez(tmp_path / "old.npz", format=np.array("rled-control-result/1"), t=np.zeros(3))
+    with pytest.raises(ResultFileError, match="older format.*scenario.yaml"):
+        SimulationResult.load(tmp_path / "old.npz")
     (tmp_path / "text.npz").write_text("not a zip")
     with pytest.raises(ResultFileError, match="cannot be read"):
         SimulationResult.load(tmp_path / "text.npz")
@@ -148,9 +199,8 @@ def test_summary_figures_match_their_definitions() -> None:
     """Final error norm, peaks, RMS and final current error, horizon, bound checks."""
     rng = np.random.default_rng(9)
     e = rng.normal(size=(12, 2)) * 1e-3
-    result = _synthetic(
-        e, theta_J_min=[0.0, 0.0, 0.0], theta_J_max=[1.0, 1.0, 1.0], horizon=1.1, wall_time=0.25
-    )
+    unit_box = SPIDBounds([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+    result = _synthetic(e, bounds=unit_box, horizon=1.1, wall_time=0.25)
     summary = result.summary()
     assert summary["final_error_norm"] == pytest.approx(float(np.hypot(*e[-1])))
     assert summary["peak_current"] == pytest.approx(float(np.max(np.abs(result.I))))
@@ -161,15 +211,15 @@ def test_summary_figures_match_their_definitions() -> None:
     assert summary["horizon"] == 1.1 and summary["wall_time"] == 0.25
     assert summary["simulated_time"] == pytest.approx(1.1)
     assert summary["theta_J_in_bounds"] is True and summary["theta_K_positive"] is True
+    assert summary["theta_K_in_bounds"] is True
     outside = np.full((12, 3), 0.5)
     outside[4, 1] = 1.01
-    assert (
-        _synthetic(e, outside, theta_J_min=[0, 0, 0], theta_J_max=[1, 1, 1]).summary()[
-            "theta_J_in_bounds"
-        ]
-        is False
-    )
-    assert _synthetic(e).summary()["theta_J_in_bounds"] is None  # no bounds stored
+    assert _synthetic(e, outside, bounds=unit_box).summary()["theta_J_in_bounds"] is False
+    unbounded = _synthetic(e)  # the record describes θ̂_J without bounds
+    assert unbounded.in_bounds("theta_J") is None
+    assert "theta_J_in_bounds" not in unbounded.summary()
+    # estimates the law neither bounds nor needs positive get no such figure
+    assert not any(key.startswith(("theta_L_", "theta_R_")) for key in summary)
 
 
 def test_result_arrays_are_read_only_and_shapes_are_checked() -> None:
@@ -179,12 +229,14 @@ def test_result_arrays_are_read_only_and_shapes_are_checked() -> None:
         result.q[0, 0] = 1.0
     with pytest.raises(ValueError, match="rows"):
         SimulationResult(**{**result.__dict__, "u": np.zeros((3, 2))})
+    with pytest.raises(ValueError, match="theta_K"):
+        SimulationResult(**{**result.__dict__, "estimates": {"theta_J": result.theta_J}})
+    with pytest.raises(AttributeError, match="this run's estimates"):
+        _ = result.theta_X
 
 
 def test_joint_limit_violations_report_the_largest_excursion() -> None:
-    """Joints beyond their limits are named with max(lower − q, q − upper); None without limits."""
-    import dataclasses
-
+    """Joints beyond their limits are named with max(lower − q, q − upper); none without limits."""
     from rled_control.scenario import load_scenario, simulate
 
     scenario = load_scenario(
@@ -193,15 +245,15 @@ def test_joint_limit_violations_report_the_largest_excursion() -> None:
     result = simulate(scenario.model_copy(update={"horizon": 0.05}), progress=False)
     assert result.joint_limit_violations() == {}
     q = result.q
-    narrowed = dict(
-        result.metadata,
-        joint_lower_limits=[float(q[:, 0].min()) + 0.01, None],
-        joint_upper_limits=[None, float(q[:, 1].max()) - 0.02],
-    )
-    violations = dataclasses.replace(result, metadata=narrowed).joint_limit_violations()
-    assert violations is not None
+
+    def with_limits(lower: list[float], upper: list[float]) -> SimulationResult:
+        arm = dataclasses.replace(result.record.arm, lower_limits=lower, upper_limits=upper)
+        return dataclasses.replace(result, record=dataclasses.replace(result.record, arm=arm))
+
+    inf = float("inf")
+    narrowed = with_limits([float(q[:, 0].min()) + 0.01, -inf], [inf, float(q[:, 1].max()) - 0.02])
+    violations = narrowed.joint_limit_violations()
     assert set(violations) == set(result.joint_names)
     assert violations[result.joint_names[0]] == pytest.approx(0.01)
     assert violations[result.joint_names[1]] == pytest.approx(0.02)
-    no_limits = {k: v for k, v in result.metadata.items() if not k.startswith("joint_")}
-    assert dataclasses.replace(result, metadata=no_limits).joint_limit_violations() is None
+    assert with_limits([-inf, -inf], [inf, inf]).joint_limit_violations() == {}

@@ -5,30 +5,35 @@ The paper runs (10 s each, DESIGN.md section 3) are simulated once per module an
 
 from __future__ import annotations
 
+from typing import Any, NamedTuple
+
 import numpy as np
 import pytest
 
 from rled_control.actuators import Actuators
 from rled_control.controllers import SPIDController, SPIDOutput
+from rled_control.controllers.base import Controller, EstimateInfo
 from rled_control.errors import InvalidParameterError, SimulationDivergedError
 from rled_control.model import ArmModel
 from rled_control.plant import Measurement, RLEDPlant
 from rled_control.result import SimulationResult
+from rled_control.settings import SimulationSettings
 from rled_control.simulation import MeasurementNoise, run_closed_loop
 from tests import spid_setup as paper
 from tests.arms import PAPER_URDF
 
 
 def _run(
-    controller: SPIDController, horizon: float = paper.HORIZON, **kwargs: object
+    controller: SPIDController, horizon: float = paper.HORIZON, **settings: object
 ) -> SimulationResult:
+    """Run the paper plant with ``controller``; keywords are :class:`SimulationSettings`."""
     return run_closed_loop(
         paper.plant(),
         controller,
         paper.initial_joints(),
         horizon,
+        SimulationSettings(**settings),  # type: ignore[arg-type]
         progress=False,
-        **kwargs,  # type: ignore[arg-type]
     )
 
 
@@ -125,9 +130,7 @@ def test_without_integral_action_gravity_leaves_a_steady_offset() -> None:
     assert abs(norm[-1] - norm[result.t >= 8.0][0]) < 0.01 * norm[-1]
     weightless = ArmModel.from_urdf(PAPER_URDF, tip="tip", task_axes="xy", gravity=(0.0, 0.0, 0.0))
     plant = RLEDPlant(weightless, paper.ACTUATORS, paper.DAMPING)
-    free = run_closed_loop(
-        plant, no_integral, paper.initial_joints(), paper.HORIZON, progress=False
-    )
+    free = run_closed_loop(plant, no_integral, paper.initial_joints(), paper.HORIZON)
     assert free.error_norm[-1] < 1e-3
 
 
@@ -145,7 +148,8 @@ def test_sampled_data_controller_at_1khz_regulates_and_matches_continuous_time(
     np.testing.assert_allclose(sampled.t, continuous.t, rtol=0, atol=1e-12)
     assert np.max(np.abs(sampled.X - continuous.X)) < 5e-3
     assert np.max(np.abs(sampled.X[-1] - continuous.X[-1])) < 0.05e-3
-    assert sampled.metadata["mode"] == "sampled" and sampled.metadata["sample_rate"] == 1000.0
+    assert sampled.record.simulation.mode == "sampled"
+    assert sampled.record.simulation.sample_rate == 1000.0
 
 
 # ------------------------------------------------------------------ integrator checks
@@ -195,7 +199,7 @@ def test_measurement_noise_is_seeded_and_reproducible() -> None:
     assert not np.array_equal(first.u, clean.u)
     # the recorded error is the TRUE error, not the noisy measurement
     np.testing.assert_allclose(first.e, first.X - paper.TARGET, rtol=0, atol=1e-15)
-    assert first.metadata["noise"] == {"position_std": 1e-4, "velocity_std": 1e-3, "seed": 4}
+    assert first.record.simulation.noise == noise
 
 
 def test_noise_needs_sampled_mode_and_is_validated() -> None:
@@ -222,11 +226,11 @@ def test_voltage_limit_is_applied_and_recorded(mode: str) -> None:
     )
     plant = RLEDPlant(paper.arm(), limited, paper.DAMPING)
     result = run_closed_loop(
-        plant, paper.controller(1), paper.initial_joints(), 0.5, mode=mode, progress=False
+        plant, paper.controller(1), paper.initial_joints(), 0.5, SimulationSettings(mode=mode)
     )
     assert np.all(np.abs(result.u) <= np.array([100.0, 80.0]) + 1e-12)
     assert np.isclose(np.max(np.abs(result.u[:, 0])), 100.0)
-    assert result.metadata["actuators"]["voltage_limit"] == [100.0, 80.0]
+    assert result.record.actuators == limited
 
 
 def test_output_grid_follows_output_rate_and_ends_at_the_horizon() -> None:
@@ -239,7 +243,8 @@ def test_output_grid_follows_output_rate_and_ends_at_the_horizon() -> None:
     np.testing.assert_allclose(continuous.t, np.append(np.arange(24) / 100.0, 0.2345))
     sampled = _run(paper.controller(1), horizon=0.2, mode="sampled", output_rate=100.0)
     np.testing.assert_allclose(sampled.t, np.arange(21) / 100.0, atol=1e-12)
-    assert sampled.metadata["output_rate"] == 100.0
+    assert sampled.record.simulation.output_rate == 100.0
+    assert sampled.record.simulation.recorded_rate == 100.0
 
 
 def test_progress_bar_only_when_asked_or_slow(capsys: pytest.CaptureFixture[str]) -> None:
@@ -258,22 +263,37 @@ def test_progress_bar_only_when_asked_or_slow(capsys: pytest.CaptureFixture[str]
     assert "simulating" in capsys.readouterr().err
 
 
-def test_metadata_describes_the_arm_the_bounds_and_the_run() -> None:
-    """The result's metadata has what a replay needs and the caller's extra keys."""
-    result = _run(paper.controller(1), horizon=0.05, metadata={"scenario_yaml": "name: x\n"})
-    meta = result.metadata
-    assert meta["urdf_path"] == str(PAPER_URDF)
-    assert meta["tip"] == "tip" and meta["task_axes"] == "xy"
-    assert meta["gravity"] == [0.0, -9.81, 0.0]
-    assert meta["locked_joints"] == {}
-    assert meta["theta_J_min"] == [0.1, 0.1, -0.5] and meta["theta_J_max"] == [1.0, 1.2, 0.5]
-    assert meta["theta_K_min"] == 1e-3
-    assert meta["actuators"]["torque_constant"] == [10.0, 8.0]
-    assert meta["scenario_yaml"] == "name: x\n"
-    assert meta["wall_time"] > 0.0 and meta["horizon"] == 0.05
-    assert meta["method"] == "LSODA" and meta["rtol"] == 1e-8
+def test_record_describes_the_arm_the_bounds_and_the_run() -> None:
+    """The result's record has what a replay needs; the caller's notes are its metadata."""
+    result = run_closed_loop(
+        paper.plant(),
+        paper.controller(1),
+        paper.initial_joints(),
+        0.05,
+        progress=False,
+        metadata={"scenario_yaml": "name: x\n"},
+    )
+    record = result.record
+    assert record.arm.urdf_path == str(PAPER_URDF)
+    assert record.arm.tip == "tip" and record.arm.task_axes == "xy"
+    assert record.arm.gravity == (0.0, -9.81, 0.0)
+    assert record.arm.locked_joints == {} and record.arm.robot_name
+    theta_J = record.controller.estimate("theta_J")
+    assert theta_J.lower == (0.1, 0.1, -0.5) and theta_J.upper == (1.0, 1.2, 0.5)
+    assert record.controller.estimate("theta_K").lower == (1e-3, 1e-3)
+    assert record.controller.settings["bounds"]["theta_K_min"] == 1e-3
+    assert record.actuators == paper.ACTUATORS
+    np.testing.assert_array_equal(record.damping, np.diag(paper.DAMPING))
+    np.testing.assert_array_equal(record.q0, paper.initial_joints())
+    assert record.qd0 == (0.0, 0.0) and record.I0 == (0.0, 0.0)
+    assert record.target == tuple(paper.TARGET) and record.horizon == 0.05
+    assert record.simulation == SimulationSettings()  # the defaults: LSODA, rtol 1e-8
+    assert record.scenario is None
+    assert result.metadata["scenario_yaml"] == "name: x\n"
+    assert result.wall_time is not None and result.wall_time > 0.0
     assert result.parameter_names == paper.regressor().names
     assert result.joint_names == ("joint1", "joint2") and result.task_axes == "xy"
+    assert [info.name for info in result.estimate_info] == list(result.estimates)
 
 
 INVALID_RUNS = {
@@ -313,7 +333,8 @@ def test_digital_current_loop_too_slow_for_its_gain_diverges_with_a_partial_resu
     partial = error.result
     assert isinstance(partial, SimulationResult) and partial.truncated
     assert 0 < partial.t.size and partial.t[-1] <= error.time
-    assert partial.metadata["divergence"] == {"time": error.time, "reason": error.reason}
+    assert partial.divergence is not None
+    assert (partial.divergence.time, partial.divergence.reason) == (error.time, error.reason)
     assert partial.summary()["truncated"] is True
     assert isinstance(error, RuntimeError)
 
@@ -385,3 +406,90 @@ def test_estimates_stay_inside_tight_bounds_with_a_loose_solver() -> None:
     assert np.all(result.theta_J >= tight.theta_J_min)
     assert np.all(result.theta_J <= tight.theta_J_max)
     assert result.summary()["theta_J_in_bounds"] is True
+
+
+class _IntegralVoltage(Controller):
+    """A joint-space test law u = −k_p (q − q_d) − k_d q̇ − ξ with ξ̇ = k_i (q − q_d).
+
+    It keeps one per-joint "estimate" (the integral ξ, positive flag set) and no kinematic
+    one: the record, the result, the summary and the figures must follow that description.
+    """
+
+    name = "integral_voltage"
+
+    def __init__(self, q_target: np.ndarray, X_target: np.ndarray) -> None:  # noqa: N803
+        self._q_target = q_target
+        self._X_target = X_target
+
+    @property
+    def target(self) -> np.ndarray:  # noqa: D102
+        return self._X_target
+
+    @property
+    def state_size(self) -> int:  # noqa: D102
+        return self._q_target.size
+
+    @property
+    def estimate_info(self) -> tuple[EstimateInfo, ...]:  # noqa: D102
+        n = self._q_target.size
+        return (EstimateInfo("xi", r"\xi", "integral of q - q_d", "V", "joint", n, positive=True),)
+
+    def initial_state(self) -> np.ndarray:  # noqa: D102
+        return np.full(self._q_target.size, 0.5)
+
+    def unpack_state(self, state: np.ndarray) -> Any:  # noqa: D102
+        return _XiState(state)
+
+    def unpack_state_many(self, states: np.ndarray) -> Any:  # noqa: D102
+        return _XiState(np.asarray(states))
+
+    def step(self, measurement: Measurement, state: np.ndarray) -> Any:  # noqa: D102
+        error = measurement.q - self._q_target
+        voltage = -50.0 * error - 5.0 * measurement.qd - state
+        return _XiOutput(voltage, 2.0 * error, np.zeros_like(voltage), measurement.X)
+
+
+class _XiState(NamedTuple):
+    xi: np.ndarray
+
+
+class _XiOutput(NamedTuple):
+    voltage: np.ndarray
+    state_derivative: np.ndarray
+    desired_current: np.ndarray
+    error: np.ndarray
+
+
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_the_record_follows_the_estimates_the_controller_describes(mode: str) -> None:
+    """A controller's own estimates, and only those, are recorded, summarised and plotted.
+
+    With one per-joint estimate ξ (flagged positive) and no kinematic one: the result has
+    exactly ξ, equal to the integral the law defines (trapezoidal check of ξ̇ = 2 (q − q_d)),
+    the summary reports ``xi_positive`` and no θ figure, the figures skip the kinematic one.
+    """
+    from rled_control.commands.run import run_summary
+    from rled_control.plots import available_figures
+
+    arm = paper.arm()
+    q_target = paper.initial_joints() + np.array([0.2, -0.1])
+    controller = _IntegralVoltage(q_target, arm.position(q_target))
+    result = run_closed_loop(
+        paper.plant(), controller, paper.initial_joints(), 0.3, SimulationSettings(mode=mode)
+    )
+    assert list(result.estimates) == ["xi"] and result.record.controller.type == "integral_voltage"
+    assert result.parameter_names == ()
+    # trapezoidal ∫ 2 (q − q_d) dt on the recorded grid
+    steps = np.diff(result.t)[:, None] * (result.q[1:] + result.q[:-1] - 2.0 * q_target)
+    integral = 0.5 + np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+    np.testing.assert_allclose(result.xi, integral, atol=2e-3)
+    summary = run_summary(result)
+    assert summary["xi_positive"] == bool(np.all(result.xi > 0.0))
+    assert summary["xi"] == result.xi[-1].tolist() and summary["estimate_units"] == {"xi": "V"}
+    assert not any(key.startswith("theta") for key in summary)
+    assert available_figures(result) == [
+        "position_errors",
+        "currents",
+        "actuator_estimates",
+        "voltages",
+    ]

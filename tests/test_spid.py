@@ -88,10 +88,10 @@ def rig(name: str) -> Rig:
         estimates = SPIDEstimates(
             theta_J=nominal + 0.5 * spread * np.cos(np.arange(l)),
             theta_K=6.0 / ramp_n,
-            L=0.8 * ramp_n,
-            R=1.5 * ramp_n,
-            K_E=2.0 / ramp_n,
-            K_N_prime=5.0 / ramp_n,
+            theta_L=0.8 * ramp_n,
+            theta_R=1.5 * ramp_n,
+            theta_KE=2.0 / ramp_n,
+            theta_KN_prime=5.0 / ramp_n,
         )
         target = arm.position(np.full(n, 0.2))
     plant = RLEDPlant(arm, actuators, np.full(n, 0.7))
@@ -202,7 +202,7 @@ def test_state_layout_and_initial_state() -> None:
     est = r.estimates
     for got, want in zip(
         blocks[2:],
-        (est.theta_J, est.theta_K, est.L, est.R, est.K_E, est.K_N_prime),
+        (est.theta_J, est.theta_K, est.theta_L, est.theta_R, est.theta_KE, est.theta_KN_prime),
         strict=True,
     ):
         np.testing.assert_array_equal(got, want)
@@ -571,10 +571,10 @@ def _estimates(**changes: Any) -> SPIDEstimates:
     values: dict[str, Any] = {
         "theta_J": [0.5, 0.6, 0.1],
         "theta_K": [15.0, 12.0],
-        "L": 2.5,
-        "R": [10.0, 12.0],
-        "K_E": [15.0, 10.0],
-        "K_N_prime": [15.0, 12.0],
+        "theta_L": 2.5,
+        "theta_R": [10.0, 12.0],
+        "theta_KE": [15.0, 10.0],
+        "theta_KN_prime": [15.0, 12.0],
     }
     values.update(changes)
     return SPIDEstimates(**values)
@@ -603,7 +603,7 @@ INVALID = {
         "invalid L_1.*3 entries.*tip_joint",
     ),
     "theta_K zero": (lambda: _estimates(theta_K=[0.0, 12.0]), "invalid theta_K.*positive"),
-    "R negative": (lambda: _estimates(R=[-10.0, 12.0]), "invalid R.*positive"),
+    "R negative": (lambda: _estimates(theta_R=[-10.0, 12.0]), "invalid theta_R.*positive"),
     "theta_J nan": (lambda: _estimates(theta_J=[0.5, float("nan"), 0.1]), "invalid theta_J"),
     "theta_J outside bounds": (
         lambda: _controller(initial_estimates=_estimates(theta_J=[0.5, 0.6, 0.7])),

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rled_control.errors import InvalidParameterError
+from rled_control.errors import InvalidParameterError, UrdfNotFoundError
 from rled_control.kinematics import KinematicRegressor
 from rled_control.result import SimulationResult
 from rled_control.viz.animation import (
@@ -93,7 +95,7 @@ def test_believed_tip_at_true_parameters_is_the_true_tip() -> None:
     result = synthetic_result(arm, q_start, q_end, horizon=1.0, samples=11)
     regressor = KinematicRegressor(arm)
     nominal = np.broadcast_to(regressor.theta_nominal, result.theta_J.shape)
-    exact = SimulationResult(**{**vars(result), "theta_J": nominal})
+    exact = dataclasses.replace(result, estimates={**result.estimates, "theta_J": nominal})
     playback = sample_playback(exact, arm, regressor, fps=10.0)
     np.testing.assert_allclose(playback.believed_tip, playback.tip, atol=1e-9)
 
@@ -101,15 +103,17 @@ def test_believed_tip_at_true_parameters_is_the_true_tip() -> None:
 def test_wrong_parameter_names_are_rejected(paper_result: SimulationResult) -> None:
     """A result whose θ_J names differ from the believed kinematics' is refused."""
     arm = load_arm("paper")
-    renamed = SimulationResult(
-        **{**vars(paper_result), "parameter_names": ("a", "b", "c")}  # same count, other names
+    record = paper_result.record
+    controller = dataclasses.replace(record.controller, parameter_names=("a", "b", "c"))
+    renamed = dataclasses.replace(  # same count, other names
+        paper_result, record=dataclasses.replace(record, controller=controller)
     )
     with pytest.raises(InvalidParameterError, match="parameter_names"):
         sample_playback(renamed, arm, KinematicRegressor(arm))
 
 
-def test_arm_is_rebuilt_from_the_metadata(paper_result: SimulationResult) -> None:
-    """The arm rebuilt from a result's metadata has the same tip map (seeded random q)."""
+def test_arm_is_rebuilt_from_the_record(paper_result: SimulationResult) -> None:
+    """The arm rebuilt from a result's record has the same tip map (seeded random q)."""
     arm = load_arm("paper")
     rebuilt = arm_from_result(paper_result)
     assert (rebuilt.tip, rebuilt.task_axes, rebuilt.joint_names) == (
@@ -123,8 +127,30 @@ def test_arm_is_rebuilt_from_the_metadata(paper_result: SimulationResult) -> Non
     assert believed_kinematics(paper_result, rebuilt).names == paper_result.parameter_names
 
 
-def test_missing_metadata_is_reported(paper_result: SimulationResult) -> None:
-    """Without the arm's metadata the error names the missing keys."""
-    bare = SimulationResult(**{**vars(paper_result), "metadata": {"tip": "tip"}})
-    with pytest.raises(InvalidParameterError, match="urdf_path"):
-        arm_from_result(bare)
+def test_missing_urdf_is_reported(paper_result: SimulationResult) -> None:
+    """When the URDF the record names is gone, the error names the file."""
+    record = paper_result.record
+    gone = dataclasses.replace(record.arm, urdf_path="/no/such/folder/arm.urdf")
+    moved = dataclasses.replace(paper_result, record=dataclasses.replace(record, arm=gone))
+    with pytest.raises(UrdfNotFoundError, match="/no/such/folder/arm.urdf"):
+        arm_from_result(moved)
+
+
+def test_without_a_kinematic_estimate_the_believed_tip_is_the_true_tip(
+    paper_result: SimulationResult,
+) -> None:
+    """A controller without θ̂_J uses the true kinematics: the two tip markers coincide."""
+    arm = load_arm("paper")
+    record = paper_result.record
+    others = tuple(info for info in record.controller.estimates if info.name != "theta_J")
+    controller = dataclasses.replace(record.controller, estimates=others, parameter_names=())
+    exact = dataclasses.replace(
+        paper_result,
+        record=dataclasses.replace(record, controller=controller),
+        estimates={name: v for name, v in paper_result.estimates.items() if name != "theta_J"},
+    )
+    assert believed_kinematics(exact, arm) is None
+    playback = sample_playback(exact, arm, None, fps=10.0)
+    np.testing.assert_array_equal(playback.believed_tip, playback.tip)
+    with_estimate = sample_playback(paper_result, arm, KinematicRegressor(arm), fps=10.0)
+    assert not np.allclose(with_estimate.believed_tip, with_estimate.tip)

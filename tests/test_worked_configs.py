@@ -25,7 +25,7 @@ def test_worked_config_converges_with_estimates_in_bounds(name: str) -> None:
     truth = resolved.theta_J_true
     kinematic = np.abs(resolved.estimates.theta_J / truth - 1.0)
     assert np.all((kinematic >= 0.1 - 1e-3) & (kinematic <= 0.2 + 1e-3))
-    motors = np.abs(resolved.estimates.R / resolved.actuators.resistance - 1.0)
+    motors = np.abs(resolved.estimates.theta_R / resolved.actuators.resistance - 1.0)
     assert np.all((motors >= 0.15 - 1e-3) & (motors <= 0.3 + 1e-3))
     result = simulate(resolved, progress=False)
     summary = result.summary()

@@ -135,12 +135,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run_summary(result: SimulationResult, tolerance: float = TOLERANCE) -> dict[str, Any]:
     """The key figures of a run: :meth:`SimulationResult.summary` plus the final values.
 
-    Adds ``scenario``, ``final_error`` (e at the end, per task axis) [m],
-    ``final_current_error_vector`` (Ĩ at the end) [A], ``max_error_norm_after_settling``
-    [m] and the final estimates ``theta_J`` {name: value} [m] (with ``theta_J_true`` when
-    known), ``theta_K``, ``L_hat``, ``R_hat``, ``K_E_hat``, ``K_N_prime_hat``.
+    Adds ``scenario`` (its name), ``controller`` (its type), ``final_error`` (e at the end,
+    per task axis) [m], ``final_current_error_vector`` (Ĩ at the end) [A],
+    ``max_error_norm_after_settling`` [m], and for every estimate the controller describes
+    its final value under its name (``theta_J`` as {parameter: value} [m], per-joint ones as
+    lists: ``theta_K``, ``theta_L``, ... for SP-ID), ``<name>_true`` when the record knows
+    the true values, and ``estimate_units`` {name: unit}.
     """
-    summary: dict[str, Any] = {"scenario": result.metadata.get("scenario_name")}
+    summary: dict[str, Any] = {
+        "scenario": result.record.name,
+        "controller": result.record.controller.type,
+    }
     summary.update(result.summary(tolerance))
     if result.t.size == 0:
         return summary
@@ -151,17 +156,22 @@ def run_summary(result: SimulationResult, tolerance: float = TOLERANCE) -> dict[
             "final_error": result.e[-1].tolist(),
             "final_current_error_vector": result.current_error[-1].tolist(),
             "max_error_norm_after_settling": None if after is None else float(np.max(after)),
-            "theta_J": dict(zip(result.parameter_names, result.theta_J[-1].tolist(), strict=True)),
-            "theta_K": result.theta_K[-1].tolist(),
-            "L_hat": result.theta_L[-1].tolist(),
-            "R_hat": result.theta_R[-1].tolist(),
-            "K_E_hat": result.theta_KE[-1].tolist(),
-            "K_N_prime_hat": result.theta_KN_prime[-1].tolist(),
         }
     )
-    truth = result.metadata.get("theta_J_true")
-    if truth is not None:
-        summary["theta_J_true"] = dict(zip(result.parameter_names, truth, strict=True))
+    for info in result.estimate_info:
+        final = result.estimates[info.name][-1].tolist()
+        truth = result.record.true_values(info)
+        if info.entries == "kinematic_parameter":
+            summary[info.name] = dict(zip(result.parameter_names, final, strict=True))
+            if truth is not None:
+                summary[f"{info.name}_true"] = dict(
+                    zip(result.parameter_names, truth.tolist(), strict=True)
+                )
+        else:
+            summary[info.name] = final
+            if truth is not None:
+                summary[f"{info.name}_true"] = truth.tolist()
+    summary["estimate_units"] = {info.name: info.unit for info in result.estimate_info}
     return summary
 
 
@@ -180,9 +190,14 @@ def _format(value: Any) -> str:
 
 
 def format_summary(summary: dict[str, Any]) -> str:
-    """A two-column text table of :func:`run_summary`'s figures, units included."""
+    """A two-column text table of :func:`run_summary`'s figures, units included.
+
+    One row per estimate: its final value, the true value when known, and whether it kept
+    its bounds and sign where its law requires them.
+    """
     rows = [
         ("scenario", _format(summary.get("scenario"))),
+        ("controller", _format(summary.get("controller"))),
         (
             "simulated",
             f"{_format(summary.get('simulated_time'))} s of {_format(summary.get('horizon'))} s"
@@ -205,12 +220,15 @@ def format_summary(summary: dict[str, Any]) -> str:
             "peak |I|, |u|",
             f"{_format(summary.get('peak_current'))} A, {_format(summary.get('peak_voltage'))} V",
         ),
-        ("theta_J final [m]", _format(summary.get("theta_J"))),
-        ("theta_J true [m]", _format(summary.get("theta_J_true"))),
-        ("theta_J in bounds", _format(summary.get("theta_J_in_bounds"))),
-        ("theta_K final", f"{_format(summary.get('theta_K'))} N·m/A"),
-        ("theta_K > 0", _format(summary.get("theta_K_positive"))),
     ]
+    for name, unit in summary.get("estimate_units", {}).items():
+        text = f"{_format(summary.get(name))} {unit}"
+        if f"{name}_true" in summary:
+            text += f" (true {_format(summary[f'{name}_true'])})"
+        for key, what in ((f"{name}_in_bounds", "in bounds"), (f"{name}_positive", "> 0")):
+            if key in summary:
+                text += f"; {what}: {_format(summary[key])}"
+        rows.append((f"{name} final", text))
     violations = summary.get("joint_limit_violations")
     if violations:
         rows.append(("JOINT LIMITS", "left by " + _format(violations) + " [rad or m]"))

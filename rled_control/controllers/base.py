@@ -11,16 +11,80 @@ together with the time derivative of its state:
 
 In continuous-time simulation ξ is integrated with the plant in one ODE; a sampled-data
 (digital) controller advances it once per sample with :meth:`Controller.advance`.
+
+A controller describes itself: its :attr:`Controller.name` (the registry's name for its law),
+its :meth:`Controller.settings` (JSON-able), and its adaptive estimates
+(:attr:`Controller.estimate_info`, one :class:`EstimateInfo` each: name, symbol, unit, size,
+bounds, positivity, the true quantity it estimates). The simulation records exactly those
+estimates, and the result's summary and figures show whatever a controller describes.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, Protocol
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar, Literal, Protocol
 
 import numpy as np
 
 from rled_control.plant import Measurement
+
+#: What an estimate has one entry per: a joint, or a kinematic parameter of θ_J.
+EstimateEntries = Literal["joint", "kinematic_parameter"]
+#: The true plant quantities an estimate may estimate: the θ_J of the arm's URDF, or a field
+#: of :class:`rled_control.actuators.Actuators`.
+TrueQuantity = Literal[
+    "kinematic_parameters", "inductance", "resistance", "back_emf", "torque_constant"
+]
+
+
+@dataclass(frozen=True)
+class EstimateInfo:
+    r"""One adaptive estimate of a controller, as the record, the summary and the figures show it.
+
+    Attributes:
+        name: the estimate's one spelling in the code, the state, the result and the
+            summary, e.g. ``"theta_K"`` (``result.estimates["theta_K"]``).
+        symbol: its LaTeX symbol for figures, e.g. ``r"\hat\theta_K"``.
+        meaning: what it is, with its equation, e.g. ``"diagonal of K̂_N in I_d, eq. 13"``.
+        unit: its unit, e.g. ``"N·m/A"``.
+        entries: one entry per ``"joint"`` or per ``"kinematic_parameter"``.
+        size: the number of entries.
+        lower: the bound the law keeps it above (projection), one per entry (``-inf``: none),
+            or ``None`` when the law does not bound it.
+        upper: the bound the law keeps it below, as ``lower``.
+        positive: the law needs every entry > 0 (it divides by it).
+        truth: the true plant quantity it estimates, or ``None``.
+    """
+
+    name: str
+    symbol: str
+    meaning: str
+    unit: str
+    entries: EstimateEntries
+    size: int
+    lower: tuple[float, ...] | None = None
+    upper: tuple[float, ...] | None = None
+    positive: bool = False
+    truth: TrueQuantity | None = None
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the law keeps the estimate within bounds (:attr:`lower` or :attr:`upper`)."""
+        return self.lower is not None or self.upper is not None
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-able dictionary (``±inf`` bounds become JSON's ``±Infinity``)."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> EstimateInfo:
+        """The description written by :meth:`to_json`."""
+        values = dict(data)
+        for key in ("lower", "upper"):
+            if values.get(key) is not None:
+                values[key] = tuple(float(v) for v in values[key])
+        return cls(**values)
 
 
 class ControllerOutput(Protocol):
@@ -44,7 +108,31 @@ class ControllerOutput(Protocol):
 
 
 class Controller(ABC):
-    """Base class: a controller with an explicit state vector."""
+    """Base class: a controller with an explicit state vector.
+
+    Attributes:
+        name: the law's name in :mod:`rled_control.scenario.registry` (``"spid"``); the
+            record names the controller by it (the class name when empty).
+    """
+
+    name: ClassVar[str] = ""
+
+    @property
+    @abstractmethod
+    def target(self) -> np.ndarray:
+        """The task-space set point X_d (m,) [m]."""
+
+    @property
+    def estimate_info(self) -> tuple[EstimateInfo, ...]:
+        """The adaptive estimates the controller keeps (default: none).
+
+        :meth:`estimates_many` returns an object with one (N, size) attribute per name.
+        """
+        return ()
+
+    def settings(self) -> dict[str, Any]:
+        """The controller's settings (gains, initial estimates, ...), JSON-able (default: {})."""
+        return {}
 
     @property
     @abstractmethod
@@ -89,7 +177,10 @@ class Controller(ABC):
         return type(first)(*(np.array(values) for values in zip(*blocks, strict=True)))
 
     def estimates_many(self, states: np.ndarray) -> Any:
-        """The estimates the controller uses for a batch of states (default: the raw blocks)."""
+        """The estimates the controller uses for a batch of states (default: the raw blocks).
+
+        The returned object has one (N, size) attribute per :attr:`estimate_info` name.
+        """
         return self.unpack_state_many(states)
 
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:

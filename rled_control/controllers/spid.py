@@ -53,8 +53,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from rled_control.adaptation import project_kinematic, project_positive
-from rled_control.controllers.base import Controller
-from rled_control.errors import InvalidParameterError
+from rled_control.controllers.base import Controller, EstimateInfo, TrueQuantity
+from rled_control.errors import InvalidParameterError, OutsideBoundsError
 from rled_control.plant import Measurement
 from rled_control.saturation import SaturationFunction, Tanh
 
@@ -66,6 +66,7 @@ __all__ = [
     "SPIDGains",
     "SPIDOutput",
     "SPIDState",
+    "spid_estimate_info",
 ]
 
 
@@ -135,7 +136,7 @@ def _gain(name: str, value: Any, allow_zero: bool = False) -> np.ndarray:
         if not np.all(array >= 0.0):
             raise InvalidParameterError(name, value, "every entry must be >= 0")
     elif not np.all(array > 0.0):
-        raise InvalidParameterError(name, value, "every entry must be positive (> 0)")
+        raise InvalidParameterError(name, value, "every entry must be > 0 (positive)")
     array.setflags(write=False)
     return array
 
@@ -247,13 +248,16 @@ class SPIDGains:
 class SPIDEstimates:
     """Initial estimates of the uncertain parameters (the adaptive states at t = 0).
 
+    The field names are the state's (:class:`SPIDState`) and the record's: one spelling per
+    estimate (the scenario YAML's ``K_N_hat``, ``L_hat``, ... map onto them).
+
     Attributes:
         theta_J: kinematic parameters θ̂_J (l,) in the regressor's order. [m]
         theta_K: diagonal of K̂_N used in I_d (eq. 9), > 0, (n,). [N·m/A]
-        L: diagonal of L̂ (eq. 36), > 0, (n,). [H]
-        R: diagonal of R̂, > 0, (n,). [Ω]
-        K_E: diagonal of K̂_E, > 0, (n,). [V·s/rad]
-        K_N_prime: diagonal of K̂'_N used in u (eq. 36), > 0, (n,). [N·m/A]
+        theta_L: diagonal of L̂ (eq. 36), > 0, (n,). [H]
+        theta_R: diagonal of R̂, > 0, (n,). [Ω]
+        theta_KE: diagonal of K̂_E, > 0, (n,). [V·s/rad]
+        theta_KN_prime: diagonal of K̂'_N used in u (eq. 36), > 0, (n,). [N·m/A]
 
     The n-sized fields may be scalars (broadcast by the controller).
 
@@ -264,17 +268,17 @@ class SPIDEstimates:
 
     theta_J: np.ndarray
     theta_K: np.ndarray
-    L: np.ndarray
-    R: np.ndarray
-    K_E: np.ndarray
-    K_N_prime: np.ndarray
+    theta_L: np.ndarray
+    theta_R: np.ndarray
+    theta_KE: np.ndarray
+    theta_KN_prime: np.ndarray
 
     def __post_init__(self) -> None:
         theta_J = _vector("theta_J", self.theta_J)
         if theta_J.ndim != 1:
             raise InvalidParameterError("theta_J", self.theta_J, "must be a 1-D sequence (l,)")
         object.__setattr__(self, "theta_J", theta_J)
-        for name in ("theta_K", "L", "R", "K_E", "K_N_prime"):
+        for name in ("theta_K", "theta_L", "theta_R", "theta_KE", "theta_KN_prime"):
             value = _vector(name, getattr(self, name))
             if not np.all(value > 0.0):
                 raise InvalidParameterError(
@@ -314,10 +318,16 @@ class SPIDBounds:
                 "must be 1-D sequences of the same length (l,)",
             )
         if not np.all(lower < upper):
-            raise InvalidParameterError(
+            index = int(np.flatnonzero(~(lower < upper))[0])
+            raise OutsideBoundsError(
                 "theta_J_min/theta_J_max",
                 (lower.tolist(), upper.tolist()),
                 "every lower bound must be < its upper bound",
+                index=index,
+                entry=None,
+                entry_value=float(lower[index]),
+                bound_name="theta_J_max",
+                bound=float(upper[index]),
             )
         theta_K_min = float(self.theta_K_min)
         if not (math.isfinite(theta_K_min) and theta_K_min > 0.0):
@@ -373,6 +383,58 @@ class SPIDOutput(NamedTuple):
     desired_current_rate: np.ndarray
     error: np.ndarray
     y: np.ndarray
+
+
+def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo, ...]:  # noqa: E741
+    """The SP-ID controller's adaptive estimates, in the order its figures show them.
+
+    θ̂_J and θ̂_K are kept within ``bounds`` by the projections (14)-(15), and θ̂_K > 0
+    because :math:`I_d` divides by it; the actuator estimates of (37)-(40) are not projected.
+
+    Args:
+        n: number of joints.
+        l: number of kinematic parameters.
+        bounds: the projection bounds.
+    """
+
+    def per_joint(
+        name: str, symbol: str, meaning: str, unit: str, truth: TrueQuantity
+    ) -> EstimateInfo:
+        return EstimateInfo(name, symbol, meaning, unit, "joint", n, truth=truth)
+
+    kinematic = EstimateInfo(
+        "theta_J",
+        r"\hat\theta_J",
+        "kinematic parameters, eq. 12",
+        "m",
+        "kinematic_parameter",
+        l,
+        lower=tuple(bounds.theta_J_min.tolist()),
+        upper=tuple(bounds.theta_J_max.tolist()),
+        truth="kinematic_parameters",
+    )
+    torque = EstimateInfo(
+        "theta_K",
+        r"\hat\theta_K",
+        "diag K̂_N in I_d, eq. 13",
+        "N·m/A",
+        "joint",
+        n,
+        lower=(bounds.theta_K_min,) * n,
+        upper=(math.inf,) * n,
+        positive=True,
+        truth="torque_constant",
+    )
+    return (
+        kinematic,
+        torque,
+        per_joint(
+            "theta_KN_prime", r"\hat K'_N", "diag K̂'_N in u, eq. 40", "N·m/A", "torque_constant"
+        ),
+        per_joint("theta_L", r"\hat L", "diag L̂, eq. 37", "H", "inductance"),
+        per_joint("theta_R", r"\hat R", "diag R̂, eq. 38", "Ω", "resistance"),
+        per_joint("theta_KE", r"\hat K_E", "diag K̂_E, eq. 39", "V·s/rad", "back_emf"),
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -489,16 +551,31 @@ class SPIDController(Controller):
         outside = (theta_J0 < bounds.theta_J_min) | (theta_J0 > bounds.theta_J_max)
         if np.any(outside):
             names = [p for p, o in zip(self._parameter_names, outside, strict=True) if o]
-            raise InvalidParameterError(
+            index = int(np.flatnonzero(outside)[0])
+            below = bool(theta_J0[index] < bounds.theta_J_min[index])
+            raise OutsideBoundsError(
                 "theta_J",
                 theta_J0.tolist(),
                 f"initial estimate outside its projection bounds for {names}: "
                 f"[{bounds.theta_J_min.tolist()}, {bounds.theta_J_max.tolist()}]",
+                index=index,
+                entry=self._parameter_names[index],
+                entry_value=float(theta_J0[index]),
+                bound_name="theta_J_min" if below else "theta_J_max",
+                bound=float((bounds.theta_J_min if below else bounds.theta_J_max)[index]),
             )
         theta_K0 = _sized("theta_K", est.theta_K, n, joints)
         if np.any(theta_K0 < bounds.theta_K_min):
-            raise InvalidParameterError(
-                "theta_K", theta_K0.tolist(), f"must be >= theta_K_min = {bounds.theta_K_min}"
+            index = int(np.flatnonzero(theta_K0 < bounds.theta_K_min)[0])
+            raise OutsideBoundsError(
+                "theta_K",
+                theta_K0.tolist(),
+                f"must be >= theta_K_min = {bounds.theta_K_min}",
+                index=index,
+                entry=None,
+                entry_value=float(theta_K0[index]),
+                bound_name="theta_K_min",
+                bound=float(bounds.theta_K_min),
             )
         self._initial_estimates = est
         blocks = (
@@ -506,10 +583,10 @@ class SPIDController(Controller):
             np.zeros(n),  # z
             theta_J0,
             theta_K0,
-            _sized("L", est.L, n, joints),
-            _sized("R", est.R, n, joints),
-            _sized("K_E", est.K_E, n, joints),
-            _sized("K_N_prime", est.K_N_prime, n, joints),
+            _sized("theta_L", est.theta_L, n, joints),
+            _sized("theta_R", est.theta_R, n, joints),
+            _sized("theta_KE", est.theta_KE, n, joints),
+            _sized("theta_KN_prime", est.theta_KN_prime, n, joints),
         )
         self._initial_state = np.concatenate(blocks)
         self._initial_state.setflags(write=False)
@@ -546,6 +623,23 @@ class SPIDController(Controller):
         self._zero_n.setflags(write=False)
 
     # ---------------------------------------------------------------------------------- API
+
+    name = "spid"
+
+    @property
+    def estimate_info(self) -> tuple[EstimateInfo, ...]:
+        """θ̂_J, θ̂_K, K̂'_N, L̂, R̂, K̂_E (see :func:`spid_estimate_info`)."""
+        return spid_estimate_info(self._n, self._l, self._bounds)
+
+    def settings(self) -> dict[str, Any]:
+        """Gains, initial estimates, bounds, saturation and ``adapt``, JSON-able."""
+        return {
+            "gains": self._gains.to_dict(),
+            "initial_estimates": self._initial_estimates.to_dict(),
+            "bounds": self._bounds.to_dict(),
+            "saturation": self._saturation.to_dict(),
+            "adapt": self._adapt,
+        }
 
     @property
     def regressor(self) -> KinematicRegressorLike:

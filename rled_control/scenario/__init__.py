@@ -19,7 +19,7 @@ absolute, so ``Scenario.from_yaml_text(scenario.to_yaml()) == scenario``.
 
 from rled_control.scenario.loading import load_scenario
 from rled_control.scenario.resolution import ResolvedScenario
-from rled_control.scenario.running import scenario_metadata, simulate
+from rled_control.scenario.running import simulate
 from rled_control.scenario.schema import (
     ActuatorsConfig,
     BoundsConfig,
@@ -48,6 +48,5 @@ __all__ = [
     "Scenario",
     "SimulationConfig",
     "load_scenario",
-    "scenario_metadata",
     "simulate",
 ]

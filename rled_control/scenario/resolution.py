@@ -17,6 +17,7 @@ import numpy as np
 
 from rled_control.errors import ConfigError, RLEDControlError
 from rled_control.ik import inverse_kinematics
+from rled_control.record import ScenarioRecord
 from rled_control.scenario.schema import InitialStateConfig, RobotConfig, Scenario
 from rled_control.scenario.values import key_path
 
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
     from rled_control.model import ArmModel
     from rled_control.plant import RLEDPlant
     from rled_control.saturation import SaturationFunction
+    from rled_control.settings import SimulationSettings
 
 __all__ = ["ResolvedScenario", "resolve_scenario"]
 
@@ -54,6 +56,7 @@ class ResolvedScenario:
         saturation: the saturated function.
         q0: initial joint positions (n,).  # [rad] or [m]
         target: X_d (m,).  # [m]
+        simulation: how to integrate.
     """
 
     scenario: Scenario
@@ -67,11 +70,23 @@ class ResolvedScenario:
     saturation: SaturationFunction
     q0: Array
     target: Array
+    simulation: SimulationSettings
 
     @property
     def theta_J_true(self) -> Array:
         """The true kinematic parameters (the regressor's nominal values, from the URDF)."""
         return np.asarray(self.regressor.theta_nominal, dtype=float)
+
+    def record(self) -> ScenarioRecord:
+        """What a run's record keeps of the scenario: name, YAML, robot name, true θ_J."""
+        return ScenarioRecord(
+            name=self.scenario.name,
+            yaml=self.scenario.to_yaml(),
+            example_robot_data=self.scenario.robot.example_robot_data,
+            kinematic_parameters=dict(
+                zip(self.regressor.names, self.theta_J_true.tolist(), strict=True)
+            ),
+        )
 
     def plant(self) -> RLEDPlant:
         """The true RLED plant (arm, motors, damping)."""
@@ -285,10 +300,10 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     estimates = SPIDEstimates(
         theta_J=theta_J,
         theta_K=K_N_hat,
-        L=joint_vector("estimates.L_hat", est.L_hat),
-        R=joint_vector("estimates.R_hat", est.R_hat),
-        K_E=joint_vector("estimates.K_E_hat", est.K_E_hat),
-        K_N_prime=K_N_prime,
+        theta_L=joint_vector("estimates.L_hat", est.L_hat),
+        theta_R=joint_vector("estimates.R_hat", est.R_hat),
+        theta_KE=joint_vector("estimates.K_E_hat", est.K_E_hat),
+        theta_KN_prime=K_N_prime,
     )
     bounds = SPIDBounds(theta_J_min=lower, theta_J_max=upper, theta_K_min=bounds_cfg.theta_K_min)
 
@@ -340,6 +355,7 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
         saturation=saturation,
         q0=q0,
         target=target,
+        simulation=scenario.simulation.settings(),
     )
 
 

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import yaml
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
+from rled_control.errors import InvalidParameterError
 from rled_control.scenario.values import (
     ConfigSection,
     Damping,
@@ -35,7 +36,9 @@ from rled_control.scenario.values import (
     Vector,
     absolute_path,
     config_value_error,
+    key_path,
 )
+from rled_control.settings import MeasurementNoise, SimulationSettings
 
 if TYPE_CHECKING:
     from rled_control.actuators import Actuators
@@ -268,16 +271,26 @@ class NoiseConfig(ConfigSection):
 
 
 class SimulationConfig(ConfigSection):
-    """How to integrate the closed loop (see :func:`rled_control.simulation.run_closed_loop`).
+    """How to integrate the closed loop: the scenario's :class:`SimulationSettings`.
+
+    The defaults are the paper reproduction's (``configs/paper_case1.yaml`` states them):
+    LSODA at ``rtol = 1e-8``, ``atol = 1e-10`` is tight enough that the reproduced figures
+    do not move with the tolerance, and that is why a hand-written config gets it. It is not
+    the fastest: :func:`rled_control.builder.scenario_from_arm` writes ``rtol = atol = 1e-6``
+    (:data:`rled_control.builder.SOLVER_RTOL` gives the measurements), and a slow run of
+    your own may want the same. The rates: 1 kHz, a usual servo rate, at which the paper's
+    current loop is stable in sampled mode (K_D Δt / L = 0.3 < 2), and which resolves its
+    figures. See :class:`rled_control.settings.SimulationSettings`, which owns the rules
+    (noise only in sampled mode, ...) and whose errors name the key here.
 
     Attributes:
         mode: ``continuous`` (controller inside the ODE) or ``sampled`` (zero-order hold).
-        method: :func:`scipy.integrate.solve_ivp` method.
-        rtol: relative tolerance.
-        atol: absolute tolerance.
+        method: :func:`scipy.integrate.solve_ivp` method (continuous mode).
+        rtol: relative tolerance (continuous mode).
+        atol: absolute tolerance (continuous mode).
         sample_rate: controller rate in ``sampled`` mode.  # [Hz]
         output_rate: rate of the stored trajectory.  # [Hz]
-        noise: measurement noise, or ``None``.
+        noise: measurement noise (``sampled`` mode only), or ``None`` (the paper's).
     """
 
     mode: Literal["continuous", "sampled"] = "continuous"
@@ -288,13 +301,27 @@ class SimulationConfig(ConfigSection):
     output_rate: PositiveReal = 1000.0  # [Hz]
     noise: NoiseConfig | None = None
 
+    def settings(self) -> SimulationSettings:
+        """The :class:`~rled_control.settings.SimulationSettings` this section describes."""
+        noise = None if self.noise is None else MeasurementNoise(**self.noise.model_dump())
+        return SimulationSettings(
+            mode=self.mode,
+            method=self.method,
+            rtol=self.rtol,
+            atol=self.atol,
+            sample_rate=self.sample_rate,
+            output_rate=self.output_rate,
+            noise=noise,
+        )
+
     @model_validator(mode="after")
-    def _noise_needs_sampling(self) -> SimulationConfig:
-        if self.noise is not None and self.mode != "sampled":
-            raise config_value_error(
-                "noise_mode",
-                "measurement noise needs mode: sampled (the continuous-time loop is noise-free)",
-            )
+    def _valid_settings(self) -> SimulationConfig:
+        try:
+            self.settings()
+        except InvalidParameterError as error:
+            # noise is checked against the mode: the section as a whole is wrong
+            subpath = "" if error.name == "noise" else key_path(error.name)
+            raise config_value_error("settings", error.requirement, subpath) from None
         return self
 
 

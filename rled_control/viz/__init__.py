@@ -76,8 +76,7 @@ class BrowserTimeoutError(RLEDControlError, TimeoutError):
 
 
 def _title(result: ResultLike, speed: float) -> str:
-    metadata = result.metadata
-    name = metadata.get("scenario_name") or Path(str(metadata.get("urdf_path", "robot"))).stem
+    name = result.record.name or Path(result.record.arm.urdf_path).stem
     horizon = float(result.t[-1] - result.t[0])
     pace = "real time" if speed == 1.0 else f"speed x{speed:g}"
     return f"{name}: {horizon:g} s simulated, {pace}"
@@ -97,7 +96,7 @@ def record(
         result: a simulation result.
         fps: animation frames per second of playback.
         speed: speed factor; the animation lasts the horizon divided by it.
-        arm: the arm; default rebuilt from ``result.metadata``.
+        arm: the arm; default rebuilt from ``result.record``.
         tip_model: the believed kinematics h(q, θ); default the kinematic regressor of
             ``arm`` with the result's parameters.
 
@@ -197,7 +196,7 @@ def play(
         result: a simulation result.
         fps: animation frames per second of playback.
         speed: speed factor; the animation lasts the horizon divided by it.
-        arm: the arm; default rebuilt from ``result.metadata``.
+        arm: the arm; default rebuilt from ``result.record``.
         tip_model: the believed kinematics; default the arm's kinematic regressor.
         port: the web port; ``None``: the first free one from 7000 on (skipped busy ports are
             reported). A busy requested port raises :class:`PortInUseError`.

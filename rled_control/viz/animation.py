@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +34,7 @@ from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
     from rled_control.model import ArmModel
+    from rled_control.record import RunRecord
 
 Array = NDArray[np.float64]
 
@@ -50,8 +51,8 @@ class ResultLike(Protocol):
         """Joint positions (N, n) [rad or m]."""
 
     @property
-    def theta_J(self) -> Array:
-        """Kinematic estimate θ̂_J (N, l) [m]."""
+    def estimates(self) -> Mapping[str, Array]:
+        """The controller's estimates by name; ``theta_J`` (N, l) [m] when it has one."""
 
     @property
     def X_d(self) -> Array:  # noqa: N802 (paper symbol)
@@ -62,8 +63,8 @@ class ResultLike(Protocol):
         """Names of θ_J (l,)."""
 
     @property
-    def metadata(self) -> Mapping[str, Any]:
-        """Description of the arm and the run."""
+    def record(self) -> RunRecord:
+        """What was run (the arm to rebuild, the scenario's name)."""
 
 
 class TipModel(Protocol):
@@ -112,41 +113,28 @@ class Playback:
         return int(self.frame_time.shape[0])
 
 
-#: metadata keys :func:`arm_from_result` needs.
-ARM_METADATA_KEYS = ("urdf_path", "tip", "task_axes", "package_dirs", "locked_joints", "gravity")
+#: The name of the kinematic estimate whose tip the playback shows as the believed one.
+KINEMATIC_ESTIMATE = "theta_J"
 
 
 def arm_from_result(result: ResultLike) -> ArmModel:
-    """Rebuild the arm of a result from its metadata (URDF, tip, axes, packages, locks, g).
+    """Rebuild the arm of a result from its record (:meth:`ArmRecord.load`).
 
     Raises:
-        InvalidParameterError: the metadata lacks one of :data:`ARM_METADATA_KEYS`.
-        UrdfNotFoundError: the URDF recorded in the metadata is gone.
+        UrdfNotFoundError: the URDF recorded in the result is gone (pass ``arm=...``).
     """
-    from rled_control.model import ArmModel
-
-    metadata = result.metadata
-    missing = [key for key in ARM_METADATA_KEYS if metadata.get(key) in (None, "")]
-    if missing:
-        raise InvalidParameterError(
-            "result.metadata",
-            sorted(metadata),
-            f"lacks {missing}, needed to rebuild the arm; pass arm=... explicitly",
-        )
-    return ArmModel.from_urdf(
-        metadata["urdf_path"],
-        tip=metadata["tip"],
-        task_axes=metadata["task_axes"],
-        package_dirs=metadata["package_dirs"] or None,
-        locked_joints=metadata["locked_joints"],
-        gravity=metadata["gravity"],
-    )
+    return result.record.arm.load()
 
 
-def believed_kinematics(result: ResultLike, arm: ArmModel) -> TipModel:
-    """The kinematic regressor whose parameters are the result's θ_J (``parameter_names``)."""
+def believed_kinematics(result: ResultLike, arm: ArmModel) -> TipModel | None:
+    """The kinematic regressor whose parameters are the result's θ_J (``parameter_names``).
+
+    ``None`` when the run's controller has no kinematic estimate.
+    """
     from rled_control.kinematics import KinematicRegressor
 
+    if KINEMATIC_ESTIMATE not in result.estimates:
+        return None
     names = tuple(result.parameter_names)
     regressor = KinematicRegressor(arm)
     if tuple(regressor.names) != names:
@@ -190,7 +178,7 @@ def _interpolate(t_new: Array, t: Array, values: Array) -> Array:
 def sample_playback(
     result: ResultLike,
     arm: ArmModel,
-    tip_model: TipModel,
+    tip_model: TipModel | None,
     *,
     fps: float = 30.0,
     speed: float = 1.0,
@@ -198,10 +186,12 @@ def sample_playback(
     """Sample a simulation result at the playback frames.
 
     Args:
-        result: the simulation result (``t``, ``q``, ``theta_J``, ``X_d``).
+        result: the simulation result (``t``, ``q``, ``estimates["theta_J"]``, ``X_d``).
         arm: the arm that produced it (true kinematics, for the tip and the meshes).
         tip_model: the believed kinematics h(q, θ), e.g. ``KinematicRegressor(arm)``; its
-            ``names`` must be ``result.parameter_names``.
+            ``names`` must be ``result.parameter_names``. ``None`` for a controller without
+            a kinematic estimate (it uses the true kinematics): the believed tip is then the
+            true one.
         fps: frames per second of playback.
         speed: speed factor (2 plays twice as fast as simulated time).
 
@@ -211,13 +201,16 @@ def sample_playback(
     """
     t = np.asarray(result.t, dtype=float)
     q = np.asarray(result.q, dtype=float)
-    theta = np.asarray(result.theta_J, dtype=float)
     if t.ndim != 1 or t.size == 0 or np.any(np.diff(t) < 0.0):
         raise InvalidParameterError("result.t", t.shape, "must be a non-empty increasing (N,)")
     if q.shape != (t.size, arm.n):
         raise InvalidParameterError("result.q", q.shape, f"must have shape ({t.size}, {arm.n})")
     names = tuple(result.parameter_names)
-    if tuple(tip_model.names) != names or theta.shape != (t.size, len(names)):
+    estimate = result.estimates.get(KINEMATIC_ESTIMATE)
+    theta = np.zeros((t.size, 0)) if estimate is None else np.asarray(estimate, dtype=float)
+    if tip_model is not None and (
+        tuple(tip_model.names) != names or theta.shape != (t.size, len(names))
+    ):
         raise InvalidParameterError(
             "result.parameter_names",
             names,
@@ -237,8 +230,9 @@ def sample_playback(
 
     tip = np.array([arm.full_position(qk) for qk in q_frames])
     believed = tip.copy()
-    for k in range(time.size):
-        believed[k, axes] = tip_model.position(q_frames[k], theta_frames[k])
+    if tip_model is not None:
+        for k in range(time.size):
+            believed[k, axes] = tip_model.position(q_frames[k], theta_frames[k])
     target = tip[-1].copy()
     target[axes] = x_d
     return Playback(

@@ -1,0 +1,190 @@
+"""How a closed loop is integrated: one frozen value, :class:`SimulationSettings`.
+
+:func:`rled_control.simulation.run_closed_loop` takes a :class:`SimulationSettings`; a scenario's
+``simulation:`` section produces one (:meth:`rled_control.scenario.SimulationConfig.settings`),
+and the run's record (:class:`rled_control.record.RunRecord`) stores it. The settings own their
+invariants (known mode and method, positive rates and tolerances, noise only in sampled mode):
+a bad value raises :class:`~rled_control.errors.InvalidParameterError` naming the setting, and
+the config layer maps that name onto its path.
+
+The defaults are the paper reproduction's (``configs/paper_case1.yaml``): LSODA at
+``rtol = 1e-8``, ``atol = 1e-10``, tight enough that the reproduced figures do not change with
+the tolerance (``tests/test_simulation.py`` checks LSODA against BDF at 1e-10/1e-12). They are
+not the fastest: an arm built by :mod:`rled_control.builder` runs at ``rtol = atol = 1e-6``
+(:data:`rled_control.builder.SOLVER_RTOL` says why), and LSODA at 1e-8 can crawl where the
+projection (14) switches the adaptation rate on and off.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+from scipy import integrate
+
+from rled_control.errors import InvalidParameterError
+
+__all__ = ["MODES", "SOLVERS", "MeasurementNoise", "SimulationSettings", "require_positive"]
+
+#: ODE methods accepted in continuous mode
+SOLVERS: dict[str, type[integrate.OdeSolver]] = {
+    "LSODA": integrate.LSODA,
+    "Radau": integrate.Radau,
+    "BDF": integrate.BDF,
+    "RK45": integrate.RK45,
+    "RK23": integrate.RK23,
+    "DOP853": integrate.DOP853,
+}
+
+#: simulation modes
+MODES = ("continuous", "sampled")
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Gaussian measurement noise of a sampled-data controller (seeded, reproducible).
+
+    Attributes:
+        position_std: standard deviation of the noise on each task coordinate of X. [m]
+        velocity_std: standard deviation of the noise on each joint velocity q̇. [rad/s]
+        seed: seed of the noise generator (``numpy.random.default_rng``).
+    """
+
+    position_std: float = 0.0  # [m]
+    velocity_std: float = 0.0  # [rad/s]
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("position_std", "velocity_std"):
+            value = float(getattr(self, name))
+            if not (math.isfinite(value) and value >= 0.0):
+                raise InvalidParameterError(name, getattr(self, name), "must be >= 0, finite")
+            object.__setattr__(self, name, value)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
+            raise InvalidParameterError("seed", self.seed, "must be an integer")
+        object.__setattr__(self, "seed", int(self.seed))
+
+
+def require_positive(name: str, value: float) -> float:
+    """``value`` as a float; InvalidParameterError naming ``name`` unless finite and > 0."""
+    number = float(value)
+    if not (math.isfinite(number) and number > 0.0):
+        raise InvalidParameterError(name, value, "must be positive (> 0) and finite")
+    return number
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How :func:`~rled_control.simulation.run_closed_loop` integrates the closed loop.
+
+    Attributes:
+        mode: ``"continuous"`` (controller inside one ODE) or ``"sampled"`` (a digital
+            controller with zero-order hold).
+        method: ODE method in continuous mode, one of :data:`SOLVERS`; the paper
+            reproduction's LSODA by default.
+        rtol: relative tolerance of the ODE solver (continuous mode); the paper
+            reproduction's 1e-8 by default (see the module docstring).
+        atol: absolute tolerance of the ODE solver (continuous mode); the paper
+            reproduction's 1e-10 by default. [rad, m, A, ...]
+        max_step: largest ODE step (continuous mode); no limit by default. [s]
+        sample_rate: controller rate in sampled mode; 1 kHz, a usual servo rate, at which
+            the paper's current loop is stable (K_D Δt / L = 0.3 < 2). [Hz]
+        substeps: RK4 steps of the plant per controller sample (sampled mode, >= 1); one is
+            converged at 1 kHz (``tests/test_simulation.py``).
+        output_rate: rate of the recorded samples (sampled mode: rounded to a whole number
+            of controller samples, :attr:`output_stride`); 1 kHz resolves the paper's
+            figures. [Hz]
+        noise: measurement noise on X and q̇ (sampled mode only), or ``None``.
+        max_state: divergence bound on |state entries|.
+        max_joint_velocity: divergence bound on |q̇|. [rad/s]
+
+    Raises:
+        InvalidParameterError: an unknown mode or method, a rate, tolerance or bound that is
+            not positive and finite, ``substeps`` < 1, or noise outside sampled mode; the
+            error's ``name`` is the setting's.
+    """
+
+    mode: str = "continuous"
+    method: str = "LSODA"
+    rtol: float = 1e-8
+    atol: float = 1e-10  # [rad, m, A, ...]
+    max_step: float = math.inf  # [s]
+    sample_rate: float = 1000.0  # [Hz]
+    substeps: int = 1
+    output_rate: float = 1000.0  # [Hz]
+    noise: MeasurementNoise | None = None
+    max_state: float = 1e6
+    max_joint_velocity: float = 1e3  # [rad/s]
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise InvalidParameterError("mode", self.mode, f"must be one of {list(MODES)}")
+        if self.mode == "continuous" and self.method not in SOLVERS:
+            raise InvalidParameterError("method", self.method, f"must be one of {list(SOLVERS)}")
+        for name in ("rtol", "atol", "sample_rate", "output_rate", "max_state"):
+            object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        object.__setattr__(
+            self,
+            "max_joint_velocity",
+            require_positive("max_joint_velocity", self.max_joint_velocity),
+        )
+        max_step = float(self.max_step)
+        if not max_step > 0.0:  # +inf (no limit) is allowed
+            raise InvalidParameterError("max_step", self.max_step, "must be > 0 (inf: no limit)")
+        object.__setattr__(self, "max_step", max_step)
+        substeps = self.substeps
+        if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) or substeps < 1:
+            raise InvalidParameterError("substeps", substeps, "must be an integer >= 1")
+        object.__setattr__(self, "substeps", int(substeps))
+        if self.noise is not None:
+            if not isinstance(self.noise, MeasurementNoise):
+                raise InvalidParameterError("noise", self.noise, "must be a MeasurementNoise")
+            if self.mode != "sampled":
+                raise InvalidParameterError(
+                    "noise",
+                    self.noise,
+                    "measurement noise needs mode: sampled (mode='sampled'); a continuous-time "
+                    "ODE right-hand side must be deterministic",
+                )
+
+    @property
+    def output_stride(self) -> int:
+        """Controller samples per recorded sample in sampled mode (1 in continuous mode)."""
+        if self.mode != "sampled":
+            return 1
+        return max(1, int(round(self.sample_rate / self.output_rate)))
+
+    @property
+    def recorded_rate(self) -> float:
+        """The rate of the recorded samples [Hz].
+
+        :attr:`output_rate`, in sampled mode rounded to ``sample_rate / output_stride``.
+        """
+        if self.mode != "sampled":
+            return self.output_rate
+        return self.sample_rate / self.output_stride
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-able dictionary (inverse of :meth:`from_json`)."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> SimulationSettings:
+        """The settings written by :meth:`to_json`.
+
+        Raises:
+            InvalidParameterError: an unknown setting, or a value the settings refuse.
+        """
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise InvalidParameterError(
+                "simulation settings", unknown, f"unknown settings; valid: {sorted(known)}"
+            )
+        values = dict(data)
+        noise = values.get("noise")
+        if noise is not None:
+            values["noise"] = MeasurementNoise(**noise)
+        return cls(**values)
