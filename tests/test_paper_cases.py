@@ -81,7 +81,7 @@ def test_current_error_follows_the_actuator_error_equation(
     result = results[case]
     resolved = scenarios[case].resolve()
     R = resolved.actuators.resistance
-    K_D = np.asarray(resolved.gains.K_D) * np.ones(R.shape)
+    K_D = np.asarray(resolved.controller_settings.gains.K_D) * np.ones(R.shape)
     predicted = result.I_d[-1] * (result.theta_R[-1] - R) / (R + K_D)
     current_error = result.current_error[-1]
     np.testing.assert_allclose(current_error, predicted, rtol=0.05, atol=1e-4)
@@ -102,7 +102,7 @@ def test_current_error_shrinks_after_the_transient(case: str, results: dict) -> 
 def test_theta_J_inside_bounds_throughout(case: str, results: dict, scenarios: dict) -> None:
     """θ̂_J(t) ∈ [θ_min, θ_max] at every output sample (projection (14), A7)."""
     result = results[case]
-    bounds = scenarios[case].resolve().bounds
+    bounds = scenarios[case].resolve().controller_settings.bounds
     assert np.all(result.theta_J >= bounds.theta_J_min - 1e-12)
     assert np.all(result.theta_J <= bounds.theta_J_max + 1e-12)
 
@@ -150,4 +150,4 @@ def test_initial_kinematic_estimates_follow_assumption_A4(case: str, scenarios: 
     expected = [l1, l2 + lo * np.cos(np.radians(q0)), lo * np.sin(np.radians(q0))]
     resolved = scenarios[case].resolve()
     assert resolved.regressor.names == ("joint2.x", "tip_joint.x", "tip_joint.y")
-    np.testing.assert_allclose(resolved.estimates.theta_J, expected, rtol=1e-12)
+    np.testing.assert_allclose(resolved.controller_settings.estimates.theta_J, expected, rtol=1e-12)

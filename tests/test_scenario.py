@@ -325,8 +325,10 @@ def test_scalar_gain_broadcasts_like_a_list(tmp_path: Path, base_config: dict) -
     listed = load_edited(
         tmp_path, base_config, _set("gains", "K_v", value=[1000.0, 1000.0])
     ).resolve()
-    np.testing.assert_array_equal(scalar.gains.K_v, listed.gains.K_v)
-    assert np.asarray(scalar.gains.K_v).shape == (2,)
+    np.testing.assert_array_equal(
+        scalar.controller_settings.gains.K_v, listed.controller_settings.gains.K_v
+    )
+    assert np.asarray(scalar.controller_settings.gains.K_v).shape == (2,)
 
 
 def test_parameter_mapping_equals_list_in_regressor_order(
@@ -346,10 +348,16 @@ def test_parameter_mapping_equals_list_in_regressor_order(
             data[section][key] = [data[section][key][name] for name in names]
 
     by_order = load_edited(tmp_path, base_config, as_lists).resolve()
-    np.testing.assert_array_equal(by_name.estimates.theta_J, by_order.estimates.theta_J)
-    np.testing.assert_array_equal(by_name.bounds.theta_J_min, by_order.bounds.theta_J_min)
     np.testing.assert_array_equal(
-        by_name.estimates.theta_J, np.array([mapping[name] for name in names])
+        by_name.controller_settings.estimates.theta_J,
+        by_order.controller_settings.estimates.theta_J,
+    )
+    np.testing.assert_array_equal(
+        by_name.controller_settings.bounds.theta_J_min,
+        by_order.controller_settings.bounds.theta_J_min,
+    )
+    np.testing.assert_array_equal(
+        by_name.controller_settings.estimates.theta_J, np.array([mapping[name] for name in names])
     )
 
 
@@ -379,7 +387,7 @@ def test_edited_scenario_differs_after_round_trip(tmp_path: Path) -> None:
     scenario = load_scenario(CASE1, check=False)
     changed = Scenario.from_yaml_text(scenario.to_yaml().replace("k_p: 200.0", "k_p: 201.0"))
     assert changed != scenario
-    assert changed.gains.k_p == 201.0
+    assert changed.controller.gains.k_p == 201.0
 
 
 def test_urdf_without_inertia_on_a_moving_link(tmp_path: Path, base_config: dict) -> None:
@@ -399,3 +407,157 @@ def test_urdf_without_inertia_on_a_moving_link(tmp_path: Path, base_config: dict
     assert error.path == "robot"
     assert "no mass to the links moved by joints ['joint2']" in str(error)
     assert "'link2'" in str(error)
+
+
+# ---------------------------------------------------------------------------- controller:
+def _new_form(data: dict[str, Any]) -> None:
+    """Move the SP-ID sections of an old-form config into ``controller: {type: spid}``."""
+    data["controller"] = {"type": "spid"}
+    for key in ("gains", "estimates", "bounds", "saturation"):
+        data["controller"][key] = data.pop(key)
+
+
+def test_controller_section_is_the_old_top_level_form(tmp_path: Path, base_config: dict) -> None:
+    """``controller: {type: spid, ...}`` and the old top-level sections give equal scenarios.
+
+    Without ``type`` the controller is SP-ID; the canonical YAML nests the sections under
+    ``controller`` with ``type: spid``.
+    """
+    old = load_edited(tmp_path, base_config, lambda data: None)
+    new = load_edited(tmp_path, base_config, _new_form)
+    assert new == old and new.controller.type == "spid"
+
+    def untyped(data: dict[str, Any]) -> None:
+        _new_form(data)
+        data["controller"].pop("type")
+
+    assert load_edited(tmp_path, base_config, untyped) == old
+    written = yaml.safe_load(old.to_yaml())
+    assert written["controller"]["type"] == "spid" and "gains" not in written
+    assert set(written["controller"]) == {
+        "type",
+        "gains",
+        "estimates",
+        "bounds",
+        "saturation",
+        "adapt",
+    }
+
+
+@pytest.mark.parametrize(
+    ("keys", "value", "path", "message"),
+    [
+        (("gains", "K_v"), [1000.0, "fast"], "controller.gains.K_v[1]", "expected a number"),
+        (("gains", "K_q"), 1.0, "controller.gains.K_q", "valid keys"),
+        (("gains", "K_v"), [1000.0] * 3, "controller.gains.K_v", "expected 2 values"),
+        (("estimates", "K_N_hat"), [0.0, 1.0], "controller.estimates.K_N_hat[0]", "must be > 0"),
+        (
+            ("bounds", "theta_J_max", "tip_joint.x"),
+            0.6,
+            "controller.bounds.theta_J_max['tip_joint.x']",
+            "do not contain the initial estimate",
+        ),
+        (("saturation", "name"), "sigmoid", "controller.saturation.name", "'tanh'"),
+        (("adapt",), "sometimes", "controller.adapt", "true or false"),
+    ],
+)
+def test_errors_in_the_controller_section_name_its_paths(
+    tmp_path: Path,
+    base_config: dict,
+    keys: tuple[str, ...],
+    value: Any,
+    path: str,
+    message: str,
+) -> None:
+    """In the ``controller:`` form every structural and model-level error names its full path."""
+
+    def edit(data: dict[str, Any]) -> None:
+        _new_form(data)
+        _set("controller", *keys, value=value)(data)
+
+    error = config_error(tmp_path, base_config, edit)
+    assert error.path == path
+    assert message in str(error)
+
+
+def test_unknown_controller_type_lists_the_registered_ones(
+    tmp_path: Path, base_config: dict
+) -> None:
+    """A controller type nobody registered fails at controller.type, naming the valid ones."""
+
+    def edit(data: dict[str, Any]) -> None:
+        _new_form(data)
+        data["controller"]["type"] = "pid"
+
+    error = config_error(tmp_path, base_config, edit)
+    assert error.path == "controller.type"
+    assert "unknown controller type 'pid'" in str(error) and "'spid'" in str(error)
+
+
+def test_both_forms_at_once_are_refused(tmp_path: Path, base_config: dict) -> None:
+    """Top-level SP-ID sections beside a ``controller:`` section are ambiguous: an error."""
+
+    def edit(data: dict[str, Any]) -> None:
+        gains = copy.deepcopy(data["gains"])
+        _new_form(data)
+        data["gains"] = gains
+
+    error = config_error(tmp_path, base_config, edit)
+    assert error.path == "gains"
+    assert "not both" in str(error)
+
+
+def test_damping_rules_are_the_plants(tmp_path: Path, base_config: dict) -> None:
+    """Damping errors are the plant's: not positive definite, or of a shape it does not take.
+
+    The message is the plant's reason (its smallest eigenvalue; the shapes it accepts).
+    """
+    error = config_error(tmp_path, base_config, _set("damping", value=[[1.0, 2.0], [2.0, 1.0]]))
+    assert error.path == "damping"
+    assert "positive definite; its smallest eigenvalue is -1" in str(error)
+    error = config_error(tmp_path, base_config, _set("damping", value=[1.0, 1.0, 1.0]))
+    assert error.path == "damping" and "(2,) (diagonal) or (2, 2)" in str(error)
+    matrix = load_edited(tmp_path, base_config, _set("damping", value=[[1.0, 0.2], [0.2, 1.0]]))
+    np.testing.assert_array_equal(matrix.resolve().plant().damping, [[1.0, 0.2], [0.2, 1.0]])
+
+
+def test_zero_integral_gain_needs_its_flag(tmp_path: Path, base_config: dict) -> None:
+    """K_I = 0 is refused (naming allow_zero_integral) unless the gains set the flag.
+
+    SPIDGains owns the rule; with the flag the controller's K_I is zero.
+    """
+    error = config_error(tmp_path, base_config, _set("gains", "K_I", value=0.0))
+    assert error.path == "gains.K_I" and "allow_zero_integral: true" in str(error)
+
+    def allowed(data: dict[str, Any]) -> None:
+        data["gains"]["K_I"] = 0.0
+        data["gains"]["allow_zero_integral"] = True
+
+    resolved = load_edited(tmp_path, base_config, allowed).resolve()
+    gains = resolved.controller_settings.gains
+    assert gains.allow_zero_integral and np.all(gains.K_I == 0.0)
+    assert resolved.controller().gains.allow_zero_integral
+
+
+def test_noise_rule_is_the_simulation_settings(tmp_path: Path, base_config: dict) -> None:
+    """The scenario's noise-needs-sampling error is SimulationSettings' own message."""
+    from rled_control.errors import InvalidParameterError
+    from rled_control.settings import MeasurementNoise, SimulationSettings
+
+    error = config_error(
+        tmp_path, base_config, _set("simulation", "noise", value={"position_std": 1e-4})
+    )
+    with pytest.raises(InvalidParameterError) as domain:
+        SimulationSettings(noise=MeasurementNoise(position_std=1e-4))
+    assert error.message == domain.value.requirement
+
+
+def test_resolved_settings_agree_with_the_controller(tmp_path: Path, base_config: dict) -> None:
+    """The resolved SP-ID settings are what the built controller uses (registry path)."""
+    resolved = load_edited(tmp_path, base_config, lambda data: None).resolve()
+    controller = resolved.controller()
+    settings = resolved.controller_settings
+    assert resolved.controller_type.name == "spid" == controller.name
+    assert controller.gains is settings.gains and controller.bounds is settings.bounds
+    assert controller.initial_estimates is settings.estimates
+    np.testing.assert_array_equal(controller.target, resolved.target)

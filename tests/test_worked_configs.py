@@ -23,9 +23,11 @@ def test_worked_config_converges_with_estimates_in_bounds(name: str) -> None:
     scenario = load_scenario(CONFIGS / f"{name}.yaml")
     resolved = scenario.resolve()
     truth = resolved.theta_J_true
-    kinematic = np.abs(resolved.estimates.theta_J / truth - 1.0)
+    kinematic = np.abs(resolved.controller_settings.estimates.theta_J / truth - 1.0)
     assert np.all((kinematic >= 0.1 - 1e-3) & (kinematic <= 0.2 + 1e-3))
-    motors = np.abs(resolved.estimates.theta_R / resolved.actuators.resistance - 1.0)
+    motors = np.abs(
+        resolved.controller_settings.estimates.theta_R / resolved.actuators.resistance - 1.0
+    )
     assert np.all((motors >= 0.15 - 1e-3) & (motors <= 0.3 + 1e-3))
     result = simulate(resolved, progress=False)
     summary = result.summary()

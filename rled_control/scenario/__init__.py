@@ -4,39 +4,60 @@ The package is split by stage; its modules import one way, each only from those 
 
 1. :mod:`~rled_control.scenario.values` — the value types of a config (numbers, per-joint
    vectors, parameter vectors, paths) and the base of every section;
-2. :mod:`~rled_control.scenario.schema` — the sections and :class:`Scenario` (structure,
-   types and signs, validated by pydantic);
-3. :mod:`~rled_control.scenario.loading` — strict YAML, pydantic's errors as
-   :class:`~rled_control.errors.ConfigError` naming the path (``gains.K_v[1]``),
-   :func:`load_scenario`;
-4. :mod:`~rled_control.scenario.resolution` — the checks that need the arm (lengths, names,
-   bounds, reach), into a :class:`ResolvedScenario` that builds the plant and controller;
-5. :mod:`~rled_control.scenario.running` — :func:`simulate`.
+2. :mod:`~rled_control.scenario.registry` — the controllers a scenario can name
+   (``controller: {type: NAME, ...}``): each one's section, resolution and construction;
+3. :mod:`~rled_control.scenario.schema` — the sections and :class:`Scenario` (structure,
+   types and signs, validated by pydantic; the controller's section by its registered type);
+4. :mod:`~rled_control.scenario.loading` — strict YAML, pydantic's errors as
+   :class:`~rled_control.errors.ConfigError` naming the path (``controller.gains.K_v[1]``),
+   the old top-level SP-ID form, :func:`load_scenario`;
+5. :mod:`~rled_control.scenario.resolution` — the checks that need the arm (lengths, names,
+   bounds, reach), into a :class:`ResolvedScenario` that builds the plant and the controller;
+6. the controllers' scenario modules, which register themselves when imported: today
+   :mod:`~rled_control.scenario.spid` (``type: spid``, the default);
+7. :mod:`~rled_control.scenario.running` — :func:`simulate`.
 
 Paths in a config file are relative to the file's folder; a loaded scenario holds them
 absolute, so ``Scenario.from_yaml_text(scenario.to_yaml()) == scenario``.
 """
 
 from rled_control.scenario.loading import load_scenario
+from rled_control.scenario.registry import (
+    ControllerConfig,
+    ControllerInputs,
+    ControllerType,
+    controller_type,
+    controller_types,
+    register,
+)
 from rled_control.scenario.resolution import ResolvedScenario
 from rled_control.scenario.running import simulate
 from rled_control.scenario.schema import (
     ActuatorsConfig,
-    BoundsConfig,
-    EstimatesConfig,
-    GainsConfig,
     IKBranch,
     InitialStateConfig,
     NoiseConfig,
     RobotConfig,
-    SaturationConfig,
     Scenario,
     SimulationConfig,
+)
+
+# The built-in controllers register themselves when imported (one import per controller
+# module); the package imports them all, so the registry is complete before any validation.
+from rled_control.scenario.spid import (
+    BoundsConfig,
+    EstimatesConfig,
+    GainsConfig,
+    SaturationConfig,
+    SPIDConfig,
 )
 
 __all__ = [
     "ActuatorsConfig",
     "BoundsConfig",
+    "ControllerConfig",
+    "ControllerInputs",
+    "ControllerType",
     "EstimatesConfig",
     "GainsConfig",
     "IKBranch",
@@ -44,9 +65,13 @@ __all__ = [
     "NoiseConfig",
     "ResolvedScenario",
     "RobotConfig",
+    "SPIDConfig",
     "SaturationConfig",
     "Scenario",
     "SimulationConfig",
+    "controller_type",
+    "controller_types",
     "load_scenario",
+    "register",
     "simulate",
 ]

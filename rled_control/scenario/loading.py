@@ -8,6 +8,11 @@
   unknown key, the accepted forms for a wrong type).
 * :func:`load_scenario` reads a file (relative paths inside it are relative to its folder)
   and, by default, also runs the model-level checks of :meth:`Scenario.resolve`.
+
+This is the YAML boundary, and the one place that knows the form scenarios had before they
+named their controller: ``gains``, ``estimates``, ``bounds`` and ``saturation`` at the top
+level (:data:`OLD_FORM_SECTIONS`) are read as ``controller: {type: spid, ...}``, and an error
+in such a file names the key as the file spells it (``gains.K_v[1]``).
 """
 
 from __future__ import annotations
@@ -15,16 +20,23 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from rled_control.errors import ConfigError
-from rled_control.scenario.schema import Scenario
+from rled_control.scenario.registry import DEFAULT_CONTROLLER
+from rled_control.scenario.schema import Scenario, section_at
 from rled_control.scenario.values import key_path, show
 
-__all__ = ["load_scenario", "parse_yaml", "scenario_from_data", "scenario_from_yaml_text"]
+__all__ = [
+    "OLD_FORM_SECTIONS",
+    "load_scenario",
+    "parse_yaml",
+    "scenario_from_data",
+    "scenario_from_yaml_text",
+]
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -83,16 +95,12 @@ def scenario_from_data(
     base_dir: str | os.PathLike[str] | None = None,
     source: str | None = None,
 ) -> Scenario:
-    """Validate a scenario from plain data (see :meth:`Scenario.from_dict`)."""
-    if not isinstance(data, dict):
-        raise ConfigError(
-            "(top level)", f"expected a mapping of sections, got {show(data)}", source
-        )
-    context = {"base_dir": Path(base_dir).resolve() if base_dir is not None else Path.cwd()}
-    try:
-        return Scenario.model_validate(data, context=context)
-    except ValidationError as error:
-        raise _config_error(error, source) from None
+    """Validate a scenario from plain data (see :meth:`Scenario.from_dict`).
+
+    The SP-ID sections may stand at the top level (:data:`OLD_FORM_SECTIONS`); errors then
+    name the keys as the data gives them.
+    """
+    return _validate(data, base_dir, source)[0]
 
 
 def load_scenario(path: str | os.PathLike[str], *, check: bool = True) -> Scenario:
@@ -104,41 +112,64 @@ def load_scenario(path: str | os.PathLike[str], *, check: bool = True) -> Scenar
             lengths, names, bounds, reachability); they load the URDF and the regressor.
 
     Raises:
-        ConfigError: the file is missing or the scenario is invalid (``error.path``).
+        ConfigError: the file is missing or the scenario is invalid (``error.path`` names
+            the key as the file spells it).
     """
     file = Path(path).expanduser()
     source = str(path)
     if not file.is_file():
         raise ConfigError("(file)", f"scenario file not found: '{file}'", source)
-    scenario = scenario_from_yaml_text(
-        file.read_text(encoding="utf-8"), base_dir=file.resolve().parent, source=source
-    )
+    data = parse_yaml(file.read_text(encoding="utf-8"), source)
+    scenario, old_form = _validate(data, file.resolve().parent, source)
     if check:
-        scenario.resolve(source=source)
+        try:
+            scenario.resolve(source=source)
+        except ConfigError as error:
+            raise _as_written(error, old_form) from None
     return scenario
 
 
-def _model_at(loc: Sequence[str | int]) -> type[BaseModel] | None:
-    """The config section class reached by following ``loc`` from :class:`Scenario`."""
-    current: type[BaseModel] | None = Scenario
-    for part in loc:
-        if isinstance(part, int) or current is None:
-            continue
-        field = current.model_fields.get(part)
-        if field is None:
-            return None
-        current = _section_type(field.annotation)
-    return current
+#: The SP-ID sections a scenario may give at its top level, the form before ``controller:``
+#: named the controller; read as ``controller: {type: spid, <these sections>}``.
+OLD_FORM_SECTIONS = ("gains", "estimates", "bounds", "saturation")
 
 
-def _section_type(annotation: Any) -> type[BaseModel] | None:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for argument in get_args(annotation):
-        found = _section_type(argument)
-        if found is not None:
-            return found
-    return None
+def _validate(
+    data: Any, base_dir: str | os.PathLike[str] | None, source: str | None
+) -> tuple[Scenario, bool]:
+    """The validated scenario, and whether ``data`` used the old top-level SP-ID form."""
+    if not isinstance(data, dict):
+        raise ConfigError(
+            "(top level)", f"expected a mapping of sections, got {show(data)}", source
+        )
+    old = [key for key in OLD_FORM_SECTIONS if key in data]
+    if old and "controller" in data:
+        raise ConfigError(
+            old[0],
+            f"give the SP-ID sections {old} inside controller: or at the top level (the "
+            "form without controller:), not both",
+            source,
+        )
+    if old:
+        sections = {key: data[key] for key in old}
+        data = {key: value for key, value in data.items() if key not in old}
+        data["controller"] = {"type": DEFAULT_CONTROLLER, **sections}
+    context = {"base_dir": Path(base_dir).resolve() if base_dir is not None else Path.cwd()}
+    try:
+        return Scenario.model_validate(data, context=context), bool(old)
+    except ValidationError as error:
+        raise _as_written(_config_error(error, data, source), bool(old)) from None
+
+
+def _as_written(error: ConfigError, old_form: bool) -> ConfigError:
+    """``error`` with its path as the file spells it: ``gains.K_v`` in the old form."""
+    if not old_form:
+        return error
+    head, _, rest = error.path.partition(".")
+    section = rest.partition(".")[0].partition("[")[0]
+    if head != "controller" or section not in OLD_FORM_SECTIONS:
+        return error
+    return ConfigError(rest, error.message, error.source)
 
 
 def _loc_path(loc: Sequence[str | int]) -> str:
@@ -171,12 +202,17 @@ _TYPE_NAMES = {
 }
 
 
-def _error_message(error: Mapping[str, Any]) -> str:
+def _error_message(error: Mapping[str, Any], data: Any) -> str:
     kind = error["type"]
     loc = tuple(error["loc"])
     if kind == "extra_forbidden":
-        section = _model_at(loc[:-1])
+        section = section_at(loc[:-1], data)
         valid = f"; valid keys: {sorted(section.model_fields)}" if section is not None else ""
+        if len(loc) == 1:
+            valid += (
+                f" (the SP-ID sections {list(OLD_FORM_SECTIONS)} may also stand here, for "
+                "controller: {type: spid, ...})"
+            )
         return f"unknown key {str(loc[-1])!r}{valid}"
     if kind == "missing":
         return "required key is missing"
@@ -188,11 +224,11 @@ def _error_message(error: Mapping[str, Any]) -> str:
     return message.removeprefix("Value error, ")
 
 
-def _config_error(error: ValidationError, source: str | None) -> ConfigError:
+def _config_error(error: ValidationError, data: Any, source: str | None) -> ConfigError:
     problems = []
     for item in error.errors(include_url=False):
         subpath = (item.get("ctx") or {}).get("subpath", "")
-        problems.append((_loc_path(item["loc"]) + subpath, _error_message(item)))
+        problems.append((_loc_path(item["loc"]) + subpath, _error_message(item, data)))
     path, message = problems[0]
     if len(problems) > 1:
         others = "; ".join(f"{p}: {m}" for p, m in problems[1:])

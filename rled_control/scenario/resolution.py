@@ -1,11 +1,17 @@
 """Resolution: a validated scenario checked against its arm and turned into model objects.
 
 :func:`resolve_scenario` loads the true arm and the kinematic regressor and checks everything
-that depends on them: vector lengths (``gains.K_v: expected 2 values (one per joint), got
-3``), parameter names, bounds that contain the initial estimates, and that the initial
-position and the target are reachable (inverse kinematics on the *true* model). Every failure
-is a :class:`~rled_control.errors.ConfigError` naming its config path. The result, a
-:class:`ResolvedScenario`, builds the plant and the controller.
+that depends on them: vector lengths (``controller.gains.K_v: expected 2 values (one per
+joint), got 3``), parameter names, bounds that contain the initial estimates, the damping
+matrix, and that the initial position and the target are reachable (inverse kinematics on
+the *true* model). Every failure is a :class:`~rled_control.errors.ConfigError` naming its
+config path. The domain objects own their rules (:class:`~rled_control.plant.RLEDPlant` the
+damping's, the controller its bounds'); this module maps their errors onto paths.
+
+The controller's section is resolved by its registered type
+(:mod:`rled_control.scenario.registry`), with a :class:`ResolutionContext` that names paths
+inside the section. The result, a :class:`ResolvedScenario`, builds the plant and the
+controller.
 """
 
 from __future__ import annotations
@@ -15,29 +21,32 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.errors import ConfigError, RLEDControlError
+from rled_control.errors import ConfigError, InvalidParameterError, RLEDControlError
 from rled_control.ik import inverse_kinematics
 from rled_control.record import ScenarioRecord
+from rled_control.scenario.registry import ControllerInputs, ControllerType, controller_type
 from rled_control.scenario.schema import InitialStateConfig, RobotConfig, Scenario
 from rled_control.scenario.values import key_path
 
 if TYPE_CHECKING:
     from rled_control.actuators import Actuators
-    from rled_control.controllers.spid import (
-        SPIDBounds,
-        SPIDController,
-        SPIDEstimates,
-        SPIDGains,
-    )
+    from rled_control.controllers.base import Controller
     from rled_control.kinematics import KinematicRegressor
     from rled_control.model import ArmModel
     from rled_control.plant import RLEDPlant
-    from rled_control.saturation import SaturationFunction
     from rled_control.settings import SimulationSettings
 
-__all__ = ["ResolvedScenario", "resolve_scenario"]
+__all__ = ["ResolutionContext", "ResolvedScenario", "resolve_scenario"]
 
 Array = np.ndarray
+
+#: The actuators' YAML keys and the :class:`~rled_control.actuators.Actuators` fields.
+_ACTUATOR_FIELDS = {
+    "L": "inductance",
+    "R": "resistance",
+    "K_E": "back_emf",
+    "K_N": "torque_constant",
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,10 +59,10 @@ class ResolvedScenario:
         regressor: the kinematic regressor (built from the arm's chain structure only).
         actuators: the true motors.
         damping: the true damping B, (n,) or (n, n).  # [N·m·s/rad]
-        gains: controller gains.
-        estimates: initial estimates.
-        bounds: projection bounds.
-        saturation: the saturated function.
+        controller_type: the registered type the scenario names.
+        controller_settings: that type's resolved settings (for ``spid``, a
+            :class:`~rled_control.scenario.spid.SPIDSettings`: gains, estimates, bounds,
+            saturation, adapt).
         q0: initial joint positions (n,).  # [rad] or [m]
         target: X_d (m,).  # [m]
         simulation: how to integrate.
@@ -64,10 +73,8 @@ class ResolvedScenario:
     regressor: KinematicRegressor
     actuators: Actuators
     damping: Array
-    gains: SPIDGains
-    estimates: SPIDEstimates
-    bounds: SPIDBounds
-    saturation: SaturationFunction
+    controller_type: ControllerType[Any, Any]
+    controller_settings: Any
     q0: Array
     target: Array
     simulation: SimulationSettings
@@ -94,30 +101,81 @@ class ResolvedScenario:
 
         return RLEDPlant(self.arm, self.actuators, self.damping)
 
-    def controller(self) -> SPIDController:
-        """A fresh SP-ID controller at its initial estimates; it sees only the regressor."""
-        from rled_control.controllers.spid import SPIDController
+    def controller(self) -> Controller:
+        """A fresh controller at its initial state, built by its registered type.
 
-        return SPIDController(
-            self.regressor,
-            self.target,
-            self.gains,
-            self.estimates,
-            self.bounds,
-            saturation=self.saturation,
+        It sees the regressor and the target; the true plant only if its type declares
+        ``reads_true_model``.
+        """
+        return self.controller_type.build(
+            self.controller_settings,
+            _inputs(self.controller_type, self.regressor, self.target, self.plant),
         )
 
 
-class _Checker:
-    """Model-level checks: shapes, names, bounds; raises ConfigError naming the path."""
+def _inputs(
+    entry: ControllerType[Any, Any], regressor: KinematicRegressor, target: Array, plant: Any
+) -> ControllerInputs:
+    return ControllerInputs(
+        regressor=regressor, target=target, plant=plant() if entry.reads_true_model else None
+    )
 
-    def __init__(self, source: str | None) -> None:
+
+class ResolutionContext:
+    """Model-level checks that raise :class:`ConfigError` naming the path.
+
+    Paths given to the methods are relative to :attr:`prefix` (``"controller"`` inside the
+    controller's section), so a controller's ``resolve`` names its own keys.
+
+    Attributes:
+        source: the config file, for messages.
+        arm: the true arm.
+        regressor: the kinematic regressor.
+        target: X_d (m,), once resolved. [m]
+        prefix: the path of the section being resolved.
+    """
+
+    def __init__(
+        self,
+        source: str | None,
+        arm: ArmModel,
+        regressor: KinematicRegressor,
+        *,
+        target: Array | None = None,
+        prefix: str = "",
+        inputs: ControllerInputs | None = None,
+    ) -> None:
         self.source = source
+        self.arm = arm
+        self.regressor = regressor
+        self.target = target
+        self.prefix = prefix
+        self._inputs = inputs
+
+    def within(self, prefix: str, inputs: ControllerInputs) -> ResolutionContext:
+        """The context for the section at ``prefix``, whose controller gets ``inputs``."""
+        return ResolutionContext(
+            self.source,
+            self.arm,
+            self.regressor,
+            target=inputs.target,
+            prefix=prefix,
+            inputs=inputs,
+        )
+
+    def inputs(self) -> ControllerInputs:
+        """What the section's controller is built from (only inside a controller section)."""
+        if self._inputs is None:
+            raise RuntimeError("ResolutionContext.inputs() outside a controller section")
+        return self._inputs
 
     def fail(self, path: str, message: str) -> ConfigError:
-        return ConfigError(path, message, self.source)
+        """The ConfigError for ``path`` (relative to :attr:`prefix`)."""
+        full = ".".join(part for part in (self.prefix, path) if part).replace(".[", "[")
+        return ConfigError(full or "(top level)", message, self.source)
 
     def vector(self, path: str, value: float | tuple[float, ...], size: int, what: str) -> Array:
+        """``value`` as ``size`` numbers: a number for every entry, or a list of ``size``."""
         if isinstance(value, tuple):
             if len(value) != size:
                 plural = "value" if size == 1 else "values"
@@ -125,15 +183,20 @@ class _Checker:
             return np.array(value, dtype=float)
         return np.full(size, float(value))
 
-    def parameters(
-        self, path: str, value: tuple[float, ...] | dict[str, float], regressor: Any
-    ) -> Array:
-        names = tuple(regressor.names)
+    def joint_vector(self, path: str, value: float | tuple[float, ...]) -> Array:
+        """``value`` as one number per joint (a number: the same for every joint)."""
+        n = self.arm.n
+        what = f"one per joint {list(self.arm.joint_names)}" if n > 1 else "one per joint"
+        return self.vector(path, value, n, what)
+
+    def parameters(self, path: str, value: tuple[float, ...] | dict[str, float]) -> Array:
+        """Kinematic parameter values, a list in the regressor's order or {name: value}."""
+        names = tuple(self.regressor.names)
         if isinstance(value, tuple):
             return self.vector(
                 path, value, len(names), f"one per kinematic parameter {list(names)}"
             )
-        dropped = tuple(getattr(regressor, "dropped", ()))
+        dropped = tuple(getattr(self.regressor, "dropped", ()))
         for key in value:
             if key not in names:
                 hint = (
@@ -153,23 +216,93 @@ class _Checker:
             )
         return np.array([value[name] for name in names], dtype=float)
 
+    @staticmethod
+    def element(value: tuple[float, ...] | dict[str, float], index: int, name: str) -> str:
+        """The path segment of entry ``index`` (named ``name``) of a list or a mapping."""
+        return key_path(name) if isinstance(value, dict) else f"[{index}]"
 
-def _element(value: tuple[float, ...] | dict[str, float], index: int, name: str) -> str:
-    return key_path(name) if isinstance(value, dict) else f"[{index}]"
+
+def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedScenario:
+    """Resolve ``scenario`` against its arm (see :meth:`Scenario.resolve`)."""
+    from rled_control.actuators import Actuators
+    from rled_control.kinematics import KinematicRegressor
+    from rled_control.plant import RLEDPlant
+
+    arm = _load_arm(scenario.robot, source)
+    try:
+        regressor = KinematicRegressor(arm)
+    except RLEDControlError as error:
+        message = f"no kinematic regressor for this chain: {error}"
+        raise ConfigError("robot", message, source) from None
+    check = ResolutionContext(source, arm, regressor)
+
+    # True system: the plant owns the damping's rules (shape, symmetric positive definite).
+    true = scenario.actuators
+    values = {
+        field: check.joint_vector(f"actuators.{key}", getattr(true, key))
+        for key, field in _ACTUATOR_FIELDS.items()
+    }
+    limit = (
+        check.joint_vector("actuators.voltage_limit", true.voltage_limit)
+        if true.voltage_limit is not None
+        else None
+    )
+    actuators = Actuators(**values, voltage_limit=limit)
+    given = scenario.damping
+    damping_value = np.full(arm.n, given) if isinstance(given, float) else given
+    try:
+        RLEDPlant(arm, actuators, damping_value)
+    except InvalidParameterError as error:
+        raise check.fail("damping", error.requirement) from None
+    damping = np.array(damping_value, dtype=float)
+
+    # Target and initial state, on the true model.
+    axes = f"task axes '{arm.task_axes}'"
+    target = check.vector("target", scenario.target, arm.m, f"one per task axis, {axes}")
+    reach = inverse_kinematics(arm, target)
+    if not reach.converged:
+        raise check.fail(
+            "target",
+            f"X_d = {target.tolist()} m is out of reach of the arm (tip '{arm.tip}', {axes}): "
+            f"no joint position within the joint limits puts the tip there; the closest found "
+            f"is {reach.residual:.4g} m away",
+        )
+    q0 = _initial_joints(scenario.initial_state, arm, check)
+
+    # The controller, by its registered type.
+    entry = controller_type(scenario.controller.type)
+
+    def plant() -> RLEDPlant:
+        return RLEDPlant(arm, actuators, damping)
+
+    inputs = _inputs(entry, regressor, target, plant)
+    settings = entry.resolve(scenario.controller, check.within("controller", inputs))
+    return ResolvedScenario(
+        scenario=scenario,
+        arm=arm,
+        regressor=regressor,
+        actuators=actuators,
+        damping=damping,
+        controller_type=entry,
+        controller_settings=settings,
+        q0=q0,
+        target=target,
+        simulation=scenario.simulation.settings(),
+    )
 
 
-def _load_arm(robot: RobotConfig, check: _Checker) -> ArmModel:
+def _load_arm(robot: RobotConfig, source: str | None) -> ArmModel:
     from rled_control.model import MissingInertiaError
 
-    arm = _load_arm_model(robot, check)
+    arm = _load_arm_model(robot, source)
     try:
         arm.check_inertias()
     except MissingInertiaError as error:
-        raise check.fail("robot", str(error)) from None
+        raise ConfigError("robot", str(error), source) from None
     return arm
 
 
-def _load_arm_model(robot: RobotConfig, check: _Checker) -> ArmModel:
+def _load_arm_model(robot: RobotConfig, source: str | None) -> ArmModel:
     from rled_control.errors import (
         InvalidTaskAxesError,
         UnknownFrameError,
@@ -182,10 +315,11 @@ def _load_arm_model(robot: RobotConfig, check: _Checker) -> ArmModel:
     try:
         if robot.urdf is not None:
             if not robot.urdf.is_file():
-                raise check.fail(
+                raise ConfigError(
                     "robot.urdf",
                     f"URDF file not found: '{robot.urdf}' (relative paths are relative to the "
                     "config file's folder)",
+                    source,
                 )
             return ArmModel.from_urdf(
                 robot.urdf,
@@ -206,178 +340,22 @@ def _load_arm_model(robot: RobotConfig, check: _Checker) -> ArmModel:
         except KeyError as error:
             if isinstance(error, UnknownFrameError | UnknownJointError):
                 raise
-            raise check.fail("robot.example_robot_data", str(error)) from None
+            raise ConfigError("robot.example_robot_data", str(error), source) from None
     except UnknownFrameError as error:
-        raise check.fail("robot.tip", str(error)) from None
+        raise ConfigError("robot.tip", str(error), source) from None
     except UnknownJointError as error:
-        raise check.fail("robot.locked_joints", str(error)) from None
+        raise ConfigError("robot.locked_joints", str(error), source) from None
     except InvalidTaskAxesError as error:
-        raise check.fail("robot.task_axes", str(error)) from None
+        raise ConfigError("robot.task_axes", str(error), source) from None
     except UrdfParseError as error:
-        raise check.fail("robot.urdf", str(error)) from None
+        raise ConfigError("robot.urdf", str(error), source) from None
     except ConfigError:
         raise
     except RLEDControlError as error:
-        raise check.fail("robot", str(error)) from None
+        raise ConfigError("robot", str(error), source) from None
 
 
-def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedScenario:
-    """Resolve ``scenario`` against its arm (see :meth:`Scenario.resolve`)."""
-    from rled_control.actuators import Actuators
-    from rled_control.controllers.spid import SPIDBounds, SPIDEstimates, SPIDGains
-    from rled_control.kinematics import KinematicRegressor
-    from rled_control.saturation import get_saturation
-
-    check = _Checker(source)
-    arm = _load_arm(scenario.robot, check)
-    try:
-        regressor = KinematicRegressor(arm)
-    except RLEDControlError as error:
-        raise check.fail("robot", f"no kinematic regressor for this chain: {error}") from None
-    n, m = arm.n, arm.m
-    names = tuple(regressor.names)
-    l = len(names)  # noqa: E741 (the paper's symbol)
-    per_joint = f"one per joint {list(arm.joint_names)}" if n > 1 else "one per joint"
-
-    def joint_vector(path: str, value: float | tuple[float, ...]) -> Array:
-        return check.vector(path, value, n, "one per joint" if n <= 1 else per_joint)
-
-    # True system.
-    true = scenario.actuators
-    values = {k: joint_vector(f"actuators.{k}", getattr(true, k)) for k in ("L", "R", "K_E", "K_N")}
-    limit = (
-        joint_vector("actuators.voltage_limit", true.voltage_limit)
-        if true.voltage_limit is not None
-        else None
-    )
-    actuators = Actuators(
-        inductance=values["L"],
-        resistance=values["R"],
-        back_emf=values["K_E"],
-        torque_constant=values["K_N"],
-        voltage_limit=limit,
-    )
-    damping = _damping(scenario.damping, n, check)
-
-    # Estimates and bounds.
-    est = scenario.estimates
-    theta_J = check.parameters("estimates.theta_J", est.theta_J, regressor)
-    K_N_hat = joint_vector("estimates.K_N_hat", est.K_N_hat)
-    K_N_prime = (
-        joint_vector("estimates.K_N_prime_hat", est.K_N_prime_hat)
-        if est.K_N_prime_hat is not None
-        else K_N_hat.copy()
-    )
-    bounds_cfg = scenario.bounds
-    lower = check.parameters("bounds.theta_J_min", bounds_cfg.theta_J_min, regressor)
-    upper = check.parameters("bounds.theta_J_max", bounds_cfg.theta_J_max, regressor)
-    for i, name in enumerate(names):
-        if not lower[i] < upper[i]:
-            raise check.fail(
-                "bounds.theta_J_min" + _element(bounds_cfg.theta_J_min, i, name),
-                f"lower bound {lower[i]:g} is not below the upper bound {upper[i]:g} of "
-                f"parameter {name!r}",
-            )
-        if not lower[i] <= theta_J[i] <= upper[i]:
-            side, bound = ("min", lower[i]) if theta_J[i] < lower[i] else ("max", upper[i])
-            field = bounds_cfg.theta_J_min if side == "min" else bounds_cfg.theta_J_max
-            relation = "below" if side == "min" else "above"
-            raise check.fail(
-                f"bounds.theta_J_{side}" + _element(field, i, name),
-                f"the bounds do not contain the initial estimate of {name!r}: "
-                f"estimates.theta_J{_element(est.theta_J, i, name)} = {theta_J[i]:g} is "
-                f"{relation} theta_J_{side} = {bound:g}",
-            )
-    for i in range(n):
-        if not K_N_hat[i] >= bounds_cfg.theta_K_min:
-            raise check.fail(
-                f"estimates.K_N_hat[{i}]"
-                if isinstance(est.K_N_hat, tuple)
-                else "estimates.K_N_hat",
-                f"initial estimate {K_N_hat[i]:g} is below bounds.theta_K_min = "
-                f"{bounds_cfg.theta_K_min:g}",
-            )
-    estimates = SPIDEstimates(
-        theta_J=theta_J,
-        theta_K=K_N_hat,
-        theta_L=joint_vector("estimates.L_hat", est.L_hat),
-        theta_R=joint_vector("estimates.R_hat", est.R_hat),
-        theta_KE=joint_vector("estimates.K_E_hat", est.K_E_hat),
-        theta_KN_prime=K_N_prime,
-    )
-    bounds = SPIDBounds(theta_J_min=lower, theta_J_max=upper, theta_K_min=bounds_cfg.theta_K_min)
-
-    # Gains.
-    g = scenario.gains
-    gains = SPIDGains(
-        k_p=g.k_p,
-        K_v=joint_vector("gains.K_v", g.K_v),
-        K_I=joint_vector("gains.K_I", g.K_I),
-        Lambda=joint_vector("gains.Lambda", g.Lambda),
-        alpha=g.alpha,
-        K_D=joint_vector("gains.K_D", g.K_D),
-        L_1=check.vector("gains.L_1", g.L_1, l, f"one per kinematic parameter {list(names)}"),
-        L_2=joint_vector("gains.L_2", g.L_2),
-        L_L=joint_vector("gains.L_L", g.L_L),
-        L_R=joint_vector("gains.L_R", g.L_R),
-        L_E=joint_vector("gains.L_E", g.L_E),
-        L_N=joint_vector("gains.L_N", g.L_N),
-    )
-
-    try:
-        saturation = get_saturation(scenario.saturation.name, **scenario.saturation.params)
-    except KeyError as error:
-        raise check.fail("saturation.name", str(error).strip("\"'")) from None
-    except (TypeError, ValueError) as error:
-        raise check.fail("saturation.params", str(error)) from None
-
-    # Target and initial state, on the true model.
-    axes = f"task axes '{arm.task_axes}'"
-    target = check.vector("target", scenario.target, m, f"one per task axis, {axes}")
-    reach = inverse_kinematics(arm, target)
-    if not reach.converged:
-        raise check.fail(
-            "target",
-            f"X_d = {target.tolist()} m is out of reach of the arm (tip '{arm.tip}', {axes}): "
-            f"no joint position within the joint limits puts the tip there; the closest found "
-            f"is {reach.residual:.4g} m away",
-        )
-    q0 = _initial_joints(scenario.initial_state, arm, check)
-    return ResolvedScenario(
-        scenario=scenario,
-        arm=arm,
-        regressor=regressor,
-        actuators=actuators,
-        damping=damping,
-        gains=gains,
-        estimates=estimates,
-        bounds=bounds,
-        saturation=saturation,
-        q0=q0,
-        target=target,
-        simulation=scenario.simulation.settings(),
-    )
-
-
-def _damping(value: Any, n: int, check: _Checker) -> Array:
-    if isinstance(value, tuple) and value and isinstance(value[0], tuple):
-        matrix = np.array(value, dtype=float) if all(len(r) == n for r in value) else None
-        if matrix is None or matrix.shape != (n, n):
-            raise check.fail(
-                "damping",
-                f"expected a {n}x{n} matrix (one row per joint), got row lengths "
-                f"{[len(r) for r in value]}",
-            )
-        if (
-            not np.allclose(matrix, matrix.T)
-            or np.linalg.eigvalsh(0.5 * (matrix + matrix.T))[0] <= 0
-        ):
-            raise check.fail("damping", "the matrix must be symmetric positive definite")
-        return matrix
-    return check.vector("damping", value, n, "one per joint")
-
-
-def _initial_joints(state: InitialStateConfig, arm: ArmModel, check: _Checker) -> Array:
+def _initial_joints(state: InitialStateConfig, arm: ArmModel, check: ResolutionContext) -> Array:
     names = list(arm.joint_names)
     if state.q0 is not None:
         q0 = check.vector("initial_state.q0", state.q0, arm.n, f"one per joint {names}")

@@ -1,11 +1,11 @@
 r"""The scenario schema: the sections of a scenario YAML file as immutable pydantic models.
 
 A :class:`Scenario` names the *true* system (the arm's URDF, its motors and damping, paper
-eqs. 4-5), what the controller initially *believes* (the estimates :math:`\hat\theta_J, \hat L,
-\hat R, \hat K_E, \hat K_N, \hat K'_N` of eqs. 9-15 and 36-40), the projection bounds, the
-gains, the saturation function, the initial state, the task-space target :math:`X_d`, and how
-to integrate. Validation here is structural (keys, types, signs); what depends on the arm is
-checked by :mod:`rled_control.scenario.resolution`.
+eqs. 4-5), the controller with its own sections (``controller: {type: spid, gains: ...,
+estimates: ..., bounds: ..., saturation: ...}``; each type's section is registered in
+:mod:`rled_control.scenario.registry`), the initial state, the task-space target
+:math:`X_d`, and how to integrate. Validation here is structural (keys, types, signs); what
+depends on the arm is checked by :mod:`rled_control.scenario.resolution`.
 
 The entry points :meth:`Scenario.from_yaml_text`, :meth:`Scenario.from_dict`,
 :meth:`Scenario.resolve` and :meth:`Scenario.from_arm` are the public face of the later stages
@@ -19,17 +19,30 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, get_args
 
 import yaml
-from pydantic import Field, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    Field,
+    PlainSerializer,
+    PlainValidator,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from rled_control.errors import InvalidParameterError
+from rled_control.scenario.registry import (
+    DEFAULT_CONTROLLER,
+    ControllerConfig,
+    UnknownControllerError,
+    controller_type,
+)
 from rled_control.scenario.values import (
     ConfigSection,
     Damping,
     NonNegativeReal,
-    ParameterVector,
     PositiveReal,
     PositiveVector,
     Real,
@@ -37,6 +50,7 @@ from rled_control.scenario.values import (
     absolute_path,
     config_value_error,
     key_path,
+    show,
 )
 from rled_control.settings import MeasurementNoise, SimulationSettings
 
@@ -47,16 +61,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ActuatorsConfig",
-    "BoundsConfig",
-    "EstimatesConfig",
-    "GainsConfig",
+    "ControllerSection",
     "IKBranch",
     "InitialStateConfig",
     "NoiseConfig",
     "RobotConfig",
-    "SaturationConfig",
     "Scenario",
     "SimulationConfig",
+    "section_at",
 ]
 
 
@@ -125,87 +137,6 @@ class ActuatorsConfig(ConfigSection):
     K_E: PositiveVector  # [V·s/rad]
     K_N: PositiveVector  # [N·m/A]
     voltage_limit: PositiveVector | None = None  # [V]
-
-
-class EstimatesConfig(ConfigSection):
-    r"""The controller's initial estimates.
-
-    Attributes:
-        theta_J: :math:`\hat\theta_J(0)`, kinematic parameters (eq. 12), a list in the
-            regressor's order or ``{name: value}``.  # [m]
-        L_hat: :math:`\hat L(0)` (eq. 37).  # [H]
-        R_hat: :math:`\hat R(0)` (eq. 38).  # [Ω]
-        K_E_hat: :math:`\hat K_E(0)` (eq. 39).  # [V·s/rad]
-        K_N_hat: :math:`\hat\theta_K(0)`, diagonal of :math:`\hat K_N` in
-            :math:`I_d` (eqs. 9, 13).  # [N·m/A]
-        K_N_prime_hat: :math:`\hat K'_N(0)` in the voltage law (eqs. 36, 40); ``None``
-            means the same as ``K_N_hat`` (as in the paper).  # [N·m/A]
-    """
-
-    theta_J: ParameterVector  # [m]
-    L_hat: PositiveVector  # [H]
-    R_hat: PositiveVector  # [Ω]
-    K_E_hat: PositiveVector  # [V·s/rad]
-    K_N_hat: PositiveVector  # [N·m/A]
-    K_N_prime_hat: PositiveVector | None = None  # [N·m/A]
-
-
-class BoundsConfig(ConfigSection):
-    r"""Projection bounds (eqs. 14-15).
-
-    Attributes:
-        theta_J_min: lower bounds of :math:`\hat\theta_J`, list or mapping.  # [m]
-        theta_J_max: upper bounds of :math:`\hat\theta_J`, list or mapping.  # [m]
-        theta_K_min: lower bound of every :math:`\hat\theta_K` entry.  # [N·m/A]
-    """
-
-    theta_J_min: ParameterVector  # [m]
-    theta_J_max: ParameterVector  # [m]
-    theta_K_min: PositiveReal = 1e-3  # [N·m/A]
-
-
-class GainsConfig(ConfigSection):
-    r"""SP-ID gains; each vector gain is a number (every joint) or one value per joint.
-
-    Attributes:
-        k_p: :math:`K_p = k_p I` (eq. 9).
-        K_v: :math:`K_v` (eq. 9).
-        K_I: :math:`K_I` (eq. 9).
-        Lambda: :math:`\Lambda` (eq. 10).
-        alpha: :math:`\alpha` (eqs. 10-11).
-        K_D: current feedback :math:`K_D` (eq. 36).
-        L_1: :math:`L_1`, one value per kinematic parameter (eq. 12).
-        L_2: :math:`L_2` (eq. 13).
-        L_L: :math:`L_L` (eq. 37).
-        L_R: :math:`L_R` (eq. 38).
-        L_E: :math:`L_E` (eq. 39).
-        L_N: :math:`L_N` (eq. 40).
-    """
-
-    k_p: PositiveReal
-    K_v: PositiveVector
-    K_I: PositiveVector
-    Lambda: PositiveVector
-    alpha: PositiveReal
-    K_D: PositiveVector
-    L_1: PositiveVector
-    L_2: PositiveVector
-    L_L: PositiveVector
-    L_R: PositiveVector
-    L_E: PositiveVector
-    L_N: PositiveVector
-
-
-class SaturationConfig(ConfigSection):
-    """The saturated function s(e) of eqs. 9-13 (see :mod:`rled_control.saturation`).
-
-    Attributes:
-        name: registry name, e.g. ``"tanh"`` or ``"linear_saturation"``.
-        params: the function's parameters (``gamma``, ...).
-    """
-
-    name: str = "tanh"
-    params: dict[str, Real] = Field(default_factory=dict)
 
 
 class IKBranch(ConfigSection):
@@ -325,6 +256,43 @@ class SimulationConfig(ConfigSection):
         return self
 
 
+def _controller_section(value: Any, info: ValidationInfo) -> ControllerConfig:
+    """Validate ``controller: {type: NAME, ...}`` with the section registered for NAME."""
+    if isinstance(value, ControllerConfig):
+        name = value.type
+    elif isinstance(value, dict):
+        name = value.get("type", DEFAULT_CONTROLLER)
+    else:
+        raise config_value_error(
+            "controller_type",
+            f"expected a mapping {{type: NAME, ...}} (the controller and its sections), got "
+            f"{show(value)}",
+        )
+    try:
+        entry = controller_type(name) if isinstance(name, str) else None
+    except UnknownControllerError as error:
+        raise config_value_error("controller_type", str(error), ".type") from None
+    if entry is None:
+        raise config_value_error(
+            "controller_type", f"expected a controller name, got {show(name)}", ".type"
+        )
+    if isinstance(value, ControllerConfig):
+        if not isinstance(value, entry.section):
+            raise config_value_error(
+                "controller_type", f"a {name!r} controller needs a {entry.section.__name__}"
+            )
+        return value
+    return entry.section.model_validate({**value, "type": name}, context=info.context)
+
+
+#: ``controller:``, validated by the registered type's own section (see :func:`section_at`).
+ControllerSection = Annotated[
+    ControllerConfig,
+    PlainValidator(_controller_section),
+    PlainSerializer(lambda section: section.model_dump(mode="json"), return_type=Any),
+]
+
+
 class Scenario(ConfigSection):
     """One closed-loop simulation: true system, controller, initial state and target.
 
@@ -334,10 +302,10 @@ class Scenario(ConfigSection):
         robot: the true arm.
         actuators: the true motors.
         damping: the true viscous damping B.  # [N·m·s/rad]
-        estimates: the controller's initial estimates.
-        bounds: projection bounds.
-        gains: controller gains.
-        saturation: the saturated function.
+        controller: the controller and its own sections, ``{type: NAME, ...}``; for the
+            default ``spid``: gains, initial estimates, projection bounds, saturated function
+            (:class:`rled_control.scenario.spid.SPIDConfig`). A YAML file may instead give
+            those four SP-ID sections at the top level (the form before ``controller:``).
         initial_state: q(0) or X(0).
         target: the task-space set point X_d.  # [m]
         horizon: simulated duration.  # [s]
@@ -349,10 +317,7 @@ class Scenario(ConfigSection):
     robot: RobotConfig
     actuators: ActuatorsConfig
     damping: Damping  # [N·m·s/rad]
-    estimates: EstimatesConfig
-    bounds: BoundsConfig
-    gains: GainsConfig
-    saturation: SaturationConfig = Field(default_factory=SaturationConfig)
+    controller: ControllerSection
     initial_state: InitialStateConfig
     target: Vector  # [m]
     horizon: PositiveReal  # [s]
@@ -469,3 +434,38 @@ class Scenario(ConfigSection):
         from rled_control.scenario.resolution import resolve_scenario
 
         return resolve_scenario(self, source)
+
+
+def section_at(loc: Sequence[str | int], data: Any) -> type[BaseModel] | None:
+    """The section class reached by following the error location ``loc`` from :class:`Scenario`.
+
+    ``data`` is the validated input: the ``controller`` key's class is the one registered for
+    its ``type``.
+    """
+    current: type[BaseModel] | None = Scenario
+    node = data
+    for part in loc:
+        node = node.get(part) if isinstance(node, dict) and isinstance(part, str) else None
+        if isinstance(part, int) or current is None:
+            continue
+        field = current.model_fields.get(part)
+        if field is None:
+            return None
+        current = _section_type(field.annotation)
+        if current is ControllerConfig:
+            name = node.get("type", DEFAULT_CONTROLLER) if isinstance(node, dict) else None
+            try:
+                current = controller_type(name).section if isinstance(name, str) else None
+            except UnknownControllerError:
+                current = None
+    return current
+
+
+def _section_type(annotation: Any) -> type[BaseModel] | None:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for argument in get_args(annotation):
+        found = _section_type(argument)
+        if found is not None:
+            return found
+    return None

@@ -1,0 +1,163 @@
+"""The controller registry: which controllers a scenario can name, and how each is built.
+
+A scenario names its controller, ``controller: {type: NAME, ...}``; the rest of that mapping is
+the controller's own section. Each controller's scenario module registers a
+:class:`ControllerType` when it is imported (the built-in ones are imported by
+:mod:`rled_control.scenario`):
+
+.. code-block:: python
+
+    SPID = register(
+        ControllerType(
+            name="spid",
+            summary="SP-ID, Liu & Poignet eqs. 9-15 and 36-40",
+            section=SPIDConfig,  # a ControllerConfig with type: Literal["spid"]
+            resolve=resolve_spid,  # (section, ResolutionContext) -> settings
+            build=build_spid,  # (settings, ControllerInputs) -> Controller
+        )
+    )
+
+``resolve`` turns the validated section into the controller's typed settings, checking what
+needs the arm (vector lengths, parameter names, bounds) and raising
+:class:`~rled_control.errors.ConfigError` with the section's paths
+(:class:`~rled_control.scenario.resolution.ResolutionContext` names them); ``build`` makes a
+fresh controller from those settings and the :class:`ControllerInputs`, which hold only what
+a controller may see (the regressor's structure and the target) unless the type declares
+``reads_true_model`` (an oracle baseline), which adds the true plant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
+
+import numpy as np
+
+from rled_control.errors import RLEDControlError, _MessageKeyError
+from rled_control.scenario.values import ConfigSection
+
+if TYPE_CHECKING:
+    from rled_control.controllers.base import Controller
+    from rled_control.kinematics import KinematicRegressor
+    from rled_control.plant import RLEDPlant
+    from rled_control.scenario.resolution import ResolutionContext
+
+__all__ = [
+    "DEFAULT_CONTROLLER",
+    "ControllerConfig",
+    "ControllerInputs",
+    "ControllerType",
+    "UnknownControllerError",
+    "controller_type",
+    "controller_types",
+    "register",
+]
+
+#: The controller of a scenario that names none (and of the old top-level form).
+DEFAULT_CONTROLLER = "spid"
+
+
+class ControllerConfig(ConfigSection):
+    """Base of a controller's section, ``controller: {type: NAME, ...}``.
+
+    A subclass narrows ``type`` to its registered name (``type: Literal["spid"] = "spid"``)
+    and adds the controller's own keys (gains, estimates, ...).
+
+    Attributes:
+        type: the registered name of the controller.
+    """
+
+    type: str
+
+
+@dataclass(frozen=True)
+class ControllerInputs:
+    """What a controller is built from: the resolved scenario's objects it may see.
+
+    Attributes:
+        regressor: the kinematic regressor (the chain's structure; never the true θ_J).
+        target: the task-space set point X_d (m,). [m]
+        plant: the true plant (arm, motors, damping), given only to a type that declares
+            ``reads_true_model``; ``None`` otherwise.
+    """
+
+    regressor: KinematicRegressor
+    target: np.ndarray
+    plant: RLEDPlant | None = None
+
+
+SectionT = TypeVar("SectionT", bound=ControllerConfig)
+SettingsT = TypeVar("SettingsT")
+
+
+@dataclass(frozen=True)
+class ControllerType(Generic[SectionT, SettingsT]):
+    """A controller a scenario can name.
+
+    Attributes:
+        name: its name in ``controller: {type: NAME}`` and in the run record.
+        summary: one line saying what it is (and where its law comes from).
+        section: its config section (a :class:`ControllerConfig` whose ``type`` is ``name``).
+        resolve: ``(section, context) -> settings``: the section checked against the arm and
+            turned into the controller's typed settings (raises ConfigError with paths).
+        build: ``(settings, inputs) -> Controller``: a fresh controller at its initial state.
+        reads_true_model: whether ``build`` is given the true plant (an oracle); every other
+            controller sees only the regressor and the target.
+    """
+
+    name: str
+    summary: str
+    section: type[SectionT]
+    resolve: Callable[[SectionT, ResolutionContext], SettingsT]
+    build: Callable[[SettingsT, ControllerInputs], Controller]
+    reads_true_model: bool = False
+
+
+class UnknownControllerError(RLEDControlError, _MessageKeyError):
+    """No controller of that name is registered; lists the registered ones."""
+
+    def __init__(self, name: str, available: tuple[str, ...]) -> None:
+        self.name = name
+        self.available = available
+        super().__init__(f"unknown controller type {name!r}; registered types: {list(available)}")
+
+
+_REGISTRY: dict[str, ControllerType[Any, Any]] = {}
+
+
+def register(entry: ControllerType[SectionT, SettingsT]) -> ControllerType[SectionT, SettingsT]:
+    """Add a controller type to the registry (once per name); return it.
+
+    Raises:
+        ValueError: the name is registered already by another entry, or the section's
+            ``type`` does not default to the name.
+    """
+    field = entry.section.model_fields.get("type")
+    if field is None or field.default != entry.name:
+        raise ValueError(
+            f"controller section {entry.section.__name__} must declare "
+            f"type: Literal[{entry.name!r}] = {entry.name!r}"
+        )
+    known = _REGISTRY.get(entry.name)
+    if known is not None and known != entry:
+        raise ValueError(f"a controller type {entry.name!r} is registered already")
+    _REGISTRY[entry.name] = entry
+    return entry
+
+
+def controller_type(name: str) -> ControllerType[Any, Any]:
+    """The registered controller type ``name``.
+
+    Raises:
+        UnknownControllerError: no such type (a ``KeyError``; lists the registered ones).
+    """
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise UnknownControllerError(name, tuple(_REGISTRY)) from None
+
+
+def controller_types() -> tuple[ControllerType[Any, Any], ...]:
+    """Every registered controller type, in registration order."""
+    return tuple(_REGISTRY.values())

@@ -1,0 +1,427 @@
+r"""The SP-ID controller in a scenario: its section, its resolution, its registration.
+
+``controller: {type: spid, ...}`` holds the sections of the paper's law
+(:class:`~rled_control.controllers.spid.SPIDController`, eqs. 9-15 and 36-40):
+
+.. code-block:: yaml
+
+    controller:
+      type: spid            # the default when a scenario names no type
+      gains: {k_p: 200.0, K_v: 1000.0, K_I: 260.0, Lambda: 12.0, alpha: 5.0, K_D: 300.0,
+              L_1: 1.0, L_2: 1.0, L_L: 3.0, L_R: 3.0, L_E: 3.0, L_N: 3.0,
+              allow_zero_integral: false}
+      estimates: {theta_J: {joint2.x: 0.5, ...}, L_hat: 2.5, R_hat: [10.0, 12.0],
+                  K_E_hat: [15.0, 10.0], K_N_hat: [15.0, 12.0], K_N_prime_hat: null}
+      bounds: {theta_J_min: {...}, theta_J_max: {...}, theta_K_min: 0.001}
+      saturation: {name: tanh, params: {}}
+      adapt: true
+
+A scenario file may give ``gains``, ``estimates``, ``bounds`` and ``saturation`` at its top
+level instead (the form before ``controller:``); :mod:`rled_control.scenario.loading` reads
+that as ``controller: {type: spid, ...}`` and names errors by the keys the file used.
+
+**One spelling per estimate.** The YAML keys of ``estimates`` are the paper's hat names; the
+code, the controller state, the result, the summary and the figures use one symbol each
+(:data:`ESTIMATE_SYMBOLS`):
+
+=================  ==================  ========================================  ==========
+YAML key           code / state        quantity                                  true value
+=================  ==================  ========================================  ==========
+``theta_J``        ``theta_J``         :math:`\hat\theta_J`, kinematic (eq. 12)  θ_J of the
+                                                                                 URDF
+``K_N_hat``        ``theta_K``         :math:`\hat\theta_K`, diag
+                                       :math:`\hat K_N` in :math:`I_d` (eq. 13)  ``K_N``
+``K_N_prime_hat``  ``theta_KN_prime``  :math:`\hat K'_N` in u (eq. 40)           ``K_N``
+``L_hat``          ``theta_L``         :math:`\hat L` (eq. 37)                   ``L``
+``R_hat``          ``theta_R``         :math:`\hat R` (eq. 38)                   ``R``
+``K_E_hat``        ``theta_KE``        :math:`\hat K_E` (eq. 39)                 ``K_E``
+=================  ==================  ========================================  ==========
+
+The true motor constants are ``actuators: {L, R, K_E, K_N}`` in YAML and
+:class:`~rled_control.actuators.Actuators`' ``inductance``, ``resistance``, ``back_emf``,
+``torque_constant`` in the code (:data:`ACTUATOR_FIELDS`).
+
+The domain objects own their rules and this module maps their errors to paths:
+:class:`~rled_control.controllers.spid.SPIDGains` (signs, K_I = 0 only with
+``allow_zero_integral``), :class:`~rled_control.controllers.spid.SPIDBounds` (each lower bound
+below its upper one) and the controller itself (initial estimates inside their bounds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from rled_control.controllers.spid import (
+    SPIDBounds,
+    SPIDController,
+    SPIDEstimates,
+    SPIDGains,
+)
+from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.saturation import SaturationFunction, get_saturation
+from rled_control.scenario.registry import (
+    ControllerConfig,
+    ControllerInputs,
+    ControllerType,
+    register,
+)
+from rled_control.scenario.values import (
+    ConfigSection,
+    NonNegativeVector,
+    ParameterVector,
+    PositiveReal,
+    PositiveVector,
+    Real,
+    config_value_error,
+    key_path,
+)
+
+if TYPE_CHECKING:
+    from rled_control.scenario.resolution import ResolutionContext
+
+__all__ = [
+    "ACTUATOR_FIELDS",
+    "ESTIMATE_SYMBOLS",
+    "PER_PARAMETER_GAINS",
+    "SPID",
+    "BoundsConfig",
+    "EstimatesConfig",
+    "GainsConfig",
+    "SPIDConfig",
+    "SPIDSettings",
+    "SaturationConfig",
+]
+
+#: YAML key of ``estimates`` → the estimate's one spelling in the code (SPIDEstimates, state,
+#: result, summary, figures).
+ESTIMATE_SYMBOLS: dict[str, str] = {
+    "theta_J": "theta_J",
+    "K_N_hat": "theta_K",
+    "K_N_prime_hat": "theta_KN_prime",
+    "L_hat": "theta_L",
+    "R_hat": "theta_R",
+    "K_E_hat": "theta_KE",
+}
+#: The gains with one value per kinematic parameter (the others: one per joint, or a scalar).
+PER_PARAMETER_GAINS = ("L_1",)
+#: YAML key of ``actuators`` → the field of :class:`~rled_control.actuators.Actuators`.
+ACTUATOR_FIELDS: dict[str, str] = {
+    "L": "inductance",
+    "R": "resistance",
+    "K_E": "back_emf",
+    "K_N": "torque_constant",
+}
+
+
+class GainsConfig(ConfigSection):
+    r"""SP-ID gains: the fields of :class:`~rled_control.controllers.spid.SPIDGains`.
+
+    Each vector gain is a number (every joint, or every parameter for ``L_1``) or one value
+    per joint (per parameter). The paper's values for its robot are in
+    ``configs/paper_case1.yaml``; :func:`rled_control.defaults.default_gains` scales gains
+    for any arm (there are no defaults here: a gain has no arm-independent value).
+
+    Attributes:
+        k_p: :math:`K_p = k_p I` (eq. 9).
+        K_v: :math:`K_v` (eq. 9).
+        K_I: :math:`K_I` (eq. 9); > 0 unless ``allow_zero_integral``.
+        Lambda: :math:`\Lambda` (eq. 10).  # [1/s]
+        alpha: :math:`\alpha` (eqs. 10-11).
+        K_D: current feedback :math:`K_D` (eq. 36).  # [V/A]
+        L_1: :math:`L_1`, one value per kinematic parameter (eq. 12).
+        L_2: :math:`L_2` (eq. 13).
+        L_L: :math:`L_L` (eq. 37).
+        L_R: :math:`L_R` (eq. 38).
+        L_E: :math:`L_E` (eq. 39).
+        L_N: :math:`L_N` (eq. 40).
+        allow_zero_integral: permit K_I = 0 (the integrator off; e.g. to show the gravity
+            offset it removes); off by default, as the paper's proof needs K_I > 0.
+    """
+
+    k_p: PositiveReal
+    K_v: PositiveVector
+    K_I: NonNegativeVector
+    Lambda: PositiveVector  # [1/s]
+    alpha: PositiveReal
+    K_D: PositiveVector  # [V/A]
+    L_1: PositiveVector
+    L_2: PositiveVector
+    L_L: PositiveVector
+    L_R: PositiveVector
+    L_E: PositiveVector
+    L_N: PositiveVector
+    allow_zero_integral: bool = False
+
+    @model_validator(mode="after")
+    def _valid_gains(self) -> GainsConfig:
+        try:
+            self.to_gains()
+        except InvalidParameterError as error:
+            message = error.requirement
+            if error.name == "K_I" and not self.allow_zero_integral:
+                message += " (K_I = 0 switches the integrator off: allow_zero_integral: true)"
+            raise config_value_error("gains", message, key_path(error.name)) from None
+        return self
+
+    def to_gains(self) -> SPIDGains:
+        """The :class:`SPIDGains` (vector gains as given: a number or one per entry)."""
+        values = {f.name: getattr(self, f.name) for f in fields(SPIDGains)}
+        for name, value in values.items():
+            if isinstance(value, tuple):
+                values[name] = np.array(value, dtype=float)
+        return SPIDGains(**values)
+
+    @classmethod
+    def from_gains(cls, gains: SPIDGains) -> GainsConfig:
+        """The section that gives ``gains`` (every field of SPIDGains, as numbers or lists)."""
+        data = gains.to_dict()
+        return cls(**{name: _yaml_value(value) for name, value in data.items()})
+
+
+class EstimatesConfig(ConfigSection):
+    r"""The controller's initial estimates (the YAML keys of :data:`ESTIMATE_SYMBOLS`).
+
+    Attributes:
+        theta_J: :math:`\hat\theta_J(0)`, kinematic parameters (eq. 12), a list in the
+            regressor's order or ``{name: value}``.  # [m]
+        L_hat: :math:`\hat L(0)` (eq. 37), code ``theta_L``.  # [H]
+        R_hat: :math:`\hat R(0)` (eq. 38), code ``theta_R``.  # [Ω]
+        K_E_hat: :math:`\hat K_E(0)` (eq. 39), code ``theta_KE``.  # [V·s/rad]
+        K_N_hat: :math:`\hat\theta_K(0)`, diagonal of :math:`\hat K_N` in
+            :math:`I_d` (eqs. 9, 13), code ``theta_K``.  # [N·m/A]
+        K_N_prime_hat: :math:`\hat K'_N(0)` in the voltage law (eqs. 36, 40), code
+            ``theta_KN_prime``; ``None`` means the same as ``K_N_hat`` (as in the
+            paper).  # [N·m/A]
+    """
+
+    theta_J: ParameterVector  # [m]
+    L_hat: PositiveVector  # [H]
+    R_hat: PositiveVector  # [Ω]
+    K_E_hat: PositiveVector  # [V·s/rad]
+    K_N_hat: PositiveVector  # [N·m/A]
+    K_N_prime_hat: PositiveVector | None = None  # [N·m/A]
+
+    @classmethod
+    def from_estimates(
+        cls, estimates: SPIDEstimates, parameter_names: tuple[str, ...]
+    ) -> EstimatesConfig:
+        """The section that gives ``estimates`` (θ̂_J by parameter name)."""
+        theta_J = dict(zip(parameter_names, estimates.theta_J.tolist(), strict=True))
+        values: dict[str, Any] = {"theta_J": theta_J}
+        for key, symbol in ESTIMATE_SYMBOLS.items():
+            if key != "theta_J":
+                values[key] = _yaml_value(getattr(estimates, symbol).tolist())
+        return cls(**values)
+
+
+class BoundsConfig(ConfigSection):
+    r"""Projection bounds (eqs. 14-15).
+
+    Attributes:
+        theta_J_min: lower bounds of :math:`\hat\theta_J`, list or mapping.  # [m]
+        theta_J_max: upper bounds of :math:`\hat\theta_J`, list or mapping.  # [m]
+        theta_K_min: lower bound of every :math:`\hat\theta_K` entry; the default 1e-3
+            N·m/A (the paper's A7) only keeps :math:`\hat K_N` invertible.  # [N·m/A]
+    """
+
+    theta_J_min: ParameterVector  # [m]
+    theta_J_max: ParameterVector  # [m]
+    theta_K_min: PositiveReal = 1e-3  # [N·m/A]
+
+    @classmethod
+    def from_bounds(cls, bounds: SPIDBounds, parameter_names: tuple[str, ...]) -> BoundsConfig:
+        """The section that gives ``bounds`` (by parameter name)."""
+        return cls(
+            theta_J_min=dict(zip(parameter_names, bounds.theta_J_min.tolist(), strict=True)),
+            theta_J_max=dict(zip(parameter_names, bounds.theta_J_max.tolist(), strict=True)),
+            theta_K_min=bounds.theta_K_min,
+        )
+
+
+class SaturationConfig(ConfigSection):
+    """The saturated function s(e) of eqs. 9-13 (see :mod:`rled_control.saturation`).
+
+    The default, ``tanh``, is the paper reproduction's (DESIGN A6). It does not limit the
+    joint-velocity reference: :mod:`rled_control.defaults` explains why an arm built from
+    defaults uses ``linear_saturation`` instead (with tanh a 0.35 m error asked for
+    8 rad/s, tens of A and kV).
+
+    Attributes:
+        name: registry name, e.g. ``"tanh"`` or ``"linear_saturation"``.
+        params: the function's parameters (``gamma``, ...).
+    """
+
+    name: str = "tanh"
+    params: dict[str, Real] = Field(default_factory=dict)
+
+    @classmethod
+    def from_function(cls, function: SaturationFunction) -> SaturationConfig:
+        """The section that gives ``function``."""
+        data = function.to_dict()
+        name = data.pop("name")
+        return cls(name=name, params=data)
+
+
+class SPIDConfig(ControllerConfig):
+    """``controller: {type: spid, ...}``: the SP-ID law's sections.
+
+    Attributes:
+        type: ``"spid"``.
+        gains: the gains.
+        estimates: the initial estimates.
+        bounds: the projection bounds.
+        saturation: the saturated function (tanh by default, the paper's).
+        adapt: when false every adaptation rate is zero (the estimates stay at their
+            initial values); true by default, the paper's law.
+    """
+
+    type: Literal["spid"] = "spid"
+    gains: GainsConfig
+    estimates: EstimatesConfig
+    bounds: BoundsConfig
+    saturation: SaturationConfig = Field(default_factory=SaturationConfig)
+    adapt: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDSettings:
+    """The resolved SP-ID settings, one array per joint or parameter.
+
+    Attributes:
+        gains: the gains, sized (n,) or (l,).
+        estimates: the initial estimates, sized.
+        bounds: the projection bounds.
+        saturation: the saturated function.
+        adapt: whether the estimates adapt.
+    """
+
+    gains: SPIDGains
+    estimates: SPIDEstimates
+    bounds: SPIDBounds
+    saturation: SaturationFunction
+    adapt: bool = True
+
+
+def _yaml_value(value: Any) -> Any:
+    """A gain or estimate as YAML writes it: a number stays a number, an array a list."""
+    if isinstance(value, list):
+        return [float(v) for v in value]
+    return value
+
+
+def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDController:
+    """A fresh SP-ID controller; it sees the regressor and the target only."""
+    return SPIDController(
+        inputs.regressor,
+        inputs.target,
+        settings.gains,
+        settings.estimates,
+        settings.bounds,
+        saturation=settings.saturation,
+        adapt=settings.adapt,
+    )
+
+
+def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSettings:
+    """The section checked against the arm (lengths, names, bounds) as :class:`SPIDSettings`.
+
+    Raises:
+        ConfigError: a wrong length, an unknown or missing parameter, a lower bound not
+            below its upper one, an initial estimate outside its bounds, an unknown
+            saturation function; the path is the section's (``gains.K_v``,
+            ``bounds.theta_J_max['tip_joint.x']``, ...).
+    """
+    names = tuple(context.regressor.names)
+    est, bounds_cfg = section.estimates, section.bounds
+    per_parameter = f"one per kinematic parameter {list(names)}"
+    estimates_fields = {
+        symbol: context.joint_vector(f"estimates.{key}", getattr(est, key))
+        for key, symbol in ESTIMATE_SYMBOLS.items()
+        if key not in ("theta_J", "K_N_prime_hat")
+    }
+    estimates_fields["theta_KN_prime"] = (
+        context.joint_vector("estimates.K_N_prime_hat", est.K_N_prime_hat)
+        if est.K_N_prime_hat is not None
+        else estimates_fields["theta_K"].copy()
+    )
+    estimates = SPIDEstimates(
+        theta_J=context.parameters("estimates.theta_J", est.theta_J), **estimates_fields
+    )
+    lower = context.parameters("bounds.theta_J_min", bounds_cfg.theta_J_min)
+    upper = context.parameters("bounds.theta_J_max", bounds_cfg.theta_J_max)
+    sized: dict[str, Any] = {}
+    for name, field in GainsConfig.model_fields.items():
+        value = getattr(section.gains, name)
+        if field.annotation in (float, bool):  # k_p, alpha, allow_zero_integral
+            sized[name] = value
+        elif name in PER_PARAMETER_GAINS:
+            sized[name] = context.vector(f"gains.{name}", value, len(names), per_parameter)
+        else:
+            sized[name] = context.joint_vector(f"gains.{name}", value)
+    try:
+        saturation = get_saturation(section.saturation.name, **section.saturation.params)
+    except KeyError as error:
+        raise context.fail("saturation.name", str(error).strip("\"'")) from None
+    except (TypeError, ValueError) as error:
+        raise context.fail("saturation.params", str(error)) from None
+    try:
+        settings = SPIDSettings(
+            gains=SPIDGains(**sized),
+            estimates=estimates,
+            bounds=SPIDBounds(lower, upper, bounds_cfg.theta_K_min),
+            saturation=saturation,
+            adapt=section.adapt,
+        )
+        build_spid(settings, context.inputs())  # the controller's own checks
+    except OutsideBoundsError as error:
+        raise _bounds_error(error, section, context) from None
+    except InvalidParameterError as error:  # a rule of the law this module does not map
+        raise context.fail("", str(error)) from None
+    return settings
+
+
+def _bounds_error(
+    error: OutsideBoundsError, section: SPIDConfig, context: ResolutionContext
+) -> Exception:
+    """The ConfigError naming the key of the entry an :class:`OutsideBoundsError` is about."""
+    names = tuple(context.regressor.names)
+    i = error.index
+    est, bounds = section.estimates, section.bounds
+    if error.bound_name == "theta_K_min":
+        path = "estimates.K_N_hat" + (f"[{i}]" if isinstance(est.K_N_hat, tuple) else "")
+        return context.fail(
+            path,
+            f"initial estimate {error.entry_value:g} is below bounds.theta_K_min = {error.bound:g}",
+        )
+    name = names[i]
+    if error.name == "theta_J":
+        side = "min" if error.bound_name == "theta_J_min" else "max"
+        field = bounds.theta_J_min if side == "min" else bounds.theta_J_max
+        relation = "below" if side == "min" else "above"
+        return context.fail(
+            f"bounds.theta_J_{side}" + context.element(field, i, name),
+            f"the bounds do not contain the initial estimate of {name!r}: "
+            f"estimates.theta_J{context.element(est.theta_J, i, name)} = "
+            f"{error.entry_value:g} is {relation} theta_J_{side} = {error.bound:g}",
+        )
+    return context.fail(
+        "bounds.theta_J_min" + context.element(bounds.theta_J_min, i, name),
+        f"lower bound {error.entry_value:g} is not below the upper bound {error.bound:g} of "
+        f"parameter {name!r}",
+    )
+
+
+#: The SP-ID controller, registered as ``type: spid``.
+SPID: ControllerType[SPIDConfig, SPIDSettings] = register(
+    ControllerType(
+        name="spid",
+        summary="SP-ID regulation, Liu & Poignet eqs. 9-15 and 36-40 (the paper's law)",
+        section=SPIDConfig,
+        resolve=resolve_spid,
+        build=build_spid,
+    )
+)
