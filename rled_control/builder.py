@@ -6,18 +6,23 @@ damping, and the threshold γ of the default ``linear_saturation``, which limits
 joint-velocity reference) and :mod:`rled_control.uncertainty` (initial estimates and bounds),
 and picks the start configuration by the rule of :func:`start_configuration`; the
 continuous-time solver runs at :data:`SOLVER_RTOL`. The result is an ordinary
-:class:`~rled_control.scenario.Scenario`: ``scenario.to_yaml()`` writes it out so the run can
-be repeated exactly with ``rled-control run``.
+:class:`~rled_control.scenario.Scenario`, built section by section from typed objects
+(:class:`~rled_control.scenario.spid.SPIDConfig` from the
+:class:`~rled_control.controllers.spid.SPIDGains`, ``SPIDEstimates`` and ``SPIDBounds`` the
+rules produce): ``scenario.to_yaml()`` writes it out so the run can be repeated exactly with
+``rled-control run``. This module imports the scenario package; the package imports it only
+when :meth:`Scenario.from_arm <rled_control.scenario.Scenario.from_arm>` is called.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rled_control.actuators import Actuators
+from rled_control.controllers.spid import SPIDBounds, SPIDEstimates
 from rled_control.defaults import (
     SATURATION_KNEE,
     default_actuators,
@@ -26,10 +31,21 @@ from rled_control.defaults import (
 )
 from rled_control.errors import InvalidParameterError
 from rled_control.model import ArmModel
+from rled_control.saturation import LinearSaturation
+from rled_control.scenario import (
+    ActuatorsConfig,
+    BoundsConfig,
+    EstimatesConfig,
+    GainsConfig,
+    InitialStateConfig,
+    RobotConfig,
+    SaturationConfig,
+    Scenario,
+    SimulationConfig,
+    SPIDConfig,
+)
+from rled_control.settings import MODES
 from rled_control.uncertainty import draw_estimates
-
-if TYPE_CHECKING:
-    from rled_control.scenario import Scenario
 
 #: Number of seeded configurations :func:`start_configuration` chooses from.
 START_SAMPLE_COUNT = 256
@@ -71,8 +87,8 @@ def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
     return np.asarray(sample[int(np.argmax(scores))])
 
 
-def _floats(values: Any) -> list[float]:
-    return [float(v) for v in np.asarray(values, dtype=float).ravel()]
+def _floats(values: Any) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
 
 
 def scenario_from_arm(
@@ -114,7 +130,6 @@ def scenario_from_arm(
         ConfigError: the target is out of reach (checked on the true model when resolved).
     """
     from rled_control.kinematics import KinematicRegressor
-    from rled_control.scenario import Scenario
 
     target_vector = np.asarray(target, dtype=float)
     if target_vector.shape != (arm.m,):
@@ -123,6 +138,8 @@ def scenario_from_arm(
             np.atleast_1d(target_vector).tolist(),
             f"give {arm.m} values, one per task axis '{arm.task_axes}'",
         )
+    if mode not in MODES:
+        raise InvalidParameterError("mode", mode, f"must be one of {list(MODES)}")
     arm.check_inertias()  # the default rules divide by the inertias
     true_actuators = actuators if actuators is not None else default_actuators(arm)
     true_damping = np.asarray(damping, dtype=float) if damping is not None else default_damping(arm)
@@ -141,68 +158,57 @@ def scenario_from_arm(
         torque_constant=drawn.torque_constant,
         saturation_constant=0.5,
     )
-    names = list(regressor.names)
-
-    robot: dict[str, Any] = {
-        "tip": arm.tip,
-        "task_axes": arm.task_axes,
-        "gravity": _floats(arm.gravity),
-        "locked_joints": {k: float(v) for k, v in arm.locked_joints.items()},
-    }
-    if example_robot_data is not None:
-        robot["example_robot_data"] = example_robot_data
-    else:
-        robot["urdf"] = str(arm.urdf_path)
-        robot["package_dirs"] = [str(p) for p in arm.package_dirs]
-
-    def per_parameter(values: np.ndarray) -> dict[str, float]:
-        return dict(zip(names, _floats(values), strict=True))
-
-    data: dict[str, Any] = {
-        "name": name or f"{arm.urdf.robot_name}_{arm.tip}",
-        "description": (
+    names = tuple(regressor.names)
+    # the scenario names the robot when it is an example-robot-data one, else its file
+    source: dict[str, Any] = (
+        {"example_robot_data": example_robot_data}
+        if example_robot_data is not None
+        else {"urdf": arm.urdf_path, "package_dirs": tuple(arm.package_dirs)}
+    )
+    robot = RobotConfig(
+        tip=arm.tip,
+        task_axes=arm.task_axes,
+        gravity=_floats(arm.gravity),
+        locked_joints={k: float(v) for k, v in arm.locked_joints.items()},
+        **source,
+    )
+    limit = true_actuators.voltage_limit
+    estimates = SPIDEstimates(
+        theta_J=drawn.theta_J,
+        theta_K=drawn.torque_constant,
+        theta_L=drawn.inductance,
+        theta_R=drawn.resistance,
+        theta_KE=drawn.back_emf,
+        theta_KN_prime=drawn.torque_constant,
+    )
+    bounds = SPIDBounds(
+        drawn.theta_J_min, drawn.theta_J_max, 1e-3 * float(np.min(drawn.torque_constant))
+    )
+    saturation = LinearSaturation(gamma=gains.gamma, knee=SATURATION_KNEE)
+    return Scenario(
+        name=name or f"{arm.urdf.robot_name}_{arm.tip}",
+        description=(
             f"regulate '{arm.tip}' of {arm.urdf.robot_name} to {target_vector.tolist()} m; "
             f"kinematic error {kinematic_error:g}, actuator error {actuator_error:g}, "
             f"seed {seed}; motors, damping and gains by the rules of rled_control.defaults"
         ),
-        "robot": robot,
-        "actuators": {
-            "L": _floats(true_actuators.inductance),
-            "R": _floats(true_actuators.resistance),
-            "K_E": _floats(true_actuators.back_emf),
-            "K_N": _floats(true_actuators.torque_constant),
-            "voltage_limit": (
-                _floats(true_actuators.voltage_limit)
-                if true_actuators.voltage_limit is not None
-                else None
-            ),
-        },
-        "damping": _floats(true_damping),
-        "estimates": {
-            "theta_J": per_parameter(drawn.theta_J),
-            "L_hat": _floats(drawn.inductance),
-            "R_hat": _floats(drawn.resistance),
-            "K_E_hat": _floats(drawn.back_emf),
-            "K_N_hat": _floats(drawn.torque_constant),
-            "K_N_prime_hat": _floats(drawn.torque_constant),
-        },
-        "bounds": {
-            "theta_J_min": per_parameter(drawn.theta_J_min),
-            "theta_J_max": per_parameter(drawn.theta_J_max),
-            "theta_K_min": 1e-3 * float(np.min(drawn.torque_constant)),
-        },
-        "gains": {
-            name: value
-            for name, value in gains.gains.to_dict().items()
-            if name != "allow_zero_integral"
-        },
-        "saturation": {
-            "name": "linear_saturation",
-            "params": {"gamma": gains.gamma, "knee": SATURATION_KNEE},
-        },
-        "initial_state": {"q0": _floats(start)},
-        "target": _floats(target_vector),
-        "horizon": float(horizon),
-        "simulation": {"mode": mode, "rtol": SOLVER_RTOL, "atol": SOLVER_ATOL},
-    }
-    return Scenario.from_dict(data)
+        robot=robot,
+        actuators=ActuatorsConfig(
+            L=_floats(true_actuators.inductance),
+            R=_floats(true_actuators.resistance),
+            K_E=_floats(true_actuators.back_emf),
+            K_N=_floats(true_actuators.torque_constant),
+            voltage_limit=_floats(limit) if limit is not None else None,
+        ),
+        damping=_floats(true_damping),
+        controller=SPIDConfig(
+            gains=GainsConfig.from_gains(gains.gains),
+            estimates=EstimatesConfig.from_estimates(estimates, names),
+            bounds=BoundsConfig.from_bounds(bounds, names),
+            saturation=SaturationConfig.from_function(saturation),
+        ),
+        initial_state=InitialStateConfig(q0=_floats(start)),
+        target=_floats(target_vector),
+        horizon=float(horizon),
+        simulation=SimulationConfig(mode=mode, rtol=SOLVER_RTOL, atol=SOLVER_ATOL),  # type: ignore[arg-type]
+    )

@@ -196,3 +196,49 @@ def test_scenario_from_arm_is_the_builder(arms: tuple[ArmModel, ArmModel]) -> No
     target = arm.position(start_configuration(arm)) + np.array([0.2, 0.25])
     options = {"kinematic_error": 0.2, "actuator_error": 0.3, "seed": 3}
     assert Scenario.from_arm(arm, target, **options) == scenario_from_arm(arm, target, **options)
+
+
+def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(
+    arms: tuple[ArmModel, ArmModel],
+) -> None:
+    """The built scenario's SP-ID section holds exactly what the rules produced.
+
+    Its gains resolve to default_gains' SPIDGains (every field, allow_zero_integral included),
+    its estimates and bounds to the drawn ones; its YAML reads back to an equal scenario.
+    """
+    import dataclasses
+
+    from rled_control.builder import scenario_from_arm
+    from rled_control.controllers.spid import SPIDGains
+    from rled_control.kinematics import KinematicRegressor
+    from rled_control.scenario import Scenario
+
+    arm = arms[0]
+    start = start_configuration(arm)
+    target = arm.position(start) + np.array([0.2, 0.25])
+    scenario = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=6)
+    assert Scenario.from_yaml_text(scenario.to_yaml()) == scenario
+    regressor = KinematicRegressor(arm)
+    motors = default_actuators(arm)
+    drawn = draw_estimates(regressor.theta_nominal, motors, 0.2, 0.3, 6)
+    rule = default_gains(
+        arm,
+        start=start,
+        parameter_count=regressor.l,
+        inductance=drawn.inductance,
+        resistance=drawn.resistance,
+        back_emf=drawn.back_emf,
+        torque_constant=drawn.torque_constant,
+    ).gains
+    settings = scenario.resolve().controller_settings
+    for field in dataclasses.fields(SPIDGains):
+        np.testing.assert_array_equal(
+            np.broadcast_to(
+                getattr(rule, field.name), np.shape(getattr(settings.gains, field.name))
+            ),
+            getattr(settings.gains, field.name),
+            err_msg=field.name,
+        )
+    np.testing.assert_array_equal(settings.estimates.theta_J, drawn.theta_J)
+    np.testing.assert_array_equal(settings.estimates.theta_KE, drawn.back_emf)
+    np.testing.assert_array_equal(settings.bounds.theta_J_max, drawn.theta_J_max)
