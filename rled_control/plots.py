@@ -145,8 +145,10 @@ def _estimates(result: SimulationResult, entries: str) -> list[EstimateInfo]:
 
 
 def _label(info: EstimateInfo, entry: str = "") -> str:
+    """``$symbol$ [entry] (eq. N) [unit]``."""
     name = f" {entry}" if entry else ""
-    return rf"${info.symbol}${name} ({info.meaning}) [{info.unit}]"
+    equation = f" (eq. {info.equation})" if info.equation else ""
+    return rf"${info.symbol}${name}{equation} [{info.unit}]"
 
 
 def _bound_lines(panel: Axes, info: EstimateInfo, index: int) -> None:
@@ -184,7 +186,7 @@ def plot_kinematic_estimates(result: SimulationResult) -> Figure:
             panel.axhline(truth[j], color="tab:green", label="true", **_TRUE_STYLE)
         _bound_lines(panel, info, j)
         entry = names[j] if j < len(names) else f"[{j}]"
-        _finish(panel, rf"${info.symbol}$ {entry} [{info.unit}]", legend=row == 0)
+        _finish(panel, _label(info, entry), legend=row == 0)
     symbols = ", ".join(rf"${info.symbol}$" for info in infos)
     axes[0, 0].set_title(_title(result, f"Kinematic estimates {symbols}"))
     axes[-1, 0].set_xlabel(_TIME_LABEL)

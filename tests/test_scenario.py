@@ -561,3 +561,20 @@ def test_resolved_settings_agree_with_the_controller(tmp_path: Path, base_config
     assert controller.gains is settings.gains and controller.bounds is settings.bounds
     assert controller.initial_estimates is settings.estimates
     np.testing.assert_array_equal(controller.target, resolved.target)
+
+
+def test_old_form_and_its_written_controller_form_run_the_same(tmp_path: Path) -> None:
+    """The paper config (old form) and its written controller: form run the same, bit for bit.
+
+    Checked over 0.2 s on every recorded series.
+    """
+    from rled_control.scenario import simulate
+
+    old = load_scenario(CASE1).model_copy(update={"horizon": 0.2})
+    path = tmp_path / "written.yaml"
+    path.write_text(old.to_yaml(base_dir=tmp_path))
+    new = load_scenario(path)
+    assert "controller" in yaml.safe_load(path.read_text())
+    a, b = simulate(old, progress=False), simulate(new, progress=False)
+    for name in ("q", "qd", "I", "u", *a.estimates):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)

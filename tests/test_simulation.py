@@ -469,7 +469,11 @@ def test_the_record_follows_the_estimates_the_controller_describes(mode: str) ->
     the summary reports ``xi_positive`` and no θ figure, the figures skip the kinematic one.
     """
     from rled_control.commands.run import run_summary
-    from rled_control.plots import available_figures
+    from rled_control.plots import (
+        available_figures,
+        plot_actuator_estimates,
+        plot_kinematic_estimates,
+    )
 
     arm = paper.arm()
     q_target = paper.initial_joints() + np.array([0.2, -0.1])
@@ -493,3 +497,11 @@ def test_the_record_follows_the_estimates_the_controller_describes(mode: str) ->
         "actuator_estimates",
         "voltages",
     ]
+    with pytest.raises(InvalidParameterError, match="no kinematic estimate"):
+        plot_kinematic_estimates(result)
+    figure = plot_actuator_estimates(result)
+    visible = [axes for axes in figure.axes if axes.get_visible()]
+    assert len(visible) == 1 and visible[0].get_ylabel() == r"$\xi$ [V]"
+    curves = [line.get_ydata() for line in visible[0].get_lines()]
+    for k in range(2):
+        assert any(np.array_equal(curve, result.xi[:, k]) for curve in curves)

@@ -1,6 +1,6 @@
-"""Controllers: a small base protocol and the SP-ID controller of Liu & Poignet."""
+"""Controllers: a small base protocol (with its estimate descriptions) and the SP-ID law."""
 
-from rled_control.controllers.base import Controller, ControllerOutput
+from rled_control.controllers.base import Controller, ControllerOutput, EstimateInfo
 from rled_control.controllers.spid import (
     SPIDBounds,
     SPIDController,
@@ -13,6 +13,7 @@ from rled_control.controllers.spid import (
 __all__ = [
     "Controller",
     "ControllerOutput",
+    "EstimateInfo",
     "SPIDBounds",
     "SPIDController",
     "SPIDEstimates",

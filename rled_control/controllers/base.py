@@ -46,7 +46,7 @@ class EstimateInfo:
         name: the estimate's one spelling in the code, the state, the result and the
             summary, e.g. ``"theta_K"`` (``result.estimates["theta_K"]``).
         symbol: its LaTeX symbol for figures, e.g. ``r"\hat\theta_K"``.
-        meaning: what it is, with its equation, e.g. ``"diagonal of K̂_N in I_d, eq. 13"``.
+        meaning: what it is, e.g. ``"diagonal of K̂_N in I_d"``.
         unit: its unit, e.g. ``"N·m/A"``.
         entries: one entry per ``"joint"`` or per ``"kinematic_parameter"``.
         size: the number of entries.
@@ -55,6 +55,7 @@ class EstimateInfo:
         upper: the bound the law keeps it below, as ``lower``.
         positive: the law needs every entry > 0 (it divides by it).
         truth: the true plant quantity it estimates, or ``None``.
+        equation: the number of the equation that adapts it, e.g. ``"13"`` (or ``""``).
     """
 
     name: str
@@ -67,6 +68,7 @@ class EstimateInfo:
     upper: tuple[float, ...] | None = None
     positive: bool = False
     truth: TrueQuantity | None = None
+    equation: str = ""
 
     @property
     def bounded(self) -> bool:

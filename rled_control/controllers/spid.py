@@ -398,25 +398,26 @@ def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo
     """
 
     def per_joint(
-        name: str, symbol: str, meaning: str, unit: str, truth: TrueQuantity
+        name: str, symbol: str, meaning: str, unit: str, truth: TrueQuantity, equation: str
     ) -> EstimateInfo:
-        return EstimateInfo(name, symbol, meaning, unit, "joint", n, truth=truth)
+        return EstimateInfo(name, symbol, meaning, unit, "joint", n, truth=truth, equation=equation)
 
     kinematic = EstimateInfo(
         "theta_J",
         r"\hat\theta_J",
-        "kinematic parameters, eq. 12",
+        "kinematic parameters",
         "m",
         "kinematic_parameter",
         l,
         lower=tuple(bounds.theta_J_min.tolist()),
         upper=tuple(bounds.theta_J_max.tolist()),
         truth="kinematic_parameters",
+        equation="12",
     )
     torque = EstimateInfo(
         "theta_K",
         r"\hat\theta_K",
-        "diag K̂_N in I_d, eq. 13",
+        "diagonal of K̂_N in I_d",
         "N·m/A",
         "joint",
         n,
@@ -424,16 +425,22 @@ def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo
         upper=(math.inf,) * n,
         positive=True,
         truth="torque_constant",
+        equation="13",
     )
     return (
         kinematic,
         torque,
         per_joint(
-            "theta_KN_prime", r"\hat K'_N", "diag K̂'_N in u, eq. 40", "N·m/A", "torque_constant"
+            "theta_KN_prime",
+            r"\hat K'_N",
+            "diagonal of K̂'_N in u",
+            "N·m/A",
+            "torque_constant",
+            "40",
         ),
-        per_joint("theta_L", r"\hat L", "diag L̂, eq. 37", "H", "inductance"),
-        per_joint("theta_R", r"\hat R", "diag R̂, eq. 38", "Ω", "resistance"),
-        per_joint("theta_KE", r"\hat K_E", "diag K̂_E, eq. 39", "V·s/rad", "back_emf"),
+        per_joint("theta_L", r"\hat L", "diagonal of L̂", "H", "inductance", "37"),
+        per_joint("theta_R", r"\hat R", "diagonal of R̂", "Ω", "resistance", "38"),
+        per_joint("theta_KE", r"\hat K_E", "diagonal of K̂_E", "V·s/rad", "back_emf", "39"),
     )
 
 

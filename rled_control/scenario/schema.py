@@ -79,8 +79,11 @@ class RobotConfig(ConfigSection):
         urdf: URDF file; a relative path is relative to the config file's folder.
         example_robot_data: name of an ``example-robot-data`` robot (instead of ``urdf``).
         tip: the task point's frame (a URDF link or joint).
-        task_axes: world axes of the task coordinates X, e.g. ``"xy"``.
-        gravity: gravity in the base frame.  # [m/s²]
+        task_axes: world axes of the task coordinates X, e.g. ``"xy"``; all three by
+            default (a position task for an arm with at least three joints).
+        gravity: gravity in the base frame; by default 9.81 m/s² along −z, the URDF
+            convention of a base standing upright (the paper's planar robot moves in a
+            vertical x-y plane and gives ``[0, -9.81, 0]``).  # [m/s²]
         package_dirs: folders holding ``package://`` meshes (visualisation only).
         locked_joints: URDF joint → value at which it is locked.  # [rad] or [m]
     """
@@ -189,6 +192,9 @@ class InitialStateConfig(ConfigSection):
 
 class NoiseConfig(ConfigSection):
     """Gaussian measurement noise of the sampled-data controller, and its seed.
+
+    Each standard deviation is zero unless given (the paper simulates noise-free
+    measurements), so a section names only the noise it adds.
 
     Attributes:
         position_std: standard deviation on each task coordinate of X.  # [m]
