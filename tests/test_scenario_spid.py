@@ -14,8 +14,8 @@ import pytest
 
 from rled_control.controllers.spid import SPIDBounds, SPIDEstimates, SPIDGains
 from rled_control.saturation import LinearSaturation, get_saturation
+from rled_control.scenario.schema import ACTUATOR_FIELDS, ActuatorsConfig
 from rled_control.scenario.spid import (
-    ACTUATOR_FIELDS,
     ESTIMATE_SYMBOLS,
     PER_PARAMETER_GAINS,
     BoundsConfig,
@@ -71,6 +71,7 @@ def test_estimate_symbol_table_covers_the_estimates_and_the_record() -> None:
     assert sorted(recorded) == sorted(fields)
     blocks = paper.controller(1).unpack_state(paper.controller(1).initial_state())._fields
     assert set(fields) <= set(blocks)
+    assert set(ACTUATOR_FIELDS) | {"voltage_limit"} == set(ActuatorsConfig.model_fields)
     assert sorted(ACTUATOR_FIELDS.values()) == sorted(
         ["inductance", "resistance", "back_emf", "torque_constant"]
     )

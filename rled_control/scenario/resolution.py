@@ -25,7 +25,12 @@ from rled_control.errors import ConfigError, InvalidParameterError, RLEDControlE
 from rled_control.ik import inverse_kinematics
 from rled_control.record import ScenarioRecord
 from rled_control.scenario.registry import ControllerInputs, ControllerType, controller_type
-from rled_control.scenario.schema import InitialStateConfig, RobotConfig, Scenario
+from rled_control.scenario.schema import (
+    ACTUATOR_FIELDS,
+    InitialStateConfig,
+    RobotConfig,
+    Scenario,
+)
 from rled_control.scenario.values import key_path
 
 if TYPE_CHECKING:
@@ -39,14 +44,6 @@ if TYPE_CHECKING:
 __all__ = ["ResolutionContext", "ResolvedScenario", "resolve_scenario"]
 
 Array = np.ndarray
-
-#: The actuators' YAML keys and the :class:`~rled_control.actuators.Actuators` fields.
-_ACTUATOR_FIELDS = {
-    "L": "inductance",
-    "R": "resistance",
-    "K_E": "back_emf",
-    "K_N": "torque_constant",
-}
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,7 +237,7 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     true = scenario.actuators
     values = {
         field: check.joint_vector(f"actuators.{key}", getattr(true, key))
-        for key, field in _ACTUATOR_FIELDS.items()
+        for key, field in ACTUATOR_FIELDS.items()
     }
     limit = (
         check.joint_vector("actuators.voltage_limit", true.voltage_limit)

@@ -60,6 +60,7 @@ if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolvedScenario
 
 __all__ = [
+    "ACTUATOR_FIELDS",
     "ActuatorsConfig",
     "ControllerSection",
     "IKBranch",
@@ -122,6 +123,16 @@ class RobotConfig(ConfigSection):
                 "give exactly one of 'urdf' (a file) or 'example_robot_data' (a robot name)",
             )
         return self
+
+
+#: YAML key of ``actuators`` → the field of :class:`~rled_control.actuators.Actuators`: the
+#: true motor constants have the paper's symbols in YAML and whole words in the code.
+ACTUATOR_FIELDS: dict[str, str] = {
+    "L": "inductance",
+    "R": "resistance",
+    "K_E": "back_emf",
+    "K_N": "torque_constant",
+}
 
 
 class ActuatorsConfig(ConfigSection):

@@ -39,7 +39,7 @@ YAML key           code / state        quantity                                 
 
 The true motor constants are ``actuators: {L, R, K_E, K_N}`` in YAML and
 :class:`~rled_control.actuators.Actuators`' ``inductance``, ``resistance``, ``back_emf``,
-``torque_constant`` in the code (:data:`ACTUATOR_FIELDS`).
+``torque_constant`` in the code (:data:`rled_control.scenario.schema.ACTUATOR_FIELDS`).
 
 The domain objects own their rules and this module maps their errors to paths:
 :class:`~rled_control.controllers.spid.SPIDGains` (signs, K_I = 0 only with
@@ -84,7 +84,6 @@ if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolutionContext
 
 __all__ = [
-    "ACTUATOR_FIELDS",
     "ESTIMATE_SYMBOLS",
     "PER_PARAMETER_GAINS",
     "SPID",
@@ -108,13 +107,6 @@ ESTIMATE_SYMBOLS: dict[str, str] = {
 }
 #: The gains with one value per kinematic parameter (the others: one per joint, or a scalar).
 PER_PARAMETER_GAINS = ("L_1",)
-#: YAML key of ``actuators`` → the field of :class:`~rled_control.actuators.Actuators`.
-ACTUATOR_FIELDS: dict[str, str] = {
-    "L": "inductance",
-    "R": "resistance",
-    "K_E": "back_emf",
-    "K_N": "torque_constant",
-}
 
 
 class GainsConfig(ConfigSection):
