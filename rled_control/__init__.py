@@ -6,9 +6,11 @@ Uncertain Kinematics", for any serial URDF arm loaded through Pinocchio.
 The layers, each its own module: :class:`ArmModel` (the arm from a URDF),
 :class:`KinematicRegressor` (Y_J of its chain), :class:`Actuators` and :class:`RLEDPlant`
 (the plant), :class:`SelfCollisionChecker` (self-collision of the arm's links),
-:class:`SPIDController` (the paper's law), :func:`run_closed_loop` (the
-simulation), :class:`Scenario` / :func:`load_scenario` / :func:`simulate` (YAML entry points)
-and :mod:`rled_control.viz` (meshcat playback, imported on demand).
+:class:`SPIDController` (the paper's law), :func:`run_closed_loop` with its
+:class:`SimulationSettings` (the simulation), :class:`SimulationResult` with its
+:class:`RunRecord` (what was run), :class:`Scenario` / :func:`load_scenario` /
+:func:`simulate` (YAML entry points) and :mod:`rled_control.viz` (meshcat playback, imported
+on demand).
 """
 
 from rled_control.actuators import Actuators
@@ -18,9 +20,11 @@ from rled_control.errors import RLEDControlError, RLEDControlWarning
 from rled_control.kinematics import KinematicRegressor
 from rled_control.model import ArmModel
 from rled_control.plant import Measurement, RLEDPlant
+from rled_control.record import RunRecord
 from rled_control.result import SimulationResult
 from rled_control.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.scenario import Scenario, load_scenario, simulate
+from rled_control.settings import SimulationSettings
 from rled_control.simulation import MeasurementNoise, run_closed_loop
 
 __all__ = [
@@ -33,6 +37,7 @@ __all__ = [
     "RLEDControlError",
     "RLEDControlWarning",
     "RLEDPlant",
+    "RunRecord",
     "SPIDBounds",
     "SPIDController",
     "SPIDEstimates",
@@ -40,6 +45,7 @@ __all__ = [
     "Scenario",
     "SelfCollisionChecker",
     "SimulationResult",
+    "SimulationSettings",
     "Tanh",
     "get_saturation",
     "load_scenario",

@@ -81,7 +81,7 @@ def test_current_error_follows_the_actuator_error_equation(
     result = results[case]
     resolved = scenarios[case].resolve()
     R = resolved.actuators.resistance
-    K_D = np.asarray(resolved.gains.K_D) * np.ones(R.shape)
+    K_D = np.asarray(resolved.controller_settings.gains.K_D) * np.ones(R.shape)
     predicted = result.I_d[-1] * (result.theta_R[-1] - R) / (R + K_D)
     current_error = result.current_error[-1]
     np.testing.assert_allclose(current_error, predicted, rtol=0.05, atol=1e-4)
@@ -102,7 +102,7 @@ def test_current_error_shrinks_after_the_transient(case: str, results: dict) -> 
 def test_theta_J_inside_bounds_throughout(case: str, results: dict, scenarios: dict) -> None:
     """θ̂_J(t) ∈ [θ_min, θ_max] at every output sample (projection (14), A7)."""
     result = results[case]
-    bounds = scenarios[case].resolve().bounds
+    bounds = scenarios[case].resolve().controller_settings.bounds
     assert np.all(result.theta_J >= bounds.theta_J_min - 1e-12)
     assert np.all(result.theta_J <= bounds.theta_J_max + 1e-12)
 
@@ -114,15 +114,22 @@ def test_theta_K_positive_throughout(case: str, results: dict) -> None:
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_metadata_describes_the_scenario(case: str, results: dict, scenarios: dict) -> None:
-    """The result's metadata holds the absolute URDF, the task map and the scenario's YAML."""
-    meta = results[case].metadata
-    assert Path(meta["urdf_path"]).is_absolute() and Path(meta["urdf_path"]).is_file()
-    assert (meta["tip"], meta["task_axes"]) == ("tip", "xy")
-    assert meta["gravity"] == [0.0, -9.81, 0.0]
-    assert meta["locked_joints"] == {} and isinstance(meta["package_dirs"], list)
-    assert Scenario.from_yaml_text(meta["scenario_yaml"]) == scenarios[case]
-    assert meta["theta_J_min"] == [0.1, 0.1, -0.5] and meta["theta_J_max"] == [1.0, 1.2, 0.5]
+def test_record_describes_the_scenario(case: str, results: dict, scenarios: dict) -> None:
+    """The result's record holds the absolute URDF, the task map and the scenario's YAML."""
+    record = results[case].record
+    arm = record.arm
+    assert Path(arm.urdf_path).is_absolute() and Path(arm.urdf_path).is_file()
+    assert (arm.tip, arm.task_axes) == ("tip", "xy")
+    assert arm.gravity == (0.0, -9.81, 0.0)
+    assert arm.locked_joints == {} and isinstance(arm.package_dirs, tuple)
+    assert record.scenario is not None and record.name == case
+    assert Scenario.from_yaml_text(record.scenario.yaml) == scenarios[case]
+    theta_J = record.controller.estimate("theta_J")
+    assert theta_J.lower == (0.1, 0.1, -0.5) and theta_J.upper == (1.0, 1.2, 0.5)
+    resolved = scenarios[case].resolve()
+    truth = record.true_values(theta_J)
+    assert truth is not None
+    np.testing.assert_array_equal(truth, resolved.theta_J_true)
 
 
 def test_cases_differ_only_in_their_estimates() -> None:
@@ -143,4 +150,4 @@ def test_initial_kinematic_estimates_follow_assumption_A4(case: str, scenarios: 
     expected = [l1, l2 + lo * np.cos(np.radians(q0)), lo * np.sin(np.radians(q0))]
     resolved = scenarios[case].resolve()
     assert resolved.regressor.names == ("joint2.x", "tip_joint.x", "tip_joint.y")
-    np.testing.assert_allclose(resolved.estimates.theta_J, expected, rtol=1e-12)
+    np.testing.assert_allclose(resolved.controller_settings.estimates.theta_J, expected, rtol=1e-12)
