@@ -76,7 +76,7 @@ def test_run_builds_the_same_scenario_from_either_spelling() -> None:
     assert by_urdf.robot.urdf == Path(UR5_URDF)
     for scenario in scenarios:
         assert dict(scenario.robot.locked_joints) == {"wrist_3_joint": 0.5}
-    assert by_robot.gains == by_urdf.gains
+    assert by_robot.controller == by_urdf.controller
     assert by_robot.actuators == by_urdf.actuators
     assert by_robot.initial_state == by_urdf.initial_state
 
