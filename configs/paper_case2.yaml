@@ -35,6 +35,10 @@ actuators:
 
 damping: [1.0, 1.0]  # A5: B = diag(1, 1) [N m s/rad] (the paper gives no value)
 
+# The paper's plant has no joint limits: no hard stops (the URDF's +-pi are placeholders).
+joint_limits:
+  stops: false
+
 # The controller's INITIAL estimates (case 2) [paper].
 estimates:
   # A4: the paper's wrong kinematics l1 = l2 = 0.6 m, l_o = 0.35 m, q0 = 60 deg mapped onto

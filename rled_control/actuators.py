@@ -67,6 +67,8 @@ class Actuators:
         voltage_limit: optional symmetric bound on the armature voltage, applied by
             :meth:`clip_voltage` (``+inf`` entries mean unlimited); ``None`` for no limit.
             # [V]
+        rated_current: optional continuous current rating of each motor; informational (a
+            run reports a current above it), the plant does not enforce it.  # [A]
 
     Raises:
         InvalidParameterError: a value is not positive and finite (``voltage_limit`` may be
@@ -78,13 +80,13 @@ class Actuators:
     back_emf: np.ndarray  # [V·s/rad]
     torque_constant: np.ndarray  # [N·m/A]
     voltage_limit: np.ndarray | None = None  # [V]
+    rated_current: np.ndarray | None = None  # [A]
 
     def __post_init__(self) -> None:
         values = {name: _as_vector(name, getattr(self, name)) for name in _FIELDS}
-        limit = None
-        if self.voltage_limit is not None:
-            limit = _as_vector("voltage_limit", self.voltage_limit, allow_inf=True)
-            values["voltage_limit"] = limit
+        for optional in ("voltage_limit", "rated_current"):
+            if getattr(self, optional) is not None:
+                values[optional] = _as_vector(optional, getattr(self, optional), allow_inf=True)
         lengths = {name: v.size for name, v in values.items() if v.ndim == 1}
         if not lengths:
             raise InvalidParameterError(
@@ -118,6 +120,7 @@ class Actuators:
         back_emf: float | ArrayLike,
         torque_constant: float | ArrayLike,
         voltage_limit: float | ArrayLike | None = None,
+        rated_current: float | ArrayLike | None = None,
     ) -> Actuators:
         """Actuators for n joints, broadcasting scalar parameters to every joint.
 
@@ -128,6 +131,7 @@ class Actuators:
             back_emf: [V·s/rad] scalar or (n,).
             torque_constant: [N·m/A] scalar or (n,).
             voltage_limit: [V] scalar, (n,) or ``None``.
+            rated_current: [A] scalar, (n,) or ``None``.
 
         Returns:
             The validated :class:`Actuators` with fields of shape (n,).
@@ -146,9 +150,11 @@ class Actuators:
         }
         if voltage_limit is not None:
             given["voltage_limit"] = voltage_limit
+        if rated_current is not None:
+            given["rated_current"] = rated_current
         broadcast: dict[str, Any] = {}
         for name, value in given.items():
-            vector = _as_vector(name, value, allow_inf=name == "voltage_limit")
+            vector = _as_vector(name, value, allow_inf=name in ("voltage_limit", "rated_current"))
             if vector.ndim == 1 and vector.size != n:
                 raise InvalidParameterError(
                     name, value, f"has {vector.size} entries, expected n = {n} or a scalar"

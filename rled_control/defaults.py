@@ -85,7 +85,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rled_control.actuators import Actuators
-from rled_control.controllers.spid import SPIDGains
+from rled_control.controllers.spid import KinematicRegressorLike, SPIDGains
+from rled_control.ik import inverse_kinematics
 from rled_control.model import ArmModel
 
 #: Rated current [A] of every default motor.
@@ -124,6 +125,20 @@ TORQUE_CONSTANT_RATE_RATIO = 0.1
 KINEMATIC_RATE = 1.0
 #: True viscous damping per unit of the largest joint inertia [1/s] (B_j = 0.5 M̄_j).
 DAMPING_PER_INERTIA = 0.5  # [1/s]
+#: Largest outer rate α σ² the rule allows anywhere on the path to the goal [1/s].
+FASTEST_OUTER_RATE = 100.0  # [1/s]
+#: Configurations on the straight joint-space path start → believed goal the rule reads.
+PATH_POINTS = 6
+#: experiment switch: velocity-loop inertia from the workspace sample instead of the path
+USE_WORKSPACE_INERTIA = False
+#: experiment: α as this multiple of the slow-rate α (None: the rule)
+ALPHA_SCALE = None
+#: experiment overrides
+EXPERIMENT: dict = {}
+#: Velocity-loop cap per unit of the current-loop bandwidth (R̂ + K_D)/L̂ [-].
+CURRENT_TO_VELOCITY = 4.0
+#: Sampled-data current loop: h (R̂ + K_D)/L̂ at most this [-].
+CURRENT_STEP_FRACTION = 0.5
 #: Number of seeded configurations the rules are evaluated on.
 SAMPLE_COUNT = 64
 #: Finite-difference step of the gravity stiffness [rad] or [m].
@@ -233,46 +248,101 @@ def default_damping(arm: ArmModel, seed: int = 0) -> np.ndarray:
     return DAMPING_PER_INERTIA * joint_inertia_bound(arm, seed)
 
 
+def believed_goal(
+    arm: ArmModel, regressor: KinematicRegressorLike, theta_J: np.ndarray, target: np.ndarray,
+    start: np.ndarray,
+) -> np.ndarray:
+    """Where the controller believes the target lies: h(q, θ̂_J) = X_d solved from the start.
+
+    Inverse kinematics on the *believed* kinematics (the regressor at θ̂_J), seeded with the
+    start and kept inside the joint limits; when the believed chain cannot reach X_d (it is
+    too short), the closest configuration found.
+    """
+    theta = np.asarray(theta_J, dtype=float)
+    solution = inverse_kinematics(
+        arm,
+        target,
+        seed=start,
+        attempts=8,
+        tolerance=1e-6,
+        position_function=lambda q: regressor.position(q, theta),
+        jacobian_function=lambda q: regressor.jacobian(q, theta),
+    )
+    return np.asarray(solution.q, dtype=float)
+
+
 def default_gains(
     arm: ArmModel,
     *,
+    regressor: KinematicRegressorLike,
+    theta_J: np.ndarray,
     start: np.ndarray,
-    parameter_count: int,
+    target: np.ndarray,
     inductance: np.ndarray,
     resistance: np.ndarray,
     back_emf: np.ndarray,
     torque_constant: np.ndarray,
-    saturation_constant: float = 0.5,
+    sample_rate: float | None = None,
     seed: int = 0,
 ) -> DefaultGains:
     """SP-ID gains by the rules of the module docstring.
 
     Args:
-        arm: the nominal arm.
-        start: the start configuration q0 (n,), where σ_min(J) sets α.
-        parameter_count: l, the number of kinematic parameters.
+        arm: the nominal arm (its inertias, gravity and kinematics).
+        regressor: the kinematic regressor, evaluated at the believed θ̂_J.
+        theta_J: the initial estimate θ̂_J(0) (l,).
+        start: the start configuration q0 (n,).
+        target: X_d (m,).
         inductance: L̂(0) (n,) [H].
-        resistance: R̂(0) (n,) [Ω], which also sets K_D = 10 R̂.
+        resistance: R̂(0) (n,) [Ω].
         back_emf: K̂_E(0) (n,) [V·s/rad].
         torque_constant: K̂_N(0) = K̂'_N(0) (n,) [N·m/A].
-        saturation_constant: c of property (16) (only reported through ``lambda_m``).
+        sample_rate: the digital controller's rate in sampled-data mode [Hz]; ``None`` for
+            continuous time. It caps the current loop (and with it every other rate).
         seed: seed of the workspace sample.
     """
-    del saturation_constant
     bounds = arm_bounds(arm, seed)
-    singular = np.linalg.svd(arm.jacobian(np.asarray(start, dtype=float)), compute_uv=False)
-    sigma_start = float(singular[-1])
-    reference_gain = float(singular[0]) * float(np.sqrt(singular.size))  # ‖Ĵᵀ s‖/s̄ bound
-    sigma_max = max(bounds.sigma_max, float(singular[0]))
+    theta = np.asarray(theta_J, dtype=float)
+    q0 = np.asarray(start, dtype=float)
+    L_hat = np.asarray(inductance, dtype=float)
+    R_hat = np.asarray(resistance, dtype=float)
+    goal = believed_goal(arm, regressor, theta, np.asarray(target, dtype=float), q0)
+    path = [q0 + f * (goal - q0) for f in np.linspace(0.0, 1.0, PATH_POINTS)]
+    jacobians = [regressor.jacobian(q, theta) for q in path]
+    masses = [arm.mass_matrix(q) for q in path]
+    # current loop (R̂ + K_D)/L̂; in sampled-data mode at most CURRENT_STEP_FRACTION / h
+    K_D = CURRENT_GAIN_RATIO * R_hat
+    if sample_rate is not None:
+        K_D = np.minimum(K_D, np.maximum(CURRENT_STEP_FRACTION * L_hat * sample_rate - R_hat, 0.1 * R_hat))
+    current_bandwidth = float(np.min((R_hat + K_D) / L_hat))
+    velocity_cap = current_bandwidth / CURRENT_TO_VELOCITY
+    sigma_goal = float(np.linalg.svd(jacobians[-1], compute_uv=False)[-1])
+    sigma_fast = max(float(np.linalg.norm(jacobian, 2)) for jacobian in jacobians)
     r = INTEGRAL_RATE
-    alpha = OUTER_RATE_RATIO * r / sigma_start**2
-    fastest = alpha * sigma_max**2
+    if EXPERIMENT.get("structure", "diag") == "diag":
+        alpha = min(OUTER_RATE_RATIO * r / max(sigma_goal, 1e-9) ** 2, FASTEST_OUTER_RATE / sigma_fast**2)
+        if ALPHA_SCALE is not None:
+            alpha = ALPHA_SCALE * alpha
+        fastest = alpha * sigma_fast**2
+        inertia = np.max([np.diag(mass) for mass in masses], axis=0)
+        damping = VELOCITY_RATIO * fastest * inertia
+        lightest = 1.0 / np.max([np.diag(np.linalg.inv(mass)) for mass in masses], axis=0)
+        if EXPERIMENT.get("cap"):
+            damping = np.minimum(damping, EXPERIMENT["cap"] * current_bandwidth * lightest)
+    else:
+        raise ValueError("structure")
     Lambda = np.full(arm.n, FILTER_RATIO * fastest)
-    damping = VELOCITY_RATIO * fastest * bounds.inertia
+    if EXPERIMENT.get("joint_filter"):
+        Lambda = np.maximum(Lambda, EXPERIMENT["joint_filter"] * damping / lightest)
     K_v = Lambda * damping
     K_I = np.maximum(r * damping, GRAVITY_STIFFNESS_MARGIN * bounds.gravity_stiffness)
     k_p = TASK_STIFFNESS_RATIO * alpha * float(np.min(damping))
     rate = ACTUATOR_RATE_RATIO
+    # ‖Ĵᵀ s‖ / s̄ for a saturated s (every |s_i| = s̄): the largest ‖Ĵᵀ σ‖ over sign vectors σ
+    signs = np.array(np.meshgrid(*([[-1.0, 1.0]] * arm.m))).reshape(arm.m, -1).T
+    reference_gain = max(
+        float(np.max(np.linalg.norm(signs @ jacobian, axis=1))) for jacobian in jacobians
+    )
     return DefaultGains(
         gains=SPIDGains(
             k_p=k_p,
@@ -280,18 +350,18 @@ def default_gains(
             K_I=K_I,
             Lambda=Lambda,
             alpha=alpha,
-            K_D=CURRENT_GAIN_RATIO * np.asarray(resistance, dtype=float),
-            L_1=np.full(parameter_count, KINEMATIC_RATE),
+            K_D=K_D,
+            L_1=np.full(regressor.l, KINEMATIC_RATE),
             L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
-            L_L=rate * np.asarray(inductance, dtype=float),
-            L_R=rate * np.asarray(resistance, dtype=float),
+            L_L=rate * L_hat,
+            L_R=rate * R_hat,
             L_E=rate * np.asarray(back_emf, dtype=float),
             L_N=rate * np.asarray(torque_constant, dtype=float),
         ),
         gamma=2.0 * NOMINAL_JOINT_SPEED / (alpha * reference_gain * (1.0 + SATURATION_KNEE)),
-        inertia_max=bounds.inertia,
-        sigma_start=sigma_start,
-        sigma_max=sigma_max,
+        inertia_max=lightest,
+        sigma_start=sigma_goal,
+        sigma_max=sigma_fast,
         lambda_m=bounds.lambda_m,
     )
 

@@ -44,8 +44,9 @@ about :math:`\dot q / \omega_s` (2.5 mrad at 1 rad/s); under a static torque τ 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -202,6 +203,20 @@ class JointStops:
             "stiffness": self.stiffness.tolist(),
             "damping": self.damping.tolist(),
         }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> JointStops:
+        """The stops written by :meth:`to_dict`."""
+
+        def limits(values: Any, missing: float) -> np.ndarray:
+            return np.array([missing if v is None else float(v) for v in values])
+
+        return cls(
+            lower=limits(data["lower"], -np.inf),
+            upper=limits(data["upper"], np.inf),
+            stiffness=np.asarray(data["stiffness"], dtype=float),
+            damping=np.asarray(data["damping"], dtype=float),
+        )
 
     def __repr__(self) -> str:
         return f"JointStops(n={self.n}, limited={self.limited.tolist()})"

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 from rled_control.actuators import Actuators
 from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError
+from rled_control.joint_stops import JointStops
 from rled_control.settings import SimulationSettings
 
 if TYPE_CHECKING:
@@ -58,6 +59,8 @@ class ArmRecord:
         joint_names: the moving joints, base to tip.
         lower_limits: lower joint limits, ``-inf`` where none. [rad or m]
         upper_limits: upper joint limits, ``+inf`` where none. [rad or m]
+        velocity_limits: the URDF's joint velocity limits, ``+inf`` where none.
+            [rad/s or m/s]
     """
 
     urdf_path: str
@@ -70,6 +73,7 @@ class ArmRecord:
     joint_names: tuple[str, ...]
     lower_limits: tuple[float, ...]
     upper_limits: tuple[float, ...]
+    velocity_limits: tuple[float, ...] = ()
 
     @classmethod
     def of(cls, arm: ArmModel) -> ArmRecord:
@@ -85,6 +89,7 @@ class ArmRecord:
             joint_names=tuple(arm.joint_names),
             lower_limits=_floats(arm.lower_limits),
             upper_limits=_floats(arm.upper_limits),
+            velocity_limits=_floats(arm.velocity_limits),
         )
 
     def load(self) -> ArmModel:
@@ -118,6 +123,7 @@ class ArmRecord:
             "joint_names": list(self.joint_names),
             "lower_limits": list(self.lower_limits),
             "upper_limits": list(self.upper_limits),
+            "velocity_limits": list(self.velocity_limits),
         }
 
     @classmethod
@@ -134,6 +140,7 @@ class ArmRecord:
             joint_names=tuple(str(name) for name in data["joint_names"]),
             lower_limits=_floats(data["lower_limits"]),
             upper_limits=_floats(data["upper_limits"]),
+            velocity_limits=_floats(data.get("velocity_limits", ())),
         )
 
 
@@ -244,6 +251,7 @@ class RunRecord:
         qd0: the initial joint velocities (n,). [rad/s or m/s]
         I0: the initial currents (n,). [A]
         horizon: the requested simulated duration. [s]
+        stops: the plant's hard stops at the joint limits, or ``None`` (none enforced).
         scenario: the scenario it came from, or ``None`` for a direct
             :func:`~rled_control.simulation.run_closed_loop`.
     """
@@ -258,6 +266,7 @@ class RunRecord:
     qd0: tuple[float, ...]
     I0: tuple[float, ...]  # noqa: N815 (paper symbol)
     horizon: float
+    stops: JointStops | None = None
     scenario: ScenarioRecord | None = None
 
     @classmethod
@@ -290,6 +299,7 @@ class RunRecord:
             qd0=_floats(qd0),
             I0=_floats(I0),
             horizon=float(horizon),
+            stops=plant.stops,
             scenario=scenario,
         )
 
@@ -327,6 +337,9 @@ class RunRecord:
                 "voltage_limit": None
                 if self.actuators.voltage_limit is None
                 else self.actuators.voltage_limit.tolist(),
+                "rated_current": None
+                if self.actuators.rated_current is None
+                else self.actuators.rated_current.tolist(),
             },
             "damping": [list(row) for row in self.damping],
             "controller": self.controller.to_json(),
@@ -336,6 +349,7 @@ class RunRecord:
             "qd0": list(self.qd0),
             "I0": list(self.I0),
             "horizon": self.horizon,
+            "stops": None if self.stops is None else self.stops.to_dict(),
             "scenario": None if self.scenario is None else self.scenario.to_json(),
         }
 
@@ -348,6 +362,7 @@ class RunRecord:
         """
         try:
             scenario = data["scenario"]
+            stops = data.get("stops")
             return cls(
                 arm=ArmRecord.from_json(data["arm"]),
                 actuators=Actuators(**data["actuators"]),
@@ -359,6 +374,7 @@ class RunRecord:
                 qd0=_floats(data["qd0"]),
                 I0=_floats(data["I0"]),
                 horizon=float(data["horizon"]),
+                stops=None if stops is None else JointStops.from_dict(stops),
                 scenario=None if scenario is None else ScenarioRecord.from_json(scenario),
             )
         except (KeyError, TypeError, AttributeError) as error:

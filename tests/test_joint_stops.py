@@ -213,3 +213,27 @@ def test_energy_balance_with_stops() -> None:
     tolerance = 1e-8 * terms["scale"]
     assert abs(terms["change"] - (terms["supplied"] - terms["stop"])) <= tolerance, terms
     assert terms["stop"] > 1e4 * tolerance  # the stops dissipate a visible share
+
+
+def test_scenarios_switch_the_stops_and_the_record_keeps_them() -> None:
+    """The paper configs keep the unlimited model; ``stops: true`` puts stops at the limits.
+
+    The run's record stores the stops (JSON round trip).
+    """
+    from rled_control.record import RunRecord
+    from rled_control.scenario import load_scenario, simulate
+    from tests.arms import REPO
+
+    paper = load_scenario(REPO / "configs" / "paper_case1.yaml")
+    assert paper.joint_limits.stops is False
+    assert paper.resolve().plant().stops is None
+    limited = paper.model_copy(
+        update={"joint_limits": paper.joint_limits.model_copy(update={"stops": True})}
+    )
+    plant = limited.resolve().plant()
+    assert plant.stops is not None
+    np.testing.assert_array_equal(plant.stops.upper, plant.arm.upper_limits)
+    result = simulate(limited.model_copy(update={"horizon": 0.05}), progress=False)
+    again = RunRecord.from_json(result.record.to_json())
+    assert again.stops is not None
+    np.testing.assert_array_equal(again.stops.stiffness, plant.stops.stiffness)

@@ -71,7 +71,8 @@ def test_estimate_symbol_table_covers_the_estimates_and_the_record() -> None:
     assert sorted(recorded) == sorted(fields)
     blocks = paper.controller(1).unpack_state(paper.controller(1).initial_state())._fields
     assert set(fields) <= set(blocks)
-    assert set(ACTUATOR_FIELDS) | {"voltage_limit"} == set(ActuatorsConfig.model_fields)
+    optional = {"voltage_limit", "rated_current"}
+    assert set(ACTUATOR_FIELDS) | optional == set(ActuatorsConfig.model_fields)
     assert sorted(ACTUATOR_FIELDS.values()) == sorted(
         ["inductance", "resistance", "back_emf", "torque_constant"]
     )

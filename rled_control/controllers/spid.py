@@ -653,13 +653,14 @@ class SPIDController(Controller):
         return spid_estimate_info(self._n, self._l, self._bounds)
 
     def settings(self) -> dict[str, Any]:
-        """Gains, initial estimates, bounds, saturation and ``adapt``, JSON-able."""
+        """Gains, initial estimates, bounds, saturation, ``adapt`` and the barrier, JSON-able."""
         return {
             "gains": self._gains.to_dict(),
             "initial_estimates": self._initial_estimates.to_dict(),
             "bounds": self._bounds.to_dict(),
             "saturation": self._saturation.to_dict(),
             "adapt": self._adapt,
+            "limit_avoidance": None if self._barrier is None else self._barrier.to_dict(),
         }
 
     @property

@@ -23,6 +23,7 @@ import numpy as np
 
 from rled_control.errors import ConfigError, InvalidParameterError, RLEDControlError
 from rled_control.ik import inverse_kinematics
+from rled_control.joint_stops import JointStops
 from rled_control.record import ScenarioRecord
 from rled_control.scenario.registry import ControllerInputs, ControllerType, controller_type
 from rled_control.scenario.schema import (
@@ -56,6 +57,7 @@ class ResolvedScenario:
         regressor: the kinematic regressor (built from the arm's chain structure only).
         actuators: the true motors.
         damping: the true damping B, (n,) or (n, n).  # [N·m·s/rad]
+        stops: the hard stops at the joint limits, or ``None`` (switched off, or no limits).
         controller_type: the registered type the scenario names.
         controller_settings: that type's resolved settings (for ``spid``, a
             :class:`~rled_control.scenario.spid.SPIDSettings`: gains, estimates, bounds,
@@ -70,6 +72,7 @@ class ResolvedScenario:
     regressor: KinematicRegressor
     actuators: Actuators
     damping: Array
+    stops: JointStops | None
     controller_type: ControllerType[Any, Any]
     controller_settings: Any
     q0: Array
@@ -93,10 +96,10 @@ class ResolvedScenario:
         )
 
     def plant(self) -> RLEDPlant:
-        """The true RLED plant (arm, motors, damping)."""
+        """The true RLED plant (arm, motors, damping, hard stops)."""
         from rled_control.plant import RLEDPlant
 
-        return RLEDPlant(self.arm, self.actuators, self.damping)
+        return RLEDPlant(self.arm, self.actuators, self.damping, stops=self.stops)
 
     def controller(self) -> Controller:
         """A fresh controller at its initial state, built by its registered type.
@@ -239,12 +242,12 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
         field: check.joint_vector(f"actuators.{key}", getattr(true, key))
         for key, field in ACTUATOR_FIELDS.items()
     }
-    limit = (
-        check.joint_vector("actuators.voltage_limit", true.voltage_limit)
-        if true.voltage_limit is not None
-        else None
-    )
-    actuators = Actuators(**values, voltage_limit=limit)
+    optional = {
+        key: check.joint_vector(f"actuators.{key}", getattr(true, key))
+        for key in ("voltage_limit", "rated_current")
+        if getattr(true, key) is not None
+    }
+    actuators = Actuators(**values, **optional)
     given = scenario.damping
     damping_value = np.full(arm.n, given) if isinstance(given, float) else given
     try:
@@ -252,6 +255,8 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     except InvalidParameterError as error:
         raise check.fail("damping", error.requirement) from None
     damping = np.array(damping_value, dtype=float)
+    limits = scenario.joint_limits
+    stops = JointStops.from_arm(arm, frequency=limits.stop_frequency) if limits.stops else None
 
     # Target and initial state, on the true model.
     axes = f"task axes '{arm.task_axes}'"
@@ -270,7 +275,7 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     entry = controller_type(scenario.controller.type)
 
     def plant() -> RLEDPlant:
-        return RLEDPlant(arm, actuators, damping)
+        return RLEDPlant(arm, actuators, damping, stops=stops)
 
     inputs = _inputs(entry, regressor, target, plant)
     settings = entry.resolve(scenario.controller, check.within("controller", inputs))
@@ -280,6 +285,7 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
         regressor=regressor,
         actuators=actuators,
         damping=damping,
+        stops=stops,
         controller_type=entry,
         controller_settings=settings,
         q0=q0,

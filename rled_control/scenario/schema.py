@@ -65,6 +65,7 @@ __all__ = [
     "ControllerSection",
     "IKBranch",
     "InitialStateConfig",
+    "JointLimitsConfig",
     "NoiseConfig",
     "RobotConfig",
     "Scenario",
@@ -143,7 +144,10 @@ class ActuatorsConfig(ConfigSection):
         R: armature resistances.  # [Ω]
         K_E: back-EMF constants.  # [V·s/rad]
         K_N: torque constants.  # [N·m/A]
-        voltage_limit: symmetric voltage bound, or ``None`` for none.  # [V]
+        voltage_limit: symmetric voltage bound (the supply), or ``None`` for none; the plant
+            clips u to it.  # [V]
+        rated_current: the motors' current rating, or ``None``; the summary reports a run
+            whose current exceeds it (it is a rating, not a limit the plant enforces).  # [A]
     """
 
     L: PositiveVector  # [H]
@@ -151,6 +155,23 @@ class ActuatorsConfig(ConfigSection):
     K_E: PositiveVector  # [V·s/rad]
     K_N: PositiveVector  # [N·m/A]
     voltage_limit: PositiveVector | None = None  # [V]
+    rated_current: PositiveVector | None = None  # [A]
+
+
+class JointLimitsConfig(ConfigSection):
+    """What the plant does at the URDF's joint position limits.
+
+    Attributes:
+        stops: hard stops at the limits (:mod:`rled_control.joint_stops`), on by default
+            wherever the URDF gives limits; ``false`` is the paper's unlimited model (the
+            paper configs say so).
+        stop_frequency: the stops' largest natural frequency, at each joint's lightest
+            effective inertia (:meth:`JointStops.from_arm
+            <rled_control.joint_stops.JointStops.from_arm>`).  # [rad/s]
+    """
+
+    stops: bool = True
+    stop_frequency: PositiveReal = 400.0  # [rad/s]
 
 
 class IKBranch(ConfigSection):
@@ -239,6 +260,10 @@ class SimulationConfig(ConfigSection):
         sample_rate: controller rate in ``sampled`` mode.  # [Hz]
         output_rate: rate of the stored trajectory.  # [Hz]
         noise: measurement noise (``sampled`` mode only), or ``None`` (the paper's).
+        max_evaluations_per_second: the solver's stall budget (continuous mode): a run
+            stops, keeping its record, past 20,000 + this × the simulated time right-hand
+            sides (:class:`~rled_control.settings.SimulationSettings` says why 50,000).
+        max_wall_time: a wall-clock stall budget, or ``None`` (none).  # [s]
     """
 
     mode: Literal["continuous", "sampled"] = "continuous"
@@ -248,6 +273,8 @@ class SimulationConfig(ConfigSection):
     sample_rate: PositiveReal = 1000.0  # [Hz]
     output_rate: PositiveReal = 1000.0  # [Hz]
     noise: NoiseConfig | None = None
+    max_evaluations_per_second: PositiveReal = 50_000.0
+    max_wall_time: PositiveReal | None = None  # [s]
 
     def settings(self) -> SimulationSettings:
         """The :class:`~rled_control.settings.SimulationSettings` this section describes."""
@@ -260,6 +287,8 @@ class SimulationConfig(ConfigSection):
             sample_rate=self.sample_rate,
             output_rate=self.output_rate,
             noise=noise,
+            max_evaluations_per_second=self.max_evaluations_per_second,
+            max_wall_time=self.max_wall_time,
         )
 
     @model_validator(mode="after")
@@ -319,6 +348,7 @@ class Scenario(ConfigSection):
         robot: the true arm.
         actuators: the true motors.
         damping: the true viscous damping B.  # [N·m·s/rad]
+        joint_limits: hard stops at the URDF's joint limits (on unless switched off).
         controller: the controller and its own sections, ``{type: NAME, ...}``; for the
             default ``spid``: gains, initial estimates, projection bounds, saturated function
             (:class:`rled_control.scenario.spid.SPIDConfig`). A YAML file may instead give
@@ -334,6 +364,7 @@ class Scenario(ConfigSection):
     robot: RobotConfig
     actuators: ActuatorsConfig
     damping: Damping  # [N·m·s/rad]
+    joint_limits: JointLimitsConfig = Field(default_factory=JointLimitsConfig)
     controller: ControllerSection
     initial_state: InitialStateConfig
     target: Vector  # [m]
@@ -361,10 +392,11 @@ class Scenario(ConfigSection):
         """A complete scenario for ``arm`` without a config file, by the default rules.
 
         The same as :func:`rled_control.builder.scenario_from_arm`, which documents the
-        arguments (``horizon=None``: its default); ``scenario.to_yaml()`` writes the result
+        arguments (``horizon=None``: the builder's rule,
+        :func:`rled_control.builder.default_horizon`); ``scenario.to_yaml()`` writes the result
         out so the run can be repeated exactly.
         """
-        from rled_control.builder import DEFAULT_HORIZON, scenario_from_arm
+        from rled_control.builder import scenario_from_arm
 
         return scenario_from_arm(
             arm,
@@ -375,7 +407,7 @@ class Scenario(ConfigSection):
             seed=seed,
             actuators=actuators,
             damping=damping,
-            horizon=DEFAULT_HORIZON if horizon is None else horizon,
+            horizon=horizon,
             mode=mode,
             name=name,
             example_robot_data=example_robot_data,

@@ -62,6 +62,7 @@ from rled_control.controllers.spid import (
     SPIDGains,
 )
 from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.saturation import SaturationFunction, get_saturation
 from rled_control.scenario.registry import (
     ControllerConfig,
@@ -90,6 +91,7 @@ __all__ = [
     "BoundsConfig",
     "EstimatesConfig",
     "GainsConfig",
+    "LimitAvoidanceConfig",
     "SPIDConfig",
     "SPIDSettings",
     "SaturationConfig",
@@ -258,6 +260,24 @@ class SaturationConfig(ConfigSection):
         return cls(name=name, params=data)
 
 
+class LimitAvoidanceConfig(ConfigSection):
+    r"""Joint-limit avoidance, an **extension of the paper's law** (off unless given).
+
+    The barrier :math:`\mathcal B(q)` of :mod:`rled_control.limit_avoidance` acts in a zone of
+    width :math:`\rho_j` inside each of the URDF's finite joint limits; its gradient joins
+    :math:`\hat J^T s(e)` in (9)-(11) and (13). Joints without limits are unaffected (their
+    entries are ignored).
+
+    Attributes:
+        width: ρ_j, the zone's width inside each limit; at most half the joint's
+            range.  # [rad] or [m]
+        strength: μ_j, the barrier gradient at the limit, in the units of Ĵᵀ s(e).
+    """
+
+    width: PositiveVector  # [rad] or [m]
+    strength: NonNegativeVector
+
+
 class SPIDConfig(ControllerConfig):
     """``controller: {type: spid, ...}``: the SP-ID law's sections.
 
@@ -269,6 +289,8 @@ class SPIDConfig(ControllerConfig):
         saturation: the saturated function (tanh by default, the paper's).
         adapt: when false every adaptation rate is zero (the estimates stay at their
             initial values); true by default, the paper's law.
+        limit_avoidance: the joint-limit barrier (an extension), or ``None`` (default): the
+            paper's law exactly.
     """
 
     type: Literal["spid"] = "spid"
@@ -277,6 +299,7 @@ class SPIDConfig(ControllerConfig):
     bounds: BoundsConfig
     saturation: SaturationConfig = Field(default_factory=SaturationConfig)
     adapt: bool = True
+    limit_avoidance: LimitAvoidanceConfig | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -289,6 +312,7 @@ class SPIDSettings:
         bounds: the projection bounds.
         saturation: the saturated function.
         adapt: whether the estimates adapt.
+        limit_avoidance: the joint-limit barrier (an extension), or ``None``.
     """
 
     gains: SPIDGains
@@ -296,6 +320,7 @@ class SPIDSettings:
     bounds: SPIDBounds
     saturation: SaturationFunction
     adapt: bool = True
+    limit_avoidance: LimitAvoidance | None = None
 
 
 def _yaml_value(value: Any) -> Any:
@@ -315,6 +340,7 @@ def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDControll
         settings.bounds,
         saturation=settings.saturation,
         adapt=settings.adapt,
+        limit_avoidance=settings.limit_avoidance,
     )
 
 
@@ -360,6 +386,22 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
         raise context.fail("saturation.name", str(error).strip("\"'")) from None
     except (TypeError, ValueError) as error:
         raise context.fail("saturation.params", str(error)) from None
+    barrier = None
+    if section.limit_avoidance is not None:
+        width = context.joint_vector("limit_avoidance.width", section.limit_avoidance.width)
+        strength = context.joint_vector(
+            "limit_avoidance.strength", section.limit_avoidance.strength
+        )
+        joint_lower, joint_upper = context.arm.lower_limits, context.arm.upper_limits
+        span = joint_upper - joint_lower
+        # joints without finite limits: their zones are never entered, any width will do
+        width = np.where(np.isfinite(span), width, np.minimum(width, 1.0))
+        try:
+            barrier = LimitAvoidance(
+                lower=joint_lower, upper=joint_upper, width=width, strength=strength
+            )
+        except InvalidParameterError as error:
+            raise context.fail(f"limit_avoidance.{error.name}", error.requirement) from None
     try:
         settings = SPIDSettings(
             gains=SPIDGains(**sized),
@@ -367,6 +409,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             bounds=SPIDBounds(lower, upper, bounds_cfg.theta_K_min),
             saturation=saturation,
             adapt=section.adapt,
+            limit_avoidance=barrier,
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:
