@@ -186,6 +186,21 @@ class SimulationDivergedError(RLEDControlError, RuntimeError):
         super().__init__(f"simulation diverged at t = {time:.6g} s: {reason}; state = {state!r}")
 
 
+class SimulationStalledError(SimulationDivergedError):
+    """The ODE solver stalled: far more work than a run of that length costs.
+
+    Far more right-hand-side evaluations (or wall time) than usual: the run stops with its
+    record instead of crawling for minutes.
+
+    A :class:`SimulationDivergedError` (so code that keeps a diverged run's partial record
+    keeps this one's too); ``reason`` says which budget ran out.
+    """
+
+    def __init__(self, time: float, state: Any, reason: str, result: Any = None) -> None:
+        super().__init__(time, state, reason, result)
+        self.args = (f"simulation stalled at t = {time:.6g} s: {reason}",)
+
+
 class InertiaWarning(RLEDControlWarning, UserWarning):
     """A link's ``<inertial>`` tensor is not that of a rigid body; the URDF is used as written.
 

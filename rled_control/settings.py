@@ -99,6 +99,13 @@ class SimulationSettings:
         noise: measurement noise on X and q̇ (sampled mode only), or ``None``.
         max_state: divergence bound on |state entries|.
         max_joint_velocity: divergence bound on |q̇|. [rad/s]
+        max_evaluations_per_second: stall bound (continuous mode): the run stops when the
+            solver has used more than 20,000 + this × (simulated time) right-hand-side
+            evaluations. 50,000 per simulated second is 10-100 times what the runs of the
+            paper configs and of the default rules take (500-5,000); a solver above it is
+            crawling (step size collapsing), deterministically so.
+        max_wall_time: stall bound in wall-clock seconds, or ``None`` (default: results do
+            not depend on the machine's speed). [s]
 
     Raises:
         InvalidParameterError: an unknown mode or method, a rate, tolerance or bound that is
@@ -117,19 +124,32 @@ class SimulationSettings:
     noise: MeasurementNoise | None = None
     max_state: float = 1e6
     max_joint_velocity: float = 1e3  # [rad/s]
+    max_evaluations_per_second: float = 50_000.0
+    max_wall_time: float | None = None  # [s]
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise InvalidParameterError("mode", self.mode, f"must be one of {list(MODES)}")
         if self.mode == "continuous" and self.method not in SOLVERS:
             raise InvalidParameterError("method", self.method, f"must be one of {list(SOLVERS)}")
-        for name in ("rtol", "atol", "sample_rate", "output_rate", "max_state"):
+        for name in (
+            "rtol",
+            "atol",
+            "sample_rate",
+            "output_rate",
+            "max_state",
+            "max_evaluations_per_second",
+        ):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
         object.__setattr__(
             self,
             "max_joint_velocity",
             require_positive("max_joint_velocity", self.max_joint_velocity),
         )
+        if self.max_wall_time is not None:
+            object.__setattr__(
+                self, "max_wall_time", require_positive("max_wall_time", self.max_wall_time)
+            )
         max_step = float(self.max_step)
         if not max_step > 0.0:  # +inf (no limit) is allowed
             raise InvalidParameterError("max_step", self.max_step, "must be > 0 (inf: no limit)")

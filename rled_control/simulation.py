@@ -44,7 +44,11 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from rled_control.controllers.base import Controller
-from rled_control.errors import InvalidParameterError, SimulationDivergedError
+from rled_control.errors import (
+    InvalidParameterError,
+    SimulationDivergedError,
+    SimulationStalledError,
+)
 from rled_control.plant import Measurement, RLEDPlant
 from rled_control.record import RunRecord, ScenarioRecord
 from rled_control.result import Divergence, SimulationResult
@@ -64,8 +68,20 @@ __all__ = [
     "run_closed_loop",
 ]
 
+#: Right-hand-side evaluations a continuous run may use before the per-second stall budget
+#: (:attr:`SimulationSettings.max_evaluations_per_second`) applies.
+STALL_BASE_EVALUATIONS = 20_000
 #: wall time [s] after which an automatic progress bar appears
 PROGRESS_DELAY = 2.0
+
+
+class _Stalled(Exception):
+    """Internal: the solver ran past its evaluation or wall-time budget."""
+
+    def __init__(self, t: float, state: np.ndarray, reason: str) -> None:
+        self.t = t
+        self.state = state
+        self.reason = reason
 
 
 class _Diverged(Exception):
@@ -253,6 +269,11 @@ def run_closed_loop(
         raise SimulationDivergedError(
             diverged.t, diverged.state, diverged.reason, result=partial
         ) from None
+    except _Stalled as stalled:
+        partial = finish(Divergence(time=stalled.t, reason=f"stalled: {stalled.reason}"))
+        raise SimulationStalledError(
+            stalled.t, stalled.state, stalled.reason, result=partial
+        ) from None
     finally:
         bar.close()
     return finish()
@@ -293,8 +314,13 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     plant_derivative = plant.derivative
     step = controller.step
     clip = None if plant.actuators.voltage_limit is None else plant.actuators.clip_voltage
+    evaluations = [0]
+    per_second = loop.settings.max_evaluations_per_second
+    wall_limit = loop.settings.max_wall_time
+    started = time.perf_counter()
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        evaluations[0] += 1
         xp = x[:split]
         out = step(measure(xp), x[split:])
         dx = np.empty(size)
@@ -319,6 +345,20 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
                     solver.t, np.asarray(solver.y).copy(), f"ODE solver failed: {message}"
                 )
             _check(solver.t, solver.y, n, max_state, max_joint_velocity)
+            if evaluations[0] > STALL_BASE_EVALUATIONS + per_second * solver.t:
+                raise _Stalled(
+                    solver.t,
+                    np.asarray(solver.y).copy(),
+                    f"{evaluations[0]} right-hand-side evaluations for {solver.t:.4g} s "
+                    f"simulated (budget {STALL_BASE_EVALUATIONS} + {per_second:g}/s; last "
+                    f"step {solver.step_size:.3g} s)",
+                )
+            if wall_limit is not None and time.perf_counter() - started > wall_limit:
+                raise _Stalled(
+                    solver.t,
+                    np.asarray(solver.y).copy(),
+                    f"wall time above max_wall_time = {wall_limit:g} s",
+                )
             if index < times.size and times[index] <= solver.t:
                 dense = solver.dense_output()
                 stop = int(np.searchsorted(times, solver.t, side="right"))
