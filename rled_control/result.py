@@ -236,11 +236,13 @@ class SimulationResult:
         slack = tolerance * np.maximum(1.0, np.abs(width))
         return bool(np.all(values >= lo - slack) and np.all(values <= hi + slack))
 
-    def summary(self, tolerance: float = 1e-3) -> dict[str, Any]:
+    def summary(self, tolerance: float = 1e-3, *, collisions: bool = False) -> dict[str, Any]:
         """Key figures of the run (JSON-able).
 
         Args:
             tolerance: the error band for ``settling_time`` [m] (default 1 mm).
+            collisions: also report the first self-collision (``self_collision``; it loads
+                the URDF's collision meshes, so it is off by default).
 
         Returns:
             ``final_error_norm`` [m], ``settling_time`` [s] (time to reach and stay within
@@ -251,8 +253,16 @@ class SimulationResult:
             needs positive, ``<name>_positive`` (for SP-ID: ``theta_J_in_bounds``,
             ``theta_K_in_bounds``, ``theta_K_positive``); ``horizon`` (the requested
             horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
-            ``joint_limit_violations`` (see :meth:`joint_limit_violations`).
+            ``joint_limit_violations`` (see :meth:`joint_limit_violations`); ``reached``,
+            ``reason`` (a key of :data:`rled_control.diagnosis.REASONS`), ``reason_detail``,
+            ``observed_rate`` [1/s] and ``remaining_time`` [s] of
+            :func:`rled_control.diagnosis.diagnose`; ``stop_contact``,
+            ``velocity_limit_exceeded``, ``rated_current_exceeded``,
+            ``voltage_saturated_fraction`` (and with ``collisions``, ``self_collision``) of
+            :func:`rled_control.diagnosis.check_run`.
         """
+        from rled_control.diagnosis import check_run, diagnose
+
         empty = self.t.size == 0
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
             current_error = np.linalg.norm(self.current_error, axis=1)
@@ -280,6 +290,21 @@ class SimulationResult:
                 "joint_limit_violations": self.joint_limit_violations(),
             }
         )
+        verdict = diagnose(self, tolerance)
+        summary.update(
+            {
+                "reached": verdict.reached,
+                "reason": verdict.reason,
+                "reason_detail": verdict.detail,
+                "observed_rate": verdict.rate,
+                "remaining_time": verdict.remaining_time,
+            }
+        )
+        checks = check_run(self, collisions=collisions).to_dict()
+        checks.pop("limit_excursions")  # the same as joint_limit_violations
+        if not collisions:
+            checks.pop("self_collision")
+        summary.update(checks)
         return summary
 
     def joint_limit_violations(self) -> dict[str, float]:

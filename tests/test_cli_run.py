@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from rled_control.cli import main
+from rled_control.commands.run import NOT_REACHED
 from rled_control.errors import SimulationDivergedError
 from rled_control.plots import FIGURES
 from rled_control.result import SimulationResult
@@ -91,10 +92,16 @@ def test_printed_table_reports_the_summary(case1_run: dict[str, Any]) -> None:
 def test_default_output_folder_and_horizon_override(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Without --out the files go to out/<config stem>/; --horizon shortens the run."""
+    """Without --out the files go to out/<config stem>/; --horizon shortens the run.
+
+    0.2 s is too short to reach the target: the run warns, naming the reason, and exits with
+    the not-reached status 3.
+    """
     monkeypatch.chdir(tmp_path)
     code, _, stderr = run_cli("run", str(CASE1), "--horizon", "0.2", "--no-progress")
-    assert code == 0, stderr
+    assert code == NOT_REACHED, stderr
+    assert "WARNING: the target was not reached" in stderr and "still converging" in stderr
+    assert "falling at" in stderr
     summary = json.loads((tmp_path / "out" / "paper_case1" / "summary.json").read_text())
     assert summary["simulated_time"] == pytest.approx(0.2)
 
@@ -166,7 +173,7 @@ def test_html_option_calls_the_viz_exporter(
         str(html),
         "--no-progress",
     )
-    assert code == 0
+    assert code == NOT_REACHED  # 0.1 s does not reach the target; the HTML is still written
     assert len(calls) == 1 and calls[0][1] == html
     assert calls[0][0].t[-1] == pytest.approx(0.1)
 
@@ -183,11 +190,11 @@ def test_scenario_written_back_reproduces_the_trajectory(tmp_path: Path) -> None
         "--kinematic-error", "0.2", "--actuator-error", "0.3", "--seed", "2",
         "--horizon", "2", "--out", str(first), "--no-progress", "--no-figures",
     )  # fmt: skip
-    assert code == 0
-    code, _, _ = run_cli(
+    assert code in (0, NOT_REACHED)
+    code_again, _, _ = run_cli(
         "run", str(first / "scenario.yaml"), "--out", str(second), "--no-progress", "--no-figures"
     )
-    assert code == 0
+    assert code_again == code
     a = SimulationResult.load(first / "result.npz")
     b = SimulationResult.load(second / "result.npz")
     for name in ("t", "q", "qd", "I", "u", "theta_J", "theta_K", "theta_R"):

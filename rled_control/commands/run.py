@@ -34,12 +34,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
-from rled_control.errors import RLEDControlError, SimulationDivergedError
+from rled_control.errors import (
+    RLEDControlError,
+    SimulationDivergedError,
+    SimulationStalledError,
+)
 
 if TYPE_CHECKING:
     from rled_control.result import SimulationResult
     from rled_control.scenario import Scenario
 
+#: Exit status of a run that ends without reaching its target (0: reached, 1: diverged or
+#: stalled, 2: bad input).
+NOT_REACHED = 3
 #: Error band of the "within 1 mm" figure [m].
 TOLERANCE = 1e-3
 #: File name of the trajectory inside the output folder.
@@ -135,7 +142,7 @@ def run_summary(result: SimulationResult, tolerance: float = TOLERANCE) -> dict[
         "scenario": result.record.name,
         "controller": result.record.controller.type,
     }
-    summary.update(result.summary(tolerance))
+    summary.update(result.summary(tolerance, collisions=True))
     if result.t.size == 0:
         return summary
     settling = summary.get("settling_time")
@@ -203,6 +210,12 @@ def format_summary(summary: dict[str, Any]) -> str:
             if summary.get("settling_time") is None
             else f"from t = {_format(summary['settling_time'])} s",
         ),
+        (
+            "target",
+            "reached"
+            if summary.get("reached")
+            else f"NOT REACHED ({summary.get('reason')}): {summary.get('reason_detail')}",
+        ),
         ("final |I - I_d|", f"{_format(summary.get('final_current_error'))} A"),
         ("rms |I - I_d|", f"{_format(summary.get('rms_current_error'))} A"),
         (
@@ -221,6 +234,20 @@ def format_summary(summary: dict[str, Any]) -> str:
     violations = summary.get("joint_limit_violations")
     if violations:
         rows.append(("JOINT LIMITS", "left by " + _format(violations) + " [rad or m]"))
+    if summary.get("stop_contact"):
+        rows.append(("hard stops", "touched by " + ", ".join(summary["stop_contact"])))
+    for key, label, unit in (
+        ("velocity_limit_exceeded", "VELOCITY LIMITS", "× the URDF limit"),
+        ("rated_current_exceeded", "rated current", "× the rating"),
+    ):
+        if summary.get(key):
+            rows.append((label, "peak " + _format(summary[key]) + f" {unit}"))
+    collision = summary.get("self_collision")
+    if isinstance(collision, dict):
+        pair = " and ".join(collision["pair"])
+        rows.append(("SELF-COLLISION", f"{pair} at t = {_format(collision['time'])} s"))
+    elif isinstance(collision, str):
+        rows.append(("self-collision", collision))
     if summary.get("truncated"):
         rows.append(("DIVERGED", "the record is partial"))
     width = max(len(name) for name, _ in rows)
@@ -288,7 +315,13 @@ def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Load or build the scenario, simulate, report; return 0, or 1 if the loop diverged."""
+    """Load or build the scenario, simulate, report.
+
+    Returns:
+        0 when the target is reached, :data:`NOT_REACHED` (3) when the run ends without
+        reaching it (a warning names the reason), 1 when the loop diverged or the solver
+        stalled (the partial record is written).
+    """
     from rled_control.scenario import simulate
 
     scenario, default_name = scenario_from_arguments(args)
@@ -303,9 +336,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = simulate(resolved, progress=progress)
     except SimulationDivergedError as error:
+        what = (
+            "the solver stalled"
+            if isinstance(error, SimulationStalledError)
+            else ("the closed loop diverged")
+        )
         print(
-            f"rled-control run: the closed loop diverged at t = {error.time:.6g} s: {error.reason}",
-            file=sys.stderr,
+            f"rled-control run: {what} at t = {error.time:.6g} s: {error.reason}", file=sys.stderr
         )
         partial = error.result
         if partial is not None:
@@ -322,6 +359,18 @@ def run(args: argparse.Namespace) -> int:
     print(format_summary(summary))
     names = ", ".join([scenario_path.name] + [path.name for path in files])
     print(f"\nwrote {names} to {out_dir}/")
+    status = 0
+    if not summary.get("reached"):
+        from rled_control.diagnosis import REASONS
+
+        reason = REASONS.get(str(summary.get("reason")), str(summary.get("reason")))
+        print(
+            f"rled-control run: WARNING: the target was not reached within "
+            f"{1e3 * TOLERANCE:g} mm ({reason}): {summary.get('reason_detail')} "
+            f"(exit status {NOT_REACHED})",
+            file=sys.stderr,
+        )
+        status = NOT_REACHED
     if args.html is not None:
         from rled_control.viz import to_html
 
@@ -331,4 +380,4 @@ def run(args: argparse.Namespace) -> int:
         from rled_control.viz import play
 
         play(result)
-    return 0
+    return status
