@@ -24,6 +24,7 @@ import numpy as np
 from rled_control.actuators import Actuators
 from rled_control.controllers.spid import SPIDBounds, SPIDEstimates
 from rled_control.defaults import (
+    RATED_CURRENT,
     SATURATION_KNEE,
     default_actuators,
     default_damping,
@@ -38,6 +39,7 @@ from rled_control.scenario import (
     EstimatesConfig,
     GainsConfig,
     InitialStateConfig,
+    LimitAvoidanceConfig,
     RobotConfig,
     SaturationConfig,
     Scenario,
@@ -49,15 +51,43 @@ from rled_control.uncertainty import draw_estimates
 
 #: Number of seeded configurations :func:`start_configuration` chooses from.
 START_SAMPLE_COUNT = 256
-#: Relative tolerance of the continuous-time solver (LSODA) [-]. The Scenario default 1e-8
+#: Least distance of the default start from each joint limit, per unit of the range [-].
+START_LIMIT_MARGIN = 0.2
+#: Continuous-time solver of a run built from an arm. The default rules' loops span 1 to
+#: ~10³ 1/s (the current loop, the joint stops), a stiff system: LSODA's automatic switch
+#: between its explicit and implicit methods can stay explicit there and take 10-40× more
+#: steps (an iiwa run: 165,088 right-hand sides against BDF's 4,080, same trajectory).
+SOLVER_METHOD = "BDF"
+#: Relative tolerance of the continuous-time solver [-]. The Scenario default 1e-8
 #: changes no result at the 1 mm scale and can make LSODA crawl (a z1 run did not finish in
 #: 5 min) where the projection (14) switches the adaptation rate.
 SOLVER_RTOL = 1e-6
 #: Absolute tolerance of the continuous-time solver [rad, m, A, ...]: 1000× below the 1 mm
 #: the runs are judged on; it halves the wall time against 1e-8 with the same errors.
 SOLVER_ATOL = 1e-6
-#: Default horizon of a run built from an arm [s].
+#: Controller rate of a sampled-data run built from an arm [Hz].
+SAMPLE_RATE = 1000.0  # [Hz]
+#: Shortest default horizon of a run built from an arm [s].
 DEFAULT_HORIZON = 10.0
+#: The default horizon is this times the rule's predicted settling time, if longer [-] ...
+HORIZON_MARGIN = 1.5
+#: ... and at most this [s].
+LONGEST_DEFAULT_HORIZON = 60.0
+
+
+def default_horizon(predicted_settling_time: float) -> float:
+    """The default horizon [s]: max(10 s, 1.5 × the predicted settling time), at most 60 s.
+
+    The prediction is :attr:`rled_control.defaults.DefaultGains.predicted_settling_time`: the
+    saturated approach plus the design model's slowest mode from the linear zone to 1 mm.
+    A move in a well-conditioned part of the workspace is predicted to settle in a few
+    seconds and gets 10 s; a target near a singularity, or one the damping limits to a slow
+    outer rate, gets the time its slowest mode needs.
+    """
+    if not np.isfinite(predicted_settling_time):
+        return LONGEST_DEFAULT_HORIZON
+    wanted = HORIZON_MARGIN * float(predicted_settling_time)
+    return float(min(LONGEST_DEFAULT_HORIZON, max(DEFAULT_HORIZON, wanted)))
 
 
 def manipulability(arm: ArmModel, q: np.ndarray) -> float:
@@ -67,22 +97,30 @@ def manipulability(arm: ArmModel, q: np.ndarray) -> float:
 
 
 def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
-    """The default start q(0): the best-conditioned of a seeded sample of configurations.
+    """The default start q(0): the best-conditioned collision-free configuration of a sample.
 
     The sample has :data:`START_SAMPLE_COUNT` configurations drawn uniformly inside the joint
-    limits (±π where there are none), at least 10 % of the range away from every limit; the
-    one with the largest smallest singular value σ_min(J) (the distance to the nearest
-    singularity) is returned. The transposed-Jacobian law of (9) moves the tip at a rate
-    α σ² along each singular direction, so the gain rule of :mod:`rled_control.defaults`
-    sets α from σ_min(J(q0)) and bounds Λ by α σ_max²: a start with a small condition
-    number (1.3-1.9 for the arms tested, against 3.3-4.3 for Yoshikawa's
-    :func:`manipulability`, which favours stretched arms) needs the smallest range of rates.
+    limits (±π where there are none), at least :data:`START_LIMIT_MARGIN` of each range away
+    from its limits (outside the joint-limit barrier's zones of
+    :func:`rled_control.defaults.default_limit_avoidance`); configurations where two
+    non-adjacent links collide are left out (:mod:`rled_control.collision`, when the URDF
+    has collision geometry). Of the rest, the one with the largest smallest singular value
+    σ_min(J), the distance to the nearest singularity, is returned: a well-conditioned home
+    pose, independent of the target.
     """
+    from rled_control.collision import CollisionCheckUnavailableError, collision_free
+
     lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
     upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
-    margin = 0.1 * (upper - lower)
+    margin = START_LIMIT_MARGIN * (upper - lower)
     rng = np.random.default_rng(seed)
     sample = rng.uniform(lower + margin, upper - margin, size=(START_SAMPLE_COUNT, arm.n))
+    try:
+        free = collision_free(arm, sample)
+    except CollisionCheckUnavailableError:
+        free = np.ones(len(sample), dtype=bool)
+    if np.any(free):
+        sample = sample[free]
     scores = [float(np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1]) for q in sample]
     return np.asarray(sample[int(np.argmax(scores))])
 
@@ -101,7 +139,7 @@ def scenario_from_arm(
     seed: int = 0,
     actuators: Actuators | None = None,
     damping: Sequence[float] | None = None,
-    horizon: float = DEFAULT_HORIZON,
+    horizon: float | None = None,
     mode: str = "continuous",
     name: str | None = None,
     example_robot_data: str | None = None,
@@ -118,7 +156,8 @@ def scenario_from_arm(
         actuators: the true motors; by default :func:`rled_control.defaults.default_actuators`.
         damping: the true damping B (n,); by default
             :func:`rled_control.defaults.default_damping`.  # [N·m·s/rad]
-        horizon: simulated duration.  # [s]
+        horizon: simulated duration; by default :func:`default_horizon` of the rule's
+            predicted settling time.  # [s]
         mode: ``continuous`` or ``sampled`` (1 kHz).
         name: a name for the scenario.
         example_robot_data: the robot's example-robot-data name, when it is one (the scenario
@@ -150,13 +189,20 @@ def scenario_from_arm(
     start = np.asarray(q0, dtype=float) if q0 is not None else start_configuration(arm)
     gains = default_gains(
         arm,
+        regressor=regressor,
+        theta_J=drawn.theta_J,
         start=start,
-        parameter_count=regressor.l,
+        target=target_vector,
         inductance=drawn.inductance,
         resistance=drawn.resistance,
         back_emf=drawn.back_emf,
         torque_constant=drawn.torque_constant,
-        saturation_constant=0.5,
+        sample_rate=SAMPLE_RATE if mode == "sampled" else None,
+        rated_current=(
+            true_actuators.rated_current
+            if true_actuators.rated_current is not None
+            else RATED_CURRENT
+        ),
     )
     names = tuple(regressor.names)
     # the scenario names the robot when it is an example-robot-data one, else its file
@@ -173,6 +219,7 @@ def scenario_from_arm(
         **source,
     )
     limit = true_actuators.voltage_limit
+    rating = true_actuators.rated_current
     estimates = SPIDEstimates(
         theta_J=drawn.theta_J,
         theta_K=drawn.torque_constant,
@@ -199,6 +246,7 @@ def scenario_from_arm(
             K_E=_floats(true_actuators.back_emf),
             K_N=_floats(true_actuators.torque_constant),
             voltage_limit=_floats(limit) if limit is not None else None,
+            rated_current=_floats(rating) if rating is not None else None,
         ),
         damping=_floats(true_damping),
         controller=SPIDConfig(
@@ -206,9 +254,27 @@ def scenario_from_arm(
             estimates=EstimatesConfig.from_estimates(estimates, names),
             bounds=BoundsConfig.from_bounds(bounds, names),
             saturation=SaturationConfig.from_function(saturation),
+            limit_avoidance=(
+                None
+                if gains.limit_avoidance is None
+                else LimitAvoidanceConfig(
+                    width=_floats(gains.limit_avoidance.width),
+                    strength=_floats(gains.limit_avoidance.strength),
+                )
+            ),
         ),
         initial_state=InitialStateConfig(q0=_floats(start)),
         target=_floats(target_vector),
-        horizon=float(horizon),
-        simulation=SimulationConfig(mode=mode, rtol=SOLVER_RTOL, atol=SOLVER_ATOL),  # type: ignore[arg-type]
+        horizon=(
+            default_horizon(gains.predicted_settling_time) if horizon is None else float(horizon)
+        ),
+        simulation=SimulationConfig.model_validate(
+            {
+                "mode": mode,
+                "method": SOLVER_METHOD,
+                "rtol": SOLVER_RTOL,
+                "atol": SOLVER_ATOL,
+                "sample_rate": SAMPLE_RATE,
+            }
+        ),
     )

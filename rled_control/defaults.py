@@ -81,40 +81,60 @@ linear analysis holds inside the knee.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rled_control.actuators import Actuators
-from rled_control.controllers.spid import KinematicRegressorLike, SPIDGains
+from rled_control.controllers.spid import SPIDGains
 from rled_control.ik import inverse_kinematics
+from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.model import ArmModel
+
+if TYPE_CHECKING:
+    from rled_control.kinematics import KinematicRegressor
 
 #: Rated current [A] of every default motor.
 RATED_CURRENT = 5.0  # [A]
 #: Smallest torque [N·m] a default motor is sized for (wrist joints with almost no load).
 MINIMUM_TORQUE = 0.5  # [N·m]
 #: Joint acceleration the rated current gives on the largest joint inertia [rad/s²].
-NOMINAL_ACCELERATION = 20.0  # [rad/s²]
+NOMINAL_ACCELERATION = 60.0  # [rad/s²]
 #: Default armature resistance R_0 [Ω].
 RESISTANCE = 2.0  # [Ω]
 #: Default electrical time constant τ_e = L/R [s].
-ELECTRICAL_TIME_CONSTANT = 0.04  # [s]
+ELECTRICAL_TIME_CONSTANT = 0.01  # [s]
+#: Speed [rad/s or m/s] a default motor is rated for (at most the URDF's velocity limit).
+RATED_SPEED = 2.0  # [rad/s]
+#: Supply voltage per unit of R I_rated + K_E ω_rated [-].
+SUPPLY_MARGIN = 2.0
 #: Current-loop gain K_D per unit of R̂ [-] (K_D = 10 R̂).
 CURRENT_GAIN_RATIO = 10.0
+#: Sampled-data current loop: h (R̂ + K_D)/L̂ at most this [-].
+CURRENT_STEP_FRACTION = 0.5
 #: r = K_I / D, the rate of the integral (slowest) mode [1/s].
 INTEGRAL_RATE = 1.5  # [1/s]
-#: Outer rate α σ_min(J(q0))² at the start, per unit of r [-].
+#: Outer rate α σ_min(Ĵ(q_goal))² at the believed goal, per unit of r [-].
 OUTER_RATE_RATIO = 3.0
+#: Largest outer rate α σ² anywhere on the path to the goal [1/s].
+FASTEST_OUTER_RATE = 100.0  # [1/s]
 #: Λ per unit of the fastest outer rate A = α σ̄² [-] (Routh: A < Λ K_v/(K_v + K_I)).
-FILTER_RATIO = 4.0
-#: Velocity-loop bandwidth D_j / M̄_j per unit of A [-].
-VELOCITY_RATIO = 1.0
+FILTER_RATIO = 8.0
+#: Each joint's Λ_j at least this times its own velocity-loop rate D_j / μ_j [-].
+JOINT_FILTER_RATIO = 2.0
+#: Velocity loop along each singular direction per unit of its outer rate [-].
+VELOCITY_RATIO = 2.0
+#: A joint's own velocity loop D_j / μ_j at most this fraction of the current loop [-].
+VELOCITY_CAP = 1.0
+#: A joint's velocity-loop answer to a full-speed step, D_j ω_ref, at most this times its
+#: rated torque K̂_N I_rated [-].
+TORQUE_STEP_RATIO = 5.0
 #: k_p per unit of α min_j D_j [-].
 TASK_STIFFNESS_RATIO = 0.5
 #: K_I,j ≥ this times the gravity-stiffness bound Ḡ'_j [-].
 GRAVITY_STIFFNESS_MARGIN = 2.0
-#: Norm of the saturated joint-velocity reference α Ĵᵀ s at the start [rad/s].
-NOMINAL_JOINT_SPEED = 1.0  # [rad/s]
+#: Norm of the saturated joint-velocity reference α Ĵᵀ s on the path [rad/s].
+NOMINAL_JOINT_SPEED = 2.0  # [rad/s]
 #: Knee κ of the default ``linear_saturation`` [-].
 SATURATION_KNEE = 0.5
 #: Adaptation rate of L̂, R̂, K̂_E, K̂'_N per unit of the initial estimate [-] (paper: 3 for 10-15).
@@ -125,20 +145,18 @@ TORQUE_CONSTANT_RATE_RATIO = 0.1
 KINEMATIC_RATE = 1.0
 #: True viscous damping per unit of the largest joint inertia [1/s] (B_j = 0.5 M̄_j).
 DAMPING_PER_INERTIA = 0.5  # [1/s]
-#: Largest outer rate α σ² the rule allows anywhere on the path to the goal [1/s].
-FASTEST_OUTER_RATE = 100.0  # [1/s]
 #: Configurations on the straight joint-space path start → believed goal the rule reads.
 PATH_POINTS = 6
-#: experiment switch: velocity-loop inertia from the workspace sample instead of the path
-USE_WORKSPACE_INERTIA = False
-#: experiment: α as this multiple of the slow-rate α (None: the rule)
-ALPHA_SCALE = None
-#: experiment overrides
-EXPERIMENT: dict = {}
-#: Velocity-loop cap per unit of the current-loop bandwidth (R̂ + K_D)/L̂ [-].
-CURRENT_TO_VELOCITY = 4.0
-#: Sampled-data current loop: h (R̂ + K_D)/L̂ at most this [-].
-CURRENT_STEP_FRACTION = 0.5
+#: Barrier zone width per unit of a joint's range [-] ...
+BARRIER_WIDTH_RATIO = 0.1
+#: ... and at most this [rad] (revolute joints; prismatic ones use the ratio alone).
+BARRIER_WIDTH_MAX = 0.5  # [rad]
+#: Barrier gradient at a limit per unit of the largest task gradient |(Ĵᵀ s)_j| there [-].
+BARRIER_STRENGTH_RATIO = 2.0
+#: The error band a run is judged on [m].
+SETTLING_TOLERANCE = 1e-3  # [m]
+#: Least damping ratio of the linearised design loop that α may give [-].
+LEAST_DAMPING = 0.12
 #: Number of seeded configurations the rules are evaluated on.
 SAMPLE_COUNT = 64
 #: Finite-difference step of the gravity stiffness [rad] or [m].
@@ -152,17 +170,27 @@ class DefaultGains:
     Attributes:
         gains: the controller gains (paper symbols; see :class:`SPIDGains`).
         gamma: threshold γ of the default ``linear_saturation`` [m].
-        inertia_max: M̄_j (n,) [kg·m² or kg].
-        sigma_start: σ_min(J(q0)) [m/rad].
-        sigma_max: σ̄, the largest σ_max(J) over the sample and q0 [m/rad].
+        limit_avoidance: the joint-limit barrier (an extension), ``None`` for an arm
+            without finite limits.
+        goal: the believed goal configuration q̂_d (n,) the rule evaluated [rad or m].
+        sigma_goal: σ_min(Ĵ(q̂_d)) [m/rad].
+        sigma_max: σ̄, the largest σ_max(Ĵ) on the path [m/rad].
+        slow_rate: the decay rate of the design model's slowest mode at the goal [1/s].
+        predicted_settling_time: the rule's estimate of the time to within
+            :data:`SETTLING_TOLERANCE` (saturated approach, then the slowest mode) [s].
+        current_bandwidth: (R̂ + K_D)/L̂, the believed current loop [1/s].
         lambda_m: λ_m = max λ_max(J M Jᵀ) over the sample, of the paper's condition (20).
     """
 
     gains: SPIDGains
     gamma: float
-    inertia_max: np.ndarray
-    sigma_start: float
+    limit_avoidance: LimitAvoidance | None
+    goal: np.ndarray
+    sigma_goal: float
     sigma_max: float
+    slow_rate: float
+    predicted_settling_time: float
+    current_bandwidth: float
     lambda_m: float
 
 
@@ -222,18 +250,28 @@ def gravity_torque_bound(arm: ArmModel, seed: int = 0) -> np.ndarray:
 
 
 def default_actuators(arm: ArmModel, seed: int = 0) -> Actuators:
-    """Motors whose rated current holds 2 G_j and accelerates M̄_j at the nominal rate."""
+    r"""Motors whose rated current holds 2 G_j and accelerates M̄_j at the nominal rate.
+
+    Each carries its rating (:data:`RATED_CURRENT`) and a supply voltage
+    :math:`\bar u_j = m (R I_{rated} + K_{E,j} \omega_j)`, :math:`m` =
+    :data:`SUPPLY_MARGIN`, :math:`\omega_j` = :data:`RATED_SPEED` or the URDF's velocity limit
+    if lower: what the motor needs to hold its rated current at its rated speed, twice.
+    """
     torque = np.maximum(
         2.0 * gravity_torque_bound(arm, seed),
         NOMINAL_ACCELERATION * joint_inertia_bound(arm, seed),
     )
     torque_constant = np.maximum(torque, MINIMUM_TORQUE) / RATED_CURRENT  # [N·m/A]
     resistance = np.full(arm.n, RESISTANCE)
+    speed = np.minimum(RATED_SPEED, np.asarray(arm.velocity_limits, dtype=float))
+    supply = SUPPLY_MARGIN * (resistance * RATED_CURRENT + torque_constant * speed)  # [V]
     return Actuators(
         inductance=ELECTRICAL_TIME_CONSTANT * resistance,
         resistance=resistance,
         back_emf=torque_constant.copy(),
         torque_constant=torque_constant,
+        voltage_limit=supply,
+        rated_current=np.full(arm.n, RATED_CURRENT),
     )
 
 
@@ -249,7 +287,10 @@ def default_damping(arm: ArmModel, seed: int = 0) -> np.ndarray:
 
 
 def believed_goal(
-    arm: ArmModel, regressor: KinematicRegressorLike, theta_J: np.ndarray, target: np.ndarray,
+    arm: ArmModel,
+    regressor: KinematicRegressor,
+    theta_J: np.ndarray,
+    target: np.ndarray,
     start: np.ndarray,
 ) -> np.ndarray:
     """Where the controller believes the target lies: h(q, θ̂_J) = X_d solved from the start.
@@ -271,10 +312,138 @@ def believed_goal(
     return np.asarray(solution.q, dtype=float)
 
 
+@dataclass(frozen=True)
+class _GainStructure:
+    """The gain rule for a given α (module docstring): D, Λ, K_v, K_I, k_p."""
+
+    jacobians: list[np.ndarray]
+    masses: list[np.ndarray]
+    inertia: np.ndarray
+    lightest: np.ndarray
+    cap: np.ndarray
+    gravity_stiffness: np.ndarray
+    sigma_max: float
+    sample_rate: float | None
+
+    def gains(self, alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
+        """(K_v, K_I, Λ, k_p, D) for α."""
+        fastest = alpha * self.sigma_max**2
+        # D = c diag(M̄): along each singular direction d_i of Ĵ the velocity loop
+        # dᵀDd / dᵀMd is VELOCITY_RATIO times its outer rate α σ_i²; capped per joint
+        scale = 0.0
+        for jacobian, mass in zip(self.jacobians, self.masses, strict=True):
+            _, values, directions = np.linalg.svd(jacobian)
+            for value, direction in zip(values, directions, strict=False):
+                quotient = (direction @ mass @ direction) / (direction @ (self.inertia * direction))
+                scale = max(scale, alpha * value**2 * quotient)
+        damping = np.minimum(VELOCITY_RATIO * scale * self.inertia, self.cap)
+        Lambda = np.maximum(FILTER_RATIO * fastest, JOINT_FILTER_RATIO * damping / self.lightest)
+        if self.sample_rate is not None:  # forward Euler of (10): h Λ well inside its limit 2
+            Lambda = np.minimum(Lambda, CURRENT_STEP_FRACTION * self.sample_rate)
+        K_v = Lambda * damping
+        K_I = np.maximum(INTEGRAL_RATE * damping, GRAVITY_STIFFNESS_MARGIN * self.gravity_stiffness)
+        k_p = TASK_STIFFNESS_RATIO * alpha * float(np.min(damping))
+        return K_v, K_I, Lambda, k_p, damping
+
+
+def _gravity_stiffness(arm: ArmModel, q: np.ndarray) -> np.ndarray:
+    """∂g/∂q (n, n) at q by forward differences."""
+    g = arm.gravity_torque(q)
+    eye = GRAVITY_STEP * np.eye(arm.n)
+    return np.array([(arm.gravity_torque(q + eye[k]) - g) / GRAVITY_STEP for k in range(arm.n)]).T
+
+
+def mechanical_loop_modes(
+    mass: np.ndarray,
+    jacobian: np.ndarray,
+    gravity_stiffness: np.ndarray,
+    *,
+    alpha: float,
+    k_p: float,
+    K_v: np.ndarray,
+    K_I: np.ndarray,
+    Lambda: np.ndarray,
+) -> np.ndarray:
+    r"""Eigenvalues of the law (9)-(11) on the rigid arm, linearised at rest at the target.
+
+    The design model of :func:`default_gains` (certainty equivalence: I = I_d, K̂_N = K_N,
+    Ĵ = J, s'(0) = 1), in (δq, δq̇, v, z) with :math:`P = J^T J`:
+
+    .. math::
+
+        M \delta\ddot q = -k_p P \delta q - K_v v - K_I z - \partial_q g\, \delta q,
+        \quad \dot v = -\Lambda v + \delta\dot q + \alpha P \delta q,
+        \quad \dot z = \delta\dot q + \alpha P \delta q .
+    """
+    n = mass.shape[0]
+    inverse = np.linalg.inv(mass)
+    P = jacobian.T @ jacobian
+    zero, eye = np.zeros((n, n)), np.eye(n)
+    system = np.block(
+        [
+            [zero, eye, zero, zero],
+            [-inverse @ (k_p * P + gravity_stiffness), zero, -inverse * K_v, -inverse * K_I],
+            [alpha * P, eye, -np.diag(Lambda), zero],
+            [alpha * P, eye, zero, zero],
+        ]
+    )
+    return np.linalg.eigvals(system)
+
+
+def _least_damping(
+    structure: _GainStructure, alpha: float, path: list[np.ndarray], stiffness: np.ndarray
+) -> float:
+    """Min over the path's end and middle of the design model's least damping ratio ζ.
+
+    Eigenvalues near zero (the self-motions of a redundant arm) are left out.
+    """
+    K_v, K_I, Lambda, k_p, _ = structure.gains(alpha)
+    worst = np.inf
+    for index in (len(path) - 1, len(path) // 2):
+        values = mechanical_loop_modes(
+            structure.masses[index],
+            structure.jacobians[index],
+            stiffness[index],
+            alpha=alpha,
+            k_p=k_p,
+            K_v=K_v,
+            K_I=K_I,
+            Lambda=Lambda,
+        )
+        magnitude = np.abs(values)
+        values = values[magnitude > 1e-7 * max(float(np.max(magnitude)), 1.0)]
+        worst = min(worst, float(np.min(-values.real / np.abs(values))))
+    return worst
+
+
+def _largest_damped_alpha(
+    structure: _GainStructure, wanted: float, path: list[np.ndarray], stiffness: np.ndarray
+) -> float:
+    """The largest α ≤ ``wanted`` whose design model is damped at least :data:`LEAST_DAMPING`.
+
+    Bisection on log α down to ``wanted`` / 10³; when no α there is damped enough, the one
+    with the best damping on a coarse grid.
+    """
+    if _least_damping(structure, wanted, path, stiffness) >= LEAST_DAMPING:
+        return wanted
+    low, high = np.log(wanted) - np.log(1e3), np.log(wanted)
+    if _least_damping(structure, float(np.exp(low)), path, stiffness) < LEAST_DAMPING:
+        grid = np.linspace(low, high, 13)
+        scores = [_least_damping(structure, float(np.exp(x)), path, stiffness) for x in grid]
+        return float(np.exp(grid[int(np.argmax(scores))]))
+    for _ in range(12):
+        middle = 0.5 * (low + high)
+        if _least_damping(structure, float(np.exp(middle)), path, stiffness) >= LEAST_DAMPING:
+            low = middle
+        else:
+            high = middle
+    return float(np.exp(low))
+
+
 def default_gains(
     arm: ArmModel,
     *,
-    regressor: KinematicRegressorLike,
+    regressor: KinematicRegressor,
     theta_J: np.ndarray,
     start: np.ndarray,
     target: np.ndarray,
@@ -283,12 +452,13 @@ def default_gains(
     back_emf: np.ndarray,
     torque_constant: np.ndarray,
     sample_rate: float | None = None,
+    rated_current: float | np.ndarray = RATED_CURRENT,
     seed: int = 0,
 ) -> DefaultGains:
     """SP-ID gains by the rules of the module docstring.
 
     Args:
-        arm: the nominal arm (its inertias, gravity and kinematics).
+        arm: the nominal arm (its inertias and gravity, and its joint limits).
         regressor: the kinematic regressor, evaluated at the believed θ̂_J.
         theta_J: the initial estimate θ̂_J(0) (l,).
         start: the start configuration q0 (n,).
@@ -298,7 +468,8 @@ def default_gains(
         back_emf: K̂_E(0) (n,) [V·s/rad].
         torque_constant: K̂_N(0) = K̂'_N(0) (n,) [N·m/A].
         sample_rate: the digital controller's rate in sampled-data mode [Hz]; ``None`` for
-            continuous time. It caps the current loop (and with it every other rate).
+            continuous time. It caps the current loop, and with it every other rate.
+        rated_current: the motors' stated current rating [A].
         seed: seed of the workspace sample.
     """
     bounds = arm_bounds(arm, seed)
@@ -310,39 +481,73 @@ def default_gains(
     path = [q0 + f * (goal - q0) for f in np.linspace(0.0, 1.0, PATH_POINTS)]
     jacobians = [regressor.jacobian(q, theta) for q in path]
     masses = [arm.mass_matrix(q) for q in path]
-    # current loop (R̂ + K_D)/L̂; in sampled-data mode at most CURRENT_STEP_FRACTION / h
+    # the current loop (R̂ + K_D)/L̂; sampled-data: h (R̂ + K_D)/L̂ ≤ CURRENT_STEP_FRACTION
     K_D = CURRENT_GAIN_RATIO * R_hat
     if sample_rate is not None:
-        K_D = np.minimum(K_D, np.maximum(CURRENT_STEP_FRACTION * L_hat * sample_rate - R_hat, 0.1 * R_hat))
+        most = CURRENT_STEP_FRACTION * L_hat * sample_rate - R_hat
+        K_D = np.minimum(K_D, np.maximum(most, 0.1 * R_hat))
     current_bandwidth = float(np.min((R_hat + K_D) / L_hat))
-    velocity_cap = current_bandwidth / CURRENT_TO_VELOCITY
     sigma_goal = float(np.linalg.svd(jacobians[-1], compute_uv=False)[-1])
-    sigma_fast = max(float(np.linalg.norm(jacobian, 2)) for jacobian in jacobians)
-    r = INTEGRAL_RATE
-    if EXPERIMENT.get("structure", "diag") == "diag":
-        alpha = min(OUTER_RATE_RATIO * r / max(sigma_goal, 1e-9) ** 2, FASTEST_OUTER_RATE / sigma_fast**2)
-        if ALPHA_SCALE is not None:
-            alpha = ALPHA_SCALE * alpha
-        fastest = alpha * sigma_fast**2
-        inertia = np.max([np.diag(mass) for mass in masses], axis=0)
-        damping = VELOCITY_RATIO * fastest * inertia
-        lightest = 1.0 / np.max([np.diag(np.linalg.inv(mass)) for mass in masses], axis=0)
-        if EXPERIMENT.get("cap"):
-            damping = np.minimum(damping, EXPERIMENT["cap"] * current_bandwidth * lightest)
-    else:
-        raise ValueError("structure")
-    Lambda = np.full(arm.n, FILTER_RATIO * fastest)
-    if EXPERIMENT.get("joint_filter"):
-        Lambda = np.maximum(Lambda, EXPERIMENT["joint_filter"] * damping / lightest)
-    K_v = Lambda * damping
-    K_I = np.maximum(r * damping, GRAVITY_STIFFNESS_MARGIN * bounds.gravity_stiffness)
-    k_p = TASK_STIFFNESS_RATIO * alpha * float(np.min(damping))
+    sigma_max = max(float(np.linalg.norm(jacobian, 2)) for jacobian in jacobians)
+    inertia = np.max([np.diag(mass) for mass in masses], axis=0)  # M̄_j on the path
+    lightest = 1.0 / np.max([np.diag(np.linalg.inv(mass)) for mass in masses], axis=0)  # μ_j
+    # a joint's own velocity loop within VELOCITY_CAP of the current loop, and its answer to a
+    # full-speed step, D_j ω_ref, within TORQUE_STEP_RATIO times its rated torque
+    cap = np.minimum(
+        VELOCITY_CAP * current_bandwidth * lightest,
+        TORQUE_STEP_RATIO
+        * np.asarray(torque_constant, dtype=float)
+        * rated_current
+        / NOMINAL_JOINT_SPEED,
+    )
+    stiffness = np.array([_gravity_stiffness(arm, q) for q in path])
+    structure = _GainStructure(
+        jacobians=jacobians,
+        masses=masses,
+        inertia=inertia,
+        lightest=lightest,
+        cap=cap,
+        gravity_stiffness=bounds.gravity_stiffness,
+        sigma_max=sigma_max,
+        sample_rate=sample_rate,
+    )
+    # α: the slowest task direction at the goal at OUTER_RATE_RATIO r, no outer rate above
+    # FASTEST_OUTER_RATE, and no more than the linearised loop stays damped for
+    wanted = min(
+        OUTER_RATE_RATIO * INTEGRAL_RATE / max(sigma_goal, 1e-9) ** 2,
+        FASTEST_OUTER_RATE / sigma_max**2,
+    )
+    alpha = _largest_damped_alpha(structure, wanted, path, stiffness)
+    K_v, K_I, Lambda, k_p, damping = structure.gains(alpha)
     rate = ACTUATOR_RATE_RATIO
-    # ‖Ĵᵀ s‖ / s̄ for a saturated s (every |s_i| = s̄): the largest ‖Ĵᵀ σ‖ over sign vectors σ
+    # the saturated reference: ‖α Ĵᵀ s‖ ≤ NOMINAL_JOINT_SPEED for every |s_i| ≤ s̄, using the
+    # largest ‖Ĵᵀ σ‖ over sign vectors σ on the path
     signs = np.array(np.meshgrid(*([[-1.0, 1.0]] * arm.m))).reshape(arm.m, -1).T
     reference_gain = max(
         float(np.max(np.linalg.norm(signs @ jacobian, axis=1))) for jacobian in jacobians
     )
+    saturation_bound = NOMINAL_JOINT_SPEED / (alpha * reference_gain)  # s̄ [m]
+    gamma = 2.0 * saturation_bound / (1.0 + SATURATION_KNEE)
+    # predicted settling: the saturated approach along the slowest axis at the goal, then the
+    # slowest mode of the design model from the linear zone down to the tolerance
+    modes = mechanical_loop_modes(
+        masses[-1],
+        jacobians[-1],
+        stiffness[-1],
+        alpha=alpha,
+        k_p=k_p,
+        K_v=K_v,
+        K_I=K_I,
+        Lambda=Lambda,
+    )
+    magnitude = np.abs(modes)
+    decay = -modes[magnitude > 1e-7 * max(float(np.max(magnitude)), 1.0)].real
+    slowest = float(np.min(decay)) if decay.size else alpha * sigma_goal**2
+    axis_gain = float(np.min(np.sum(jacobians[-1] ** 2, axis=1)))  # min_i (Ĵ Ĵᵀ)_ii
+    start_error = float(np.max(np.abs(regressor.position(q0, theta) - np.asarray(target))))
+    approach = max(start_error - gamma, 0.0) / (alpha * saturation_bound * axis_gain)
+    linear = np.log(max(np.sqrt(arm.m) * gamma, SETTLING_TOLERANCE) / SETTLING_TOLERANCE)
+    predicted = approach + float(linear) / max(slowest, 1e-9)
     return DefaultGains(
         gains=SPIDGains(
             k_p=k_p,
@@ -358,12 +563,40 @@ def default_gains(
             L_E=rate * np.asarray(back_emf, dtype=float),
             L_N=rate * np.asarray(torque_constant, dtype=float),
         ),
-        gamma=2.0 * NOMINAL_JOINT_SPEED / (alpha * reference_gain * (1.0 + SATURATION_KNEE)),
-        inertia_max=lightest,
-        sigma_start=sigma_goal,
-        sigma_max=sigma_fast,
+        gamma=gamma,
+        limit_avoidance=default_limit_avoidance(arm, jacobians, saturation_bound),
+        goal=goal,
+        sigma_goal=sigma_goal,
+        sigma_max=sigma_max,
+        slow_rate=slowest,
+        predicted_settling_time=predicted,
+        current_bandwidth=current_bandwidth,
         lambda_m=bounds.lambda_m,
     )
+
+
+def default_limit_avoidance(
+    arm: ArmModel, jacobians: list[np.ndarray], saturation_bound: float
+) -> LimitAvoidance | None:
+    """The joint-limit barrier by the rule of the module docstring (``None``: no limits).
+
+    Zone width ρ_j = :data:`BARRIER_WIDTH_RATIO` of the joint's range (at most
+    :data:`BARRIER_WIDTH_MAX` for a revolute joint); strength μ_j =
+    :data:`BARRIER_STRENGTH_RATIO` × s̄ max Σ_i |Ĵ_ij| on the path: at the limit the barrier's
+    pull is twice the largest pull the saturated task term can exert on that joint.
+    """
+    lower = np.asarray(arm.lower_limits, dtype=float)
+    upper = np.asarray(arm.upper_limits, dtype=float)
+    span = upper - lower
+    limited = np.isfinite(span)
+    if not np.any(limited):
+        return None
+    revolute = np.array([kind != "prismatic" for kind in arm.joint_types])
+    width = np.where(limited, BARRIER_WIDTH_RATIO * np.where(limited, span, 1.0), 1.0)
+    width = np.where(revolute & limited, np.minimum(width, BARRIER_WIDTH_MAX), width)
+    pull = np.max([np.abs(jacobian).sum(axis=0) for jacobian in jacobians], axis=0)
+    strength = np.where(limited, BARRIER_STRENGTH_RATIO * saturation_bound * pull, 0.0)
+    return LimitAvoidance(lower=lower, upper=upper, width=width, strength=strength)
 
 
 def scalar_loop_roots(

@@ -17,11 +17,21 @@ from rled_control import ArmModel
 from rled_control.actuators import Actuators
 from rled_control.builder import scenario_from_arm, start_configuration
 from rled_control.defaults import (
+    BARRIER_STRENGTH_RATIO,
+    BARRIER_WIDTH_MAX,
+    BARRIER_WIDTH_RATIO,
+    CURRENT_STEP_FRACTION,
     FILTER_RATIO,
     INTEGRAL_RATE,
+    LEAST_DAMPING,
+    MINIMUM_TORQUE,
     NOMINAL_ACCELERATION,
+    NOMINAL_JOINT_SPEED,
     OUTER_RATE_RATIO,
     RATED_CURRENT,
+    RATED_SPEED,
+    SUPPLY_MARGIN,
+    TORQUE_STEP_RATIO,
     VELOCITY_RATIO,
     DefaultGains,
     default_actuators,
@@ -29,8 +39,8 @@ from rled_control.defaults import (
     default_gains,
     gravity_torque_bound,
     joint_inertia_bound,
+    mechanical_loop_modes,
     scalar_loop_roots,
-    workspace_sample,
 )
 from rled_control.errors import InvalidParameterError
 from rled_control.kinematics import KinematicRegressor
@@ -58,22 +68,57 @@ def arms(tmp_path_factory: pytest.TempPathFactory) -> tuple[ArmModel, ArmModel]:
     return ArmModel.from_urdf(PAPER_URDF, **PAPER), ArmModel.from_urdf(doubled, **PAPER)
 
 
-def _gains(arm: ArmModel, actuators: Actuators) -> DefaultGains:
+def _target(arm: ArmModel) -> np.ndarray:
+    """A reachable target 0.3 m or so from the default start (the tip at another q)."""
+    offset = np.resize(np.array([0.4, -0.5]), arm.n)
+    return arm.position(start_configuration(arm) + offset)
+
+
+def _gains(arm: ArmModel, actuators: Actuators, sample_rate: float | None = None) -> DefaultGains:
+    regressor = KinematicRegressor(arm)
     return default_gains(
         arm,
+        regressor=regressor,
+        theta_J=regressor.theta_nominal,
         start=start_configuration(arm),
-        parameter_count=KinematicRegressor(arm).l,
+        target=_target(arm),
         inductance=actuators.inductance,
         resistance=actuators.resistance,
         back_emf=actuators.back_emf,
         torque_constant=actuators.torque_constant,
+        sample_rate=sample_rate,
     )
+
+
+def _least_damping(arm: ArmModel, rule: DefaultGains, alpha: float | None = None) -> float:
+    """The design model's least damping ratio at the rule's goal (α as given or the rule's)."""
+    gains = rule.gains
+    q = rule.goal
+    g = arm.gravity_torque(q)
+    step = 1e-6
+    stiffness = np.array([(arm.gravity_torque(q + step * e) - g) / step for e in np.eye(arm.n)]).T
+    values = mechanical_loop_modes(
+        arm.mass_matrix(q),
+        KinematicRegressor(arm).jacobian(q, KinematicRegressor(arm).theta_nominal),
+        stiffness,
+        alpha=gains.alpha if alpha is None else alpha,
+        k_p=gains.k_p,
+        K_v=gains.K_v,
+        K_I=gains.K_I,
+        Lambda=gains.Lambda,
+    )
+    values = values[np.abs(values) > 1e-7 * np.max(np.abs(values))]
+    return float(np.min(-values.real / np.abs(values)))
 
 
 def test_doubling_every_link_mass_doubles_gains_motors_and_damping(
     arms: tuple[ArmModel, ArmModel],
 ) -> None:
-    """K_I, K_v, k_p, K_N, K_E and B scale with the masses; α, Λ and γ do not."""
+    """K_I, K_v, k_p, K_N, K_E and B scale with the masses; α, Λ, γ and the barrier do not.
+
+    The rules are homogeneous in the inertias: doubling every mass doubles the motors sized
+    for them and every torque gain, and leaves the rates (α, Λ) and the task-space threshold.
+    """
     arm, heavy = arms
     np.testing.assert_allclose(heavy.mass_matrix(np.ones(2)), 2 * arm.mass_matrix(np.ones(2)))
     motors, heavy_motors = default_actuators(arm), default_actuators(heavy)
@@ -81,39 +126,203 @@ def test_doubling_every_link_mass_doubles_gains_motors_and_damping(
     np.testing.assert_allclose(heavy_motors.back_emf, 2 * motors.back_emf)
     np.testing.assert_allclose(heavy_motors.resistance, motors.resistance)
     np.testing.assert_allclose(default_damping(heavy), 2 * default_damping(arm))
-    gains, heavy_gains = _gains(arm, motors), _gains(heavy, motors)
+    gains, heavy_gains = _gains(arm, motors), _gains(heavy, heavy_motors)
     for name in ("K_I", "K_v", "k_p"):
-        np.testing.assert_allclose(getattr(heavy_gains.gains, name), 2 * getattr(gains.gains, name))
+        np.testing.assert_allclose(
+            getattr(heavy_gains.gains, name), 2 * getattr(gains.gains, name), rtol=1e-6
+        )
     for name in ("alpha", "Lambda"):
-        np.testing.assert_allclose(getattr(heavy_gains.gains, name), getattr(gains.gains, name))
-    assert heavy_gains.gamma == pytest.approx(gains.gamma)
+        np.testing.assert_allclose(
+            getattr(heavy_gains.gains, name), getattr(gains.gains, name), rtol=1e-6
+        )
+    assert heavy_gains.gamma == pytest.approx(gains.gamma, rel=1e-6)
+    assert gains.limit_avoidance is not None and heavy_gains.limit_avoidance is not None
+    np.testing.assert_allclose(heavy_gains.limit_avoidance.width, gains.limit_avoidance.width)
+    np.testing.assert_allclose(
+        heavy_gains.limit_avoidance.strength, gains.limit_avoidance.strength, rtol=1e-6
+    )
 
 
-def test_rated_current_holds_twice_gravity_and_the_nominal_acceleration(
+def test_motors_are_sized_rated_and_supplied_by_the_rule(
     arms: tuple[ArmModel, ArmModel],
 ) -> None:
-    """K_N I_rated ≥ 2 max|g_j| and ≥ M̄_j q̈_nom, with equality for one of the two."""
+    """K_N I_rated = max(2 G_j, M̄_j q̈_nom, τ_min); u_supply = m (R I_rated + K_E ω_rated)."""
     arm = arms[0]
-    torque = RATED_CURRENT * default_actuators(arm).torque_constant
+    motors = default_actuators(arm)
+    torque = RATED_CURRENT * motors.torque_constant
     gravity = 2.0 * gravity_torque_bound(arm)
     inertial = NOMINAL_ACCELERATION * joint_inertia_bound(arm)
-    assert np.all(torque >= gravity - 1e-12) and np.all(torque >= inertial - 1e-12)
-    np.testing.assert_allclose(torque, np.maximum(gravity, inertial))
+    np.testing.assert_allclose(torque, np.maximum(np.maximum(gravity, inertial), MINIMUM_TORQUE))
+    np.testing.assert_array_equal(motors.rated_current, RATED_CURRENT)
+    speed = np.minimum(RATED_SPEED, arm.velocity_limits)
+    np.testing.assert_allclose(
+        motors.voltage_limit,
+        SUPPLY_MARGIN * (motors.resistance * RATED_CURRENT + motors.back_emf * speed),
+    )
 
 
-def test_alpha_sets_the_start_rate_and_lambda_bounds_every_outer_rate(
-    arms: tuple[ArmModel, ArmModel],
-) -> None:
-    """α σ_min(J(q0))² = 3 r, and α σ_max(J(q))² < Λ K_v/(K_v + K_I) over the sample (Routh)."""
+@pytest.mark.parametrize("case", ["paper", "ur5", "panda"])
+def test_alpha_is_the_largest_the_design_model_damps(case: str) -> None:
+    """α is the largest value up to the wanted one that the design model damps ≥ ζ_min.
+
+    At α the design model is damped at least ζ_min, and either α is the wanted value or a
+    little more would not be.
+    The wanted value puts the goal's slowest task direction at OUTER_RATE_RATIO r; the
+    design model (:func:`mechanical_loop_modes`) limits it where the diagonal damping of a
+    coupled arm would let the outer loop flutter.
+    """
+    from tests.arms import load_arm
+
+    arm = load_arm(case)
+    rule = _gains(arm, default_actuators(arm))
+    regressor = KinematicRegressor(arm)
+    sigma = np.linalg.svd(regressor.jacobian(rule.goal, regressor.theta_nominal), compute_uv=False)
+    wanted = OUTER_RATE_RATIO * INTEGRAL_RATE / sigma[-1] ** 2
+    alpha = rule.gains.alpha
+    assert alpha <= wanted * (1 + 1e-9)
+    assert _least_damping(arm, rule) >= LEAST_DAMPING * (1 - 1e-6)
+    if alpha < 0.999 * wanted:
+        assert _least_damping(arm, rule, alpha=1.3 * alpha) < LEAST_DAMPING
+
+
+@pytest.mark.parametrize("case", ["paper", "ur5", "panda"])
+def test_velocity_loop_torque_and_reference_speed_bounds(case: str) -> None:
+    """D_j ω_ref ≤ 5 K̂_N I_rated; Λ ≥ 8 α σ̄²; the saturated reference ≤ ω_ref at the goal."""
+    from tests.arms import load_arm
+
+    arm = load_arm(case)
+    motors = default_actuators(arm)
+    rule = _gains(arm, motors)
+    gains = rule.gains
+    damping = gains.K_v / gains.Lambda
+    bound = TORQUE_STEP_RATIO * motors.torque_constant * RATED_CURRENT / NOMINAL_JOINT_SPEED
+    assert np.all(damping <= bound * (1 + 1e-9))
+    assert np.all(gains.Lambda >= FILTER_RATIO * gains.alpha * rule.sigma_max**2 * (1 - 1e-9))
+    jacobian = KinematicRegressor(arm).jacobian(rule.goal, KinematicRegressor(arm).theta_nominal)
+    s_bar = rule.gamma * 1.5 / 2.0  # linear_saturation's bound, knee 0.5
+    signs = np.array(np.meshgrid(*([[-1.0, 1.0]] * arm.m))).reshape(arm.m, -1).T
+    assert gains.alpha * s_bar * np.max(np.linalg.norm(signs @ jacobian, axis=1)) <= (
+        NOMINAL_JOINT_SPEED * (1 + 1e-9)
+    )
+    assert np.all(gains.K_I >= INTEGRAL_RATE * damping * (1 - 1e-9))
+    assert VELOCITY_RATIO > 1.0
+
+
+def test_barrier_rule_widths_and_strengths() -> None:
+    """ρ_j = min(0.1 range, 0.5 rad); μ_j = 2 s̄ max Σ_i |Ĵ_ij| (here at the goal and start)."""
+    from tests.arms import load_arm
+
+    arm = load_arm("panda")
+    rule = _gains(arm, default_actuators(arm))
+    barrier = rule.limit_avoidance
+    assert barrier is not None
+    span = arm.upper_limits - arm.lower_limits
+    np.testing.assert_allclose(
+        barrier.width, np.minimum(BARRIER_WIDTH_RATIO * span, BARRIER_WIDTH_MAX)
+    )
+    s_bar = rule.gamma * 1.5 / 2.0
+    regressor = KinematicRegressor(arm)
+    at_goal = np.abs(regressor.jacobian(rule.goal, regressor.theta_nominal)).sum(axis=0)
+    assert np.all(barrier.strength >= BARRIER_STRENGTH_RATIO * s_bar * at_goal * (1 - 1e-9))
+
+
+def test_sampled_data_rates_respect_the_sample_period(arms: tuple[ArmModel, ArmModel]) -> None:
+    """At 1 kHz: h (R̂ + K_D)/L̂ ≤ 0.5 and h Λ ≤ 0.5 (forward Euler far from its limit 2)."""
     arm = arms[0]
-    gains = _gains(arm, default_actuators(arm)).gains
+    motors = default_actuators(arm)
+    gains = _gains(arm, motors, sample_rate=1000.0).gains
+    h = 1e-3
+    assert np.all(h * (motors.resistance + gains.K_D) / motors.inductance <= 0.5 + 1e-9)
+    assert np.all(h * gains.Lambda <= CURRENT_STEP_FRACTION + 1e-9)
+    continuous = _gains(arm, motors).gains
+    assert np.all(gains.K_D <= continuous.K_D)
+
+
+def test_default_horizon_rule() -> None:
+    """The horizon is 1.5 × the predicted settling time, at least 10 s and at most 60 s."""
+    from rled_control.builder import default_horizon
+
+    assert default_horizon(2.0) == 10.0
+    assert default_horizon(10.0) == 15.0
+    assert default_horizon(100.0) == 60.0
+    assert default_horizon(float("inf")) == 60.0
+
+
+@pytest.mark.parametrize("case", ["ur5", "panda", "kinova"])
+def test_default_start_is_collision_free_and_away_from_the_limits(case: str) -> None:
+    """The default start is collision-free and at least 20 % of each range from the limits.
+
+    No two non-adjacent links collide there, and every joint is outside the barrier's zones.
+    """
+    from rled_control.collision import SelfCollisionChecker
+    from tests.arms import load_arm
+
+    arm = load_arm(case)
     q0 = start_configuration(arm)
-    sigma = np.linalg.svd(arm.jacobian(q0), compute_uv=False)
-    assert gains.alpha * sigma[-1] ** 2 == pytest.approx(OUTER_RATE_RATIO * INTEGRAL_RATE)
-    routh = np.min(gains.Lambda * gains.K_v / (gains.K_v + gains.K_I))
-    for q in [q0, *workspace_sample(arm)]:
-        assert gains.alpha * np.linalg.norm(arm.jacobian(q), 2) ** 2 < routh
-    assert np.all(gains.K_I / (gains.K_v / gains.Lambda) >= INTEGRAL_RATE * (1 - 1e-12))
+    assert SelfCollisionChecker(arm).in_collision(q0) == ()
+    lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
+    upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
+    margin = 0.2 * (upper - lower)
+    assert np.all(q0 >= lower + margin - 1e-12) and np.all(q0 <= upper - margin + 1e-12)
+
+
+def test_design_model_is_the_linearisation_of_the_law_on_the_rigid_arm() -> None:
+    """mechanical_loop_modes equals a finite-difference linearisation of the law on the arm.
+
+    The law (9)-(11) drives the rigid arm with I = I_d and exact estimates, at rest at the
+    target.
+    Two computations of one thing: the closed form of the module docstring, and the Jacobian
+    of a hand-written right-hand side M q̈ = K_N I_d − g (q, q̇, v, z).
+    """
+    from tests import spid_setup as paper
+
+    arm = paper.arm()
+    controller = paper.controller(None)  # exact estimates
+    gains = controller.gains
+    regressor = paper.regressor()
+    target = paper.TARGET
+    q_star = paper.initial_joints()
+    q_star = (
+        q_star + np.linalg.lstsq(arm.jacobian(q_star), target - arm.position(q_star), rcond=None)[0]
+    )
+    for _ in range(20):
+        q_star = q_star + np.linalg.solve(arm.jacobian(q_star), target - arm.position(q_star))
+    n = arm.n
+    K_v = np.full(n, float(gains.K_v))
+    K_I = np.full(n, float(gains.K_I))
+    Lambda = np.full(n, float(gains.Lambda))
+    theta = regressor.theta_nominal
+
+    def rhs(x: np.ndarray) -> np.ndarray:
+        q, qd, v, z = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
+        s = np.tanh(arm.position(q) - target)
+        jacobian = regressor.jacobian(q, theta)
+        torque = -(gains.k_p * jacobian.T @ s + K_v * v + K_I * z)  # K_N I_d, exact K̂_N
+        qdd = np.linalg.solve(arm.mass_matrix(q), torque - arm.gravity_torque(q))
+        y = qd + gains.alpha * jacobian.T @ s
+        return np.concatenate((qd, qdd, -Lambda * v + y, y))
+
+    z_star = -arm.gravity_torque(q_star) / K_I
+    x_star = np.concatenate((q_star, np.zeros(2 * n), z_star))
+    assert np.max(np.abs(rhs(x_star))) < 1e-9
+    step = 1e-6
+    numeric = np.array(
+        [(rhs(x_star + step * e) - rhs(x_star - step * e)) / (2 * step) for e in np.eye(4 * n)]
+    ).T
+    g0 = arm.gravity_torque(q_star)
+    stiffness = np.array([(arm.gravity_torque(q_star + 1e-7 * e) - g0) / 1e-7 for e in np.eye(n)]).T
+    closed = mechanical_loop_modes(
+        arm.mass_matrix(q_star),
+        regressor.jacobian(q_star, theta),
+        stiffness,
+        alpha=gains.alpha,
+        k_p=gains.k_p,
+        K_v=K_v,
+        K_I=K_I,
+        Lambda=Lambda,
+    )
+    expected = np.sort_complex(np.linalg.eigvals(numeric))
+    np.testing.assert_allclose(np.sort_complex(closed), expected, rtol=1e-4, atol=1e-4)
 
 
 def test_scalar_loop_is_damped_and_its_slowest_rate_is_the_integral_rate() -> None:
@@ -223,8 +432,10 @@ def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(
     drawn = draw_estimates(regressor.theta_nominal, motors, 0.2, 0.3, 6)
     rule = default_gains(
         arm,
+        regressor=regressor,
+        theta_J=drawn.theta_J,
         start=start,
-        parameter_count=regressor.l,
+        target=target,
         inductance=drawn.inductance,
         resistance=drawn.resistance,
         back_emf=drawn.back_emf,
