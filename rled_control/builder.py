@@ -26,6 +26,7 @@ from rled_control.controllers.spid import SPIDBounds, SPIDEstimates
 from rled_control.defaults import (
     RATED_CURRENT,
     SATURATION_KNEE,
+    DefaultGains,
     default_actuators,
     default_damping,
     default_gains,
@@ -53,6 +54,9 @@ from rled_control.uncertainty import draw_estimates
 START_SAMPLE_COUNT = 256
 #: Least distance of the default start from each joint limit, per unit of the range [-].
 START_LIMIT_MARGIN = 0.2
+#: The default start is the first of this many best-conditioned candidates whose believed
+#: flow reaches the target.
+START_CHOICES = 8
 #: Continuous-time solver of a run built from an arm. The default rules' loops span 1 to
 #: ~10³ 1/s (the current loop, the joint stops), a stiff system: LSODA's automatic switch
 #: between its explicit and implicit methods can stay explicit there and take 10-40× more
@@ -96,17 +100,17 @@ def manipulability(arm: ArmModel, q: np.ndarray) -> float:
     return float(np.sqrt(max(np.linalg.det(jacobian @ jacobian.T), 0.0)))
 
 
-def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
-    """The default start q(0): the best-conditioned collision-free configuration of a sample.
+def start_candidates(arm: ArmModel, seed: int = 0) -> np.ndarray:
+    """Well-conditioned collision-free configurations, best first, (k, n).
 
     The sample has :data:`START_SAMPLE_COUNT` configurations drawn uniformly inside the joint
     limits (±π where there are none), at least :data:`START_LIMIT_MARGIN` of each range away
     from its limits (outside the joint-limit barrier's zones of
     :func:`rled_control.defaults.default_limit_avoidance`); configurations where two
     non-adjacent links collide are left out (:mod:`rled_control.collision`, when the URDF
-    has collision geometry). Of the rest, the one with the largest smallest singular value
-    σ_min(J), the distance to the nearest singularity, is returned: a well-conditioned home
-    pose, independent of the target.
+    has collision geometry; pairs whose geometry overlaps almost everywhere do not count).
+    The rest are sorted by their smallest singular value σ_min(J), the distance to the nearest
+    singularity, largest first.
     """
     from rled_control.collision import CollisionCheckUnavailableError, collision_free
 
@@ -116,13 +120,23 @@ def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     sample = rng.uniform(lower + margin, upper - margin, size=(START_SAMPLE_COUNT, arm.n))
     try:
-        free = collision_free(arm, sample)
+        free = collision_free(arm, sample, ignore_always_colliding=True)
     except CollisionCheckUnavailableError:
         free = np.ones(len(sample), dtype=bool)
     if np.any(free):
         sample = sample[free]
-    scores = [float(np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1]) for q in sample]
-    return np.asarray(sample[int(np.argmax(scores))])
+    scores = np.array([np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1] for q in sample])
+    return np.asarray(sample[np.argsort(-scores, kind="stable")])
+
+
+def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
+    """The best-conditioned collision-free configuration of :func:`start_candidates`.
+
+    A home pose independent of the target; :func:`scenario_from_arm` starts there unless the
+    believed flow from it is held short of the target (:mod:`rled_control.flow`), and then
+    from the next of the first :data:`START_CHOICES` candidates whose flow is not.
+    """
+    return np.asarray(start_candidates(arm, seed)[0])
 
 
 def _floats(values: Any) -> tuple[float, ...]:
@@ -186,24 +200,36 @@ def scenario_from_arm(
     drawn = draw_estimates(
         regressor.theta_nominal, true_actuators, kinematic_error, actuator_error, seed
     )
-    start = np.asarray(q0, dtype=float) if q0 is not None else start_configuration(arm)
-    gains = default_gains(
-        arm,
-        regressor=regressor,
-        theta_J=drawn.theta_J,
-        start=start,
-        target=target_vector,
-        inductance=drawn.inductance,
-        resistance=drawn.resistance,
-        back_emf=drawn.back_emf,
-        torque_constant=drawn.torque_constant,
-        sample_rate=SAMPLE_RATE if mode == "sampled" else None,
-        rated_current=(
-            true_actuators.rated_current
-            if true_actuators.rated_current is not None
-            else RATED_CURRENT
-        ),
-    )
+    rating = true_actuators.rated_current
+
+    def rules(start: np.ndarray) -> DefaultGains:
+        return default_gains(
+            arm,
+            regressor=regressor,
+            theta_J=drawn.theta_J,
+            start=start,
+            target=target_vector,
+            inductance=drawn.inductance,
+            resistance=drawn.resistance,
+            back_emf=drawn.back_emf,
+            torque_constant=drawn.torque_constant,
+            sample_rate=SAMPLE_RATE if mode == "sampled" else None,
+            rated_current=rating if rating is not None else RATED_CURRENT,
+        )
+
+    if q0 is not None:
+        start = np.asarray(q0, dtype=float)
+        gains = rules(start)
+    else:
+        # the home pose, unless the believed flow from it is held short of the target
+        candidates = start_candidates(arm)[:START_CHOICES]
+        start, gains = candidates[0], rules(candidates[0])
+        for candidate in candidates[1:]:
+            if gains.flow_reaches_target:
+                break
+            other = rules(candidate)
+            if other.flow_reaches_target:
+                start, gains = candidate, other
     names = tuple(regressor.names)
     # the scenario names the robot when it is an example-robot-data one, else its file
     source: dict[str, Any] = (

@@ -17,7 +17,11 @@ Every other pair (two bodies two or more moving joints apart, the base included)
 A reported pair is named by the URDF links the two geometries belong to, in the order of the
 URDF's ``<collision>`` elements. Some URDFs model geometry that overlaps *at every
 configuration* between bodies two joints apart (baxter's ``*_visual`` sleeve links); pass
-such pairs as ``ignored_pairs`` (MoveIt's SRDFs list them as ``disable_collisions``).
+such pairs as ``ignored_pairs`` (MoveIt's SRDFs list them as ``disable_collisions``), or let
+:func:`always_colliding_pairs` find them: pairs in collision at :data:`ALWAYS_FRACTION` or
+more of a seeded sample of configurations inside the limits, the rule of MoveIt's setup
+assistant ("Always in collision"). The run checks of :mod:`rled_control.diagnosis` and the
+default start leave those out (``ignore_always_colliding=True``) and say so.
 
 The first collision of a record. :meth:`SelfCollisionChecker.first_collision` checks the
 record on a grid of at most :data:`GRID_RATE` samples per second, then scans at full
@@ -51,6 +55,10 @@ GRID_RATE = 100.0
 
 #: A pair of URDF link names.
 LinkPair = tuple[str, str]
+#: Configurations sampled by :func:`always_colliding_pairs`.
+ALWAYS_SAMPLE = 200
+#: A pair in collision at this fraction of that sample or more is always in collision [-].
+ALWAYS_FRACTION = 0.95
 
 
 class CollisionCheckUnavailableError(RLEDControlError, RuntimeError):
@@ -93,6 +101,7 @@ class SelfCollisionChecker:
     Args:
         arm: the arm; its collision geometry is loaded once and kept by the arm.
         ignored_pairs: pairs of URDF link names not to check, in either order.
+        ignore_always_colliding: also leave out the pairs of :func:`always_colliding_pairs`.
 
     Attributes:
         arm: the arm.
@@ -106,9 +115,17 @@ class SelfCollisionChecker:
         ValueError: an ignored pair that does not name two links.
     """
 
-    def __init__(self, arm: ArmModel, ignored_pairs: Iterable[Sequence[str]] = ()) -> None:
+    def __init__(
+        self,
+        arm: ArmModel,
+        ignored_pairs: Iterable[Sequence[str]] = (),
+        *,
+        ignore_always_colliding: bool = False,
+    ) -> None:
         self.arm = arm
         ignored = [tuple(pair) for pair in ignored_pairs]
+        if ignore_always_colliding:
+            ignored.extend(always_colliding_pairs(arm))
         for pair in ignored:
             if len(pair) != 2:
                 raise ValueError(f"an ignored pair names two links, got {pair!r}")
@@ -273,26 +290,61 @@ def _grid_indices(times: np.ndarray, grid_rate: float | None) -> np.ndarray:
     return np.unique(np.concatenate([indices[indices < times.size], [times.size - 1]]))
 
 
+def always_colliding_pairs(arm: ArmModel) -> tuple[LinkPair, ...]:
+    """Pairs in collision at :data:`ALWAYS_FRACTION` or more of a seeded sample (kept by the arm).
+
+    The sample: :data:`ALWAYS_SAMPLE` configurations uniform inside the joint limits (±π where
+    a joint has none), seed 0. Such a pair's geometry overlaps by construction of the URDF, not
+    because of a motion. ``()`` when the URDF has no usable collision geometry.
+    """
+    cached = getattr(arm, "_always_colliding_pairs", None)
+    if cached is not None:
+        return tuple(cached)
+    checker = SelfCollisionChecker(arm)
+    pairs: tuple[LinkPair, ...] = ()
+    if checker.available:
+        lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
+        upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
+        sample = np.random.default_rng(0).uniform(lower, upper, size=(ALWAYS_SAMPLE, arm.n))
+        counts: dict[LinkPair, int] = {}
+        for q in sample:
+            for pair in checker.in_collision(q):
+                counts[pair] = counts.get(pair, 0) + 1
+        pairs = tuple(
+            pair for pair, count in counts.items() if count >= ALWAYS_FRACTION * ALWAYS_SAMPLE
+        )
+    arm._always_colliding_pairs = pairs  # type: ignore[attr-defined]  # kept by the arm
+    return pairs
+
+
 def first_collision(
     arm: ArmModel,
     t: Sequence[float] | np.ndarray,
     q: Sequence[Sequence[float]] | np.ndarray,
     grid_rate: float | None = GRID_RATE,
+    *,
+    ignore_always_colliding: bool = False,
 ) -> SelfCollision | None:
     """The first self-collision of a record of ``arm`` (see ``SelfCollisionChecker``).
 
     Raises:
         CollisionCheckUnavailableError: the arm's URDF has no usable collision geometry.
     """
-    return SelfCollisionChecker(arm).first_collision(t, q, grid_rate)
+    return SelfCollisionChecker(
+        arm, ignore_always_colliding=ignore_always_colliding
+    ).first_collision(t, q, grid_rate)
 
 
 def collision_free(
-    arm: ArmModel, configurations: Sequence[Sequence[float]] | np.ndarray
+    arm: ArmModel,
+    configurations: Sequence[Sequence[float]] | np.ndarray,
+    *,
+    ignore_always_colliding: bool = False,
 ) -> np.ndarray:
     """Whether each configuration (k, n) of ``arm`` is free of self-collision, shape (k,).
 
     Raises:
         CollisionCheckUnavailableError: the arm's URDF has no usable collision geometry.
     """
-    return SelfCollisionChecker(arm).collision_free(configurations)
+    checker = SelfCollisionChecker(arm, ignore_always_colliding=ignore_always_colliding)
+    return checker.collision_free(configurations)

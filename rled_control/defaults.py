@@ -87,9 +87,11 @@ import numpy as np
 
 from rled_control.actuators import Actuators
 from rled_control.controllers.spid import SPIDGains
+from rled_control.flow import BelievedFlow, believed_flow
 from rled_control.ik import inverse_kinematics
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.model import ArmModel
+from rled_control.saturation import LinearSaturation
 
 if TYPE_CHECKING:
     from rled_control.kinematics import KinematicRegressor
@@ -145,8 +147,6 @@ TORQUE_CONSTANT_RATE_RATIO = 0.1
 KINEMATIC_RATE = 1.0
 #: True viscous damping per unit of the largest joint inertia [1/s] (B_j = 0.5 M̄_j).
 DAMPING_PER_INERTIA = 0.5  # [1/s]
-#: Configurations on the straight joint-space path start → believed goal the rule reads.
-PATH_POINTS = 6
 #: Barrier zone width per unit of a joint's range [-] ...
 BARRIER_WIDTH_RATIO = 0.1
 #: ... and at most this [rad] (revolute joints; prismatic ones use the ratio alone).
@@ -155,6 +155,10 @@ BARRIER_WIDTH_MAX = 0.5  # [rad]
 BARRIER_STRENGTH_RATIO = 2.0
 #: The error band a run is judged on [m].
 SETTLING_TOLERANCE = 1e-3  # [m]
+#: A believed flow that ends (or whose goal lies) within this many barrier widths of a joint
+#: limit counts as held there: the real arm, with its inertia and integrator, goes further
+#: than the kinematic flow [-].
+FLOW_LIMIT_MARGIN = 1.5
 #: Least damping ratio of the linearised design loop that α may give [-].
 LEAST_DAMPING = 0.12
 #: Number of seeded configurations the rules are evaluated on.
@@ -178,6 +182,10 @@ class DefaultGains:
         slow_rate: the decay rate of the design model's slowest mode at the goal [1/s].
         predicted_settling_time: the rule's estimate of the time to within
             :data:`SETTLING_TOLERANCE` (saturated approach, then the slowest mode) [s].
+        flow_reaches_target: whether the believed flow of :mod:`rled_control.flow` from the
+            start reaches the saturation's linear zone, ending (and its goal lying) outside
+            every joint-limit barrier zone (False: it is held short, or would rest where the
+            barrier balances the task pull).
         current_bandwidth: (R̂ + K_D)/L̂, the believed current loop [1/s].
         lambda_m: λ_m = max λ_max(J M Jᵀ) over the sample, of the paper's condition (20).
     """
@@ -190,6 +198,7 @@ class DefaultGains:
     sigma_max: float
     slow_rate: float
     predicted_settling_time: float
+    flow_reaches_target: bool
     current_bandwidth: float
     lambda_m: float
 
@@ -284,6 +293,54 @@ def joint_inertia_bound(arm: ArmModel, seed: int = 0) -> np.ndarray:
 def default_damping(arm: ArmModel, seed: int = 0) -> np.ndarray:
     """True viscous damping B_j = 0.5 M̄_j [N·m·s/rad], for arms whose URDF gives none."""
     return DAMPING_PER_INERTIA * joint_inertia_bound(arm, seed)
+
+
+def _preview(
+    arm: ArmModel,
+    regressor: KinematicRegressor,
+    theta: np.ndarray,
+    target: np.ndarray,
+    start: np.ndarray,
+) -> BelievedFlow:
+    """The believed flow from ``start`` under provisional gains (:mod:`rled_control.flow`).
+
+    Provisional: α for the inverse-kinematics goal (the wanted value, capped by
+    :data:`FASTEST_OUTER_RATE`), γ and the barrier by the rules below; the flow's path barely
+    depends on α (in the saturated part the reference speed α s̄ does not depend on it).
+    """
+    goal = believed_goal(arm, regressor, theta, target, start)
+    jacobians = [regressor.jacobian(q, theta) for q in (start, goal)]
+    sigma_goal = float(np.linalg.svd(jacobians[-1], compute_uv=False)[-1])
+    sigma_max = max(float(np.linalg.norm(jacobian, 2)) for jacobian in jacobians)
+    alpha = min(
+        OUTER_RATE_RATIO * INTEGRAL_RATE / max(sigma_goal, 1e-9) ** 2,
+        FASTEST_OUTER_RATE / max(sigma_max, 1e-9) ** 2,
+    )
+    bound = NOMINAL_JOINT_SPEED / (alpha * _reference_gain(jacobians, arm.m))
+    saturation = LinearSaturation(gamma=2.0 * bound / (1.0 + SATURATION_KNEE), knee=SATURATION_KNEE)
+    return believed_flow(
+        regressor,
+        theta,
+        target,
+        start,
+        alpha=alpha,
+        saturation=saturation,
+        barrier=default_limit_avoidance(arm, jacobians, bound),
+        lower=np.asarray(arm.lower_limits, dtype=float),
+        upper=np.asarray(arm.upper_limits, dtype=float),
+    )
+
+
+def _near_limit(barrier: LimitAvoidance, q: np.ndarray) -> bool:
+    """Whether q lies within :data:`FLOW_LIMIT_MARGIN` barrier widths of a joint limit."""
+    reach = FLOW_LIMIT_MARGIN * barrier.width
+    return bool(np.any(q > barrier.upper - reach) or np.any(q < barrier.lower + reach))
+
+
+def _reference_gain(jacobians: list[np.ndarray], m: int) -> float:
+    """Max over the configurations and sign vectors σ of ‖Ĵᵀ σ‖ (‖α Ĵᵀ s‖ / α s̄ saturated)."""
+    signs = np.array(np.meshgrid(*([[-1.0, 1.0]] * m))).reshape(m, -1).T
+    return max(float(np.max(np.linalg.norm(signs @ jacobian, axis=1))) for jacobian in jacobians)
 
 
 def believed_goal(
@@ -477,8 +534,10 @@ def default_gains(
     q0 = np.asarray(start, dtype=float)
     L_hat = np.asarray(inductance, dtype=float)
     R_hat = np.asarray(resistance, dtype=float)
-    goal = believed_goal(arm, regressor, theta, np.asarray(target, dtype=float), q0)
-    path = [q0 + f * (goal - q0) for f in np.linspace(0.0, 1.0, PATH_POINTS)]
+    goal_vector = np.asarray(target, dtype=float)
+    flow = _preview(arm, regressor, theta, goal_vector, q0)
+    goal = believed_goal(arm, regressor, theta, goal_vector, flow.end)
+    path = [*flow.configurations, goal]
     jacobians = [regressor.jacobian(q, theta) for q in path]
     masses = [arm.mass_matrix(q) for q in path]
     # the current loop (R̂ + K_D)/L̂; sampled-data: h (R̂ + K_D)/L̂ ≤ CURRENT_STEP_FRACTION
@@ -522,10 +581,7 @@ def default_gains(
     rate = ACTUATOR_RATE_RATIO
     # the saturated reference: ‖α Ĵᵀ s‖ ≤ NOMINAL_JOINT_SPEED for every |s_i| ≤ s̄, using the
     # largest ‖Ĵᵀ σ‖ over sign vectors σ on the path
-    signs = np.array(np.meshgrid(*([[-1.0, 1.0]] * arm.m))).reshape(arm.m, -1).T
-    reference_gain = max(
-        float(np.max(np.linalg.norm(signs @ jacobian, axis=1))) for jacobian in jacobians
-    )
+    reference_gain = _reference_gain(jacobians, arm.m)
     saturation_bound = NOMINAL_JOINT_SPEED / (alpha * reference_gain)  # s̄ [m]
     gamma = 2.0 * saturation_bound / (1.0 + SATURATION_KNEE)
     # predicted settling: the saturated approach along the slowest axis at the goal, then the
@@ -545,9 +601,15 @@ def default_gains(
     slowest = float(np.min(decay)) if decay.size else alpha * sigma_goal**2
     axis_gain = float(np.min(np.sum(jacobians[-1] ** 2, axis=1)))  # min_i (Ĵ Ĵᵀ)_ii
     start_error = float(np.max(np.abs(regressor.position(q0, theta) - np.asarray(target))))
-    approach = max(start_error - gamma, 0.0) / (alpha * saturation_bound * axis_gain)
+    approach = (
+        flow.approach_time
+        if flow.approach_time is not None
+        else max(start_error - gamma, 0.0) / (alpha * saturation_bound * axis_gain)
+    )
     linear = np.log(max(np.sqrt(arm.m) * gamma, SETTLING_TOLERANCE) / SETTLING_TOLERANCE)
     predicted = approach + float(linear) / max(slowest, 1e-9)
+    barrier = default_limit_avoidance(arm, jacobians, saturation_bound)
+    held = barrier is not None and any(_near_limit(barrier, q) for q in (flow.end, goal))
     return DefaultGains(
         gains=SPIDGains(
             k_p=k_p,
@@ -564,12 +626,13 @@ def default_gains(
             L_N=rate * np.asarray(torque_constant, dtype=float),
         ),
         gamma=gamma,
-        limit_avoidance=default_limit_avoidance(arm, jacobians, saturation_bound),
+        limit_avoidance=barrier,
         goal=goal,
         sigma_goal=sigma_goal,
         sigma_max=sigma_max,
         slow_rate=slowest,
         predicted_settling_time=predicted,
+        flow_reaches_target=flow.entered_linear_zone and not held,
         current_bandwidth=current_bandwidth,
         lambda_m=bounds.lambda_m,
     )

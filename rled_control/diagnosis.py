@@ -104,6 +104,8 @@ class RunChecks:
         voltage_saturated_fraction: fraction of samples with a voltage at its supply.
         self_collision: ``{"time", "pair"}`` of the first collision of two non-adjacent
             links, ``None`` if none; ``"unavailable: <why>"`` without collision geometry.
+            Pairs that collide almost everywhere (a URDF's overlapping geometry,
+            :func:`rled_control.collision.always_colliding_pairs`) are not reported.
     """
 
     limit_excursions: dict[str, float]
@@ -315,7 +317,7 @@ def _first_collision(result: SimulationResult, arm: ArmModel | None) -> dict[str
     from rled_control.collision import SelfCollisionChecker
 
     model = arm if arm is not None else result.record.arm.load()
-    checker = SelfCollisionChecker(model)
+    checker = SelfCollisionChecker(model, ignore_always_colliding=True)
     if not checker.available:
         return f"unavailable: {checker.reason}"
     found = checker.first_collision(result.t, result.q)

@@ -241,3 +241,24 @@ def test_broad_phase_check_agrees_with_every_pair(case: str) -> None:
     every_pair = np.array([checker.in_collision(q) == () for q in sample])
     assert 0 < every_pair.sum() < len(sample)
     np.testing.assert_array_equal(checker.collision_free(sample), every_pair)
+
+
+def test_always_colliding_pairs_are_the_overlaps_of_the_urdf() -> None:
+    """Baxter's sleeve/elbow overlap is found as always colliding; UR5 and Panda have none.
+
+    With ``ignore_always_colliding`` those pairs are never reported, the others still are.
+    """
+    from rled_control.collision import always_colliding_pairs
+    from tests.arms import load_arm
+
+    baxter = load_arm("baxter")
+    always = always_colliding_pairs(baxter)
+    assert ("right_lower_elbow", "right_upper_elbow_visual") in always
+    assert always_colliding_pairs(load_arm("ur5")) == ()
+    assert always_colliding_pairs(load_arm("panda")) == ()
+    checker = SelfCollisionChecker(baxter, ignore_always_colliding=True)
+    plain = SelfCollisionChecker(baxter)
+    for q in np.random.default_rng(3).uniform(-1.0, 1.0, size=(20, baxter.n)):
+        reported = set(checker.in_collision(q))
+        assert not reported & set(always)
+        assert reported == set(plain.in_collision(q)) - set(always)
