@@ -1,81 +1,97 @@
-r"""Default actuators, damping and SP-ID gains, scaled from the nominal model by one set of rules.
+r"""Default motors, damping, SP-ID gains, saturation and barrier for any arm and target.
 
-The rules use only the nominal model the user loads, evaluated on a seeded sample
-:math:`\mathcal Q` of :data:`SAMPLE_COUNT` configurations inside the joint limits, and the
-start configuration :math:`q_0`. They are *rules*, not numbers: a 2-link arm, a UR10 and a
-Panda get gains from the same constants below.
+The rules read the nominal model the user loads (its inertias, gravity and joint limits) and
+what the controller's designer has: the believed kinematics :math:`\hat h(q, \hat\theta_J)`,
+:math:`\hat J` (the regressor at the initial estimate), the motor estimates
+:math:`\hat L, \hat R, \hat K_E, \hat K_N`, the start and the target. They never read the
+plant's true motors or true link lengths. They are *rules*, not numbers: a 2-link arm, a UR10
+and a Panda get their gains from the same constants below.
 
 **Motors** (per joint j), with :math:`G_j = \max_{\mathcal Q}|g_j|` and
-:math:`\bar M_j = \max_{\mathcal Q} M_{jj}`:
+:math:`\bar M_j = \max_{\mathcal Q} M_{jj}` over a seeded sample :math:`\mathcal Q` of
+:data:`SAMPLE_COUNT` configurations:
 
 .. math::
 
     K_{N,j} = K_{E,j} = \frac{\max(2 G_j,\ \bar M_j \ddot q_{\mathrm{nom}},\ \tau_{\min})}
-        {I_{\mathrm{rated}}}, \qquad R_j = R_0, \qquad L_j = \tau_e R_0, \qquad
-    K_{D,j} = 10 \hat R_j,
+        {I_{\mathrm{rated}}}, \quad R_j = R_0, \quad L_j = \tau_e R_0, \quad
+    \bar u_j = 2\,(R_j I_{\mathrm{rated}} + K_{E,j}\,\omega_{\mathrm{rated},j}),
 
-so the rated current holds twice the worst gravity torque *and* accelerates the largest
-inertia at :math:`\ddot q_{\mathrm{nom}}` (without the second term a vertical base joint, which
-carries no gravity, gets a 0.1 N·m/A motor for a 4 kg·m² inertia and needs kA). The current
-loop has the bandwidth :math:`(R + K_D)/L \approx 11/\tau_e = 275` 1/s.
+so the rated current (:data:`RATED_CURRENT`) holds twice the worst gravity torque and
+accelerates the largest inertia at :data:`NOMINAL_ACCELERATION`; the supply
+:math:`\bar u_j` (the plant clips u to it) holds the rated current at the rated speed, twice.
+:math:`\tau_e` = 10 ms and :math:`K_D = 10 \hat R` give a current loop
+:math:`\omega_c = (\hat R + K_D)/\hat L \approx 1100` 1/s; in sampled-data mode :math:`K_D`
+is lowered so that :math:`h\,\omega_c \le 0.5`.
 
-**Gains.** Quasi-statically (v ≈ y/Λ, I = I_d, D = K_v/Λ), law (9)-(11) is a PI loop on the
-sliding velocity :math:`y = \dot q + \alpha \hat J^T s(e)` plus a small task spring:
-:math:`\tau = -k_p \hat J^T s - D y - K_I \int y`. Along one task direction of gain
-:math:`j` (a singular value of J) and one joint of inertia M the closed loop is, with
-:math:`a = \alpha j^2`,
+**Where the rules look.** The believed flow of :mod:`rled_control.flow` from the start (the
+joints following the law's velocity reference :math:`-\alpha(\hat J^T s(e) + \nabla\mathcal B)`)
+gives the configurations the approach passes through and where it ends; the *goal* is the
+believed inverse kinematics of :math:`X_d` from that end. The gains are set for those
+configurations (:math:`\mathcal P`), not for the start alone (the rule the project had before
+set α from :math:`\sigma_{\min}(J(q_0))`, which made a near-singular given start stiff).
 
-.. math::
-
-    M s^3 (s + \Lambda) + k_p j^2 s (s + \Lambda) + (K_v s + K_I (s + \Lambda))(s + a) = 0 .
-
-Its roots, for :math:`\Lambda \to \infty` and :math:`k_p \to 0`, are :math:`-D/M` (velocity
-loop), :math:`-a` (outer loop, the transposed-Jacobian reference :math:`\dot q_r =
--\alpha \hat J^T s`) and :math:`-r`, :math:`r = K_I / D` (the integral z relaxing to the
-gravity torque; with gravity stiffness G and P = k_p + αD it is the slow mode
-:math:`\alpha K_I j^2/(P j^2 + K_I + G)` of the cubic for Λ → ∞, which tends to
-:math:`K_I \Lambda / K_v` as :math:`\alpha \to \infty`). Two facts drive the rules:
-
-* the slowest rate is about :math:`\min(a, r)`, and weak task directions (small j) are slow,
-  so α must be large where J is weak: :math:`\alpha \sigma_{\min}(J(q_0))^2 = 3 r`;
-* the filter (10) makes the damping :math:`K_v v` act only below Λ; Routh's condition
-  :math:`\Lambda (K_v + K_I + k_p j^2) > \Lambda K_I + a (K_v + K_I) + k_p j^2 \Lambda`, i.e.
-
-  .. math:: a = \alpha j^2 < \Lambda K_v / (K_v + K_I),
-
-  bounds the outer rate in the *strong* directions. (The paper's Λ = 12 allows
-  :math:`\alpha \sigma_{\max}^2 < 9.5`: its robot has :math:`\sigma_{\max} \approx 0.9`, so α = 10
-  is marginal and α = 20 unstable, the LSODA runs that never ended.)
-
-Hence, with :math:`\bar\sigma = \max_{\mathcal Q \cup \{q_0\}} \sigma_{\max}(J)` and
-:math:`A = \alpha \bar\sigma^2` the fastest outer rate anywhere:
+**Two limits of the law with diagonal gains.** Near the target the outer loop is
+:math:`\dot q_r = -\alpha \hat J^T \hat J\, \delta q`: task direction i converges at
+:math:`\alpha\sigma_i^2`, so the rates spread as :math:`\kappa^2 = (\sigma_{\max}/\sigma_{\min})^2`
+(random targets in the middle half of the joint ranges have κ > 10 for 10-45 % of the
+arms' targets). And the loop :math:`M\ddot q + D\dot q + (k_p + \alpha D)\hat J^T \hat J q = 0`
+(D = K_v/Λ) carries the non-symmetric stiffness :math:`\alpha D \hat J^T \hat J`: with a
+diagonal D on a coupled inertia it *flutters* (lightly damped or unstable oscillation,
+25-60 rad/s on the arms studied) unless the velocity loop :math:`M^{-1}D` is faster than
+:math:`\alpha\sigma^2` in every direction the task couples, while the diagonal D spreads
+:math:`M^{-1}D` over a factor 20-200 (the arms' joint-space inertia). So α is chosen as:
 
 .. math::
 
-    \alpha = \frac{3 r}{\sigma_{\min}(J(q_0))^2}, \quad \Lambda = 4 A, \quad
-    D_j = \frac{K_{v,j}}{\Lambda} = A \bar M_j, \quad
-    K_{I,j} = \max(r D_j,\ 2 \bar G'_j), \quad k_p = \tfrac12 \alpha \min_j D_j,
+    \alpha = \min\Big(\frac{3 r}{\sigma_{\min}(\hat J(q_{goal}))^2},\
+        \frac{A_{\max}}{\bar\sigma^2},\ \alpha_\zeta\Big), \qquad
+    \bar\sigma = \max_{\mathcal P}\sigma_{\max}(\hat J),
 
-with :math:`r` = :data:`INTEGRAL_RATE` and :math:`\bar G'_j = \max_{\mathcal Q} \sum_k
-|\partial g_j / \partial q_k|` (the integral spring must beat the gravity stiffness). For the
-scalar model these ratios give all roots with damping ratio ≥ 0.3 and the slowest at
-0.95-1.0 r for every :math:`a \in [3r, A]` (:func:`scalar_loop_roots`); the fastest is
-about 3 A (90-210 1/s for the arms tested, below the current loop; at 1 kHz sampled-data
-h Λ ≤ 0.3 and h (R + K_D)/L ≈ 0.28, far from forward Euler's limit 2). :math:`k_p` adds to
-the outer gain :math:`\alpha D_j` (at most ×1.5 on the lightest joint); a large :math:`k_p`
-only slows the slow mode, so it is kept small. The paper's sufficient condition (20),
-:math:`\tfrac12 k_p c > \alpha^2 \lambda_m`, would need :math:`k_p \sim 10^4`-:math:`10^5`
-N/m with these α and is not used.
+with :math:`r` = :data:`INTEGRAL_RATE`, :math:`A_{\max}` = :data:`FASTEST_OUTER_RATE` and
+:math:`\alpha_\zeta` the largest α for which the *design model* (:func:`mechanical_loop_modes`:
+the law on the rigid arm with I = I_d, exact estimates, linearised at rest at the goal and
+half-way) keeps every mode damped at least :data:`LEAST_DAMPING`.
 
-**Saturation.** The law has no speed limit: with ``tanh`` a 0.35 m error gave joint speeds
-:math:`\alpha \sigma_{\max} |e|` of up to 8 rad/s, tens of A and kV. The default saturated function
-is therefore ``linear_saturation`` with :math:`\gamma` chosen so that the saturated
-reference :math:`\|\alpha \hat J^T s\| \le \alpha \sigma_{\max}(J(q_0)) \sqrt m\, \bar s`
-equals :data:`NOMINAL_JOINT_SPEED` (:math:`\bar s = \gamma (1 + \kappa)/2`, κ the knee); the
-linear analysis holds inside the knee.
+**The loops for a given α**, with :math:`A = \alpha\bar\sigma^2` and :math:`\mu_j` the joint's
+lightest effective inertia :math:`1/\max_{\mathcal P}(M^{-1})_{jj}`:
+
+.. math::
+
+    D_j = \min\big(c\,\bar M_j,\ \omega_c\,\mu_j,\
+        5\,\hat K_{N,j} I_{\mathrm{rated}}/\omega_{\mathrm{ref}}\big),
+    \quad c = 2 \max_{\mathcal P,\,i} \alpha\sigma_i^2\,
+        \frac{d_i^T M d_i}{d_i^T \bar M d_i},\\
+    \Lambda_j = \max(8A,\ 2 D_j/\mu_j), \quad K_{v,j} = \Lambda_j D_j, \quad
+    K_{I,j} = \max(r D_j,\ 2\bar G'_j), \quad k_p = \tfrac12 \alpha \min_j D_j,
+
+(:math:`d_i` the right singular vectors of Ĵ): the velocity loop along each task direction twice
+its outer rate; each joint's own loop within the current loop; a full-speed step of the
+reference answered with at most five times the rated torque (without this cap the
+reference's step at t = 0 asked for 10× the rating, the supply clipped, and the solver
+crawled); the filter (10) faster than the velocity loop and than Routh's bound
+:math:`a < \Lambda K_v/(K_v + K_I)`; the integral spring above twice the gravity
+stiffness :math:`\bar G'_j = \max_{\mathcal Q} \sum_k |\partial g_j / \partial q_k|`. The
+paper's sufficient condition (20), :math:`\tfrac12 k_p c > \alpha^2 \lambda_m`, would need
+:math:`k_p \sim 10^4`-:math:`10^5` N/m with these α and is not used.
+
+**Saturation.** ``linear_saturation`` with γ such that the saturated reference
+:math:`\|\alpha \hat J^T s\|` is at most :data:`NOMINAL_JOINT_SPEED` for every saturated s
+(the largest :math:`\|\hat J^T\sigma\|` over sign vectors σ on :math:`\mathcal P`).
+
+**Joint limits** (:func:`default_limit_avoidance`): a barrier zone of 10 % of each range (at
+most 0.5 rad), whose pull at the limit is twice the largest pull the saturated task term can
+exert on that joint.
+
+**Predicted settling time**: the flow's approach time, then the design model's slowest mode
+from the linear zone :math:`\sqrt m\,\gamma` down to 1 mm;
+:func:`rled_control.builder.default_horizon` turns it into the default horizon.
 
 **Adaptation rates** are proportional to the initial estimates they adapt, as in the paper
 (:math:`L_R = L_E = L_N = 3` for estimates of 10-15); :math:`L_1` is the paper's.
+
+What this does and does not give is measured by ``benchmarks/bench_generalization.py``
+(table in ``benchmarks/README.md``).
 """
 
 from __future__ import annotations
