@@ -32,11 +32,15 @@ def _listing(names: Iterable[str], limit: int = 60) -> str:
 
 
 class UrdfNotFoundError(RLEDControlError, FileNotFoundError):
-    """The URDF file does not exist."""
+    """The URDF file does not exist, or the path names a folder (``reason`` says which)."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, reason: str = "not found") -> None:
         self.path = path
-        super().__init__(f"URDF file not found: '{path}'")
+        self.reason = reason
+        if reason == "not found":
+            super().__init__(f"URDF file not found: '{path}'")
+        else:
+            super().__init__(f"URDF file '{path}': {reason}")
 
 
 class UrdfParseError(RLEDControlError, ValueError):

@@ -35,11 +35,10 @@ from rled_control.errors import (
     UnknownFrameError,
     UnknownJointError,
     UnsupportedChainError,
-    UrdfNotFoundError,
     UrdfParseError,
     _MessageKeyError,
 )
-from rled_control.urdf import MOVING_JOINT_TYPES, UrdfDescription, parse_urdf
+from rled_control.urdf import MOVING_JOINT_TYPES, UrdfDescription, parse_urdf, read_urdf_file
 
 Array = np.ndarray
 
@@ -325,17 +324,13 @@ class ArmModel:
                 chain not named here are locked at 0.
 
         Raises:
-            UrdfNotFoundError: the file does not exist.
-            UrdfParseError: the URDF is malformed (with the parser's message).
+            UrdfNotFoundError: the file does not exist (or is a folder).
+            UrdfParseError: the URDF is malformed (with the parser's message) or not text.
             UnknownFrameError: ``tip`` is not a frame (with the list of frames).
             InvalidTaskAxesError: an unknown or repeated axis, or more axes than DOF.
             UnknownJointError: a locked joint is not in the model.
         """
-        urdf_path = Path(path).expanduser()
-        if not urdf_path.is_file():
-            raise UrdfNotFoundError(str(urdf_path))
-        urdf_path = urdf_path.resolve()
-        text = urdf_path.read_text()
+        urdf_path, text = read_urdf_file(path)
         dirs = (
             tuple(Path(p).expanduser().resolve() for p in package_dirs)
             if package_dirs is not None
@@ -463,7 +458,8 @@ class ArmModel:
             self.tip_frame_id,
             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
         )
-        return np.array(jacobian_6d[self._axes, :])
+        # a one-joint chain's 6 x 1 Jacobian comes back from eigenpy as a (6,) vector
+        return np.array(np.reshape(jacobian_6d, (6, self.n))[self._axes, :])
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: Array) -> Array:
@@ -585,13 +581,11 @@ def describe_frames(path: str | os.PathLike[str]) -> tuple[FrameInfo, ...]:
     """Every link and joint of a URDF file, with the moving chain that leads to it.
 
     Raises:
-        UrdfNotFoundError: the file does not exist.
-        UrdfParseError: the URDF is malformed.
+        UrdfNotFoundError: the file does not exist (or is a folder).
+        UrdfParseError: the URDF is malformed or not text.
     """
-    urdf_path = Path(path).expanduser()
-    if not urdf_path.is_file():
-        raise UrdfNotFoundError(str(urdf_path))
-    description = parse_urdf(urdf_path.read_text(), str(urdf_path))
+    _, text = read_urdf_file(path)
+    description = parse_urdf(text, str(Path(path).expanduser()))
     joint_of_child = {joint.child: joint for joint in description.joints.values()}
     parents = {joint.parent for joint in description.joints.values()}
 

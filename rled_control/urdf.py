@@ -8,12 +8,14 @@ so that a file means the same thing to both.
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from types import MappingProxyType
 
-from rled_control.errors import UrdfParseError
+from rled_control.errors import UrdfNotFoundError, UrdfParseError
 
 #: URDF joint types that give one degree of freedom.
 MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -79,15 +81,50 @@ def _floats(text: str | None, what: str, source: str) -> tuple[float, float, flo
     return (values[0], values[1], values[2])
 
 
-def _limits(element: ElementTree.Element, joint_type: str) -> tuple[float, float]:
+def _limits(
+    element: ElementTree.Element, joint_type: str, what: str, source: str
+) -> tuple[float, float]:
     limit = element.find("limit")
     if limit is None or joint_type not in ("revolute", "prismatic"):
         return -math.inf, math.inf
-    lower = float(limit.get("lower", "-inf"))
-    upper = float(limit.get("upper", "inf"))
+    values = {"lower": limit.get("lower", "-inf"), "upper": limit.get("upper", "inf")}
+    try:
+        lower, upper = (float(values[key]) for key in ("lower", "upper"))
+    except ValueError:
+        raise UrdfParseError(
+            source, f"{what} <limit>: cannot read numbers from lower/upper {values}"
+        ) from None
     if lower == 0.0 and upper == 0.0:  # URDF convention: no limits given
         return -math.inf, math.inf
+    if not lower <= upper:
+        raise UrdfParseError(
+            source, f"{what} <limit>: lower = {lower:g} must not exceed upper = {upper:g}"
+        )
     return lower, upper
+
+
+def read_urdf_file(path: str | os.PathLike[str]) -> tuple[Path, str]:
+    """The absolute path and the text of a URDF file (XML text, read as UTF-8).
+
+    Raises:
+        UrdfNotFoundError: no such file, or the path is a folder.
+        UrdfParseError: the file is not UTF-8 text (a binary file, say).
+    """
+    urdf_path = Path(path).expanduser()
+    if urdf_path.is_dir():
+        raise UrdfNotFoundError(str(urdf_path), "is a folder, not a URDF file")
+    if not urdf_path.is_file():
+        raise UrdfNotFoundError(str(urdf_path))
+    data = urdf_path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise UrdfParseError(
+            str(urdf_path),
+            f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); a URDF "
+            "is an XML text file",
+        ) from None
+    return urdf_path.resolve(), text
 
 
 def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
@@ -100,7 +137,8 @@ def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
     Raises:
         UrdfParseError: malformed XML (with the parser's message and position), a root other
             than ``<robot>``, a joint without name, type, parent or child, a joint defined
-            twice, or an origin or axis that is not three finite numbers.
+            twice, an origin or axis that is not three finite numbers, or joint limits that
+            are not numbers or have lower > upper.
     """
     try:
         root = ElementTree.fromstring(text)
@@ -124,7 +162,7 @@ def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
         origin_xyz = origin.get("xyz") if origin is not None else None
         origin_rpy = origin.get("rpy") if origin is not None else None
         axis = element.find("axis")
-        lower, upper = _limits(element, joint_type)
+        lower, upper = _limits(element, joint_type, f"joint '{name}'", source)
         mimic = element.find("mimic")
         joints[name] = UrdfJoint(
             name=name,

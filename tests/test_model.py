@@ -293,3 +293,26 @@ def test_unresolvable_mesh_still_loads_dynamics(tmp_path: Path) -> None:
     assert str(wrong_dir) in str(caught.value)
     good = ArmModel.from_urdf(urdf_path, tip="tool0", package_dirs=[package_dir])
     assert good.visual_model().ngeoms > 0
+
+
+def test_one_joint_arm_jacobian_is_a_column(tmp_path: Path) -> None:
+    """A one-joint chain's J(q) is (1, 1) and equals the finite difference of h(q).
+
+    (Pinocchio hands a 6 x 1 Jacobian back as a vector; the model must keep it a matrix.)
+    """
+    path = tmp_path / "one.urdf"
+    path.write_text(
+        "<robot name='one'><link name='base'/>"
+        "<link name='arm'><inertial><mass value='1'/><inertia ixx='1' iyy='1' izz='1' "
+        "ixy='0' ixz='0' iyz='0'/></inertial></link><link name='tip'/>"
+        "<joint name='j' type='revolute'><parent link='base'/><child link='arm'/>"
+        "<axis xyz='0 0 1'/><limit lower='-2' upper='2' effort='1' velocity='1'/></joint>"
+        "<joint name='t' type='fixed'><parent link='arm'/><child link='tip'/>"
+        "<origin xyz='0.5 0 0'/></joint></robot>"
+    )
+    arm = ArmModel.from_urdf(path, tip="tip", task_axes="y")
+    step = 1e-6
+    for q in (np.array([0.3]), np.array([-1.1])):
+        numeric = (arm.position(q + step) - arm.position(q - step)) / (2 * step)
+        assert arm.jacobian(q).shape == (1, 1)
+        np.testing.assert_allclose(arm.jacobian(q)[:, 0], numeric, atol=1e-8)

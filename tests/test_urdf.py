@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from pathlib import Path
 
 import pytest
 
-from rled_control.errors import UrdfParseError
-from rled_control.urdf import parse_urdf
+from rled_control.errors import UrdfNotFoundError, UrdfParseError
+from rled_control.kinematics import KinematicRegressor
+from rled_control.model import ArmModel, describe_frames
+from rled_control.urdf import parse_urdf, read_urdf_file
 
 from .arms import PAPER_URDF, load_arm
 
@@ -87,9 +91,64 @@ def test_paper_robot_joints_match_the_arm_model() -> None:
             "lacks a name, a type, a <parent> or a <child>",
         ),
         ("<model/>", "root element is <model>, expected <robot>"),
+        (
+            robot(
+                JOINT.format(
+                    name="j",
+                    type="revolute",
+                    child="b",
+                    xyz="0 0 0",
+                    limit="<limit lower='abc' upper='1' effort='1' velocity='1'/>",
+                )
+            ),
+            r"joint 'j' <limit>: cannot read numbers from lower/upper .*'abc'",
+        ),
+        (
+            robot(
+                JOINT.format(
+                    name="j",
+                    type="prismatic",
+                    child="b",
+                    xyz="0 0 0",
+                    limit="<limit lower='1' upper='-1' effort='1' velocity='1'/>",
+                )
+            ),
+            "joint 'j' <limit>: lower = 1 must not exceed upper = -1",
+        ),
     ],
 )
 def test_malformed_joints_are_reported(text: str, message: str) -> None:
     """Each malformed element raises UrdfParseError naming the joint and what is wrong."""
     with pytest.raises(UrdfParseError, match=message):
         parse_urdf(text, "bad.urdf")
+
+
+#: the three readers of a URDF file: the arm model, the frame listing, the regressor
+READERS: dict[str, Callable[[Path], object]] = {
+    "ArmModel.from_urdf": lambda path: ArmModel.from_urdf(path, tip="tip"),
+    "describe_frames": describe_frames,
+    "KinematicRegressor.from_urdf": lambda path: KinematicRegressor.from_urdf(
+        path, "tip", cache_dir=False
+    ),
+}
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_a_folder_or_a_binary_file_is_refused_by_every_reader(reader: str, tmp_path: Path) -> None:
+    """A folder is UrdfNotFoundError and a non-UTF-8 file UrdfParseError, for every reader."""
+    with pytest.raises(UrdfNotFoundError, match="is a folder, not a URDF file"):
+        READERS[reader](tmp_path)
+    binary = tmp_path / "arm.urdf"
+    binary.write_bytes(b"\xff\xfe\x00<robot/>")
+    with pytest.raises(UrdfParseError, match=r"not UTF-8 text \(byte 0xff at offset 0\)"):
+        READERS[reader](binary)
+    with pytest.raises(UrdfNotFoundError, match="URDF file not found"):
+        READERS[reader](tmp_path / "missing.urdf")
+
+
+def test_read_urdf_file_returns_the_absolute_path_and_the_text() -> None:
+    """read_urdf_file gives the resolved path and the file's text, which parses as written."""
+    path, text = read_urdf_file(PAPER_URDF)
+    assert path == PAPER_URDF.resolve() and path.is_absolute()
+    assert text == PAPER_URDF.read_text(encoding="utf-8")
+    assert parse_urdf(text).robot_name

@@ -31,9 +31,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rled_control.errors import InvalidParameterError, UrdfNotFoundError
+from rled_control.errors import InvalidParameterError
 from rled_control.kinematics import codegen
 from rled_control.kinematics.chain import SerialChain, parse_chain
+from rled_control.urdf import read_urdf_file
 
 Array = np.ndarray
 
@@ -167,13 +168,13 @@ class KinematicRegressor:
         The joint vector is the chain's unlocked moving joints, base first (as ``ArmModel``).
 
         Raises:
-            UrdfNotFoundError: the file does not exist.
+            UrdfNotFoundError: the file does not exist (or is a folder).
+            UrdfParseError: the file is not text.
         """
         urdf_path = Path(path).expanduser()
-        if not urdf_path.is_file():
-            raise UrdfNotFoundError(str(urdf_path))
+        _, text = read_urdf_file(urdf_path)
         return cls.from_urdf_text(
-            urdf_path.read_text(),
+            text,
             tip,
             task_axes=task_axes,
             locked_joints=locked_joints,
