@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,7 +22,7 @@ import numpy as np
 
 from rled_control.errors import InvalidParameterError, RLEDControlError
 
-__all__ = ["SimulationResult", "ResultFileError"]
+__all__ = ["SimulationResult", "ResultFileError", "ResultNotFoundError"]
 
 #: the time-series fields, with their array rank
 _SERIES = (
@@ -50,6 +53,76 @@ class ResultFileError(RLEDControlError, ValueError):
         self.path = path
         self.reason = reason
         super().__init__(f"'{path}' is not a rled-control result file: {reason}")
+
+
+class ResultNotFoundError(RLEDControlError, FileNotFoundError):
+    """The result file does not exist."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        super().__init__(f"result file not found: '{path}'")
+
+
+def _array(archive: Any, name: str, source: str) -> np.ndarray:
+    """One field of the archive, refusing pickled objects (``allow_pickle=False``)."""
+    if name not in archive.files:
+        raise ResultFileError(source, f"missing field '{name}'")
+    try:
+        return np.asarray(archive[name])
+    except ValueError as error:
+        if "pickle" in str(error) or "Object arrays" in str(error):
+            raise ResultFileError(
+                source,
+                f"field '{name}' holds pickled Python objects, which a result file never "
+                "does; it was not loaded",
+            ) from None
+        raise ResultFileError(source, f"field '{name}' cannot be read ({error})") from None
+
+
+def _numbers(archive: Any, name: str, source: str) -> np.ndarray:
+    array = _array(archive, name, source)
+    if not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
+        raise ResultFileError(source, f"field '{name}' holds {array.dtype} values, not numbers")
+    return array
+
+
+def _json_field(archive: Any, name: str, source: str, kind: type) -> Any:
+    array = _array(archive, name, source)
+    try:
+        value = json.loads(str(array))
+    except ValueError:
+        raise ResultFileError(source, f"field '{name}' is not JSON text") from None
+    if not isinstance(value, kind):
+        raise ResultFileError(
+            source, f"field '{name}' holds a JSON {type(value).__name__}, not a {kind.__name__}"
+        )
+    return value
+
+
+def _read_fields(archive: Any, source: str) -> dict[str, Any]:
+    """The constructor arguments of a result from an open ``.npz`` archive."""
+    if "format" not in archive.files or str(_array(archive, "format", source)) != _FORMAT:
+        raise ResultFileError(source, f"missing format marker '{_FORMAT}'")
+    missing = [
+        name
+        for name in (*_SERIES, "X_d", "parameter_names", "joint_names", "task_axes")
+        if name not in archive.files
+    ]
+    if missing:
+        raise ResultFileError(source, f"missing fields {missing}")
+    values: dict[str, Any] = {name: _numbers(archive, name, source) for name in _SERIES}
+    values["X_d"] = _numbers(archive, "X_d", source)
+    for name in ("parameter_names", "joint_names"):
+        names = _json_field(archive, name, source, list)
+        values[name] = tuple(str(item) for item in names)
+    values["task_axes"] = str(_array(archive, "task_axes", source))
+    values["metadata"] = (
+        _json_field(archive, "metadata", source, dict) if "metadata" in archive.files else {}
+    )
+    values["truncated"] = (
+        bool(_numbers(archive, "truncated", source)) if "truncated" in archive.files else False
+    )
+    return values
 
 
 def _json_default(value: Any) -> Any:
@@ -241,6 +314,9 @@ class SimulationResult:
     def save(self, path: str | Path) -> Path:
         """Write the result to a compressed ``.npz`` (metadata as a JSON string inside).
 
+        The archive is written to a temporary file beside ``path`` and renamed onto it, so
+        an interrupted save never leaves a truncated file.
+
         Args:
             path: file name; ``.npz`` is appended when missing.
 
@@ -259,43 +335,56 @@ class SimulationResult:
         arrays["task_axes"] = np.array(self.task_axes)
         arrays["metadata"] = np.array(json.dumps(self.metadata, default=_json_default))
         arrays["truncated"] = np.array(self.truncated)
-        with target.open("wb") as handle:
-            np.savez_compressed(handle, **arrays)
+        # write a temporary file beside the target and rename it: an interrupted save leaves
+        # the previous file (or none), never a truncated archive
+        handle, temporary = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=".partial", dir=target.parent
+        )
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                np.savez_compressed(stream, **arrays)
+            os.replace(temporary, target)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
         return target
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
         """Read a result written by :meth:`save`.
 
+        Only plain numeric and text arrays are read: a file holding pickled Python objects
+        is refused, never unpickled.
+
         Raises:
-            FileNotFoundError: no such file.
-            ResultFileError: the file is not a result file or misses a field.
+            ResultNotFoundError: no such file (a ``FileNotFoundError``).
+            ResultFileError: the path is a folder, or the file is not a result file (not an
+                ``.npz`` archive, cut short, pickled objects, no format marker, a missing,
+                unreadable or inconsistent field).
         """
         source = Path(path)
+        name = str(source)
+        if source.is_dir():
+            raise ResultFileError(name, "it is a folder")
+        if not source.exists():
+            raise ResultNotFoundError(name)
+        with source.open("rb"):  # an unreadable file is an OSError (PermissionError), not "no zip"
+            pass
+        if not zipfile.is_zipfile(source):
+            raise ResultFileError(
+                name,
+                "it is not an .npz (zip) archive, or it is cut short; result files are "
+                "written by `rled-control run` or SimulationResult.save",
+            )
         try:
-            archive = np.load(source, allow_pickle=False)
-        except (ValueError, OSError) as exc:
-            if isinstance(exc, FileNotFoundError):
-                raise
-            raise ResultFileError(str(source), f"cannot be read as .npz ({exc})") from exc
-        with archive:
-            if "format" not in archive.files or str(archive["format"]) != _FORMAT:
-                raise ResultFileError(str(source), f"missing format marker '{_FORMAT}'")
-            missing = [
-                name
-                for name in (*_SERIES, "X_d", "parameter_names", "joint_names", "task_axes")
-                if name not in archive.files
-            ]
-            if missing:
-                raise ResultFileError(str(source), f"missing fields {missing}")
-            values: dict[str, Any] = {name: archive[name] for name in _SERIES}
-            values["X_d"] = archive["X_d"]
-            values["parameter_names"] = tuple(json.loads(str(archive["parameter_names"])))
-            values["joint_names"] = tuple(json.loads(str(archive["joint_names"])))
-            values["task_axes"] = str(archive["task_axes"])
-            values["metadata"] = json.loads(str(archive["metadata"]))
-            values["truncated"] = bool(archive["truncated"])
-        return cls(**values)
+            with np.load(source, allow_pickle=False) as archive:
+                values = _read_fields(archive, name)
+        except (OSError, EOFError, zipfile.BadZipFile) as error:
+            raise ResultFileError(name, f"the archive is damaged ({error})") from None
+        try:
+            return cls(**values)
+        except InvalidParameterError as error:
+            raise ResultFileError(name, f"inconsistent fields: {error}") from None
 
     def __repr__(self) -> str:
         span = f"t = [{self.t[0]:.4g}, {self.t[-1]:.4g}] s" if self.t.size else "empty"

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from rled_control.errors import SimulationDivergedError
-from rled_control.result import ResultFileError, SimulationResult
+from rled_control.result import ResultFileError, ResultNotFoundError, SimulationResult
 from rled_control.simulation import run_closed_loop
 from tests import spid_setup as paper
 
@@ -118,10 +119,117 @@ def test_load_rejects_files_that_are_not_results(tmp_path: Path) -> None:
     with pytest.raises(ResultFileError, match="format marker"):
         SimulationResult.load(tmp_path / "other.npz")
     (tmp_path / "text.npz").write_text("not a zip")
-    with pytest.raises(ResultFileError, match="cannot be read"):
+    with pytest.raises(ResultFileError, match="not an .npz"):
         SimulationResult.load(tmp_path / "text.npz")
     with pytest.raises(FileNotFoundError):
         SimulationResult.load(tmp_path / "missing.npz")
+
+
+def _damaged(path: Path, source: Path, **changes: Any) -> Path:
+    """A copy of the result file ``source`` with some fields replaced (``None``: removed)."""
+    with np.load(source) as archive:
+        fields = {name: archive[name] for name in archive.files}
+    for name, value in changes.items():
+        if value is None:
+            del fields[name]
+        else:
+            fields[name] = value
+    np.savez(path, **fields)
+    return path
+
+
+def _npy(path: Path) -> None:
+    """A plain .npy array file (not an archive) at ``path``."""
+    with path.open("wb") as stream:
+        np.save(stream, np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda p, good: p.write_text("hello\n"), r"not an \.npz \(zip\) archive"),
+        (lambda p, good: p.write_bytes(b""), r"not an \.npz \(zip\) archive"),
+        (
+            lambda p, good: p.write_bytes(good.read_bytes()[: good.stat().st_size // 2]),
+            "cut short",
+        ),
+        (lambda p, good: _npy(p), r"not an \.npz \(zip\) archive"),
+        (
+            lambda p, good: np.savez(p, format=np.array([{"a": 1}], dtype=object)),
+            "field 'format' holds pickled Python objects",
+        ),
+        (
+            lambda p, good: _damaged(p, good, q=np.array([{"a": 1}], dtype=object)),
+            "field 'q' holds pickled Python objects",
+        ),
+        (lambda p, good: _damaged(p, good, q=None), r"missing fields \['q'\]"),
+        (lambda p, good: _damaged(p, good, t=np.array("abc")), "field 't' holds <U3 values"),
+        (lambda p, good: _damaged(p, good, metadata=np.array("{x")), "'metadata' is not JSON"),
+        (lambda p, good: _damaged(p, good, metadata=np.array("[1]")), "a JSON list, not a dict"),
+        (
+            lambda p, good: _damaged(p, good, joint_names=np.array("[1, 2")),
+            "'joint_names' is not JSON",
+        ),
+        (
+            lambda p, good: _damaged(p, good, q=np.zeros((2, 2))),
+            r"inconsistent fields: invalid q = \(2, 2\)",
+        ),
+    ],
+    ids=[
+        "text",
+        "empty",
+        "cut-short",
+        "npy",
+        "pickled-marker",
+        "pickled-field",
+        "missing-field",
+        "text-series",
+        "bad-json",
+        "json-list",
+        "bad-names",
+        "bad-shape",
+    ],
+)
+def test_load_refuses_every_kind_of_non_result_file_without_unpickling(
+    make: Any, message: str, short_run: SimulationResult, tmp_path: Path
+) -> None:
+    """Each kind of foreign or damaged file is a ResultFileError that names what is wrong.
+
+    No message suggests ``allow_pickle``: pickled content is refused, never loaded.
+    """
+    good = short_run.save(tmp_path / "good.npz")
+    bad = tmp_path / "bad.npz"
+    make(bad, good)
+    with pytest.raises(ResultFileError, match=message) as caught:
+        SimulationResult.load(bad)
+    assert "allow_pickle" not in str(caught.value)
+    assert str(caught.value).startswith(f"'{bad}' is not a rled-control result file: ")
+
+
+def test_load_names_a_missing_file_or_a_folder(tmp_path: Path) -> None:
+    """A missing path is ResultNotFoundError (a FileNotFoundError); a folder a ResultFileError."""
+    with pytest.raises(ResultNotFoundError, match="result file not found: '.*missing.npz'"):
+        SimulationResult.load(tmp_path / "missing.npz")
+    with pytest.raises(ResultFileError, match="it is a folder"):
+        SimulationResult.load(tmp_path)
+
+
+def test_an_interrupted_save_keeps_the_previous_file(
+    short_run: SimulationResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A save interrupted mid-write leaves the file it replaces intact and no temporary file."""
+    path = short_run.save(tmp_path / "result.npz")
+    before = path.read_bytes()
+
+    def interrupted(stream: Any, **arrays: Any) -> None:
+        stream.write(b"PK\x03\x04 half an archive")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez_compressed", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        short_run.save(path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.npz"]
 
 
 def test_settling_time_is_the_first_time_after_which_the_error_stays_in_the_band() -> None:
