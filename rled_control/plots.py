@@ -48,7 +48,8 @@ def _title(result: SimulationResult, what: str) -> str:
     name = result.metadata.get("scenario_name")
     title = f"{what} — {name}" if name else what
     if result.truncated:
-        title += f" (diverged at t = {result.t[-1]:.4g} s)" if result.t.size else " (diverged)"
+        how = "interrupted" if result.metadata.get("interrupted") else "diverged"
+        title += f" ({how} at t = {result.t[-1]:.4g} s)" if result.t.size else f" ({how})"
     return title
 
 

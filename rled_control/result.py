@@ -166,8 +166,8 @@ class SimulationResult:
         joint_names: names of the joints (n,).
         task_axes: the task axes, e.g. ``"xy"``.
         metadata: JSON-able description of the arm and the run.
-        truncated: True for a partial record (the run diverged; see
-            ``metadata["divergence"]``).
+        truncated: True for a partial record: the run diverged (see
+            ``metadata["divergence"]``) or was interrupted (``metadata["interrupted"]``).
     """
 
     t: np.ndarray
@@ -264,7 +264,8 @@ class SimulationResult:
             [A], ``final_current_error`` ‖I − I_d‖ at the end [A], ``theta_J_in_bounds``
             (None without bounds in the metadata), ``theta_K_positive``, ``horizon`` (the
             requested horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
-            ``joint_limit_violations`` (see :meth:`joint_limit_violations`).
+            ``interrupted`` (``{"time": t}`` [s] for a run stopped by an interrupt, else
+            None), ``joint_limit_violations`` (see :meth:`joint_limit_violations`).
         """
         empty = self.t.size == 0
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
@@ -285,6 +286,7 @@ class SimulationResult:
             "simulated_time": None if empty else float(self.t[-1]),
             "wall_time": self.metadata.get("wall_time"),
             "truncated": self.truncated,
+            "interrupted": self.metadata.get("interrupted"),
             "joint_limit_violations": self.joint_limit_violations(),
         }
 

@@ -23,7 +23,9 @@ Two modes:
 
 Divergence (a non-finite state, a state entry beyond ``max_state``, or a joint velocity
 beyond ``max_joint_velocity``) raises :class:`~rled_control.errors.SimulationDivergedError`
-carrying the time, the state and the partial :class:`SimulationResult`.
+carrying the time, the state and the partial :class:`SimulationResult`. An interrupt
+(``KeyboardInterrupt``: Ctrl-C) raises :class:`~rled_control.errors.SimulationInterruptedError`
+(itself a ``KeyboardInterrupt``) carrying the same, so the samples already computed are kept.
 """
 
 from __future__ import annotations
@@ -40,11 +42,21 @@ from scipy import integrate
 from tqdm import tqdm
 
 from rled_control.controllers.base import Controller
-from rled_control.errors import InvalidParameterError, SimulationDivergedError
+from rled_control.errors import (
+    InvalidParameterError,
+    SimulationDivergedError,
+    SimulationInterruptedError,
+)
 from rled_control.plant import Measurement, RLEDPlant
+from rled_control.record_size import (
+    RecordSize,
+    available_memory,
+    check_record_size,
+    estimate_record_size,
+)
 from rled_control.result import SimulationResult
 
-__all__ = ["MeasurementNoise", "run_closed_loop", "SOLVERS", "MODES"]
+__all__ = ["MeasurementNoise", "run_closed_loop", "record_size", "SOLVERS", "MODES"]
 
 #: ODE methods accepted in continuous mode
 SOLVERS: dict[str, type[integrate.OdeSolver]] = {
@@ -61,6 +73,9 @@ MODES = ("continuous", "sampled")
 
 #: wall time [s] after which an automatic progress bar appears
 PROGRESS_DELAY = 2.0
+
+#: output samples measured and evaluated per batch when the continuous mode records its states
+RECORD_BATCH = 4096
 
 _ESTIMATE_FIELDS = ("theta_J", "theta_K", "theta_L", "theta_R", "theta_KE", "theta_KN_prime")
 
@@ -96,6 +111,14 @@ class _Diverged(Exception):
         self.t = t
         self.state = state
         self.reason = reason
+
+
+class _Interrupted(Exception):
+    """Internal: a KeyboardInterrupt (its ``__cause__``) caught in a mode's loop."""
+
+    def __init__(self, t: float, state: np.ndarray) -> None:
+        self.t = t
+        self.state = state
 
 
 class _Recorder:
@@ -220,6 +243,39 @@ def _controller_metadata(controller: Controller) -> dict[str, Any]:
     return info
 
 
+def record_size(
+    plant: RLEDPlant,
+    controller: Controller,
+    horizon: float,
+    *,
+    mode: str = "continuous",
+    sample_rate: float = 1000.0,
+    output_rate: float = 1000.0,
+) -> RecordSize:
+    """The size of the record :func:`run_closed_loop` would keep, without allocating it.
+
+    :func:`run_closed_loop` checks it against the memory available before it allocates
+    anything (:func:`rled_control.record_size.check_record_size`). Arguments as there.
+    """
+    n = plant.n
+    if mode == "sampled":
+        output_rate = sample_rate / max(1, int(round(sample_rate / output_rate)))
+    state = np.asarray(controller.initial_state(), dtype=float)
+    estimates = controller.unpack_state(state)._asdict()
+    values = sum(
+        np.asarray(estimates[name]).size if name in estimates else n for name in _ESTIMATE_FIELDS
+    )
+    return estimate_record_size(
+        horizon=horizon,
+        output_rate=output_rate,
+        joints=n,
+        task_axes=plant.m,
+        estimate_values=values,
+        state_size=plant.state_size + state.size,
+        mode=mode,
+    )
+
+
 def run_closed_loop(
     plant: RLEDPlant,
     controller: Controller,
@@ -278,8 +334,13 @@ def run_closed_loop(
     Raises:
         InvalidParameterError: unknown mode or method, bad rates, tolerances, horizon or q0
             shape, or noise in continuous mode.
+        RecordTooLargeError: the record (:func:`record_size`) would not fit in the memory
+            available; raised before anything is allocated.
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
             (``truncated=True``).
+        SimulationInterruptedError: a ``KeyboardInterrupt`` (Ctrl-C) arrived while
+            simulating; ``.result`` holds the record up to then (``truncated=True``,
+            ``metadata["interrupted"]``). It is itself a ``KeyboardInterrupt``.
     """
     if mode not in MODES:
         raise InvalidParameterError("mode", mode, f"must be one of {list(MODES)}")
@@ -301,6 +362,10 @@ def run_closed_loop(
             "measurement noise needs mode='sampled' (a continuous-time ODE "
             "right-hand side must be deterministic)",
         )
+    size = record_size(
+        plant, controller, horizon, mode=mode, sample_rate=sample_rate, output_rate=output_rate
+    )
+    check_record_size(size, horizon=horizon, output_rate=output_rate, available=available_memory())
 
     n = plant.n
     zeros = np.zeros(n)
@@ -402,6 +467,11 @@ def run_closed_loop(
         raise SimulationDivergedError(
             diverged.t, diverged.state, diverged.reason, result=partial
         ) from None
+    except _Interrupted as interrupted:
+        partial = finish(True, {"interrupted": {"time": interrupted.t}})
+        raise SimulationInterruptedError(
+            interrupted.t, interrupted.state, result=partial
+        ) from interrupted.__cause__
     finally:
         bar.close()
     return finish(False)
@@ -443,8 +513,9 @@ def _run_continuous(
 ) -> None:
     """Integrate the closed loop as one ODE; record states at ``times`` from dense output.
 
-    The controller outputs (I_d, u) of the recorded states are computed afterwards in one
-    batch (:meth:`Controller.evaluate_many`), also when the run diverges.
+    The controller outputs (I_d, u) of the recorded states are computed afterwards in
+    batches (:meth:`Controller.evaluate_many`), also when the run diverges or is interrupted;
+    an interrupt that comes while recording ends the record with the batches done.
     """
     n = plant.n
     split = plant.state_size
@@ -468,6 +539,8 @@ def _run_continuous(
     x0 = np.concatenate((plant_state0, controller_state0))
     states[0] = x0
     index = 1
+    solver = None
+    interrupt: KeyboardInterrupt | None = None
     try:
         _check(0.0, x0, n, max_state, max_joint_velocity)
         solver = SOLVERS[method](rhs, 0.0, x0, horizon, rtol=rtol, atol=atol, max_step=max_step)
@@ -493,8 +566,22 @@ def _run_continuous(
                 shown = solver.t
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
+    except KeyboardInterrupt as caught:
+        interrupt = caught  # states[:index] are complete (index moves only after a block is stored)
     finally:
-        _record_states(plant, controller, times[:index], states[:index], recorder, target)
+        start = recorder.count
+        try:
+            _record_states(plant, controller, times[:index], states[:index], recorder, target)
+        except KeyboardInterrupt as late:
+            # while recording: the record ends with the batches done
+            interrupt = interrupt if interrupt is not None else late
+            index = recorder.count - start
+            solver = None
+    if interrupt is not None:
+        if solver is not None:
+            raise _Interrupted(float(solver.t), np.asarray(solver.y).copy()) from interrupt
+        last = max(index - 1, 0)
+        raise _Interrupted(float(times[last]), states[last].copy()) from interrupt
 
 
 def _record_states(
@@ -505,20 +592,26 @@ def _record_states(
     recorder: _Recorder,
     target: np.ndarray,
 ) -> None:
-    """Measure the recorded closed-loop states and evaluate the controller on all of them."""
-    if times.size == 0:
-        return
+    """Measure the recorded closed-loop states and evaluate the controller on all of them.
+
+    In batches of :data:`RECORD_BATCH` samples, each added to the recorder whole: an
+    interrupt leaves the batches done, and the temporaries stay the size of one batch.
+    """
     split = plant.state_size
-    measured = [plant.measure(x) for x in states[:, :split]]
-    batch = Measurement(*(np.array(values) for values in zip(*measured, strict=True)))
-    controller_states = states[:, split:]
-    output = controller.evaluate_many(batch.X, batch.q, batch.qd, batch.I, controller_states)
     limit = plant.actuators.voltage_limit
-    voltage = np.asarray(output.voltage, dtype=float)
-    if limit is not None:  # the batch form of Actuators.clip_voltage
-        voltage = np.clip(voltage, -limit, limit)
-    estimates = controller.estimates_many(controller_states)
-    recorder.add_many(times, batch, output.desired_current, voltage, estimates)
+    for start in range(0, times.size, RECORD_BATCH):
+        block = states[start : start + RECORD_BATCH]
+        measured = [plant.measure(x) for x in block[:, :split]]
+        batch = Measurement(*(np.array(values) for values in zip(*measured, strict=True)))
+        controller_states = block[:, split:]
+        output = controller.evaluate_many(batch.X, batch.q, batch.qd, batch.I, controller_states)
+        voltage = np.asarray(output.voltage, dtype=float)
+        if limit is not None:  # the batch form of Actuators.clip_voltage
+            voltage = np.clip(voltage, -limit, limit)
+        estimates = controller.estimates_many(controller_states)
+        recorder.add_many(
+            times[start : start + RECORD_BATCH], batch, output.desired_current, voltage, estimates
+        )
 
 
 def _rk4(
@@ -620,6 +713,13 @@ def _run_sampled(
                 _check(t + dt, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
             if k % progress_every == 0:
                 bar.update(progress_every * period)
+    except KeyboardInterrupt as interrupt:
+        # rows [:recorded] are complete (recorded moves only after a row is stored)
+        if recorded == 0:
+            state0 = np.concatenate((plant_state0, controller_state0))
+            raise _Interrupted(0.0, state0) from interrupt
+        last = recorded - 1
+        raise _Interrupted(float(record_t[last]), record_x[last].copy()) from interrupt
     finally:
         plant_states = record_x[:recorded, :split]
         measurements = Measurement(

@@ -148,3 +148,18 @@ def initial_joints(model: ArmModel | None = None) -> np.ndarray:
     if not (q[1] > 0.0 and np.linalg.norm(model.position(q) - X0) < 1e-12):
         raise RuntimeError(f"inverse kinematics of X0 failed: q = {q}")
     return q
+
+
+def record_overflowing_horizon(factor: float = 10.0) -> float:
+    """A horizon [s] whose case-1 record (1 kHz output) needs ``factor`` x the memory available.
+
+    By the rule of :mod:`rled_control.record_size`, on this machine's available memory.
+    """
+    from rled_control.record_size import available_memory
+    from rled_control.simulation import record_size
+
+    available = available_memory()
+    if available is None:
+        raise RuntimeError("the available memory is unknown on this system")
+    size = record_size(plant(), controller(1), 1.0)
+    return factor * available.bytes / (1000.0 * size.peak_bytes_per_sample)
