@@ -48,20 +48,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error_message(error: OSError) -> str:
+    """One line for a file-system error: the system's reason and the path."""
+    reason = error.strerror or str(error)
+    return f"{reason}: '{error.filename}'" if error.filename else reason
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the process exit code."""
+    """Run the command line; return the process exit code.
+
+    Exit codes: 0 done; 1 the closed loop diverged (``run``); 2 bad input: a usage, config,
+    model or file-system error, printed as one line; 130 interrupted by Ctrl-C (SIGINT) and
+    143 by SIGTERM (128 + the signal number; ``run`` first writes the partial record).
+    """
+    from rled_control.commands.signals import exit_status, interrupting_signal, stop_on_sigterm
     from rled_control.errors import RLEDControlError
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    restore = stop_on_sigterm()
     try:
         return int(args._module.run(args))
+    except KeyboardInterrupt as interrupt:  # before RLEDControlError: some are both
+        stop = interrupting_signal(interrupt)
+        print(f"rled-control {args.command}: interrupted by {stop.name}", file=sys.stderr)
+        return exit_status(stop)
     except RLEDControlError as error:
         print(f"rled-control {args.command}: error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"rled-control {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except OSError as error:
+        print(f"rled-control {args.command}: error: {_os_error_message(error)}", file=sys.stderr)
+        return 2
+    finally:
+        restore()
 
 
 if __name__ == "__main__":

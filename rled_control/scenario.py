@@ -688,11 +688,19 @@ def load_scenario(path: str | os.PathLike[str], *, check: bool = True) -> Scenar
     """
     file = Path(path).expanduser()
     source = str(path)
+    if file.is_dir():
+        raise ConfigError("(file)", f"'{file}' is a folder, not a scenario file", source)
     if not file.is_file():
         raise ConfigError("(file)", f"scenario file not found: '{file}'", source)
-    scenario = Scenario.from_yaml_text(
-        file.read_text(encoding="utf-8"), base_dir=file.resolve().parent, source=source
-    )
+    try:
+        text = file.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(
+            "(file)",
+            f"not UTF-8 text (byte offset {error.start}); a scenario is a YAML file",
+            source,
+        ) from None
+    scenario = Scenario.from_yaml_text(text, base_dir=file.resolve().parent, source=source)
     if check:
         scenario.resolve(source=source)
     return scenario

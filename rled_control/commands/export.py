@@ -8,7 +8,21 @@ network. See :func:`rled_control.viz.to_html`.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
+
+from rled_control.commands.paths import OutputPathError, check_output_file
+
+
+def positive_number(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
 
 
 def add_playback_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,7 +51,11 @@ def run(args: argparse.Namespace) -> int:
     from rled_control.viz import to_html
 
     result = SimulationResult.load(args.result)
-    path = to_html(result, args.html, fps=args.fps, speed=args.speed)
+    check_output_file(args.html, "HTML file")
+    try:
+        path = to_html(result, args.html, fps=args.fps, speed=args.speed)
+    except OSError as error:
+        raise OutputPathError(args.html, "HTML file", error.strerror or str(error)) from None
     size = path.stat().st_size / 1e6
     print(f"wrote {path} ({size:.1f} MB)")
     return 0

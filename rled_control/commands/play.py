@@ -10,7 +10,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rled_control.commands.export import add_playback_arguments
+from rled_control.commands.export import add_playback_arguments, positive_number
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a port is an integer, got {text!r}") from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port lies in 1..65535, got {text}")
+    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_playback_arguments(parser)
     parser.add_argument(
         "--port",
-        type=int,
+        type=_port,
         default=None,
         help="web port (default: the first free one from 7000 on; a busy one is an error)",
     )
@@ -31,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--browser-timeout",
-        type=float,
+        type=positive_number,
         default=None,
         metavar="SECONDS",
         help="with --once: give up if no browser opens the page within SECONDS",

@@ -21,23 +21,50 @@ Writes, under ``--out`` (default ``out/<config stem>/`` or ``out/<robot>_<tip>/`
 live meshcat viewer (both from :mod:`rled_control.viz`). If the closed loop diverges, the
 time and state are printed, the partial trajectory and its figures are still written, and the
 exit code is 1.
+
+With CONFIG, ``--mode``, ``--q0``, ``--target`` and ``--gravity`` change the config's scenario
+(simulation mode, start joints, X_d, the true arm's gravity) and the written
+``scenario.yaml`` records the change; ``--tip``, ``--task-axes``, ``--kinematic-error``,
+``--actuator-error`` and ``--seed`` are refused, since the config states its estimates and
+bounds for its own tip and task axes.
+
+Before anything is written, the output folder, the ``--html`` file and the size of the
+record (:mod:`rled_control.record_size`) are checked: a problem is a one-line error, exit
+status 2. Interrupted (Ctrl-C, or SIGTERM), the run writes the record computed so far
+(``result.npz``, ``summary.json`` with ``interrupted: {time, signal}``, then the figures),
+and exits 130 (SIGINT) or 143 (SIGTERM); see :mod:`rled_control.commands.signals`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.errors import RLEDControlError, SimulationDivergedError
+from rled_control.commands.paths import (
+    OutputPathError,
+    check_output_file,
+    output_folder,
+    write_text,
+)
+from rled_control.commands.run_scenario import (
+    UsageError,
+    apply_config_overrides,
+    config_source,
+    scenario_from_arguments,
+)
+from rled_control.commands.signals import exit_status, interrupting_signal
+from rled_control.errors import SimulationDivergedError, SimulationInterruptedError
 
 if TYPE_CHECKING:
+    from rled_control.record_size import RecordSize
     from rled_control.result import SimulationResult
-    from rled_control.scenario import Scenario
+    from rled_control.scenario import ResolvedScenario
 
 #: Error band of the "within 1 mm" figure [m].
 TOLERANCE = 1e-3
@@ -48,16 +75,47 @@ SUMMARY_FILE = "summary.json"
 #: File name of the scenario that was run, inside the output folder.
 SCENARIO_FILE = "scenario.yaml"
 
+__all__ = [
+    "UsageError",
+    "add_arguments",
+    "apply_config_overrides",
+    "format_summary",
+    "run",
+    "run_summary",
+    "scenario_from_arguments",
+    "write_outputs",
+]
+
 
 def _positive_seconds(text: str) -> float:
-    value = float(text)
+    value = _finite(text)
     if not value > 0.0:
         raise argparse.ArgumentTypeError(f"must be > 0 seconds, got {text}")
     return value
 
 
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a seed is an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is an integer >= 0, got {text}")
+    return value
+
+
 def _relative_error(text: str) -> float:
-    value = float(text)
+    value = _finite(text)
     if not 0.0 <= value < 1.0:
         raise argparse.ArgumentTypeError(
             f"a relative error lies in [0, 1) (e.g. 0.2 for ±20 %), got {text}"
@@ -70,46 +128,54 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
     )
-    arm = parser.add_argument_group("any arm without a config file (instead of CONFIG)")
+    arm = parser.add_argument_group(
+        "any arm without a config file (instead of CONFIG); with CONFIG, --mode, --q0, "
+        "--target and --gravity change its scenario and the others are refused"
+    )
     source = arm.add_mutually_exclusive_group()
     source.add_argument("--urdf", type=Path, default=None, help="URDF file of the arm")
     source.add_argument("--robot", default=None, help="example-robot-data robot name")
     arm.add_argument("--tip", default=None, help="tip frame (see `rled-control frames`)")
     arm.add_argument(
         "--target",
-        type=float,
+        type=_finite,
         nargs="+",
         default=None,
         metavar="X",
         help="X_d, one value per task axis [m]",
     )
-    arm.add_argument("--task-axes", default="xyz", help="task axes, e.g. xy (default xyz)")
+    arm.add_argument("--task-axes", default=None, help="task axes, e.g. xy (default xyz)")
     arm.add_argument(
         "--gravity",
-        type=float,
+        type=_finite,
         nargs=3,
-        default=(0.0, 0.0, -9.81),
+        default=None,
         metavar=("GX", "GY", "GZ"),
         help="gravity in the base frame [m/s²] (default 0 0 -9.81)",
     )
     arm.add_argument(
-        "--q0", type=float, nargs="+", default=None, help="start joint positions [rad or m]"
+        "--q0", type=_finite, nargs="+", default=None, help="start joint positions [rad or m]"
     )
     arm.add_argument(
         "--kinematic-error",
         type=_relative_error,
-        default=0.0,
-        help="relative error of the initial link-length estimates (e.g. 0.2)",
+        default=None,
+        help="relative error of the initial link-length estimates (e.g. 0.2; default 0)",
     )
     arm.add_argument(
         "--actuator-error",
         type=_relative_error,
-        default=0.0,
-        help="relative error of the initial L, R, K_E, K_N estimates (e.g. 0.3)",
+        default=None,
+        help="relative error of the initial L, R, K_E, K_N estimates (e.g. 0.3; default 0)",
     )
-    arm.add_argument("--seed", type=int, default=0, help="seed of the drawn estimates")
     arm.add_argument(
-        "--mode", choices=("continuous", "sampled"), default="continuous", help="simulation mode"
+        "--seed", type=_seed, default=None, help="seed of the drawn estimates (default 0)"
+    )
+    arm.add_argument(
+        "--mode",
+        choices=("continuous", "sampled"),
+        default=None,
+        help="simulation mode (default continuous)",
     )
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: out/<scenario name>/)"
@@ -214,95 +280,143 @@ def format_summary(summary: dict[str, Any]) -> str:
     violations = summary.get("joint_limit_violations")
     if violations:
         rows.append(("JOINT LIMITS", "left by " + _format(violations) + " [rad or m]"))
-    if summary.get("truncated"):
+    interrupted = summary.get("interrupted")
+    if interrupted:
+        by = f"by {interrupted['signal']} " if interrupted.get("signal") else ""
+        rows.append(
+            (
+                "INTERRUPTED",
+                f"{by}at t = {_format(interrupted.get('time'))} s; the record is partial",
+            )
+        )
+    elif summary.get("truncated"):
         rows.append(("DIVERGED", "the record is partial"))
     width = max(len(name) for name, _ in rows)
     return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
 
 def write_outputs(
-    result: SimulationResult, out_dir: Path, figures: bool = True
+    result: SimulationResult,
+    out_dir: Path,
+    figures: bool = True,
+    extra: dict[str, Any] | None = None,
 ) -> tuple[dict[str, Any], list[Path]]:
-    """Write ``result.npz``, the PNG figures (unless ``figures`` is false) and ``summary.json``."""
+    """Write ``result.npz``, ``summary.json`` and the PNG figures (unless ``figures`` is false).
+
+    The figures come last, and ``summary.json`` is written again with their names: an
+    interrupt while plotting costs only figures. ``extra`` entries are added to the summary.
+
+    Raises:
+        OutputPathError: a file cannot be written (the system's reason).
+    """
     from rled_control.plots import save_figures
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    files = [result.save(out_dir / RESULT_FILE)]
-    if figures:
-        files.extend(save_figures(result, out_dir))
+    output_folder(out_dir)
+    try:
+        files = [result.save(out_dir / RESULT_FILE)]
+    except OSError as error:
+        raise OutputPathError(
+            out_dir / RESULT_FILE, "result file", error.strerror or str(error)
+        ) from None
     summary = run_summary(result)
-    summary["files"] = [path.name for path in files]
+    summary.update(extra or {})
     summary_path = out_dir / SUMMARY_FILE
-    summary_path.write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+
+    def write_summary() -> None:
+        summary["files"] = [path.name for path in files]
+        text = json.dumps(summary, indent=2, allow_nan=True) + "\n"
+        write_text(summary_path, text, "summary file")
+
+    write_summary()
+    if figures:
+        try:
+            files.extend(save_figures(result, out_dir))
+        except OSError as error:
+            raise OutputPathError(out_dir, "figures", error.strerror or str(error)) from None
+        write_summary()
     files.append(summary_path)
     return summary, files
 
 
-class UsageError(RLEDControlError, ValueError):
-    """The command line names no scenario, or mixes a config file with arm options."""
-
-
-def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
-    """The scenario the command line asks for, and the default name of its output folder.
+def _size_of(resolved: ResolvedScenario) -> RecordSize:
+    """The record size of the resolved scenario's run, checked against the memory available.
 
     Raises:
-        UsageError: neither CONFIG nor ``--urdf``/``--robot``, both, or arm options missing.
+        RecordTooLargeError: it would not fit (see :mod:`rled_control.record_size`).
     """
-    from rled_control.scenario import load_scenario
+    from rled_control.record_size import available_memory, check_record_size
+    from rled_control.simulation import record_size
 
-    arm_options = args.urdf is not None or args.robot is not None
-    if args.config is not None and arm_options:
-        raise UsageError("give either CONFIG or --urdf/--robot with --tip and --target, not both")
-    if args.config is not None:
-        return load_scenario(args.config), Path(args.config).stem
-    if not arm_options:
-        raise UsageError(
-            "say what to run: a scenario file (rled-control run configs/paper_case1.yaml) or "
-            "an arm (rled-control run --robot ur5 --tip tool0 --target 0.4 0.2 0.5)"
-        )
-    missing = [
-        flag for flag, value in (("--tip", args.tip), ("--target", args.target)) if value is None
-    ]
-    if missing:
-        raise UsageError(f"with --urdf/--robot, also give {' and '.join(missing)}")
-    from rled_control.builder import scenario_from_arm
-    from rled_control.model import ArmModel
-
-    gravity = tuple(args.gravity)
-    if args.robot is not None:
-        arm = ArmModel.from_example_robot_data(
-            args.robot, tip=args.tip, task_axes=args.task_axes, gravity=gravity
-        )
-    else:
-        arm = ArmModel.from_urdf(args.urdf, tip=args.tip, task_axes=args.task_axes, gravity=gravity)
-    scenario = scenario_from_arm(
-        arm,
-        args.target,
-        q0=args.q0,
-        kinematic_error=args.kinematic_error,
-        actuator_error=args.actuator_error,
-        seed=args.seed,
-        mode=args.mode,
-        example_robot_data=args.robot,
+    config = resolved.scenario.simulation
+    horizon = float(resolved.scenario.horizon)
+    size = record_size(
+        resolved.plant(),
+        resolved.controller(),
+        horizon,
+        mode=config.mode,
+        sample_rate=config.sample_rate,
+        output_rate=config.output_rate,
     )
-    return scenario, str(scenario.name)
+    check_record_size(
+        size, horizon=horizon, output_rate=config.output_rate, available=available_memory()
+    )
+    return size
+
+
+def _report_interrupted(
+    error: SimulationInterruptedError, out_dir: Path, args: argparse.Namespace
+) -> int:
+    """Write the partial record of an interrupted run; return 130 (SIGINT) or 143 (SIGTERM)."""
+    stop = interrupting_signal(error)
+    horizon = error.result.metadata.get("horizon") if error.result is not None else None
+    print(
+        f"rled-control run: interrupted by {stop.name} at t = {error.time:.6g} s"
+        + (f" of {horizon:g} s" if horizon else "")
+        + "; writing the partial record",
+        file=sys.stderr,
+        flush=True,
+    )
+    if error.result is not None:
+        extra = {"interrupted": {"time": float(error.time), "signal": stop.name}}
+        summary, files = write_outputs(error.result, out_dir, not args.no_figures, extra)
+        print(format_summary(summary))
+        print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
+    return exit_status(stop)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Load or build the scenario, simulate, report; return 0, or 1 if the loop diverged."""
+    """Load or build the scenario, simulate, report; return the exit code.
+
+    0 when done, 1 if the loop diverged, 130 / 143 when interrupted by SIGINT / SIGTERM
+    (after writing the partial record); errors are raised (the CLI prints them, exit 2).
+    """
     from rled_control.scenario import simulate
 
     scenario, default_name = scenario_from_arguments(args)
     if args.horizon is not None:
         scenario = scenario.model_copy(update={"horizon": float(args.horizon)})
-    resolved = scenario.resolve()  # every model-level check (reach, inertias) before simulating
-    out_dir: Path = args.out if args.out is not None else Path("out") / default_name
-    out_dir.mkdir(parents=True, exist_ok=True)
-    scenario_path = out_dir / SCENARIO_FILE
-    scenario_path.write_text(scenario.to_yaml())
+    source = config_source(args) if args.config is not None else None
+    # every check before anything is written: the model (reach, inertias), the record's size,
+    # the output folder and the --html file
+    resolved = scenario.resolve(source=source)
+    size = _size_of(resolved)
+    if args.html is not None:
+        check_output_file(args.html, "HTML file (--html)")
+    out_dir = output_folder(args.out if args.out is not None else Path("out") / default_name)
+    scenario_path = write_text(out_dir / SCENARIO_FILE, scenario.to_yaml(), "scenario file")
+    config = resolved.scenario.simulation
+    print(
+        f"rled-control run: simulating {scenario.name or default_name}: "
+        f"{resolved.scenario.horizon:g} s, {config.mode}; {size.samples:,} output samples "
+        f"({size.record_bytes / 1e6:.3g} MB) to {out_dir}/; Ctrl-C stops and keeps them",
+        file=sys.stderr,
+        flush=True,
+    )
     progress = False if args.no_progress else None
     try:
         result = simulate(resolved, progress=progress)
+    except SimulationInterruptedError as error:
+        return _report_interrupted(error, out_dir, args)
     except SimulationDivergedError as error:
         print(
             f"rled-control run: the closed loop diverged at t = {error.time:.6g} s: {error.reason}",
@@ -326,7 +440,12 @@ def run(args: argparse.Namespace) -> int:
     if args.html is not None:
         from rled_control.viz import to_html
 
-        to_html(result, args.html)
+        try:
+            to_html(result, args.html)
+        except OSError as error:
+            raise OutputPathError(
+                args.html, "HTML file (--html)", error.strerror or str(error)
+            ) from None
         print(f"wrote {args.html}")
     if args.view:
         from rled_control.viz import play

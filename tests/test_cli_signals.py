@@ -1,0 +1,102 @@
+"""SIGINT and SIGTERM to a running ``rled-control run``: the partial record is kept.
+
+A real child process running a long scenario is sent the signal by its PID (and killed by it
+if anything goes wrong); it must exit 130 (SIGINT) or 143 (SIGTERM) leaving a loadable
+partial ``result.npz`` and a ``summary.json`` marked interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from rled_control.result import SimulationResult
+
+REPO = Path(__file__).resolve().parent.parent
+CASE1 = REPO / "configs" / "paper_case1.yaml"
+LONG_HORIZON = 600.0  # [s]
+
+
+def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
+    """``python -m rled_control.cli run configs/paper_case1.yaml --horizon 600`` as a child.
+
+    600 s of the paper's case take some 40 s of wall time in either mode: the interrupt,
+    2 s after the run has written scenario.yaml, always comes while simulating.
+    """
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "rled_control.cli",
+            "run",
+            str(CASE1),
+            "--horizon",
+            str(LONG_HORIZON),
+            "--no-figures",
+            "--no-progress",
+            "--out",
+            str(out),
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+    )
+
+
+def _wait_for_start(child: subprocess.Popen[str], out: Path, timeout: float = 60.0) -> None:
+    """Wait until the child has written scenario.yaml: it does so just before simulating."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and child.poll() is None:
+        if (out / "scenario.yaml").is_file():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"the child never started simulating (exit code {child.poll()})")
+
+
+@pytest.mark.parametrize(
+    ("signal_number", "exit_code", "mode"),
+    [(signal.SIGINT, 130, "continuous"), (signal.SIGTERM, 143, "sampled")],
+)
+def test_signal_to_a_running_cli_keeps_the_partial_record(
+    signal_number: int, exit_code: int, mode: str, tmp_path: Path
+) -> None:
+    """SIGINT (exit 130) or SIGTERM (exit 143) leaves a loadable partial record and summary.
+
+    result.npz loads with SimulationResult.load, is truncated and reaches t > 0 but not the
+    horizon; summary.json is marked interrupted with the time and the signal; the scenario
+    that ran (with --mode) is in scenario.yaml.
+    """
+    out = tmp_path / "run"
+    child = _start_run(out, "--mode", mode)
+    try:
+        _wait_for_start(child, out)
+        time.sleep(2.0)  # let it simulate a little
+        os.kill(child.pid, signal_number)
+        stdout, stderr = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            os.kill(child.pid, signal.SIGKILL)
+            child.wait()
+    assert child.returncode == exit_code, stderr
+    name = signal.Signals(signal_number).name
+    assert f"interrupted by {name}" in stderr
+    result = SimulationResult.load(out / "result.npz")
+    assert result.truncated
+    assert 0.0 < result.t[-1] < LONG_HORIZON
+    assert result.metadata["mode"] == mode
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"]["signal"] == name
+    assert summary["interrupted"]["time"] >= result.t[-1]
+    assert summary["simulated_time"] == pytest.approx(result.t[-1])
+    assert summary["truncated"] is True
+    assert f"mode: {mode}" in (out / "scenario.yaml").read_text()
+    assert "INTERRUPTED" in stdout
