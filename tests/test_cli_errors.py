@@ -160,6 +160,8 @@ def test_export_to_an_unwritable_html_target_is_one_line(
         (["export", "{result}", "{tmp}/o.html", "--speed", "0"], "invalid speed = 0.0"),
         (["export", "{result}", "{tmp}/o.html", "--fps", "abc"], "argument --fps: invalid float"),
         (["play", "{result}", "--speed", "nan"], "invalid speed = nan"),
+        (["export", "{result}", "{tmp}/o.html", "--fps", "1e9"], "would have 5e+07 frames"),
+        (["export", "{result}", "{tmp}/o.html", "--speed", "1e-9"], "at most 1,000,000"),
         (["play", "{result}", "--port", "-5"], "argument --port: a port lies in 1..65535"),
         (["play", "{result}", "--port", "70000"], "argument --port: a port lies in 1..65535"),
         (
@@ -167,15 +169,26 @@ def test_export_to_an_unwritable_html_target_is_one_line(
             "argument --browser-timeout: must be a finite number > 0",
         ),
     ],
-    ids=["fps<0", "speed=0", "fps-text", "speed-nan", "port<0", "port>65535", "timeout<0"],
+    ids=[
+        "fps<0",
+        "speed=0",
+        "fps-text",
+        "speed-nan",
+        "fps-huge",
+        "speed-tiny",
+        "port<0",
+        "port>65535",
+        "timeout<0",
+    ],
 )
 def test_malformed_playback_numbers_are_one_line(
     argv: list[str], message: str, saved_result: Path, tmp_path: Path
 ) -> None:
-    """Negative or non-numeric fps, speed, port or browser timeout: exit 2, no server, no file.
+    """Bad fps, speed, port or browser timeout: exit 2, no server, no file, at once.
 
     (A negative --browser-timeout used to wait forever; a port outside 1..65535 was a
-    traceback from the server process.)
+    traceback from the server process; an fps or speed asking for 10⁷ frames or more ran out
+    of memory.)
     """
     filled = [a.format(result=saved_result, tmp=tmp_path) for a in argv]
     code, _, stderr = run_cli(*filled)

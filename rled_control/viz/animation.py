@@ -114,6 +114,8 @@ class Playback:
 
 #: metadata keys :func:`arm_from_result` needs.
 ARM_METADATA_KEYS = ("urdf_path", "tip", "task_axes", "package_dirs", "locked_joints", "gravity")
+#: most frames of one playback (about 9 h at 30 fps; each frame holds every link's transform)
+MAX_FRAMES = 1_000_000
 
 
 def arm_from_result(result: ResultLike) -> ArmModel:
@@ -168,6 +170,10 @@ def frame_times(horizon: float, fps: float, speed: float) -> Array:
         horizon: simulated duration H [s], ≥ 0.
         fps: frames per second f.
         speed: speed factor s.
+
+    Raises:
+        InvalidParameterError: fps or speed not finite and > 0, or more than
+            :data:`MAX_FRAMES` frames (checked before any is built).
     """
     fps = _positive("fps", fps)
     speed = _positive("speed", speed)
@@ -176,6 +182,14 @@ def frame_times(horizon: float, fps: float, speed: float) -> Array:
     duration = horizon / speed
     if duration == 0.0:
         return np.zeros(1)
+    frames = duration * fps + 2.0
+    if not frames <= MAX_FRAMES:
+        raise InvalidParameterError(
+            "fps",
+            fps,
+            f"the playback would have {frames:.3g} frames ({duration:.6g} s of animation at "
+            f"{fps:g} frames per second); at most {MAX_FRAMES:,}: lower fps or raise speed",
+        )
     # The grid k/f strictly before the end (to rounding), then the end itself.
     grid = np.arange(math.floor(duration * fps + 1e-9) + 1, dtype=float) / fps
     before_end = grid[1:][grid[1:] < duration - 1e-9 / fps]
