@@ -12,22 +12,22 @@ values of 8 bytes: the time; :math:`q, \dot q, I, I_d, u` (n each); :math:`X` (m
 estimates, :math:`e = l + 5n` for SP-ID (:math:`\hat\theta_J`, l, and the five actuator
 diagonals :math:`\hat\theta_K, \hat L, \hat R, \hat K_E, \hat K'_N`, n each). The closed
 loop's state has :math:`s` entries (3n for the plant plus the controller's). The record itself
-is :math:`8 N r` bytes, but the peak while simulating is larger:
+is :math:`8 N r` bytes, but the peak while simulating is larger: beside the recorder, the
+continuous mode keeps the raw states (:math:`s` per sample) until it has solved, then measures
+them and evaluates the controller in batches of
+:data:`~rled_control.simulation.RECORD_BATCH` samples; the sampled mode keeps the raw states
+and the controller outputs (:math:`s + m + 2n`); then the result copies the record.
 
-* continuous mode keeps the raw states (:math:`s` per sample) until the end, then measures
-  each one (a small Python object per sample, about 600 bytes) and evaluates the controller
-  on all of them in one batch, with its temporaries, before the result copies the record;
-* sampled mode keeps the raw states and the controller outputs (:math:`s + m + 2n`) beside the
-  recorder, then the result copies the record.
-
-The rule, per output sample: **continuous** :math:`8 \cdot 3 (r + s) + 1024` bytes,
-**sampled** :math:`8 \cdot 2 (r + s)` bytes; plus :data:`FIXED_BYTES` (64 MiB) for what does not
-grow with the record. Measured (``benchmarks/bench_record_memory.py``: peak resident memory
-of a run and its ``result.npz`` write at 5·10⁴ and 1.5·10⁵ samples, the growth per sample and
-the intercept), the rule exceeds the growth by 1.25-1.32× (continuous) and 1.65-2.48×
-(sampled) on the paper's arm, UR5 and Panda, which set it, and by 1.23-1.42× and 1.67-2.68× on
-generated chains of 2 to 14 joints (one prismatic, one with a single task axis), which did
-not; the intercepts were at most 28 MB.
+The rule, in either mode: :math:`8 \cdot 2 (r + s)` bytes per output sample, plus
+:data:`FIXED_BYTES` (64 MiB) for what does not grow with the record (the batches, the imports
+of the figures' and the save's modules, compression buffers). Measured
+(``benchmarks/bench_record_memory.py``: peak resident memory of a run and its ``result.npz``
+write at 5·10⁴ and 1.5·10⁵ samples, the growth per sample and the intercept), the rule
+exceeds the growth by 1.91-2.40× (continuous) and 1.65-2.47× (sampled) on the paper's arm,
+UR5 and Panda, which set it, and by 1.84-2.38× and 1.67-2.12× on generated chains of 2 to 14
+joints (one prismatic, one with a single task axis), which did not; the intercepts were at
+most 53 MB. The figures of ``rled-control run`` stayed below the simulation's peak (10⁵ and
+4·10⁵ samples).
 
 :func:`check_record_size` refuses a run whose estimated peak exceeds the memory this process
 may still take (:func:`available_memory`: the least of the system's available memory, the
@@ -57,10 +57,8 @@ __all__ = [
 
 #: bytes of one recorded value (float64)
 VALUE_BYTES = 8
-#: Python objects per sample of the continuous mode's batch measurement [bytes] (bound)
-CONTINUOUS_OBJECT_BYTES = 1024
-#: peak copies of each record and state value: continuous, sampled
-PEAK_COPIES = {"continuous": 3, "sampled": 2}
+#: peak copies of each record and state value
+PEAK_COPIES = 2
 #: memory of a run that does not grow with its record (imports of the figures' and the save's
 #: modules, compression buffers) [bytes]
 FIXED_BYTES = 64 * 2**20
@@ -89,9 +87,7 @@ class RecordSize(NamedTuple):
     @property
     def peak_bytes_per_sample(self) -> int:
         """Estimated peak memory per output sample while simulating and saving [bytes]."""
-        values = self.values_per_sample + self.state_size
-        extra = CONTINUOUS_OBJECT_BYTES if self.mode == "continuous" else 0
-        return VALUE_BYTES * PEAK_COPIES[self.mode] * values + extra
+        return VALUE_BYTES * PEAK_COPIES * (self.values_per_sample + self.state_size)
 
     @property
     def peak_bytes(self) -> int:

@@ -33,7 +33,10 @@ def test_output_sample_count_matches_the_output_grid() -> None:
 
 
 def test_record_size_counts_what_the_result_holds() -> None:
-    """values_per_sample and samples are those of a real run's result (plus the spare row)."""
+    """values_per_sample and samples are those of a real run's result (plus the spare row).
+
+    In sampled mode the output rate is the rounded one (a whole number of controller samples).
+    """
     horizon = 0.05
     result = run_closed_loop(
         paper.plant(), paper.controller(1), paper.initial_joints(), horizon, progress=False
@@ -47,10 +50,25 @@ def test_record_size_counts_what_the_result_holds() -> None:
     assert size.values_per_sample == recorded
     assert size.samples == result.t.size + 1
     assert size.peak_bytes == size.samples * size.peak_bytes_per_sample + FIXED_BYTES
-    sampled = record_size(
-        paper.plant(), paper.controller(1), horizon, mode="sampled", sample_rate=1000.0
+    sampled_run = run_closed_loop(
+        paper.plant(),
+        paper.controller(1),
+        paper.initial_joints(),
+        horizon,
+        mode="sampled",
+        sample_rate=1000.0,
+        output_rate=300.0,  # rounded to 1000 / 3 Hz
+        progress=False,
     )
-    assert sampled.peak_bytes_per_sample < size.peak_bytes_per_sample
+    sampled = record_size(
+        paper.plant(),
+        paper.controller(1),
+        horizon,
+        mode="sampled",
+        sample_rate=1000.0,
+        output_rate=300.0,
+    )
+    assert sampled.samples == sampled_run.t.size + 1
 
 
 def test_a_record_that_would_not_fit_is_refused_before_allocating() -> None:
