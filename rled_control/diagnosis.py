@@ -191,9 +191,7 @@ def diagnose(
     final = float(result.error_norm[-1])
     divergence = result.divergence
     if divergence is not None:
-        kind = "stalled" if divergence.reason.startswith("stalled") else "diverged"
-        if divergence.reason.startswith("interrupted"):
-            kind = "interrupted"
+        kind = divergence.kind
         return Diagnosis(
             False,
             kind,

@@ -57,7 +57,8 @@ def _title(result: SimulationResult, what: str) -> str:
     name = result.record.name
     title = f"{what} — {name}" if name else what
     if result.truncated:
-        title += f" (diverged at t = {result.t[-1]:.4g} s)" if result.t.size else " (diverged)"
+        how = result.divergence.kind if result.divergence is not None else "diverged"
+        title += f" ({how} at t = {result.t[-1]:.4g} s)" if result.t.size else f" ({how})"
     return title
 
 

@@ -13,6 +13,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +28,7 @@ from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError, RLEDControlError
 from rled_control.record import RunRecord
 
-__all__ = ["Divergence", "ResultFileError", "SimulationResult"]
+__all__ = ["Divergence", "ResultFileError", "ResultNotFoundError", "SimulationResult"]
 
 #: the time-series fields, (N,) for t and (N, ·) for the others
 _SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "e")
@@ -47,6 +50,55 @@ class ResultFileError(RLEDControlError, ValueError):
         super().__init__(f"'{path}' is not a rled-control result file: {reason}")
 
 
+class ResultNotFoundError(RLEDControlError, FileNotFoundError):
+    """The result file does not exist."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        super().__init__(f"result file not found: '{path}'")
+
+
+def _array(archive: Any, name: str, source: str) -> np.ndarray:
+    """One field of the archive, refusing pickled objects (``allow_pickle=False``)."""
+    if name not in archive.files:
+        raise ResultFileError(source, f"missing field '{name}'")
+    try:
+        return np.asarray(archive[name])
+    except ValueError as error:
+        if "pickle" in str(error) or "Object arrays" in str(error):
+            raise ResultFileError(
+                source,
+                f"field '{name}' holds pickled Python objects, which a result file never "
+                "does; it was not loaded",
+            ) from None
+        raise ResultFileError(source, f"field '{name}' cannot be read ({error})") from None
+
+
+def _numbers(archive: Any, name: str, source: str) -> np.ndarray:
+    """A numeric (or boolean) field of the archive."""
+    array = _array(archive, name, source)
+    if not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
+        raise ResultFileError(source, f"field '{name}' holds {array.dtype} values, not numbers")
+    return array
+
+
+def _json_field(archive: Any, name: str, source: str, kinds: tuple[type, ...]) -> Any:
+    """A JSON-text field of the archive whose value is one of ``kinds``."""
+    array = _array(archive, name, source)
+    if array.dtype.kind not in "US":
+        raise ResultFileError(source, f"field '{name}' holds {array.dtype} values, not text")
+    try:
+        value = json.loads(str(array))
+    except ValueError:
+        raise ResultFileError(source, f"field '{name}' is not JSON text") from None
+    if not isinstance(value, kinds):
+        expected = " or ".join("null" if kind is type(None) else kind.__name__ for kind in kinds)
+        raise ResultFileError(
+            source, f"field '{name}' holds a JSON {type(value).__name__}, not a {expected}"
+        )
+    return value
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return value.tolist()
@@ -64,17 +116,85 @@ def to_jsonable(value: Any) -> Any:
     return json.loads(json.dumps(value, default=_json_default))
 
 
+#: the kinds of early stop a :class:`Divergence` reason can begin with (else ``"diverged"``)
+STOP_KINDS = ("stalled", "interrupted")
+
+
 @dataclass(frozen=True)
 class Divergence:
-    """Where and why a run stopped early (:class:`~rled_control.errors.SimulationDivergedError`).
+    """Where and why a run stopped early.
+
+    A divergence (:class:`~rled_control.errors.SimulationDivergedError`), a stalled solver
+    (:class:`~rled_control.errors.SimulationStalledError`, reason ``"stalled: ..."``) or an
+    interrupt (:class:`~rled_control.errors.SimulationInterruptedError`, reason
+    ``"interrupted ..."``); :attr:`kind` says which.
 
     Attributes:
-        time: simulated time of the detection. [s]
-        reason: what was detected (non-finite state, a bound exceeded, a solver failure).
+        time: simulated time of the detection (of an interrupt: the time the run had
+            reached). [s]
+        reason: what was detected (non-finite state, a bound exceeded, a solver failure, a
+            stall, an interrupt).
     """
 
     time: float
     reason: str
+
+    @property
+    def kind(self) -> str:
+        """``"stalled"``, ``"interrupted"`` (the reason's first word) or ``"diverged"``."""
+        for kind in STOP_KINDS:
+            if self.reason.startswith(kind):
+                return kind
+        return "diverged"
+
+
+def _read_fields(archive: Any, source: str) -> dict[str, Any]:
+    """The constructor arguments of a result from an open ``.npz`` archive."""
+    marker = str(_array(archive, "format", source)) if "format" in archive.files else None
+    if marker in _OLD_FORMATS:
+        raise ResultFileError(
+            source,
+            f"it has the older format '{marker}' (metadata by string keys, six fixed "
+            f"SP-ID estimates), which this version does not read ('{_FORMAT}'); run "
+            "the scenario.yaml saved beside it again to rewrite it",
+        )
+    if marker != _FORMAT:
+        raise ResultFileError(source, f"missing format marker '{_FORMAT}'")
+    required = (*_SERIES, "record", "metadata", "truncated", "wall_time", "divergence")
+    missing = [name for name in required if name not in archive.files]
+    if missing:
+        raise ResultFileError(source, f"missing fields {missing}")
+    try:
+        record = RunRecord.from_json(_json_field(archive, "record", source, (dict,)))
+    except (KeyError, TypeError, ValueError, RLEDControlError) as exc:
+        if isinstance(exc, ResultFileError):
+            raise
+        raise ResultFileError(source, f"unreadable run record ({exc})") from None
+    names = [info.name for info in record.controller.estimates]
+    absent = [name for name in names if _ESTIMATE_PREFIX + name not in archive.files]
+    if absent:
+        raise ResultFileError(source, f"missing estimates {absent}")
+    values: dict[str, Any] = {name: _numbers(archive, name, source) for name in _SERIES}
+    values["estimates"] = {
+        name: _numbers(archive, _ESTIMATE_PREFIX + name, source) for name in names
+    }
+    values["record"] = record
+    values["metadata"] = _json_field(archive, "metadata", source, (dict,))
+    values["truncated"] = bool(_numbers(archive, "truncated", source))
+    wall_time = float(_numbers(archive, "wall_time", source))
+    values["wall_time"] = None if math.isnan(wall_time) else wall_time
+    divergence = _json_field(archive, "divergence", source, (dict, type(None)))
+    try:
+        values["divergence"] = (
+            None
+            if divergence is None
+            else Divergence(time=float(divergence["time"]), reason=str(divergence["reason"]))
+        )
+    except (KeyError, TypeError, ValueError):
+        raise ResultFileError(
+            source, f"field 'divergence' is not {{time, reason}}: {divergence!r}"
+        ) from None
+    return values
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +217,8 @@ class SimulationResult:
             units are in ``record.controller.estimates``).
         record: what was run (:class:`~rled_control.record.RunRecord`).
         metadata: the caller's own JSON-able notes (``run_closed_loop(metadata=...)``).
-        truncated: True for a partial record (the run diverged; see :attr:`divergence`).
+        truncated: True for a partial record (the run diverged, stalled or was
+            interrupted; see :attr:`divergence`).
         wall_time: wall-clock duration of the run. [s]
         divergence: where and why a truncated run stopped, or ``None``.
     """
@@ -193,6 +314,11 @@ class SimulationResult:
         return self.record.controller.estimates
 
     @property
+    def interrupted(self) -> bool:
+        """Whether the run was stopped by an interrupt (:attr:`Divergence.kind`)."""
+        return self.divergence is not None and self.divergence.kind == "interrupted"
+
+    @property
     def current_error(self) -> np.ndarray:
         """The current tracking error Ĩ = I − I_d (N, n) [A]."""
         return self.I - self.I_d
@@ -253,7 +379,9 @@ class SimulationResult:
             needs positive, ``<name>_positive`` (for SP-ID: ``theta_J_in_bounds``,
             ``theta_K_in_bounds``, ``theta_K_positive``); ``horizon`` (the requested
             horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
-            ``joint_limit_violations`` (see :meth:`joint_limit_violations`); ``reached``,
+            ``interrupted`` (``{"time": t}`` [s], the time an interrupted run had reached,
+            else None), ``joint_limit_violations`` (see :meth:`joint_limit_violations`);
+            ``reached``,
             ``reason`` (a key of :data:`rled_control.diagnosis.REASONS`), ``reason_detail``,
             ``observed_rate`` [1/s] and ``remaining_time`` [s] of
             :func:`rled_control.diagnosis.diagnose`; ``stop_contact``,
@@ -287,6 +415,11 @@ class SimulationResult:
                 "simulated_time": None if empty else float(self.t[-1]),
                 "wall_time": self.wall_time,
                 "truncated": self.truncated,
+                "interrupted": (
+                    {"time": self.divergence.time}
+                    if self.divergence is not None and self.interrupted
+                    else None
+                ),
                 "joint_limit_violations": self.joint_limit_violations(),
             }
         )
@@ -330,6 +463,9 @@ class SimulationResult:
     def save(self, path: str | Path) -> Path:
         """Write the result to a compressed ``.npz`` (the record as a JSON string inside).
 
+        The archive is written to a temporary file beside ``path`` and renamed onto it, so
+        an interrupted save never leaves a truncated file.
+
         Args:
             path: file name; ``.npz`` is appended when missing.
 
@@ -350,59 +486,57 @@ class SimulationResult:
         arrays["wall_time"] = np.array(np.nan if self.wall_time is None else self.wall_time)
         divergence = None if self.divergence is None else vars(self.divergence)
         arrays["divergence"] = np.array(json.dumps(divergence))
-        with target.open("wb") as handle:
-            np.savez_compressed(handle, **arrays)
+        # write a temporary file beside the target and rename it: an interrupted save leaves
+        # the previous file (or none), never a truncated archive
+        handle, temporary = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=".partial", dir=target.parent
+        )
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                np.savez_compressed(stream, **arrays)
+            os.replace(temporary, target)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
         return target
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
         """Read a result written by :meth:`save`.
 
+        Only plain numeric and text arrays are read: a file holding pickled Python objects
+        is refused, never unpickled.
+
         Raises:
-            FileNotFoundError: no such file.
-            ResultFileError: the file is not a result file, is of an older format (the
-                message says how to rewrite it), or misses a field.
+            ResultNotFoundError: no such file (a ``FileNotFoundError``).
+            ResultFileError: the path is a folder, or the file is not a result file (not an
+                ``.npz`` archive, cut short, pickled objects, no format marker, a missing,
+                unreadable or inconsistent field), or it is of an older format (the message
+                says how to rewrite it).
         """
         source = Path(path)
+        name = str(source)
+        if source.is_dir():
+            raise ResultFileError(name, "it is a folder")
+        if not source.exists():
+            raise ResultNotFoundError(name)
+        with source.open("rb"):  # an unreadable file is an OSError (PermissionError), not "no zip"
+            pass
+        if not zipfile.is_zipfile(source):
+            raise ResultFileError(
+                name,
+                "it is not an .npz (zip) archive, or it is cut short; result files are "
+                "written by `rled-control run` or SimulationResult.save",
+            )
         try:
-            archive = np.load(source, allow_pickle=False)
-        except (ValueError, OSError) as exc:
-            if isinstance(exc, FileNotFoundError):
-                raise
-            raise ResultFileError(str(source), f"cannot be read as .npz ({exc})") from exc
-        with archive:
-            marker = str(archive["format"]) if "format" in archive.files else None
-            if marker in _OLD_FORMATS:
-                raise ResultFileError(
-                    str(source),
-                    f"it has the older format '{marker}' (metadata by string keys, six fixed "
-                    f"SP-ID estimates), which this version does not read ('{_FORMAT}'); run "
-                    "the scenario.yaml saved beside it again to rewrite it",
-                )
-            if marker != _FORMAT:
-                raise ResultFileError(str(source), f"missing format marker '{_FORMAT}'")
-            required = (*_SERIES, "record", "metadata", "truncated", "wall_time", "divergence")
-            missing = [name for name in required if name not in archive.files]
-            if missing:
-                raise ResultFileError(str(source), f"missing fields {missing}")
-            try:
-                record = RunRecord.from_json(json.loads(str(archive["record"])))
-            except (ValueError, RLEDControlError) as exc:
-                raise ResultFileError(str(source), f"unreadable run record ({exc})") from exc
-            names = [info.name for info in record.controller.estimates]
-            absent = [name for name in names if _ESTIMATE_PREFIX + name not in archive.files]
-            if absent:
-                raise ResultFileError(str(source), f"missing estimates {absent}")
-            values: dict[str, Any] = {name: archive[name] for name in _SERIES}
-            values["estimates"] = {name: archive[_ESTIMATE_PREFIX + name] for name in names}
-            values["record"] = record
-            values["metadata"] = json.loads(str(archive["metadata"]))
-            values["truncated"] = bool(archive["truncated"])
-            wall_time = float(archive["wall_time"])
-            values["wall_time"] = None if math.isnan(wall_time) else wall_time
-            divergence = json.loads(str(archive["divergence"]))
-            values["divergence"] = None if divergence is None else Divergence(**divergence)
-        return cls(**values)
+            with np.load(source, allow_pickle=False) as archive:
+                values = _read_fields(archive, name)
+        except (OSError, EOFError, zipfile.BadZipFile) as error:
+            raise ResultFileError(name, f"the archive is damaged ({error})") from None
+        try:
+            return cls(**values)
+        except (InvalidParameterError, TypeError, ValueError) as error:
+            raise ResultFileError(name, f"inconsistent fields: {error}") from None
 
     def __repr__(self) -> str:
         span = f"t = [{self.t[0]:.4g}, {self.t[-1]:.4g}] s" if self.t.size else "empty"

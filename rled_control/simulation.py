@@ -28,7 +28,14 @@ controller describes (:attr:`Controller.estimate_info`).
 
 Divergence (a non-finite state, a state entry beyond ``max_state``, or a joint velocity
 beyond ``max_joint_velocity``) raises :class:`~rled_control.errors.SimulationDivergedError`
-carrying the time, the state and the partial :class:`SimulationResult`.
+carrying the time, the state and the partial :class:`SimulationResult`. An interrupt
+(``KeyboardInterrupt``: Ctrl-C) raises :class:`~rled_control.errors.SimulationInterruptedError`
+(itself a ``KeyboardInterrupt``) carrying the same, so the samples already computed are kept;
+its result's :attr:`~SimulationResult.divergence` has a reason that starts with
+``"interrupted"``.
+
+Before anything is allocated, the record's size (:func:`record_size`) is checked against the
+memory available (:func:`rled_control.record_size.check_record_size`).
 """
 
 from __future__ import annotations
@@ -47,10 +54,17 @@ from rled_control.controllers.base import Controller
 from rled_control.errors import (
     InvalidParameterError,
     SimulationDivergedError,
+    SimulationInterruptedError,
     SimulationStalledError,
 )
 from rled_control.plant import Measurement, RLEDPlant
 from rled_control.record import RunRecord, ScenarioRecord
+from rled_control.record_size import (
+    RecordSize,
+    available_memory,
+    check_record_size,
+    estimate_record_size,
+)
 from rled_control.result import Divergence, SimulationResult
 from rled_control.settings import (
     MODES,
@@ -65,6 +79,7 @@ __all__ = [
     "SOLVERS",
     "MeasurementNoise",
     "SimulationSettings",
+    "record_size",
     "run_closed_loop",
 ]
 
@@ -73,6 +88,8 @@ __all__ = [
 STALL_BASE_EVALUATIONS = 20_000
 #: wall time [s] after which an automatic progress bar appears
 PROGRESS_DELAY = 2.0
+#: output samples measured and evaluated per batch when the continuous mode records its states
+RECORD_BATCH = 4096
 
 
 class _Stalled(Exception):
@@ -91,6 +108,25 @@ class _Diverged(Exception):
         self.t = t
         self.state = state
         self.reason = reason
+
+
+class _Interrupted(Exception):
+    """Internal: a KeyboardInterrupt (its ``__cause__``) caught in a mode's loop."""
+
+    def __init__(self, t: float, state: np.ndarray) -> None:
+        self.t = t
+        self.state = state
+
+
+def interruption_reason(interrupt: BaseException | None) -> str:
+    """The :class:`Divergence` reason of a run stopped by ``interrupt``.
+
+    It starts with ``"interrupted"`` (what :attr:`Divergence.kind` reads): the interrupt's own
+    message when it is one (``"interrupted by SIGTERM"``), else ``"interrupted
+    (KeyboardInterrupt)"``.
+    """
+    message = str(interrupt) if interrupt is not None else ""
+    return message if message.startswith("interrupted") else "interrupted (KeyboardInterrupt)"
 
 
 class _Recorder:
@@ -159,6 +195,34 @@ def _output_times(horizon: float, rate: float) -> np.ndarray:
     return times
 
 
+def record_size(
+    plant: RLEDPlant,
+    controller: Controller,
+    horizon: float,
+    settings: SimulationSettings | None = None,
+) -> RecordSize:
+    """The size of the record :func:`run_closed_loop` would keep, without allocating it.
+
+    The record holds, per output sample (at :attr:`SimulationSettings.recorded_rate`), the
+    time, q, q̇, I, I_d, u (n each), X (m) and every estimate the controller describes
+    (:attr:`Controller.estimate_info`); the closed-loop state has the plant's and the
+    controller's entries. :func:`run_closed_loop` checks it against the memory available
+    before it allocates anything (:func:`rled_control.record_size.check_record_size`).
+    Arguments as there.
+    """
+    settings = SimulationSettings() if settings is None else settings
+    controller_state = np.asarray(controller.initial_state(), dtype=float)
+    return estimate_record_size(
+        horizon=horizon,
+        output_rate=settings.recorded_rate,
+        joints=plant.n,
+        task_axes=plant.m,
+        estimate_values=sum(info.size for info in controller.estimate_info),
+        state_size=plant.state_size + controller_state.size,
+        mode=settings.mode,
+    )
+
+
 @dataclass(frozen=True)
 class _Loop:
     """What one run's integration needs: plant, controller, initial states, settings, output."""
@@ -211,13 +275,23 @@ def run_closed_loop(
 
     Raises:
         InvalidParameterError: a bad horizon or q0 shape (the settings check their own).
+        RecordTooLargeError: the record (:func:`record_size`) would not fit in the memory
+            available; raised before anything is allocated.
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
-            (``truncated=True``).
+            (``truncated=True``); :class:`~rled_control.errors.SimulationStalledError` when
+            the solver stalled.
+        SimulationInterruptedError: a ``KeyboardInterrupt`` (Ctrl-C) arrived while
+            simulating; ``.result`` holds the record up to then (``truncated=True``, its
+            ``divergence`` of kind ``"interrupted"``). It is itself a ``KeyboardInterrupt``.
     """
     settings = SimulationSettings() if settings is None else settings
     if not isinstance(settings, SimulationSettings):
         raise InvalidParameterError("settings", settings, "must be a SimulationSettings")
     horizon = require_positive("horizon", horizon)
+    size = record_size(plant, controller, horizon, settings)
+    check_record_size(
+        size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()
+    )
 
     n = plant.n
     zeros = np.zeros(n)
@@ -274,6 +348,12 @@ def run_closed_loop(
         raise SimulationStalledError(
             stalled.t, stalled.state, stalled.reason, result=partial
         ) from None
+    except _Interrupted as interrupted:
+        reason = interruption_reason(interrupted.__cause__)
+        partial = finish(Divergence(time=interrupted.t, reason=reason))
+        raise SimulationInterruptedError(
+            interrupted.t, interrupted.state, result=partial
+        ) from interrupted.__cause__
     finally:
         bar.close()
     return finish()
@@ -299,8 +379,10 @@ def _check(
 def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     """Integrate the closed loop as one ODE; record states at ``times`` from dense output.
 
-    The controller outputs (I_d, u) of the recorded states are computed afterwards in one
-    batch (:meth:`Controller.evaluate_many`), also when the run diverges.
+    The controller outputs (I_d, u) of the recorded states are computed afterwards in
+    batches (:meth:`Controller.evaluate_many`), also when the run diverges, stalls or is
+    interrupted; an interrupt that comes while recording ends the record with the batches
+    done.
     """
     plant, controller, horizon, bar = loop.plant, loop.controller, loop.horizon, loop.bar
     plant_state0, controller_state0 = loop.plant_state0, loop.controller_state0
@@ -334,6 +416,8 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     x0 = np.concatenate((plant_state0, controller_state0))
     states[0] = x0
     index = 1
+    solver = None
+    interrupt: KeyboardInterrupt | None = None
     try:
         _check(0.0, x0, n, max_state, max_joint_velocity)
         solver = SOLVERS[method](rhs, 0.0, x0, horizon, rtol=rtol, atol=atol, max_step=max_step)
@@ -373,8 +457,23 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
                 shown = solver.t
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
+    except KeyboardInterrupt as caught:
+        interrupt = caught  # states[:index] are complete (index moves only after a block is stored)
     finally:
-        _record_states(plant, controller, times[:index], states[:index], loop.recorder)
+        recorder = loop.recorder
+        start = recorder.count
+        try:
+            _record_states(plant, controller, times[:index], states[:index], recorder)
+        except KeyboardInterrupt as late:
+            # while recording: the record ends with the batches done
+            interrupt = interrupt if interrupt is not None else late
+            index = recorder.count - start
+            solver = None
+    if interrupt is not None:
+        if solver is not None:
+            raise _Interrupted(float(solver.t), np.asarray(solver.y).copy()) from interrupt
+        last = max(index - 1, 0)
+        raise _Interrupted(float(times[last]), states[last].copy()) from interrupt
 
 
 def _record_states(
@@ -384,20 +483,26 @@ def _record_states(
     states: np.ndarray,
     recorder: _Recorder,
 ) -> None:
-    """Measure the recorded closed-loop states and evaluate the controller on all of them."""
-    if times.size == 0:
-        return
+    """Measure the recorded closed-loop states and evaluate the controller on all of them.
+
+    In batches of :data:`RECORD_BATCH` samples, each added to the recorder whole: an
+    interrupt leaves the batches done, and the temporaries stay the size of one batch.
+    """
     split = plant.state_size
-    measured = [plant.measure(x) for x in states[:, :split]]
-    batch = Measurement(*(np.array(values) for values in zip(*measured, strict=True)))
-    controller_states = states[:, split:]
-    output = controller.evaluate_many(batch.X, batch.q, batch.qd, batch.I, controller_states)
     limit = plant.actuators.voltage_limit
-    voltage = np.asarray(output.voltage, dtype=float)
-    if limit is not None:  # the batch form of Actuators.clip_voltage
-        voltage = np.clip(voltage, -limit, limit)
-    estimates = controller.estimates_many(controller_states)
-    recorder.add_many(times, batch, output.desired_current, voltage, estimates)
+    for start in range(0, times.size, RECORD_BATCH):
+        block = states[start : start + RECORD_BATCH]
+        measured = [plant.measure(x) for x in block[:, :split]]
+        batch = Measurement(*(np.array(values) for values in zip(*measured, strict=True)))
+        controller_states = block[:, split:]
+        output = controller.evaluate_many(batch.X, batch.q, batch.qd, batch.I, controller_states)
+        voltage = np.asarray(output.voltage, dtype=float)
+        if limit is not None:  # the batch form of Actuators.clip_voltage
+            voltage = np.clip(voltage, -limit, limit)
+        estimates = controller.estimates_many(controller_states)
+        recorder.add_many(
+            times[start : start + RECORD_BATCH], batch, output.desired_current, voltage, estimates
+        )
 
 
 def _rk4(
@@ -490,6 +595,13 @@ def _run_sampled(loop: _Loop) -> None:
                 _check(t + dt, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
             if k % progress_every == 0:
                 bar.update(progress_every * period)
+    except KeyboardInterrupt as interrupt:
+        # rows [:recorded] are complete (recorded moves only after a row is stored)
+        if recorded == 0:
+            state0 = np.concatenate((plant_state0, controller_state0))
+            raise _Interrupted(0.0, state0) from interrupt
+        last = recorded - 1
+        raise _Interrupted(float(record_t[last]), record_x[last].copy()) from interrupt
     finally:
         plant_states = record_x[:recorded, :split]
         measurements = Measurement(

@@ -13,12 +13,14 @@ infinite.
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from types import MappingProxyType
 
-from rled_control.errors import UrdfParseError
+from rled_control.errors import UrdfNotFoundError, UrdfParseError
 
 #: URDF joint types that give one degree of freedom.
 MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -166,6 +168,10 @@ def _position_limits(
     upper = _number(limit, "upper", f"joint '{name}' upper limit", source, math.inf, True)
     if lower == 0.0 and upper == 0.0:  # URDF convention: no limits given
         return -math.inf, math.inf
+    if not lower <= upper:
+        raise UrdfParseError(
+            source, f"joint '{name}' <limit>: lower = {lower:g} must not exceed upper = {upper:g}"
+        )
     return lower, upper
 
 
@@ -198,6 +204,30 @@ def _inertial(element: ElementTree.Element, link: str, source: str) -> UrdfInert
     )
 
 
+def read_urdf_file(path: str | os.PathLike[str]) -> tuple[Path, str]:
+    """The absolute path and the text of a URDF file (XML text, read as UTF-8).
+
+    Raises:
+        UrdfNotFoundError: no such file, or the path is a folder.
+        UrdfParseError: the file is not UTF-8 text (a binary file, say).
+    """
+    urdf_path = Path(path).expanduser()
+    if urdf_path.is_dir():
+        raise UrdfNotFoundError(str(urdf_path), "is a folder, not a URDF file")
+    if not urdf_path.is_file():
+        raise UrdfNotFoundError(str(urdf_path))
+    data = urdf_path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise UrdfParseError(
+            str(urdf_path),
+            f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); a URDF "
+            "is an XML text file",
+        ) from None
+    return urdf_path.resolve(), text
+
+
 def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
     """Parse URDF text.
 
@@ -209,7 +239,8 @@ def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
         UrdfParseError: malformed XML (with the parser's message and position), a root other
             than ``<robot>``, a joint without name, type, parent or child, a joint defined
             twice, an origin or axis that is not three finite numbers, a limit, mass or
-            inertia entry that is not a number, or a negative velocity or effort limit.
+            inertia entry that is not a number, a negative velocity or effort limit, or a
+            lower position limit above the upper one.
     """
     try:
         root = ElementTree.fromstring(text)

@@ -14,6 +14,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rled_control.commands.argument_types import finite_number
 from rled_control.errors import RLEDControlError
 
 if TYPE_CHECKING:
@@ -21,6 +22,8 @@ if TYPE_CHECKING:
 
 #: Default of ``--gravity`` [m/s²].
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+#: Default of ``--task-axes``.
+DEFAULT_TASK_AXES = "xyz"
 
 
 class ArmOptionsError(RLEDControlError, ValueError):
@@ -52,6 +55,10 @@ def add_arm_arguments(
 ) -> None:
     """Declare the options that name an arm.
 
+    ``--task-axes`` and ``--gravity`` stay ``None`` when not given (their defaults,
+    :data:`DEFAULT_TASK_AXES` and :data:`DEFAULT_GRAVITY`, are applied by
+    :func:`arm_from_arguments`), so that a command can tell whether they were given.
+
     Args:
         parser: the command's parser, or one of its argument groups.
         required: whether one of ``--urdf`` / ``--robot`` (or the positional URDF) must be
@@ -81,7 +88,7 @@ def add_arm_arguments(
         help="tip link or joint (see `rled-control frames`)",
     )
     parser.add_argument(
-        "--task-axes", default="xyz", metavar="AXES", help="task axes, e.g. xy (default xyz)"
+        "--task-axes", default=None, metavar="AXES", help="task axes, e.g. xy (default xyz)"
     )
     parser.add_argument(
         "--lock",
@@ -95,10 +102,10 @@ def add_arm_arguments(
         return
     parser.add_argument(
         "--gravity",
-        type=float,
+        type=finite_number,
         nargs=3,
         metavar=("GX", "GY", "GZ"),
-        default=DEFAULT_GRAVITY,
+        default=None,
         help="gravity in the base frame [m/s²] (default 0 0 -9.81)",
     )
     parser.add_argument(
@@ -140,11 +147,12 @@ def arm_from_arguments(args: argparse.Namespace) -> ArmModel:
 
     if getattr(args, "tip", None) is None:
         raise ArmOptionsError("give the tip frame with --tip FRAME (see `rled-control frames`)")
+    gravity = getattr(args, "gravity", None)
     options: dict[str, Any] = {
         "tip": args.tip,
-        "task_axes": args.task_axes,
+        "task_axes": args.task_axes if args.task_axes is not None else DEFAULT_TASK_AXES,
         "locked_joints": dict(args.lock) or None,
-        "gravity": tuple(getattr(args, "gravity", DEFAULT_GRAVITY)),
+        "gravity": tuple(gravity) if gravity is not None else DEFAULT_GRAVITY,
     }
     package_dirs = getattr(args, "package_dir", None)
     if args.robot is not None:

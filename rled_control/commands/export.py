@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rled_control.commands.paths import OutputPathError, check_output_file
+
 
 def add_playback_arguments(parser: argparse.ArgumentParser) -> None:
     """The frame-rate and speed options shared by ``export`` and ``play``."""
@@ -37,7 +39,11 @@ def run(args: argparse.Namespace) -> int:
     from rled_control.viz import to_html
 
     result = SimulationResult.load(args.result)
-    path = to_html(result, args.html, fps=args.fps, speed=args.speed)
+    check_output_file(args.html, "HTML file")
+    try:
+        path = to_html(result, args.html, fps=args.fps, speed=args.speed)
+    except OSError as error:
+        raise OutputPathError(args.html, "HTML file", error.strerror or str(error)) from None
     size = path.stat().st_size / 1e6
     print(f"wrote {path} ({size:.1f} MB)")
     return 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rled_control.commands.argument_types import port, positive_number
 from rled_control.commands.export import add_playback_arguments
 
 
@@ -19,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_playback_arguments(parser)
     parser.add_argument(
         "--port",
-        type=int,
+        type=port,
         default=None,
         help="web port (default: the first free one from 7000 on; a busy one is an error)",
     )
@@ -31,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--browser-timeout",
-        type=float,
+        type=positive_number,
         default=None,
         metavar="SECONDS",
         help="with --once: give up if no browser opens the page within SECONDS",

@@ -112,14 +112,24 @@ def load_scenario(path: str | os.PathLike[str], *, check: bool = True) -> Scenar
             lengths, names, bounds, reachability); they load the URDF and the regressor.
 
     Raises:
-        ConfigError: the file is missing or the scenario is invalid (``error.path`` names
-            the key as the file spells it).
+        ConfigError: the file is missing, a folder or not UTF-8 text, or the scenario is
+            invalid (``error.path`` names the key as the file spells it).
     """
     file = Path(path).expanduser()
     source = str(path)
+    if file.is_dir():
+        raise ConfigError("(file)", f"'{file}' is a folder, not a scenario file", source)
     if not file.is_file():
         raise ConfigError("(file)", f"scenario file not found: '{file}'", source)
-    data = parse_yaml(file.read_text(encoding="utf-8"), source)
+    try:
+        text = file.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(
+            "(file)",
+            f"not UTF-8 text (byte offset {error.start}); a scenario is a YAML file",
+            source,
+        ) from None
+    data = parse_yaml(text, source)
     scenario, old_form = _validate(data, file.resolve().parent, source)
     if check:
         try:
