@@ -26,7 +26,15 @@ from scipy import integrate
 
 from rled_control.errors import InvalidParameterError
 
-__all__ = ["MODES", "SOLVERS", "MeasurementNoise", "SimulationSettings", "require_positive"]
+__all__ = [
+    "MIN_HORIZON",
+    "MODES",
+    "SOLVERS",
+    "MeasurementNoise",
+    "SimulationSettings",
+    "require_horizon",
+    "require_positive",
+]
 
 #: ODE methods accepted in continuous mode
 SOLVERS: dict[str, type[integrate.OdeSolver]] = {
@@ -40,6 +48,12 @@ SOLVERS: dict[str, type[integrate.OdeSolver]] = {
 
 #: simulation modes
 MODES = ("continuous", "sampled")
+
+#: Shortest horizon a run accepts [s]. One microsecond: an order of magnitude below the
+#: fastest time constant of the motor models (L/R, 10 µs and up for real armatures), so no
+#: meaningful run is shorter; and far above the scales where the solvers stop working (LSODA
+#: never leaves t = 0 for a horizon of 1e-300 s, and the output grid rounds times to 1e-12 s).
+MIN_HORIZON = 1e-6  # [s]
 
 
 @dataclass(frozen=True)
@@ -72,6 +86,16 @@ def require_positive(name: str, value: float) -> float:
     number = float(value)
     if not (math.isfinite(number) and number > 0.0):
         raise InvalidParameterError(name, value, "must be positive (> 0) and finite")
+    return number
+
+
+def require_horizon(value: float) -> float:
+    """A run's horizon as a float; InvalidParameterError unless finite and >= MIN_HORIZON."""
+    number = float(value)
+    if not (math.isfinite(number) and number >= MIN_HORIZON):
+        raise InvalidParameterError(
+            "horizon", value, f"must be finite and at least {MIN_HORIZON:g} s (MIN_HORIZON)"
+        )
     return number
 
 

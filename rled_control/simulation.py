@@ -71,7 +71,7 @@ from rled_control.settings import (
     SOLVERS,
     MeasurementNoise,
     SimulationSettings,
-    require_positive,
+    require_horizon,
 )
 
 __all__ = [
@@ -274,7 +274,8 @@ def run_closed_loop(
         controller's estimates) with its :class:`~rled_control.record.RunRecord`.
 
     Raises:
-        InvalidParameterError: a bad horizon or q0 shape (the settings check their own).
+        InvalidParameterError: a bad horizon (not finite, or below :data:`MIN_HORIZON`) or
+            q0 shape (the settings check their own).
         RecordTooLargeError: the record (:func:`record_size`) would not fit in the memory
             available; raised before anything is allocated.
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
@@ -287,7 +288,7 @@ def run_closed_loop(
     settings = SimulationSettings() if settings is None else settings
     if not isinstance(settings, SimulationSettings):
         raise InvalidParameterError("settings", settings, "must be a SimulationSettings")
-    horizon = require_positive("horizon", horizon)
+    horizon = require_horizon(horizon)
     size = record_size(plant, controller, horizon, settings)
     check_record_size(
         size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()

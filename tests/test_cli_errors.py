@@ -227,8 +227,9 @@ def test_a_config_that_is_not_text_is_one_line(make: object, message: str, tmp_p
         (["--seed", "-1"], "argument --seed: a seed is an integer >= 0, got -1"),
         (["--target", "0.5", "inf"], "argument --target: expected a finite number"),
         (["--horizon", "inf"], "argument --horizon: expected a finite number"),
+        (["--horizon", "1e-300"], "argument --horizon: must be at least 1e-06 seconds"),
     ],
-    ids=["q0-length", "q0-nan", "seed<0", "target-inf", "horizon-inf"],
+    ids=["q0-length", "q0-nan", "seed<0", "target-inf", "horizon-inf", "horizon-tiny"],
 )
 def test_malformed_arm_options_are_one_line(extra: list[str], message: str, tmp_path: Path) -> None:
     """A wrong-length or non-finite --q0, a negative seed, inf: exit 2 (were tracebacks)."""

@@ -93,6 +93,16 @@ def test_wrong_type_names_the_key(tmp_path: Path, base_config: dict) -> None:
     assert "expected a number, got 'ten seconds'" in str(error)
 
 
+@pytest.mark.parametrize("horizon", [1e-300, 5e-7])
+def test_a_horizon_below_the_minimum_names_the_key(
+    horizon: float, tmp_path: Path, base_config: dict
+) -> None:
+    """A horizon shorter than MIN_HORIZON fails at 'horizon' saying the least valid one."""
+    error = config_error(tmp_path, base_config, _set("horizon", value=horizon))
+    assert error.path == "horizon"
+    assert f"must be at least 1e-06 s (MIN_HORIZON), got {horizon:g}" in str(error)
+
+
 def test_wrong_element_type_names_the_index(tmp_path: Path, base_config: dict) -> None:
     """A bad element of a per-joint list fails with the element's index in the path."""
     error = config_error(tmp_path, base_config, _set("gains", "K_v", value=[1000.0, "fast"]))

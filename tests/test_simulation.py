@@ -5,6 +5,7 @@ The paper runs (10 s each, DESIGN.md section 3) are simulated once per module an
 
 from __future__ import annotations
 
+import time
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -17,7 +18,7 @@ from rled_control.errors import InvalidParameterError, SimulationDivergedError
 from rled_control.model import ArmModel
 from rled_control.plant import Measurement, RLEDPlant
 from rled_control.result import SimulationResult
-from rled_control.settings import SimulationSettings
+from rled_control.settings import MIN_HORIZON, SimulationSettings
 from rled_control.simulation import MeasurementNoise, run_closed_loop
 from tests import spid_setup as paper
 from tests.arms import PAPER_URDF
@@ -300,6 +301,8 @@ INVALID_RUNS = {
     "mode": ({"mode": "hybrid"}, "invalid mode"),
     "method": ({"method": "Euler"}, "invalid method"),
     "horizon": ({"horizon": 0.0}, "invalid horizon"),
+    "horizon-tiny": ({"horizon": 1e-300}, r"invalid horizon = 1e-300: .*at least 1e-06 s"),
+    "horizon-inf": ({"horizon": float("inf")}, "invalid horizon"),
     "substeps": ({"mode": "sampled", "substeps": 0}, "invalid substeps"),
     "output_rate": ({"output_rate": -1.0}, "invalid output_rate"),
     "sample_rate": ({"mode": "sampled", "sample_rate": float("nan")}, "invalid sample_rate"),
@@ -313,6 +316,21 @@ def test_invalid_run_settings_are_rejected(case: str) -> None:
     horizon = kwargs.pop("horizon", 0.1)
     with pytest.raises(InvalidParameterError, match=message):
         _run(paper.controller(1), horizon=horizon, **kwargs)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("method", ["LSODA", "BDF", "RK45"])
+def test_the_shortest_horizon_runs_to_its_end(method: str) -> None:
+    """A run of exactly MIN_HORIZON finishes at once and its record ends at the horizon.
+
+    (LSODA never left t = 0 at a horizon of 1e-300 s: such horizons are refused, the
+    shortest accepted one must still run.)
+    """
+    start = time.perf_counter()
+    result = _run(paper.controller(1), horizon=MIN_HORIZON, method=method)
+    assert time.perf_counter() - start < 5.0
+    assert result.t[0] == 0.0 and result.t[-1] == MIN_HORIZON and not result.truncated
+    sampled = _run(paper.controller(1), horizon=MIN_HORIZON, mode="sampled")
+    assert sampled.t[-1] == MIN_HORIZON and not sampled.truncated
 
 
 # ------------------------------------------------------------------------- divergence

@@ -30,11 +30,13 @@ def positive_number(text: str) -> float:
     return value
 
 
-def positive_seconds(text: str) -> float:
-    """A duration [s]: a finite number > 0."""
+def horizon_seconds(text: str) -> float:
+    """A simulated duration [s]: finite and at least :data:`~rled_control.settings.MIN_HORIZON`."""
+    from rled_control.settings import MIN_HORIZON
+
     value = finite_number(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"must be > 0 seconds, got {text}")
+    if not value >= MIN_HORIZON:
+        raise argparse.ArgumentTypeError(f"must be at least {MIN_HORIZON:g} seconds, got {text}")
     return value
 
 

@@ -52,7 +52,7 @@ import numpy as np
 
 from rled_control.commands.argument_types import (
     finite_number,
-    positive_seconds,
+    horizon_seconds,
     relative_error,
     seed,
 )
@@ -163,7 +163,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--horizon",
-        type=positive_seconds,
+        type=horizon_seconds,
         default=None,
         help="override the scenario's horizon [s]",
     )

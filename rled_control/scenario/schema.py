@@ -52,7 +52,7 @@ from rled_control.scenario.values import (
     key_path,
     show,
 )
-from rled_control.settings import MeasurementNoise, SimulationSettings
+from rled_control.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
 
 if TYPE_CHECKING:
     from rled_control.actuators import Actuators
@@ -355,7 +355,8 @@ class Scenario(ConfigSection):
             those four SP-ID sections at the top level (the form before ``controller:``).
         initial_state: q(0) or X(0).
         target: the task-space set point X_d.  # [m]
-        horizon: simulated duration.  # [s]
+        horizon: simulated duration, at least
+            :data:`~rled_control.settings.MIN_HORIZON`.  # [s]
         simulation: integration settings.
     """
 
@@ -370,6 +371,15 @@ class Scenario(ConfigSection):
     target: Vector  # [m]
     horizon: PositiveReal  # [s]
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+
+    @field_validator("horizon")
+    @classmethod
+    def _long_enough(cls, value: float) -> float:
+        if value < MIN_HORIZON:
+            raise config_value_error(
+                "horizon", f"must be at least {MIN_HORIZON:g} s (MIN_HORIZON), got {value:g}"
+            )
+        return value
 
     # ------------------------------------------------------------------ from an arm
     @classmethod
