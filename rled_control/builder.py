@@ -26,6 +26,7 @@ from rled_control.controllers.spid import SPIDBounds, SPIDEstimates
 from rled_control.defaults import (
     RATED_CURRENT,
     SATURATION_KNEE,
+    check_tip_moves,
     default_actuators,
     default_damping,
     default_gains,
@@ -166,6 +167,9 @@ def scenario_from_arm(
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
         MissingInertiaError: a moving link without mass (the rules need the inertias).
+        StationaryTipError: the tip does not move along the task axes anywhere on a seeded
+            workspace sample (J = 0: e.g. a tip on the joint axis); no controller can move it
+            and the gain rules divide by σ_max(J).
         ConfigError: the target is out of reach (checked on the true model when resolved).
     """
     from rled_control.kinematics import KinematicRegressor
@@ -180,6 +184,7 @@ def scenario_from_arm(
     if mode not in MODES:
         raise InvalidParameterError("mode", mode, f"must be one of {list(MODES)}")
     arm.check_inertias()  # the default rules divide by the inertias
+    check_tip_moves(arm, None if q0 is None else np.asarray(q0, dtype=float))  # ... and by σ_max(J)
     true_actuators = actuators if actuators is not None else default_actuators(arm)
     true_damping = np.asarray(damping, dtype=float) if damping is not None else default_damping(arm)
     regressor = KinematicRegressor(arm)

@@ -87,6 +87,7 @@ import numpy as np
 
 from rled_control.actuators import Actuators
 from rled_control.controllers.spid import SPIDGains
+from rled_control.errors import StationaryTipError
 from rled_control.ik import inverse_kinematics
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.model import ArmModel
@@ -161,6 +162,10 @@ LEAST_DAMPING = 0.12
 SAMPLE_COUNT = 64
 #: Finite-difference step of the gravity stiffness [rad] or [m].
 GRAVITY_STEP = 1e-5
+#: σ_max(J) at or below this on the whole sample counts as a tip that does not move
+#: [m/rad or m/m]: rounding leaves ~1e-16 where J is exactly zero, while any real lever arm
+#: (a micrometre at least) gives 1e-6 or more.
+STATIONARY_TIP = 1e-12
 
 
 @dataclass(frozen=True)
@@ -219,6 +224,27 @@ def workspace_sample(arm: ArmModel, count: int = SAMPLE_COUNT, seed: int = 0) ->
     upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
     rng = np.random.default_rng(seed)
     return rng.uniform(lower, upper, size=(count, arm.n))
+
+
+def check_tip_moves(arm: ArmModel, start: np.ndarray | None = None, seed: int = 0) -> float:
+    """σ̄ = max σ_max(J) over :func:`workspace_sample` (and ``start``); refuse a tip that is still.
+
+    Returns:
+        σ̄ [m/rad or m/m].
+
+    Raises:
+        StationaryTipError: σ̄ ≤ :data:`STATIONARY_TIP` (J = 0 on the whole sample: the tip
+            lies on the joints' axes, or moves only off the task axes).
+    """
+    sample = workspace_sample(arm, seed=seed)
+    if start is not None:
+        sample = np.vstack([np.asarray(start, dtype=float)[None, :], sample])
+    largest = max(float(np.linalg.norm(arm.jacobian(q), 2)) for q in sample)
+    if not largest > STATIONARY_TIP:
+        raise StationaryTipError(
+            arm.tip, arm.task_axes, len(sample), largest, "a seeded workspace sample"
+        )
+    return largest
 
 
 def arm_bounds(arm: ArmModel, seed: int = 0) -> ArmBounds:
@@ -489,6 +515,14 @@ def default_gains(
     current_bandwidth = float(np.min((R_hat + K_D) / L_hat))
     sigma_goal = float(np.linalg.svd(jacobians[-1], compute_uv=False)[-1])
     sigma_max = max(float(np.linalg.norm(jacobian, 2)) for jacobian in jacobians)
+    if not sigma_max > STATIONARY_TIP:  # the rules below divide by σ̄²
+        raise StationaryTipError(
+            arm.tip,
+            arm.task_axes,
+            len(path),
+            sigma_max,
+            "the path from q0 to the believed goal (Ĵ at the initial estimates)",
+        )
     inertia = np.max([np.diag(mass) for mass in masses], axis=0)  # M̄_j on the path
     lightest = 1.0 / np.max([np.diag(np.linalg.inv(mass)) for mass in masses], axis=0)  # μ_j
     # a joint's own velocity loop within VELOCITY_CAP of the current loop, and its answer to a

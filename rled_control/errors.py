@@ -156,6 +156,36 @@ class UnreachableTargetError(RLEDControlError, ValueError):
     """The task-space target lies outside the arm's reach."""
 
 
+class StationaryTipError(RLEDControlError, ValueError):
+    """The tip does not move along the task axes anywhere the arm can go: J(q) = 0.
+
+    A tip on every joint's axis (a frame at a revolute joint's origin, or on its axis)
+    cannot be driven by any controller, and the default gain rules divide by σ_max(J).
+
+    Attributes:
+        tip: the tip frame.
+        task_axes: the task axes.
+        configurations: how many configurations were examined.
+        sigma_max: the largest σ_max(J) among them. [m/rad or m/m]
+        where: which configurations, e.g. ``"a seeded workspace sample"``.
+    """
+
+    def __init__(
+        self, tip: str, task_axes: str, configurations: int, sigma_max: float, where: str
+    ) -> None:
+        self.tip = tip
+        self.task_axes = task_axes
+        self.configurations = configurations
+        self.sigma_max = sigma_max
+        self.where = where
+        super().__init__(
+            f"the tip '{tip}' does not move along the task axes '{task_axes}' in any of the "
+            f"{configurations} configurations of {where} (largest σ_max(J) = "
+            f"{sigma_max:.3g}): it lies on the joints' axes, or moves only off the task "
+            "axes; choose another tip (see `rled-control frames`) or other task axes"
+        )
+
+
 class ConfigError(RLEDControlError, ValueError):
     """A scenario configuration is invalid; ``path`` names the offending key.
 

@@ -420,3 +420,22 @@ def test_under_an_address_space_limit_the_run_is_refused_not_killed(tmp_path: Pa
     line = one_line_error(child.returncode, child.stderr, "run")
     assert "the address-space limit (ulimit -v)" in line
     assert not (tmp_path / "o").exists()
+
+
+def test_a_tip_on_the_joint_axis_is_one_line(tmp_path: Path) -> None:
+    """``run`` on a tip that never moves along the task axes: exit 2 (was ZeroDivisionError)."""
+    urdf = tmp_path / "axis.urdf"
+    urdf.write_text(
+        "<robot name='axis'><link name='base'/><link name='arm'><inertial><mass value='1'/>"
+        "<origin xyz='0.2 0 0'/><inertia ixx='0.01' iyy='0.01' izz='0.01' ixy='0' ixz='0' "
+        "iyz='0'/></inertial></link><link name='tip'/><joint name='j' type='revolute'>"
+        "<parent link='base'/><child link='arm'/><axis xyz='0 0 1'/>"
+        "<limit lower='-2' upper='2' effort='10' velocity='2'/></joint>"
+        "<joint name='t' type='fixed'><parent link='arm'/><child link='tip'/>"
+        "<origin xyz='0 0 0.3'/></joint></robot>"
+    )
+    out = tmp_path / "o"
+    argv = ["run", "--urdf", urdf, "--tip", "tip", "--task-axes", "z", "--target", "0.3"]
+    line = one_line_error(*run_cli(*argv, "--out", out)[::2], "run")
+    assert "the tip 'tip' does not move along the task axes 'z'" in line
+    assert not out.exists()

@@ -34,6 +34,7 @@ from rled_control.defaults import (
     TORQUE_STEP_RATIO,
     VELOCITY_RATIO,
     DefaultGains,
+    check_tip_moves,
     default_actuators,
     default_damping,
     default_gains,
@@ -41,8 +42,9 @@ from rled_control.defaults import (
     joint_inertia_bound,
     mechanical_loop_modes,
     scalar_loop_roots,
+    workspace_sample,
 )
-from rled_control.errors import InvalidParameterError
+from rled_control.errors import InvalidParameterError, StationaryTipError
 from rled_control.kinematics import KinematicRegressor
 from rled_control.uncertainty import draw_estimates
 from tests.arms import PAPER_URDF
@@ -453,3 +455,65 @@ def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(
     np.testing.assert_array_equal(settings.estimates.theta_J, drawn.theta_J)
     np.testing.assert_array_equal(settings.estimates.theta_KE, drawn.back_emf)
     np.testing.assert_array_equal(settings.bounds.theta_J_max, drawn.theta_J_max)
+
+
+def _one_joint_urdf(tip_xyz: str, joint: str = "revolute") -> str:
+    """One joint about (or along) z; the tip frame at ``tip_xyz`` in the moving link."""
+    return (
+        "<robot name='one'><link name='base'/>"
+        "<link name='arm'><inertial><origin xyz='0.1 0 0'/><mass value='1'/><inertia ixx='0.01' "
+        "iyy='0.01' izz='0.01' ixy='0' ixz='0' iyz='0'/></inertial></link><link name='tip'/>"
+        f"<joint name='j' type='{joint}'><parent link='base'/><child link='arm'/>"
+        "<axis xyz='0 0 1'/><limit lower='-2' upper='2' effort='10' velocity='2'/></joint>"
+        "<joint name='t' type='fixed'><parent link='arm'/><child link='tip'/>"
+        f"<origin xyz='{tip_xyz}'/></joint></robot>"
+    )
+
+
+@pytest.mark.parametrize(
+    ("tip_xyz", "joint", "axes"),
+    [
+        ("0 0 0.3", "revolute", "z"),  # on the axis of rotation
+        ("0 0 0.3", "revolute", "x"),
+        ("0.2 0 0", "revolute", "z"),  # turns in x-y, the task is z
+        ("0.2 0 0", "prismatic", "x"),  # slides along z, the task is x
+    ],
+)
+def test_a_tip_that_does_not_move_along_the_task_axes_is_refused(
+    tip_xyz: str, joint: str, axes: str, tmp_path: Path
+) -> None:
+    """J = 0 on the whole sample: StationaryTipError (a ValueError) from the builder.
+
+    (The gain rules divided by σ_max(J): this was a ZeroDivisionError.) The error names the
+    tip and the task axes and carries the largest σ_max(J) it saw (rounding: at most 1e-15).
+    """
+    path = tmp_path / "one.urdf"
+    path.write_text(_one_joint_urdf(tip_xyz, joint))
+    arm = ArmModel.from_urdf(path, tip="tip", task_axes=axes)
+    target = arm.position(np.array([0.5]))
+    with pytest.raises(StationaryTipError) as caught:
+        scenario_from_arm(arm, target)
+    error = caught.value
+    assert isinstance(error, ValueError)
+    assert (error.tip, error.task_axes) == ("tip", axes) and error.sigma_max <= 1e-15
+    assert f"the tip 'tip' does not move along the task axes '{axes}'" in str(error)
+    with pytest.raises(StationaryTipError):
+        check_tip_moves(arm, np.array([0.1]))
+
+
+@pytest.mark.parametrize(("tip_xyz", "axes"), [("0.2 0 0.3", "x"), ("0.3 0.4 0", "y")])
+def test_check_tip_moves_is_the_largest_lever_arm_on_the_sample(
+    tip_xyz: str, axes: str, tmp_path: Path
+) -> None:
+    """One revolute joint about z, the tip at (a, b): σ̄ is the hand-written max over the sample.
+
+    x = a cos q − b sin q, y = a sin q + b cos q, so |∂x/∂q| = |a sin q + b cos q| and
+    |∂y/∂q| = |a cos q − b sin q|; σ̄ is their largest value on the workspace sample.
+    """
+    path = tmp_path / "one.urdf"
+    path.write_text(_one_joint_urdf(tip_xyz))
+    arm = ArmModel.from_urdf(path, tip="tip", task_axes=axes)
+    a, b, _ = (float(value) for value in tip_xyz.split())
+    q = workspace_sample(arm)[:, 0]
+    rate = a * np.sin(q) + b * np.cos(q) if axes == "x" else a * np.cos(q) - b * np.sin(q)
+    assert check_tip_moves(arm) == pytest.approx(float(np.max(np.abs(rate))), rel=1e-12)
