@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_record_memory.py [--samples 50000 150000]
+    .venv/bin/python benchmarks/bench_record_memory.py [--samples 50000 150000] [--cases paper ...]
 
 Each case runs in a fresh child process per record length: resolve the scenario, note the
 resident memory, run it (N output samples: a horizon of N / 20 kHz at a 20 kHz output rate,
@@ -132,6 +132,9 @@ def main() -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, nargs="+", default=[50000, 150000])
+    parser.add_argument(
+        "--cases", nargs="+", choices=list(CASES), default=list(CASES), help="the arms to run"
+    )
     parser.add_argument("--one", nargs=2, metavar=("CASE", "MODE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
@@ -147,7 +150,8 @@ def main() -> int:
         "intercept [MB] | rule total / peak (short, long) |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for case, use in CASES.items():
+    for case in args.cases:
+        use = CASES[case]
         for mode in ("continuous", "sampled"):
             rows = [_child(case, mode, samples) for samples in (short, long)]
             failed = [row for row in rows if isinstance(row, str)]

@@ -185,11 +185,15 @@ def diagnose(
         arm: the arm, if at hand (else rebuilt from the record, for the ``singularity``
             check only).
     """
+    divergence = result.divergence
     if result.t.size == 0:
-        return Diagnosis(False, "diverged", "the record is empty")
+        kind = "diverged" if divergence is None else divergence.kind
+        when = (
+            "" if divergence is None else f" at t = {divergence.time:.4g} s ({divergence.reason})"
+        )
+        return Diagnosis(False, kind, f"{REASONS[kind]}{when}; the record is empty")
     settling = result.settling_time(tolerance)
     final = float(result.error_norm[-1])
-    divergence = result.divergence
     if divergence is not None:
         kind = divergence.kind
         return Diagnosis(

@@ -289,8 +289,9 @@ class SimulationInterruptedError(RLEDControlError, KeyboardInterrupt):
             mode when the interrupt came while it recorded its samples after solving).
         state: the full closed-loop state at that time.
         result: the trajectory recorded up to that time (a ``SimulationResult`` with
-            ``truncated=True`` and ``metadata["interrupted"] = {"time": time}``); its last
-            sample is the last output time at or before ``time``.
+            ``truncated=True`` and ``divergence = Divergence(time, "interrupted ...")``, so
+            ``result.interrupted`` is true); its last sample is the last output time at or
+            before ``time``.
     """
 
     def __init__(self, time: float, state: Any, result: Any = None) -> None:

@@ -9,8 +9,9 @@ one when :math:`T` is not on the grid; the recorder keeps one spare row). Each s
     r = 1 + 5\,n + m + e
 
 values of 8 bytes: the time; :math:`q, \dot q, I, I_d, u` (n each); :math:`X` (m); the
-estimates, :math:`e = l + 5n` for SP-ID (:math:`\hat\theta_J`, l, and the five actuator
-diagonals :math:`\hat\theta_K, \hat L, \hat R, \hat K_E, \hat K'_N`, n each). The closed
+estimates the controller describes (:attr:`~rled_control.controllers.base.Controller.estimate_info`,
+e entries in all), :math:`e = l + 5n` for SP-ID (:math:`\hat\theta_J`, l, and the five
+actuator diagonals :math:`\hat\theta_K, \hat L, \hat R, \hat K_E, \hat K'_N`, n each). The closed
 loop's state has :math:`s` entries (3n for the plant plus the controller's). The record itself
 is :math:`8 N r` bytes, but the peak while simulating is larger: beside the recorder, the
 continuous mode keeps the raw states (:math:`s` per sample) until it has solved, then measures

@@ -112,11 +112,17 @@ def test_interrupted_record_round_trips_through_a_file(tmp_path: Path) -> None:
 
 
 def test_interrupt_before_the_first_step_gives_the_initial_sample() -> None:
-    """An interrupt on the very first controller call gives time 0 and an empty record."""
+    """An interrupt on the very first controller call gives time 0 and an empty record.
+
+    The empty record still says it was interrupted, at 0 s (summary and diagnosis agree).
+    """
     with pytest.raises(SimulationInterruptedError) as caught:
         run("sampled", interrupting(paper.controller(1), 1))
     assert caught.value.time == 0.0
     assert caught.value.result.t.size == 0
+    summary = caught.value.result.summary()
+    assert summary["interrupted"] == {"time": 0.0} and summary["reason"] == "interrupted"
+    assert "the record is empty" in summary["reason_detail"]
 
 
 def test_interrupt_while_recording_keeps_the_batches_done(
