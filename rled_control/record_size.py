@@ -24,11 +24,13 @@ The rule, in either mode: :math:`8 \cdot 2 (r + s)` bytes per output sample, plu
 of the figures' and the save's modules, compression buffers). Measured
 (``benchmarks/bench_record_memory.py``: peak resident memory of a run and its ``result.npz``
 write at 5·10⁴ and 1.5·10⁵ samples, the growth per sample and the intercept), the rule
-exceeds the growth by 1.91-2.40× (continuous) and 1.65-2.49× (sampled) on the paper's arm,
-UR5 and Panda, which set it, and by 1.82-2.44× and 1.67-2.67× on generated chains of 2 to 14
+exceeds the growth by 1.91-2.50× (continuous) and 1.69-2.54× (sampled) on the paper's arm,
+UR5 and Panda, which set it, and by 1.83-2.34× and 1.67-2.66× on generated chains of 2 to 14
 joints (one prismatic, one with a single task axis), which did not; the intercepts were at
-most 38 MB. Under ``ulimit -v`` 4 GB, the paper's case at the largest horizon the rule allows
-(4590 s at 1 kHz, estimate 3.67 GB) ran to the end with a peak of 2.26 GB (``--no-figures``).
+most 36 MB, and the rule's total was 1.83-2.56× the measured peak. Under ``ulimit -v`` 4 GB,
+the paper's case at the largest horizon the rule allowed (4590 s at 1 kHz, estimate 3.67 GB)
+ran to the end with a peak of 2.26 GB (``--no-figures``; measured before the record became a
+:class:`~rled_control.record.RunRecord`, whose per-sample size is the same).
 
 The figures of ``rled-control run`` are **not** in the estimate: Matplotlib draws every
 sample, and on the paper's arm at 4·10⁵ samples they raised the peak from 345 MB to 659 MB
