@@ -36,11 +36,15 @@ def _listing(names: Iterable[str], limit: int = 60) -> str:
 
 
 class UrdfNotFoundError(RLEDControlError, FileNotFoundError):
-    """The URDF file does not exist."""
+    """The URDF file does not exist, or the path names a folder (``reason`` says which)."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, reason: str = "not found") -> None:
         self.path = path
-        super().__init__(f"URDF file not found: '{path}'")
+        self.reason = reason
+        if reason == "not found":
+            super().__init__(f"URDF file not found: '{path}'")
+        else:
+            super().__init__(f"URDF file '{path}': {reason}")
 
 
 class UrdfParseError(RLEDControlError, ValueError):
@@ -152,6 +156,36 @@ class UnreachableTargetError(RLEDControlError, ValueError):
     """The task-space target lies outside the arm's reach."""
 
 
+class StationaryTipError(RLEDControlError, ValueError):
+    """The tip does not move along the task axes anywhere the arm can go: J(q) = 0.
+
+    A tip on every joint's axis (a frame at a revolute joint's origin, or on its axis)
+    cannot be driven by any controller, and the default gain rules divide by σ_max(J).
+
+    Attributes:
+        tip: the tip frame.
+        task_axes: the task axes.
+        configurations: how many configurations were examined.
+        sigma_max: the largest σ_max(J) among them. [m/rad or m/m]
+        where: which configurations, e.g. ``"a seeded workspace sample"``.
+    """
+
+    def __init__(
+        self, tip: str, task_axes: str, configurations: int, sigma_max: float, where: str
+    ) -> None:
+        self.tip = tip
+        self.task_axes = task_axes
+        self.configurations = configurations
+        self.sigma_max = sigma_max
+        self.where = where
+        super().__init__(
+            f"the tip '{tip}' does not move along the task axes '{task_axes}' in any of the "
+            f"{configurations} configurations of {where} (largest σ_max(J) = "
+            f"{sigma_max:.3g}): it lies on the joints' axes, or moves only off the task "
+            "axes; choose another tip (see `rled-control frames`) or other task axes"
+        )
+
+
 class ConfigError(RLEDControlError, ValueError):
     """A scenario configuration is invalid; ``path`` names the offending key.
 
@@ -240,4 +274,87 @@ class InertiaWarning(RLEDControlWarning, UserWarning):
             f"URDF '{source}': link '{link}' (mass {mass:.6g} kg, inertia {written} kg·m²): "
             + "; ".join(self.problems)
             + ". The dynamics use it as written."
+        )
+
+
+class SimulationInterruptedError(RLEDControlError, KeyboardInterrupt):
+    """The run was interrupted (Ctrl-C; the command line turns SIGTERM into the same).
+
+    A ``KeyboardInterrupt``, so code that lets Ctrl-C through still stops; catch this class
+    to keep the partial record. Its ``__cause__`` is the interrupt that stopped the run.
+
+    Attributes:
+        time: simulated time [s] the run had reached: the solver's last accepted step
+            (continuous mode) or the last recorded sample (sampled mode, and continuous
+            mode when the interrupt came while it recorded its samples after solving).
+        state: the full closed-loop state at that time.
+        result: the trajectory recorded up to that time (a ``SimulationResult`` with
+            ``truncated=True`` and ``divergence = Divergence(time, "interrupted ...")``, so
+            ``result.interrupted`` is true); its last sample is the last output time at or
+            before ``time``.
+    """
+
+    def __init__(self, time: float, state: Any, result: Any = None) -> None:
+        self.time = time
+        self.state = state
+        self.result = result
+        super().__init__(f"simulation interrupted at t = {time:.6g} s")
+
+
+def _bytes(count: float) -> str:
+    """A byte count in kB, MB, GB or TB (powers of 1000), 3 significant digits."""
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if count >= scale:
+            return f"{count / scale:.3g} {unit}"
+    return f"{count:.0f} B"
+
+
+class RecordTooLargeError(RLEDControlError, MemoryError):
+    """The run's record would not fit in the memory available; raised before allocating.
+
+    Attributes:
+        samples: output samples the record would hold.
+        values_per_sample: values recorded per sample.
+        record_bytes: the record's size [bytes].
+        peak_bytes: the estimated peak memory of the run [bytes].
+        available_bytes: the memory available [bytes].
+        available_source: what bounds the available memory.
+        horizon: the requested horizon [s].
+        output_rate: the requested output rate [Hz].
+        max_output_rate: the largest output rate that fits at this horizon [Hz].
+        max_horizon: the largest horizon that fits at this output rate [s].
+    """
+
+    def __init__(
+        self,
+        *,
+        samples: int,
+        values_per_sample: int,
+        record_bytes: int,
+        peak_bytes: int,
+        available_bytes: int,
+        available_source: str,
+        horizon: float,
+        output_rate: float,
+        max_output_rate: float,
+        max_horizon: float,
+    ) -> None:
+        self.samples = samples
+        self.values_per_sample = values_per_sample
+        self.record_bytes = record_bytes
+        self.peak_bytes = peak_bytes
+        self.available_bytes = available_bytes
+        self.available_source = available_source
+        self.horizon = horizon
+        self.output_rate = output_rate
+        self.max_output_rate = max_output_rate
+        self.max_horizon = max_horizon
+        super().__init__(
+            f"the record of this run would not fit in memory: {samples:,} output samples "
+            f"(horizon {horizon:g} s at output_rate {output_rate:g} Hz) of "
+            f"{values_per_sample} values, {_bytes(record_bytes)}, and about "
+            f"{_bytes(peak_bytes)} at the peak while simulating, against "
+            f"{_bytes(available_bytes)} available ({available_source}); lower "
+            f"simulation.output_rate to at most {max_output_rate:.3g} Hz, or the horizon "
+            f"to at most {max_horizon:.3g} s"
         )
