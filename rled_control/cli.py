@@ -22,6 +22,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "play": ("play", "play a saved result in a live meshcat viewer"),
     "export": ("export", "export a saved result as a self-contained HTML playback"),
     "frames": ("frames", "list the frames of a URDF that may serve as tip"),
+    "sweep": ("sweep", "run many scenarios (Monte-Carlo or grid) on Dask: table and report"),
 }
 
 

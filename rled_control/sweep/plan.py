@@ -1,0 +1,342 @@
+"""Planning a sweep: every run of a spec, with its inputs, its columns and a stable id.
+
+:func:`plan_sweep` loads each base once, draws the targets, checks every axis against every
+base *before anything runs* (each path value is set on the base scenario and validated with
+:meth:`rled_control.scenario.Scenario.from_dict`, so a typo names its path and the valid
+keys), and lists the runs: every combination of base, target, ``kinematic_error``,
+``actuator_error``, ``mode``, grid point, random draw and seed, in that order (the seed
+varies fastest).
+
+A run's id is a hash of everything that makes the run: the base (its name and its scenario
+data or arm), the named inputs, the path values and the tolerance. It does not depend on the
+run's place in the plan, on the spec's order of keys or on the workers, so re-running a spec
+(or a larger one) into the same folder finds the runs already done.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rled_control.errors import ConfigError, RLEDControlError, UnknownFrameError
+from rled_control.sweep.paths import ScenarioPath, ScenarioPathError, set_path
+from rled_control.sweep.recipe import (
+    ArmRecipe,
+    BaseRecipe,
+    RunInputs,
+    ScenarioRecipe,
+    arm_of,
+    overlaps_named,
+    scenario_data,
+)
+from rled_control.sweep.spec import ArmBase, ConfigBase, SweepSpec, SweepSpecError
+from rled_control.sweep.targets import TargetDrawError, draw_targets
+
+if TYPE_CHECKING:
+    from rled_control.model import ArmModel
+
+#: Length of a run id (hex digits of a SHA-256).
+RUN_ID_LENGTH = 16
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of a sweep: what a worker needs to build and simulate it.
+
+    Attributes:
+        run_id: stable id, a hash of the run's inputs.
+        index: place in the plan (the table's order).
+        base: the base's name.
+        recipe: the base scenario.
+        inputs: the named inputs.
+        overrides: ``(path, value)`` of the spec's overrides, grid point and draw, by path.
+        columns: ``(column, value)`` of the run's input columns, in the table's order.
+        tolerance: error band of the settling time.  # [m]
+    """
+
+    run_id: str
+    index: int
+    base: str
+    recipe: BaseRecipe
+    inputs: RunInputs
+    overrides: tuple[tuple[str, Any], ...]
+    columns: tuple[tuple[str, Any], ...]
+    tolerance: float
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """Every run of a spec.
+
+    Attributes:
+        spec: the spec.
+        runs: the runs, in the table's order.
+        input_columns: the input columns of the table, in order.
+        axes: the input columns with more than one level (the report groups by them).
+    """
+
+    spec: SweepSpec
+    runs: tuple[PlannedRun, ...]
+    input_columns: tuple[str, ...]
+    axes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _LoadedBase:
+    label: str
+    recipe: BaseRecipe
+    data: dict[str, Any]
+    arm: ArmModel
+    start_position: np.ndarray
+
+
+def _cell(value: Any) -> Any:
+    """A table cell: scalars as they are, vectors and mappings as JSON text."""
+    if isinstance(value, list | tuple | dict):
+        return json.dumps(value, sort_keys=True)
+    return value
+
+
+def run_id(
+    base: str,
+    recipe: BaseRecipe,
+    inputs: RunInputs,
+    overrides: Sequence[tuple[str, Any]],
+    tolerance: float,
+) -> str:
+    """The stable id of a run: a hash of its inputs (see the module docstring)."""
+    payload = {
+        "base": base,
+        "recipe": dataclasses.asdict(recipe),
+        "inputs": dataclasses.asdict(inputs),
+        "overrides": [[path, value] for path, value in overrides],
+        "tolerance": tolerance,
+    }
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:RUN_ID_LENGTH]
+
+
+# ---------------------------------------------------------------------------- bases
+def _load_base(index: int, base: Any, spec: SweepSpec) -> _LoadedBase:
+    from rled_control.scenario import Scenario, load_scenario
+
+    where = f"bases[{index}]"
+    if isinstance(base, ArmBase):
+        return _load_arm_base(where, base, spec)
+    try:
+        if isinstance(base, ConfigBase):
+            where += ".config"
+            scenario = load_scenario(base.config, check=False)
+            resolved = scenario.resolve(source=str(base.config))
+        else:
+            where += ".scenario"
+            scenario = Scenario.from_dict(base.scenario)
+            resolved = scenario.resolve()
+    except ConfigError as error:
+        raise SweepSpecError(where, str(error)) from None
+    return _LoadedBase(
+        label=base.label,
+        recipe=ScenarioRecipe.of(scenario),
+        data=scenario.model_dump(mode="json"),
+        arm=resolved.arm,
+        start_position=resolved.arm.position(resolved.q0),
+    )
+
+
+def _load_arm_base(where: str, base: ArmBase, spec: SweepSpec) -> _LoadedBase:
+    from rled_control.builder import start_configuration
+    from rled_control.scenario import Scenario
+
+    recipe = ArmRecipe(
+        robot=base.robot,
+        urdf=None if base.urdf is None else str(base.urdf),
+        tip=base.tip,
+        task_axes=base.task_axes,
+        gravity=base.gravity,
+        q0=base.q0,
+        target=base.target,
+    )
+    try:
+        arm = arm_of(recipe)
+    except UnknownFrameError as error:
+        raise SweepSpecError(f"{where}.tip", str(error)) from None
+    except RLEDControlError as error:
+        field = "robot" if base.robot is not None else "urdf"
+        raise SweepSpecError(f"{where}.{field}", str(error)) from None
+    if base.target is None and spec.targets is None:
+        raise SweepSpecError(
+            f"{where}.target", "give the arm's target, or draw targets for it (targets: K)"
+        )
+    start = np.asarray(base.q0, dtype=float) if base.q0 is not None else start_configuration(arm)
+    if start.shape != (arm.n,):
+        raise SweepSpecError(f"{where}.q0", f"expected {arm.n} values, one per joint")
+    target = base.target if base.target is not None else tuple(arm.position(start) + 0.1)
+    try:
+        data = scenario_data(recipe, RunInputs(target=target), ())
+        if base.target is not None:
+            Scenario.from_dict(data).resolve()  # the arm's own target must be reachable
+    except (ConfigError, RLEDControlError) as error:
+        raise SweepSpecError(f"{where}.target", str(error)) from None
+    return _LoadedBase(base.label, recipe, data, arm, arm.position(start))
+
+
+def _targets(base: _LoadedBase, spec: SweepSpec) -> list[tuple[float, ...] | None]:
+    if spec.targets is None:
+        return [None]
+    if isinstance(spec.targets, int):
+        try:
+            return list(
+                draw_targets(base.arm, base.start_position, spec.targets, spec.targets_seed)
+            )
+        except TargetDrawError as error:
+            raise SweepSpecError("targets", f"base {base.label!r}: {error}") from None
+    for k, target in enumerate(spec.targets):
+        if len(target) != base.arm.m:
+            raise SweepSpecError(
+                f"targets[{k}]",
+                f"expected {base.arm.m} values (task axes '{base.arm.task_axes}' of base "
+                f"{base.label!r}), got {len(target)}",
+            )
+    return list(spec.targets)
+
+
+# ---------------------------------------------------------------------------- checks
+def _validate(data: Mapping[str, Any], path: str, value: Any, where: str, label: str) -> None:
+    from rled_control.scenario import Scenario
+
+    try:
+        Scenario.from_dict(set_path(data, ScenarioPath.parse(path), value))
+    except (ConfigError, ScenarioPathError) as error:
+        raise SweepSpecError(where, f"value {value!r} on base {label!r}: {error}") from None
+
+
+def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
+    named = [
+        name
+        for name in ("kinematic_error", "actuator_error", "targets", "mode", "seeds")
+        if getattr(spec, name) is not None
+    ]
+    entries: list[tuple[str, str, tuple[Any, ...]]] = [
+        (f"overrides[{path!r}]", path, (value,)) for path, value in spec.overrides.items()
+    ]
+    entries += [(f"grid[{path!r}]", path, values) for path, values in spec.grid.items()]
+    if spec.random is not None:
+        entries += [
+            (f"random.axes[{path!r}]", path, law.extremes())
+            for path, law in spec.random.axes.items()
+        ]
+    for where, path, _ in entries:
+        clash = overlaps_named(ScenarioPath.parse(path), named)
+        if clash is not None:
+            raise SweepSpecError(
+                where, f"{path} is set by the {clash} axis (see rled_control.sweep.recipe)"
+            )
+    for base in bases:
+        data = base.data
+        for path, value in spec.overrides.items():
+            _validate(base.data, path, value, f"overrides[{path!r}]", base.label)
+            data = set_path(data, ScenarioPath.parse(path), value)
+        for where, path, values in entries:
+            if not where.startswith("overrides"):
+                for value in values:
+                    _validate(data, path, value, where, base.label)
+
+
+def _check_seeds(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
+    if spec.seeds is None:
+        return
+    errors = (spec.kinematic_error or ()) + (spec.actuator_error or ())
+    paths = list(spec.overrides) + list(spec.grid) + list(spec.random.axes if spec.random else ())
+    noisy = any(
+        (base.data.get("simulation") or {}).get("noise") is not None for base in bases
+    ) or any(path.startswith("simulation.noise") for path in paths)
+    if not any(level > 0.0 for level in errors) and not noisy:
+        raise SweepSpecError(
+            "seeds",
+            "the seeds vary nothing: they draw the initial estimates (give kinematic_error or "
+            "actuator_error levels above 0) and the measurement noise (simulation.noise)",
+        )
+
+
+# ---------------------------------------------------------------------------- the plan
+def plan_sweep(spec: SweepSpec) -> SweepPlan:
+    """Every run of ``spec``, after checking the spec against its bases.
+
+    Raises:
+        SweepSpecError: a base cannot be loaded, a target has the wrong length, an axis path
+            or value is invalid for a base (the error names the spec key and the scenario
+            path), a path clashes with a named axis, or the seeds vary nothing.
+    """
+    bases = [_load_base(i, base, spec) for i, base in enumerate(spec.bases)]
+    _check_paths(spec, bases)
+    _check_seeds(spec, bases)
+    draws: list[tuple[int | None, Mapping[str, Any]]] = [(None, {})]
+    if spec.random is not None:
+        draws = list(enumerate(spec.random.draws()))
+    grid_paths = list(spec.grid)
+    points = list(
+        itertools.product(
+            spec.kinematic_error or (None,),
+            spec.actuator_error or (None,),
+            spec.mode or (None,),
+            *(spec.grid[path] for path in grid_paths),
+        )
+    )
+    runs: list[PlannedRun] = []
+    columns: dict[str, None] = {"base": None}
+    for base in bases:
+        for (target_index, target), point, (draw_index, draw), seed in itertools.product(
+            enumerate(_targets(base, spec)), points, draws, spec.seed_levels or (None,)
+        ):
+            kinematic, actuator, mode, *grid_values = point
+            inputs = RunInputs(seed, kinematic, actuator, target, mode)
+            values = {**spec.overrides, **dict(zip(grid_paths, grid_values, strict=True))}
+            overrides = tuple(sorted({**values, **draw}.items()))
+            row: dict[str, Any] = {"base": base.label}
+            if target is not None:
+                row["target"] = target_index
+                row.update(
+                    {f"target_{a}": x for a, x in zip(base.arm.task_axes, target, strict=True)}
+                )
+            named = {"kinematic_error": kinematic, "actuator_error": actuator, "mode": mode}
+            row.update({name: level for name, level in named.items() if level is not None})
+            row.update({path: _cell(v) for path, v in zip(grid_paths, grid_values, strict=True)})
+            if draw_index is not None:
+                row["draw"] = draw_index
+                row.update({path: _cell(v) for path, v in draw.items()})
+            if seed is not None:
+                row["seed"] = seed
+            columns.update(dict.fromkeys(row))
+            identity = run_id(base.label, base.recipe, inputs, overrides, spec.tolerance)
+            runs.append(
+                PlannedRun(
+                    run_id=identity,
+                    index=len(runs),
+                    base=base.label,
+                    recipe=base.recipe,
+                    inputs=inputs,
+                    overrides=overrides,
+                    columns=tuple(row.items()),
+                    tolerance=spec.tolerance,
+                )
+            )
+    axes = tuple(
+        name
+        for name in columns
+        if name not in {"seed", "draw"}
+        and not name.startswith("target_")
+        and (spec.random is None or name not in spec.random.axes)
+        and len({json.dumps(dict(run.columns).get(name)) for run in runs}) > 1
+    )
+    first = [
+        name for name in ("base", "target", "target_x", "target_y", "target_z") if name in columns
+    ]
+    ordered = tuple(first + [name for name in columns if name not in first])
+    return SweepPlan(spec=spec, runs=tuple(runs), input_columns=ordered, axes=axes)

@@ -1,0 +1,293 @@
+r"""The scenario of one run: a base, the run's named inputs and its path values.
+
+This is what a worker does before simulating, and what the planner does once per base to
+validate a spec. A run is described by plain, picklable values, so that any Dask worker can
+rebuild its scenario without the client's files (only the URDF, or the
+``example-robot-data`` robot, must be there):
+
+* a :data:`BaseRecipe`: a :class:`ScenarioRecipe` (a scenario's data, from a config file or
+  given inline) or an :class:`ArmRecipe` (an arm and the rules of
+  :func:`rled_control.builder.scenario_from_arm`);
+* :class:`RunInputs`, the named inputs ``seed``, ``kinematic_error``, ``actuator_error``,
+  ``target``, ``mode``;
+* the path values ``(path, value)`` of the spec's ``overrides``, ``grid`` and ``random``.
+
+**Arm base.** The named inputs are the builder's arguments, so a run is exactly
+``rled-control run --robot R --tip T --target ... --kinematic-error E --actuator-error A
+--seed S --mode M``; the path values then change the built scenario (the default rules are
+not re-applied: a changed gain is that gain, the rest as derived).
+
+**Scenario base.** The path values are applied first, then the named inputs:
+``target`` sets ``target``, ``mode`` sets ``simulation.mode``, and the error levels redraw
+the initial estimates around the scenario's *true* values by the rule of the arm path
+(:func:`rled_control.uncertainty.draw_estimates`, seeded by ``seed``, 0 without a seed
+axis):
+
+* ``kinematic_error`` σ_J redraws :math:`\hat\theta_J(0)` around the URDF's
+  :math:`\theta_J` and sets the bounds ``theta_J_min``/``theta_J_max`` around both;
+* ``actuator_error`` σ_A redraws :math:`\hat L, \hat R, \hat K_E` and
+  :math:`\hat K_N = \hat K'_N` around the scenario's true ``actuators``.
+
+An estimate group whose error is not an axis keeps the scenario's values: a sweep of
+``kinematic_error`` over ``paper_case2.yaml`` keeps that case's wrong motor estimates. The
+scenario's gains and ``theta_K_min`` are kept. With measurement noise
+(``simulation.noise``), ``seed`` also seeds the noise. :data:`NAMED_FIELDS` lists the fields
+each named input sets; a spec path on one of them is refused.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from rled_control.sweep.paths import ScenarioPath, set_path
+
+if TYPE_CHECKING:
+    from rled_control.actuators import Actuators
+    from rled_control.model import ArmModel
+    from rled_control.scenario import Scenario
+
+#: The scenario fields each named input sets (on a scenario base; on an arm base, the
+#: builder derives them). A spec path that overlaps one of them is refused.
+NAMED_FIELDS: Mapping[str, tuple[str, ...]] = {
+    "kinematic_error": ("estimates.theta_J", "bounds.theta_J_min", "bounds.theta_J_max"),
+    "actuator_error": (
+        "estimates.L_hat",
+        "estimates.R_hat",
+        "estimates.K_E_hat",
+        "estimates.K_N_hat",
+        "estimates.K_N_prime_hat",
+    ),
+    "targets": ("target",),
+    "mode": ("simulation.mode",),
+    "seeds": ("simulation.noise.seed",),
+}
+
+#: Sections that a later schema may hold under ``controller:`` instead of the top level.
+CONTROLLER_SECTIONS = ("gains", "estimates", "bounds", "saturation")
+
+
+@dataclass(frozen=True)
+class RunInputs:
+    """The named inputs of one run; ``None`` where the spec has no such axis.
+
+    Attributes:
+        seed: seed of the drawn estimates (and of the measurement noise).
+        kinematic_error: relative error of the initial θ̂_J.
+        actuator_error: relative error of the initial L̂, R̂, K̂_E, K̂_N.
+        target: X_d, one value per task axis.  # [m]
+        mode: ``continuous`` or ``sampled``.
+    """
+
+    seed: int | None = None
+    kinematic_error: float | None = None
+    actuator_error: float | None = None
+    target: tuple[float, ...] | None = None
+    mode: str | None = None
+
+
+@dataclass(frozen=True)
+class ScenarioRecipe:
+    """A base given as a complete scenario.
+
+    Attributes:
+        data: the scenario's data as canonical JSON text (``Scenario.model_dump(mode="json")``).
+    """
+
+    data: str
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> ScenarioRecipe:
+        """The recipe of a validated scenario."""
+        return cls(json.dumps(scenario.model_dump(mode="json"), sort_keys=True))
+
+
+@dataclass(frozen=True)
+class ArmRecipe:
+    """A base given as an arm, completed by the rules of the builder.
+
+    Attributes:
+        robot: ``example-robot-data`` name, or ``None``.
+        urdf: URDF file, or ``None``.
+        tip: the tip frame.
+        task_axes: the task axes.
+        gravity: gravity in the base frame.  # [m/s²]
+        q0: start joint positions, or ``None`` for the builder's rule.  # [rad] or [m]
+        target: X_d when no ``targets`` axis gives it.  # [m]
+    """
+
+    robot: str | None
+    urdf: str | None
+    tip: str
+    task_axes: str
+    gravity: tuple[float, float, float]
+    q0: tuple[float, ...] | None
+    target: tuple[float, ...] | None
+
+
+BaseRecipe = ScenarioRecipe | ArmRecipe
+
+
+def overlaps_named(path: ScenarioPath, named: Sequence[str]) -> str | None:
+    """The named input whose fields ``path`` touches (``controller.`` prefix ignored)."""
+    parts = path.parts[1:] if path.parts[:1] == ("controller",) else path.parts
+    bare = ScenarioPath(path.text, parts)
+    for name in named:
+        for field in NAMED_FIELDS.get(name, ()):
+            if bare.overlaps(ScenarioPath.parse(field)):
+                return name
+    return None
+
+
+def _section(data: dict[str, Any], name: str) -> dict[str, Any]:
+    """The scenario's section ``name``, at the top level or under ``controller``."""
+    if isinstance(data.get(name), dict):
+        return dict(data[name])
+    controller = data.get("controller")
+    if isinstance(controller, dict) and isinstance(controller.get(name), dict):
+        return dict(controller[name])
+    return {}
+
+
+def _put_section(data: dict[str, Any], name: str, section: dict[str, Any]) -> None:
+    controller = data.get("controller")
+    if name not in data and isinstance(controller, dict) and name in controller:
+        controller[name] = section
+    else:
+        data[name] = section
+
+
+@functools.lru_cache(maxsize=16)
+def _arm(
+    robot: str | None, urdf: str | None, tip: str, task_axes: str, gravity: tuple[float, ...]
+) -> ArmModel:
+    """The arm of an arm recipe, loaded once per process."""
+    from rled_control.model import ArmModel
+
+    if robot is not None:
+        return ArmModel.from_example_robot_data(
+            robot, tip=tip, task_axes=task_axes, gravity=gravity
+        )
+    return ArmModel.from_urdf(str(urdf), tip=tip, task_axes=task_axes, gravity=gravity)
+
+
+def arm_of(recipe: ArmRecipe) -> ArmModel:
+    """The (cached) arm model of an arm recipe."""
+    return _arm(recipe.robot, recipe.urdf, recipe.tip, recipe.task_axes, tuple(recipe.gravity))
+
+
+@dataclass(frozen=True)
+class _Truth:
+    names: tuple[str, ...]
+    theta_J: Any
+    actuators: Actuators
+
+
+@functools.lru_cache(maxsize=64)
+def _truth(key: str) -> _Truth:
+    """The true θ_J (from the URDF) and motors of a scenario, given as its data's JSON.
+
+    Called with the base's data after the path values only (before the target, the mode and
+    the estimates change), so the runs of one grid point share one resolution per process.
+    """
+    from rled_control.scenario import Scenario
+
+    resolved = Scenario.from_dict(json.loads(key)).resolve()
+    return _Truth(tuple(resolved.regressor.names), resolved.theta_J_true, resolved.actuators)
+
+
+def _redraw_estimates(data: dict[str, Any], inputs: RunInputs, truth: _Truth) -> dict[str, Any]:
+    from rled_control.uncertainty import draw_estimates
+
+    drawn = draw_estimates(
+        truth.theta_J,
+        truth.actuators,
+        inputs.kinematic_error or 0.0,
+        inputs.actuator_error or 0.0,
+        inputs.seed or 0,
+    )
+    estimates, bounds = _section(data, "estimates"), _section(data, "bounds")
+
+    def per_parameter(values: Any) -> dict[str, float]:
+        return {name: float(v) for name, v in zip(truth.names, values, strict=True)}
+
+    if inputs.kinematic_error is not None:
+        estimates["theta_J"] = per_parameter(drawn.theta_J)
+        bounds["theta_J_min"] = per_parameter(drawn.theta_J_min)
+        bounds["theta_J_max"] = per_parameter(drawn.theta_J_max)
+    if inputs.actuator_error is not None:
+        estimates["L_hat"] = drawn.inductance.tolist()
+        estimates["R_hat"] = drawn.resistance.tolist()
+        estimates["K_E_hat"] = drawn.back_emf.tolist()
+        estimates["K_N_hat"] = drawn.torque_constant.tolist()
+        estimates["K_N_prime_hat"] = drawn.torque_constant.tolist()
+    _put_section(data, "estimates", estimates)
+    _put_section(data, "bounds", bounds)
+    return data
+
+
+def _apply(data: dict[str, Any], overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
+    for path, value in overrides:
+        data = set_path(data, ScenarioPath.parse(path), value)
+    return data
+
+
+def _seed_noise(data: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    simulation = data.get("simulation")
+    if seed is not None and isinstance(simulation, dict) and simulation.get("noise") is not None:
+        data = set_path(data, ScenarioPath.parse("simulation.noise.seed"), int(seed))
+    return data
+
+
+def scenario_data(
+    recipe: BaseRecipe, inputs: RunInputs, overrides: Sequence[tuple[str, Any]]
+) -> dict[str, Any]:
+    """The data of a run's scenario (not yet validated); see the module's rules.
+
+    Raises:
+        ScenarioPathError: a path cannot be followed through the scenario's data.
+        RLEDControlError: the arm cannot be loaded or built (arm recipes), or the scenario's
+            true values cannot be resolved (a redraw of its estimates).
+    """
+    if isinstance(recipe, ArmRecipe):
+        from rled_control.builder import scenario_from_arm
+
+        target = inputs.target if inputs.target is not None else recipe.target
+        built = scenario_from_arm(
+            arm_of(recipe),
+            list(target or ()),
+            q0=recipe.q0,
+            kinematic_error=inputs.kinematic_error or 0.0,
+            actuator_error=inputs.actuator_error or 0.0,
+            seed=inputs.seed or 0,
+            mode=inputs.mode or "continuous",
+            example_robot_data=recipe.robot,
+        )
+        return _seed_noise(_apply(built.model_dump(mode="json"), overrides), inputs.seed)
+    data = _apply(json.loads(recipe.data), overrides)
+    redraw = inputs.kinematic_error is not None or inputs.actuator_error is not None
+    truth = _truth(json.dumps(data, sort_keys=True)) if redraw else None
+    if inputs.target is not None:
+        data["target"] = list(inputs.target)
+    if inputs.mode is not None:
+        data = set_path(data, ScenarioPath.parse("simulation.mode"), inputs.mode)
+    if truth is not None:
+        data = _redraw_estimates(data, inputs, truth)
+    return _seed_noise(data, inputs.seed)
+
+
+def scenario_for_run(
+    recipe: BaseRecipe, inputs: RunInputs, overrides: Sequence[tuple[str, Any]]
+) -> Scenario:
+    """The validated scenario of a run.
+
+    Raises:
+        ConfigError: the changed scenario is invalid (``error.path`` names the field).
+        ScenarioPathError, RLEDControlError: as :func:`scenario_data`.
+    """
+    from rled_control.scenario import Scenario
+
+    return Scenario.from_dict(scenario_data(recipe, inputs, overrides))

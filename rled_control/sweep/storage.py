@@ -1,0 +1,172 @@
+"""A sweep's folder: the write-ahead log of finished runs, the table, the spec.
+
+Files in the output folder:
+
+* ``runs.jsonl`` — the **log**: one JSON line per finished run, appended and flushed as
+  each run finishes, so a crash or Ctrl-C loses no finished run. A torn last line (the
+  process died while writing it) is skipped when read. The log is the record; everything
+  else is derived from it.
+* ``runs.parquet`` — the **table**: one row per planned run in the plan's order, rebuilt
+  from the log when the sweep ends or is interrupted. A planned run without a logged row
+  (the sweep stopped first) has ``status`` ``interrupted``.
+* ``spec.yaml`` — the spec as run (defaults filled in, paths absolute):
+  ``rled-control sweep DIR/spec.yaml`` resumes it.
+
+Resume: a run whose id is in the log is not run again. A run appears in the table once,
+however often it was logged (a log line is never written twice for one id by one sweep,
+and the first line wins when reading).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING, Any, TextIO
+
+from rled_control.sweep.rows import INTERRUPTED, OUTCOME_COLUMNS, failure_row
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from rled_control.sweep.plan import SweepPlan
+
+#: The log of finished runs.
+LOG_FILE = "runs.jsonl"
+#: The table.
+TABLE_FILE = "runs.parquet"
+#: The spec as run.
+SPEC_FILE = "spec.yaml"
+#: Columns after the inputs, in the table's order.
+RESULT_COLUMNS = (
+    "status",
+    "reached",
+    "reason",
+    *(column.name for column in OUTCOME_COLUMNS),
+    "task_time",
+)
+#: Reason given to a run that the sweep did not finish.
+INTERRUPTED_REASON = "the sweep stopped before this run finished; run the sweep again to resume"
+
+
+class RunLog:
+    """The append-only log ``runs.jsonl`` of finished rows.
+
+    Use as a context manager to append; :meth:`read` works without opening.
+
+    Attributes:
+        path: the log file.
+        skipped_lines: lines the last :meth:`read` could not parse (a torn last line).
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self.path = Path(folder) / LOG_FILE
+        self.skipped_lines = 0
+        self._file: TextIO | None = None
+        self._written: set[str] = set()
+
+    def read(self) -> dict[str, dict[str, Any]]:
+        """The logged rows by run id (the first row of an id wins)."""
+        rows: dict[str, dict[str, Any]] = {}
+        self.skipped_lines = 0
+        if not self.path.is_file():
+            return rows
+        with self.path.open(encoding="utf-8") as lines:
+            for line in lines:
+                if not line.strip():
+                    continue
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    self.skipped_lines += 1
+                    continue
+                if isinstance(row, dict) and isinstance(row.get("run_id"), str):
+                    rows.setdefault(row["run_id"], row)
+                else:
+                    self.skipped_lines += 1
+        return rows
+
+    def __enter__(self) -> RunLog:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._written = set(self.read())
+        torn = (
+            self.path.is_file()
+            and self.path.stat().st_size > 0
+            and not _ends_with_newline(self.path)
+        )
+        self._file = self.path.open("a", encoding="utf-8")
+        if torn:  # end the torn line, so that the next row starts on its own line
+            self._file.write("\n")
+        return self
+
+    def append(self, row: Mapping[str, Any]) -> bool:
+        """Log a finished row and flush it; ``False`` (and nothing written) if already logged."""
+        if self._file is None:
+            raise RuntimeError("RunLog.append outside `with RunLog(folder) as log:`")
+        run_id = str(row["run_id"])
+        if run_id in self._written:
+            return False
+        self._file.write(json.dumps(dict(row), default=str) + "\n")
+        self._file.flush()
+        self._written.add(run_id)
+        return True
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def _ends_with_newline(path: Path) -> bool:
+    with path.open("rb") as file:
+        file.seek(-1, os.SEEK_END)
+        return file.read(1) == b"\n"
+
+
+def _one_type_per_column(frame: pd.DataFrame, columns: Iterable[str]) -> None:
+    """Make input columns that mix types (a ``choice`` of numbers and names) text."""
+    for name in columns:
+        kinds = {type(v) for v in frame[name] if v is not None and v == v}
+        if len(kinds) > 1 and not kinds <= {int, float, bool}:
+            frame[name] = [None if v is None else str(v) for v in frame[name]]
+
+
+def build_table(plan: SweepPlan, rows: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+    """The table of a plan: each planned run's logged row, or an ``interrupted`` row."""
+    import pandas as pd
+
+    columns = ["run_id", *plan.input_columns, *RESULT_COLUMNS]
+    records = [
+        {**rows[run.run_id], **dict(run.columns)}
+        if run.run_id in rows
+        else failure_row(run, INTERRUPTED, INTERRUPTED_REASON)
+        for run in plan.runs
+    ]
+    frame = pd.DataFrame.from_records(
+        [{name: record.get(name) for name in columns} for record in records], columns=columns
+    )
+    _one_type_per_column(frame, plan.input_columns)
+    return frame
+
+
+def write_table(frame: pd.DataFrame, folder: Path) -> Path:
+    """Write ``runs.parquet`` atomically (a reader never sees half a table)."""
+    path = Path(folder) / TABLE_FILE
+    partial = path.with_name(path.name + ".partial")
+    frame.to_parquet(partial, index=False)
+    os.replace(partial, path)
+    return path
+
+
+def read_table(folder: str | os.PathLike[str]) -> pd.DataFrame:
+    """Read a sweep's ``runs.parquet``."""
+    import pandas as pd
+
+    return pd.read_parquet(Path(folder) / TABLE_FILE)
