@@ -40,7 +40,7 @@ from rled_control.errors import RLEDControlError
 from rled_control.sweep.plan import PlannedRun, SweepPlan, plan_sweep
 from rled_control.sweep.rows import ERROR, STATUSES, execute_run, failure_row
 from rled_control.sweep.spec import SweepSpec, load_sweep_spec
-from rled_control.sweep.storage import SPEC_FILE, RunLog, build_table, write_table
+from rled_control.sweep.storage import SPEC_FILE, RunLog, build_table, read_table, write_table
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -308,8 +308,8 @@ def run_sweep(
 
 
 def _finish(plan: SweepPlan, log: RunLog, folder: Path, report: bool) -> pd.DataFrame:
-    frame = build_table(plan, log.read())
-    write_table(frame, folder)
+    write_table(build_table(plan, log.read()), folder)
+    frame = read_table(folder)  # exactly what is on disk
     frame.attrs["axes"] = list(plan.axes)
     if report:
         from rled_control.sweep.report import write_report

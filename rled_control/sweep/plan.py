@@ -208,45 +208,64 @@ def _targets(base: _LoadedBase, spec: SweepSpec) -> list[tuple[float, ...] | Non
 
 
 # ---------------------------------------------------------------------------- checks
-def _validate(data: Mapping[str, Any], path: str, value: Any, where: str, label: str) -> None:
+def _culprits(error_path: str, values: Mapping[str, Any]) -> list[str]:
+    """The spec paths among ``values`` that an error at ``error_path`` is about."""
+    try:
+        where = ScenarioPath.parse(error_path)
+    except ScenarioPathError:
+        return []
+    return [path for path in values if ScenarioPath.parse(path).overlaps(where)]
+
+
+def _validate(
+    data: Mapping[str, Any], values: Mapping[str, Any], keys: Mapping[str, str], label: str
+) -> None:
+    """Validate the base with ``values`` set; an error names the spec key it comes from."""
     from rled_control.scenario import Scenario
 
+    changed = dict(data)
     try:
-        Scenario.from_dict(set_path(data, ScenarioPath.parse(path), value))
-    except (ConfigError, ScenarioPathError) as error:
-        raise SweepSpecError(where, f"value {value!r} on base {label!r}: {error}") from None
+        for path, value in values.items():
+            changed = set_path(changed, ScenarioPath.parse(path), value)
+        Scenario.from_dict(changed)
+    except ScenarioPathError as error:
+        raise SweepSpecError(keys[error.path], f"on base {label!r}: {error}") from None
+    except ConfigError as error:
+        culprits = _culprits(error.path, values) or list(values)
+        where = keys[culprits[0]] if len(culprits) == 1 else "grid"
+        shown = ", ".join(f"{path} = {values[path]!r}" for path in culprits)
+        raise SweepSpecError(where, f"{shown} on base {label!r}: {error}") from None
 
 
 def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
+    """Refuse paths on named fields; validate every grid point (and each random extreme)."""
     named = [
         name
         for name in ("kinematic_error", "actuator_error", "targets", "mode", "seeds")
         if getattr(spec, name) is not None
     ]
-    entries: list[tuple[str, str, tuple[Any, ...]]] = [
-        (f"overrides[{path!r}]", path, (value,)) for path, value in spec.overrides.items()
-    ]
-    entries += [(f"grid[{path!r}]", path, values) for path, values in spec.grid.items()]
+    keys = {path: f"overrides[{path!r}]" for path in spec.overrides}
+    keys.update({path: f"grid[{path!r}]" for path in spec.grid})
+    keys["simulation.mode"] = "mode"
+    extremes = []
     if spec.random is not None:
-        entries += [
-            (f"random.axes[{path!r}]", path, law.extremes())
-            for path, law in spec.random.axes.items()
-        ]
-    for where, path, _ in entries:
-        clash = overlaps_named(ScenarioPath.parse(path), named)
+        keys.update({path: f"random.axes[{path!r}]" for path in spec.random.axes})
+        extremes = [(p, v) for p, law in spec.random.axes.items() for v in law.extremes()]
+    for path, where in keys.items():
+        clash = overlaps_named(ScenarioPath.parse(path), named) if where != "mode" else None
         if clash is not None:
             raise SweepSpecError(
                 where, f"{path} is set by the {clash} axis (see rled_control.sweep.recipe)"
             )
-    for base in bases:
-        data = base.data
-        for path, value in spec.overrides.items():
-            _validate(base.data, path, value, f"overrides[{path!r}]", base.label)
-            data = set_path(data, ScenarioPath.parse(path), value)
-        for where, path, values in entries:
-            if not where.startswith("overrides"):
-                for value in values:
-                    _validate(data, path, value, where, base.label)
+    points = itertools.product(spec.mode or (None,), *spec.grid.values())
+    for index, (mode, *point) in enumerate(points):
+        values = {**spec.overrides, **dict(zip(spec.grid, point, strict=True))}
+        if mode is not None:
+            values["simulation.mode"] = mode
+        variants = [values] + [{**values, path: value} for path, value in extremes if not index]
+        for base in bases:
+            for variant in variants:
+                _validate(base.data, variant, keys, base.label)
 
 
 def _check_seeds(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:

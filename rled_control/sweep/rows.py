@@ -63,47 +63,59 @@ class OutcomeColumn(NamedTuple):
         name: the column's name.
         key: the summary's key.
         convert: the summary value (``None`` when missing) → the cell (``None`` stays).
+        kind: the table's type of the column: ``float``, ``bool`` or ``str``.
         description: what the column holds, with its unit.
     """
 
     name: str
     key: str
     convert: Callable[[Any], Any]
+    kind: str
     description: str
 
 
 #: The outcome columns, in the table's order (a summary without the key gives ``None``).
 OUTCOME_COLUMNS: tuple[OutcomeColumn, ...] = (
-    OutcomeColumn("final_error_norm", "final_error_norm", _number, "‖e‖ at the end [m]"),
+    OutcomeColumn("final_error_norm", "final_error_norm", _number, "float", "‖e‖ at the end [m]"),
     OutcomeColumn(
-        "settling_time", "settling_time", _number, "time to enter and stay in the band [s]"
+        "settling_time", "settling_time", _number, "float", "time to enter and stay in the band [s]"
     ),
     OutcomeColumn(
         "max_error_norm_after_settling",
         "max_error_norm_after_settling",
         _number,
+        "float",
         "largest ‖e‖ after settling [m]",
     ),
-    OutcomeColumn("peak_current", "peak_current", _number, "max |I| [A]"),
-    OutcomeColumn("peak_voltage", "peak_voltage", _number, "max |u| [V]"),
-    OutcomeColumn("rms_current_error", "rms_current_error", _number, "RMS of ‖I − I_d‖ [A]"),
+    OutcomeColumn("peak_current", "peak_current", _number, "float", "max |I| [A]"),
+    OutcomeColumn("peak_voltage", "peak_voltage", _number, "float", "max |u| [V]"),
     OutcomeColumn(
-        "final_current_error", "final_current_error", _number, "‖I − I_d‖ at the end [A]"
+        "rms_current_error", "rms_current_error", _number, "float", "RMS of ‖I − I_d‖ [A]"
     ),
-    OutcomeColumn("theta_J_in_bounds", "theta_J_in_bounds", _flag, "θ̂_J stayed in its bounds"),
-    OutcomeColumn("theta_K_positive", "theta_K_positive", _flag, "θ̂_K stayed positive"),
+    OutcomeColumn(
+        "final_current_error", "final_current_error", _number, "float", "‖I − I_d‖ at the end [A]"
+    ),
+    OutcomeColumn(
+        "theta_J_in_bounds", "theta_J_in_bounds", _flag, "bool", "θ̂_J stayed in its bounds"
+    ),
+    OutcomeColumn("theta_K_positive", "theta_K_positive", _flag, "bool", "θ̂_K stayed positive"),
     OutcomeColumn(
         "joint_limit_violation",
         "joint_limit_violations",
         _largest_excursion,
+        "float",
         "largest excursion beyond a joint limit (0: none) [rad or m]",
     ),
     OutcomeColumn(
-        "joint_limit_joints", "joint_limit_violations", _joints, "joints that left their limits"
+        "joint_limit_joints",
+        "joint_limit_violations",
+        _joints,
+        "str",
+        "joints that left their limits",
     ),
-    OutcomeColumn("horizon", "horizon", _number, "requested horizon [s]"),
-    OutcomeColumn("simulated_time", "simulated_time", _number, "time simulated [s]"),
-    OutcomeColumn("wall_time", "wall_time", _number, "wall time of the simulation [s]"),
+    OutcomeColumn("horizon", "horizon", _number, "float", "requested horizon [s]"),
+    OutcomeColumn("simulated_time", "simulated_time", _number, "float", "time simulated [s]"),
+    OutcomeColumn("wall_time", "wall_time", _number, "float", "wall time of the simulation [s]"),
 )
 
 

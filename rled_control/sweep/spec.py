@@ -127,7 +127,7 @@ class _Spec(BaseModel):
                 if key not in cls.model_fields:
                     raise PydanticCustomError(
                         "unknown_key",
-                        "unknown key {key!r}; valid keys: {valid}",
+                        "unknown key '{key}'; valid keys: {valid}",
                         {"key": str(key), "valid": sorted(cls.model_fields)},
                     )
         return data
@@ -412,19 +412,29 @@ class SweepSpec(_Spec):
         for label in labels:
             if labels.count(label) > 1:
                 raise PydanticCustomError(
-                    "bases", "two bases are named {label!r}; give each a distinct 'name'",
+                    "bases", "two bases are named '{label}'; give each a distinct 'name'",
                     {"label": label},
                 )  # fmt: skip
         return bases
 
-    @field_validator("seeds")
+    @field_validator("seeds", mode="before")
     @classmethod
-    def _seeds(cls, seeds: int | tuple[int, ...] | None) -> int | tuple[int, ...] | None:
-        if isinstance(seeds, int) and seeds < 1:
-            raise PydanticCustomError("seeds", "a seed count must be >= 1, got {n}", {"n": seeds})
-        if isinstance(seeds, tuple):
+    def _seeds(cls, seeds: Any) -> Any:
+        if seeds is None:
+            return None
+        if _is_integer(seeds):
+            if seeds < 1:
+                raise PydanticCustomError(
+                    "seeds", "a seed count must be >= 1, got {n}", {"n": seeds}
+                )
+            return seeds
+        if isinstance(seeds, list | tuple) and all(_is_integer(seed) for seed in seeds):
             _levels(seeds, "seed")
-        return seeds
+            return tuple(int(seed) for seed in seeds)
+        raise PydanticCustomError(
+            "seeds", "expected a count N (seeds 1..N) or a list of integer seeds, got {value}",
+            {"value": _plain(seeds)},
+        )  # fmt: skip
 
     @field_validator("kinematic_error", "actuator_error", "mode")
     @classmethod
@@ -433,14 +443,29 @@ class SweepSpec(_Spec):
             _levels(levels, "level")
         return levels
 
-    @field_validator("targets")
+    @field_validator("targets", mode="before")
     @classmethod
     def _targets(cls, targets: Any) -> Any:
-        if isinstance(targets, int) and targets < 1:
-            raise PydanticCustomError("targets", "a target count must be >= 1")
-        if isinstance(targets, tuple):
+        if targets is None:
+            return None
+        if _is_integer(targets):
+            if targets < 1:
+                raise PydanticCustomError("targets", "a target count must be >= 1")
+            return targets
+        if isinstance(targets, list | tuple) and all(
+            isinstance(target, list | tuple)
+            and target
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in target)
+            for target in targets
+        ):
             _levels(targets, "target")
-        return targets
+            return tuple(tuple(float(x) for x in target) for target in targets)
+        raise PydanticCustomError(
+            "targets",
+            "expected a count K (targets drawn per base) or a list of targets, each a list of "
+            "numbers [m], got {value}",
+            {"value": _plain(targets)},
+        )
 
     @field_validator("grid", mode="before")
     @classmethod
@@ -450,7 +475,7 @@ class SweepSpec(_Spec):
                 _parse(str(path))
                 if not isinstance(values, list | tuple):
                     raise PydanticCustomError(
-                        "grid", "{path}: expected a list of values, got {value!r}",
+                        "grid", "{path}: expected a list of values, got {value}",
                         {"path": str(path), "value": values},
                     )  # fmt: skip
                 _levels(values, f"{path}: value")
@@ -532,6 +557,10 @@ class SweepSpec(_Spec):
         return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
 
 
+def _is_integer(value: Any) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
 def _levels(values: Sequence[Any], what: str) -> None:
     if not values:
         raise PydanticCustomError("levels", "give at least one value")
@@ -552,6 +581,22 @@ def _location(loc: Sequence[str | int]) -> str:
     return text or "(top level)"
 
 
+#: Messages of pydantic's type errors, in the words of the scenario's errors.
+_EXPECTED = {
+    "tuple_type": "expected a list",
+    "list_type": "expected a list",
+    "dict_type": "expected a mapping",
+    "float_type": "expected a number",
+    "float_parsing": "expected a number",
+    "int_type": "expected an integer",
+    "int_parsing": "expected an integer",
+    "int_from_float": "expected an integer",
+    "string_type": "expected a string",
+    "bool_type": "expected true or false",
+    "path_type": "expected a file path",
+}
+
+
 def _spec_error(error: ValidationError, source: str | None) -> SweepSpecError:
     item = error.errors(include_url=False)[0]
     context = item.get("ctx") or {}
@@ -563,11 +608,10 @@ def _spec_error(error: ValidationError, source: str | None) -> SweepSpecError:
     elif item["type"] == "scenario":
         path += context.get("subpath", "")
         return SweepSpecError(path, str(context.get("message", "")).split(": ", 1)[-1], source)
-    message = str(item["msg"]).removeprefix("Value error, ")
-    if item["type"] not in {"unknown_key", "missing"} and "input" in item:
-        shown = repr(item["input"])
-        if len(shown) <= 60 and item["type"].endswith(("_type", "_parsing", "literal_error")):
-            message += f", got {shown}"
+    message = _EXPECTED.get(item["type"]) or str(item["msg"]).removeprefix("Value error, ")
+    shown = repr(item.get("input"))
+    if (item["type"] in _EXPECTED or item["type"] == "literal_error") and len(shown) <= 60:
+        message += f", got {shown}"
     return SweepSpecError(path, message, source)
 
 

@@ -47,6 +47,15 @@ RESULT_COLUMNS = (
     *(column.name for column in OUTCOME_COLUMNS),
     "task_time",
 )
+#: The table's type of each result column (the input columns keep the types of their values).
+RESULT_KINDS = {
+    "run_id": "str",
+    "status": "str",
+    "reached": "bool",
+    "reason": "str",
+    **{column.name: column.kind for column in OUTCOME_COLUMNS},
+    "task_time": "float",
+}
 #: Reason given to a run that the sweep did not finish.
 INTERRUPTED_REASON = "the sweep stopped before this run finished; run the sweep again to resume"
 
@@ -157,10 +166,23 @@ def build_table(plan: SweepPlan, rows: Mapping[str, Mapping[str, Any]]) -> pd.Da
 
 
 def write_table(frame: pd.DataFrame, folder: Path) -> Path:
-    """Write ``runs.parquet`` atomically (a reader never sees half a table)."""
+    """Write ``runs.parquet`` atomically (a reader never sees half a table).
+
+    The result columns get the types of :data:`RESULT_KINDS` whatever their values (a column
+    of ``reason`` without a failure is still text), so two tables read back alike.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    kinds = {"str": pa.string(), "bool": pa.bool_(), "float": pa.float64()}
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    for name, kind in RESULT_KINDS.items():
+        index = table.schema.get_field_index(name)
+        if index >= 0:
+            table = table.set_column(index, name, table.column(index).cast(kinds[kind]))
     path = Path(folder) / TABLE_FILE
     partial = path.with_name(path.name + ".partial")
-    frame.to_parquet(partial, index=False)
+    pq.write_table(table, partial)
     os.replace(partial, path)
     return path
 
