@@ -1,0 +1,101 @@
+"""``rled-control sweep``: options make the spec, the command writes the table; bad input: 2."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from rled_control.cli import build_parser, main
+from rled_control.commands.sweep import spec_from_arguments
+from rled_control.sweep import ArmBase, ConfigBase, SweepSpec, read_table
+
+REPO = Path(__file__).resolve().parent.parent
+CASE1 = REPO / "configs" / "paper_case1.yaml"
+CASE2 = REPO / "configs" / "paper_case2.yaml"
+
+
+def _spec(*argv: str) -> SweepSpec:
+    return spec_from_arguments(build_parser().parse_args(["sweep", *argv]))
+
+
+def test_options_build_the_spec() -> None:
+    """Config files and an arm become bases; the axis options and --set become spec fields."""
+    spec = _spec(
+        str(CASE1),
+        str(CASE2),
+        "--robot", "ur5", "--tip", "tool0", "--target", "0.4", "0.2", "0.5",
+        "--seeds", "4", "--kinematic-error", "0", "0.2", "--actuator-error", "0.3",
+        "--mode", "sampled", "--horizon", "2", "--set", "gains.k_p=150", "--name", "study",
+    )  # fmt: skip
+    assert spec.bases[:2] == (ConfigBase(config=CASE1), ConfigBase(config=CASE2))
+    assert spec.bases[2] == ArmBase(robot="ur5", tip="tool0", target=(0.4, 0.2, 0.5))
+    assert spec.seeds == 4 and spec.kinematic_error == (0.0, 0.2)
+    assert spec.actuator_error == (0.3,) and spec.mode == ("sampled",)
+    assert spec.overrides == {"horizon": 2.0, "gains.k_p": 150}
+    assert spec.out_dir == Path("out") / "sweeps" / "study"
+
+
+def test_options_replace_the_values_of_a_spec_file(tmp_path: Path) -> None:
+    """With a spec file, an axis option replaces the spec's value; the rest is the file's."""
+    path = tmp_path / "spec.yaml"
+    path.write_text(f"bases: [{{config: {CASE1}}}]\nseeds: 10\nkinematic_error: [0.1]\n")
+    spec = _spec(str(path), "--seeds", "2", "--out", str(tmp_path / "out"))
+    assert spec.seeds == 2 and spec.kinematic_error == (0.1,)
+    assert spec.out_dir == tmp_path / "out"
+
+
+def test_the_command_writes_the_table_and_prints_the_headline(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An in-process sweep (--workers 1) writes its files and prints the success table."""
+    code = main(
+        ["sweep", str(CASE1), "--kinematic-error", "0", "0.2", "--seeds", "2"]
+        + ["--horizon", "0.3", "--set", "simulation.mode=sampled", "--workers", "1"]
+        + ["--out", str(tmp_path), "--no-progress"]
+    )
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "4 runs: 4 ok" in printed and "| kinematic_error |" in printed
+    table = read_table(tmp_path)
+    assert list(table["kinematic_error"]) == [0.0, 0.0, 0.2, 0.2]
+    assert {path.name for path in tmp_path.iterdir()} >= {
+        "runs.jsonl",
+        "runs.parquet",
+        "spec.yaml",
+        "report.md",
+        "success_rate.png",
+        "settling_time.png",
+        "final_error.png",
+    }
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        ([], "say what to sweep"),
+        (["--robot", "ur5", "--target", "0.4", "0.2", "0.5"], "also give --tip"),
+        ([str(CASE1), "--set", "gains.kp=150"], "gains.kp: unknown key 'kp'"),
+        ([str(CASE1), "--kinematic-error", "1.5"], "kinematic_error[0]"),
+        ([str(CASE1), "--seeds", "3"], "the seeds vary nothing"),
+        ([str(CASE1), "--workers", "0"], "--workers must be >= 1"),
+        ([str(REPO / "configs" / "none.yaml")], "scenario file not found"),
+    ],
+)
+def test_bad_command_lines_exit_2_with_the_reason(
+    argv: list[str], words: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Usage and spec errors print what was wrong and exit with status 2, running nothing."""
+    assert main(["sweep", *argv, "--out", str(tmp_path / "out")]) == 2
+    assert words in capsys.readouterr().err
+    assert not (tmp_path / "out" / "runs.jsonl").exists()
+
+
+def test_a_spec_file_with_more_bases_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A spec file and a config file together are ambiguous: exit 2."""
+    path = tmp_path / "spec.yaml"
+    path.write_text(f"bases: [{{config: {CASE1}}}]\n")
+    assert main(["sweep", str(path), str(CASE2)]) == 2
+    assert "one sweep spec" in capsys.readouterr().err
