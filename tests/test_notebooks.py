@@ -111,3 +111,35 @@ def test_any_urdf_notebook_regulates_and_embeds_the_playback(
     assert "within 1 mm" in printed
     within = [line for line in printed.splitlines() if line.startswith("within 1 mm")]
     assert within and "never" not in within[0]
+
+
+@pytest.fixture(scope="module")
+def sweep_notebook() -> nbformat.NotebookNode:
+    """notebooks/03_robustness_sweep.ipynb, executed once (24 runs on 2 worker processes)."""
+    return execute(REPO / "notebooks" / "03_robustness_sweep.ipynb")
+
+
+@pytest.mark.slow
+def test_sweep_notebook_runs_and_shows_the_report_figures(
+    sweep_notebook: nbformat.NotebookNode,
+) -> None:
+    """The sweep notebook runs without error, prints the table and shows three figures."""
+    images = 0
+    for cell in sweep_notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        for output in cell.get("outputs", []):
+            assert output["output_type"] != "error", output
+            images += "image/png" in output.get("data", {})
+    assert images == 3
+    printed = "\n".join(_text(cell) for cell in sweep_notebook.cells if cell.cell_type == "code")
+    assert "24 runs: {'ok': 24}" in printed
+
+
+@pytest.mark.slow
+def test_sweep_notebook_text_matches_its_results(sweep_notebook: nbformat.NotebookNode) -> None:
+    """The facts the closing text states are the ones the executed sweep printed."""
+    printed = "\n".join(_text(cell) for cell in sweep_notebook.cells if cell.cell_type == "code")
+    assert "diverged or failed runs: 0" in printed
+    assert "paper: median settling time grows with the error: True" in printed
+    assert "theta_J stayed in its bounds in every run: True" in printed
