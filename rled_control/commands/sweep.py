@@ -173,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
     client = None
     if args.scheduler is not None:
         client = connect(args.scheduler, args.scheduler_timeout or SCHEDULER_TIMEOUT)
-    progress = False if args.no_progress else None
+    progress = not args.no_progress
     print(f"rled-control sweep: {spec.sweep_name} → {folder}/", file=sys.stderr)
     try:
         table = run_sweep(

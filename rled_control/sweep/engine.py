@@ -120,7 +120,9 @@ def local_cluster(workers: int | None = None) -> Any:
     """A :class:`distributed.LocalCluster`: ``workers`` processes (default one per core).
 
     Each worker has one thread (a run is single-threaded; Dask already limits BLAS to one
-    thread per worker), listens on 127.0.0.1 only, and there is no dashboard.
+    thread per worker). Everything listens on 127.0.0.1 only; the scheduler's web server
+    (the dashboard, when bokeh is installed) takes a free port, so several sweeps can run
+    side by side.
     """
     from distributed import LocalCluster
 
@@ -129,7 +131,7 @@ def local_cluster(workers: int | None = None) -> Any:
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",
         silence_logs=logging.ERROR,
     )
 
