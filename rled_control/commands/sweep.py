@@ -80,6 +80,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--set", type=_assignment, action="append", default=[], metavar="PATH=VALUE",
         dest="overrides", help="set a scenario field in every run (YAML value), repeatable",
     )  # fmt: skip
+    parser.add_argument(
+        "--time-limit", type=float, default=None, metavar="SECONDS",
+        help="wall time a run may take (default: 5 s per simulated second, at least 30 s)",
+    )  # fmt: skip
     parser.add_argument("--name", default=None, help="the sweep's name")
     parser.add_argument("--out", type=Path, default=None, help="output folder")
     where = parser.add_argument_group("where the runs go")
@@ -153,7 +157,7 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
         overrides["horizon"] = args.horizon
     overrides.update(dict(args.overrides))
     data["overrides"] = overrides
-    for name in ("name", "out"):
+    for name in ("name", "out", "time_limit"):
         if getattr(args, name) is not None:
             data[name] = getattr(args, name)
     return SweepSpec.from_dict(data, source="command line" if not specs else str(specs[0]))

@@ -59,6 +59,7 @@ class PlannedRun:
         overrides: ``(path, value)`` of the spec's overrides, grid point and draw, by path.
         columns: ``(column, value)`` of the run's input columns, in the table's order.
         tolerance: error band of the settling time.  # [m]
+        time_limit: the spec's wall-time limit of a run, or ``None`` for the default rule.
     """
 
     run_id: str
@@ -69,6 +70,7 @@ class PlannedRun:
     overrides: tuple[tuple[str, Any], ...]
     columns: tuple[tuple[str, Any], ...]
     tolerance: float
+    time_limit: float | None = None
 
 
 @dataclass(frozen=True)
@@ -344,6 +346,7 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
                     overrides=overrides,
                     columns=tuple(row.items()),
                     tolerance=spec.tolerance,
+                    time_limit=spec.time_limit,
                 )
             )
     axes = tuple(

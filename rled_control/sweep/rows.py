@@ -6,6 +6,9 @@ target is a :class:`~rled_control.errors.ConfigError`), any other error of rled-
 even an unexpected exception each become a row whose ``status`` and ``reason`` say what
 happened, so that one bad run costs one row, never the sweep.
 
+A run that takes longer than its wall-time limit (:mod:`rled_control.sweep.timelimit`) is
+stopped and is an ``error`` row whose reason starts with ``time limit``.
+
 A row holds the run's input columns (:class:`~rled_control.sweep.plan.PlannedRun`), its
 ``run_id``, ``status`` (:data:`STATUSES`), ``reason``, the outcome columns of
 :data:`OUTCOME_COLUMNS` read from :func:`rled_control.commands.run.run_summary`, and the
@@ -159,12 +162,22 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     from rled_control.commands.run import run_summary
     from rled_control.scenario import simulate
     from rled_control.sweep.recipe import scenario_for_run
+    from rled_control.sweep.timelimit import RunTimeLimitExceeded, run_time_limit, time_limit
 
     start = time.perf_counter()
+    limit = run.time_limit
     try:
         scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
-        result = simulate(scenario.resolve(), progress=False)
+        limit = run_time_limit(scenario.horizon, run.time_limit)
+        with time_limit(limit):
+            result = simulate(scenario.resolve(), progress=False)
         row = _row(run, OK, None, run_summary(result, run.tolerance))
+    except RunTimeLimitExceeded:
+        reason = (
+            f"time limit: stopped after {limit:g} s of wall time (the solver crawled); a larger "
+            "time_limit lets it finish"
+        )
+        row = _row(run, ERROR, reason, {})
     except SimulationDivergedError as error:
         partial = {} if error.result is None else run_summary(error.result, run.tolerance)
         reason = f"diverged at t = {error.time:.4g} s: {error.reason}"

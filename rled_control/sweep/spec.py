@@ -33,30 +33,27 @@ named axis means is in :mod:`rled_control.sweep.plan`; a path is as in
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import numpy as np
 import yaml
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Discriminator,
-    Field,
-    Tag,
-    ValidationError,
-    ValidationInfo,
-    field_validator,
-    model_validator,
-)
+from pydantic import Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from rled_control.errors import ConfigError
-from rled_control.sweep.paths import ScenarioPath, ScenarioPathError
+from rled_control.sweep.bases import BASE_TAGS, ArmBase, Base, ConfigBase, ScenarioBase
+from rled_control.sweep.fields import (
+    SpecSection,
+    absolute_path,
+    check_levels,
+    is_integer,
+    parse_path,
+    plain,
+)
+from rled_control.sweep.paths import ScenarioPath
+from rled_control.sweep.sampling import Distribution, RandomSampling
 
 __all__ = [
     "ArmBase",
@@ -77,295 +74,12 @@ class SweepSpecError(ConfigError):
     """A sweep spec is invalid; ``path`` names the offending key, ``source`` the file."""
 
 
-def _plain(value: Any) -> Any:
-    """A YAML/JSON-native copy of a value (numpy scalars and tuples converted)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Mapping):
-        return {str(key): _plain(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(item) for item in value]
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    return value
-
-
-def _canonical(value: Any) -> str:
-    return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"))
-
-
-def _unique(values: Sequence[Any], what: str) -> None:
-    seen: set[str] = set()
-    for value in values:
-        key = _canonical(value)
-        if key in seen:
-            raise PydanticCustomError("duplicate", f"{what} {key} is listed twice")
-        seen.add(key)
-
-
-def _absolute(value: Any, info: ValidationInfo) -> Any:
-    if value is None or not isinstance(value, str | os.PathLike):
-        return value
-    path = Path(value).expanduser()
-    if not path.is_absolute():
-        path = Path((info.context or {}).get("base_dir") or Path.cwd()) / path
-    return path.resolve()
-
-
-class _Spec(BaseModel):
-    """Base of every spec section: immutable; an unknown key is an error listing the valid."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _known_keys(cls, data: Any) -> Any:
-        if isinstance(data, Mapping):
-            for key in data:
-                if key not in cls.model_fields:
-                    raise PydanticCustomError(
-                        "unknown_key",
-                        "unknown key '{key}'; valid keys: {valid}",
-                        {"key": str(key), "valid": sorted(cls.model_fields)},
-                    )
-        return data
-
-
-# ---------------------------------------------------------------------------- bases
-class ConfigBase(_Spec):
-    """A base scenario from a scenario YAML file.
-
-    Attributes:
-        config: the file; relative to the spec file's folder.
-        name: the ``base`` column's value (default: the file's stem).
-    """
-
-    config: Path
-    name: str | None = None
-
-    _absolute_config = field_validator("config", mode="before")(_absolute)
-
-    @property
-    def label(self) -> str:
-        """The ``base`` column's value."""
-        return self.name or self.config.stem
-
-
-class ScenarioBase(_Spec):
-    """A base scenario given inline (YAML mapping) or, in Python, as a ``Scenario``.
-
-    Attributes:
-        scenario: the scenario's data (``Scenario.model_dump(mode="json")``).
-        name: the ``base`` column's value (default: the scenario's name).
-    """
-
-    scenario: dict[str, Any]
-    name: str | None = None
-
-    @field_validator("scenario", mode="before")
-    @classmethod
-    def _scenario_data(cls, value: Any, info: ValidationInfo) -> Any:
-        from rled_control.scenario import Scenario
-
-        if isinstance(value, Scenario):
-            return value.model_dump(mode="json")
-        if not isinstance(value, Mapping):
-            raise PydanticCustomError("scenario_type", "expected a scenario mapping")
-        base_dir = (info.context or {}).get("base_dir")
-        try:
-            return Scenario.from_dict(dict(value), base_dir=base_dir).model_dump(mode="json")
-        except ConfigError as error:
-            raise PydanticCustomError(
-                "scenario", "{message}", {"message": str(error), "subpath": "." + error.path}
-            ) from None
-
-    @property
-    def label(self) -> str:
-        """The ``base`` column's value."""
-        return self.name or str(self.scenario.get("name") or "scenario")
-
-
-class ArmBase(_Spec):
-    """A base scenario for any arm, by the rules of :func:`rled_control.builder.scenario_from_arm`.
-
-    Attributes:
-        robot: an ``example-robot-data`` robot (or ``urdf``).
-        urdf: a URDF file (or ``robot``); relative to the spec file's folder.
-        tip: the tip frame.
-        target: X_d, one value per task axis (not needed with ``targets``).  # [m]
-        task_axes: the task axes, e.g. ``"xy"``.
-        gravity: gravity in the base frame.  # [m/s²]
-        q0: the start joint positions (default: the builder's rule).  # [rad] or [m]
-        name: the ``base`` column's value (default: ``<robot>_<tip>``).
-    """
-
-    robot: str | None = None
-    urdf: Path | None = None
-    tip: str
-    target: tuple[float, ...] | None = None
-    task_axes: str = "xyz"
-    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
-    q0: tuple[float, ...] | None = None
-    name: str | None = None
-
-    _absolute_urdf = field_validator("urdf", mode="before")(_absolute)
-
-    @model_validator(mode="after")
-    def _one_source(self) -> ArmBase:
-        if (self.robot is None) == (self.urdf is None):
-            raise PydanticCustomError(
-                "arm_source", "give exactly one of 'robot' (example-robot-data) or 'urdf'"
-            )
-        return self
-
-    @property
-    def label(self) -> str:
-        """The ``base`` column's value."""
-        source = self.robot if self.robot is not None else Path(str(self.urdf)).stem
-        return self.name or f"{source}_{self.tip}"
-
-
-_BASE_TAGS = {"config-base": ConfigBase, "scenario-base": ScenarioBase, "arm-base": ArmBase}
-
-
-def _base_kind(value: Any) -> str | None:
-    if isinstance(value, ConfigBase | ScenarioBase | ArmBase):
-        return {ConfigBase: "config-base", ScenarioBase: "scenario-base", ArmBase: "arm-base"}[
-            type(value)
-        ]
-    if isinstance(value, Mapping):
-        if "config" in value:
-            return "config-base"
-        if "scenario" in value:
-            return "scenario-base"
-        if "robot" in value or "urdf" in value:
-            return "arm-base"
-    return None
-
-
-#: One base: a scenario file, an inline scenario, or an arm.
-Base = Annotated[
-    Annotated[ConfigBase, Tag("config-base")]
-    | Annotated[ScenarioBase, Tag("scenario-base")]
-    | Annotated[ArmBase, Tag("arm-base")],
-    Discriminator(
-        _base_kind,
-        custom_error_type="base_kind",
-        custom_error_message=(
-            "a base is {config: FILE}, {scenario: {...}} or {robot: NAME | urdf: FILE, "
-            "tip: FRAME, target: [...]}"
-        ),
-    ),
-]
-
-
-# ---------------------------------------------------------------------------- random draws
-class Distribution(_Spec):
-    """The distribution of one randomly drawn axis: exactly one of the fields.
-
-    Attributes:
-        uniform: ``[low, high]``, uniform.
-        log_uniform: ``[low, high]`` with ``0 < low``, uniform in the logarithm.
-        integers: ``[low, high]``, uniform integers, both ends included.
-        choice: values, each as likely.
-    """
-
-    uniform: tuple[float, float] | None = None
-    log_uniform: tuple[float, float] | None = None
-    integers: tuple[int, int] | None = None
-    choice: tuple[Any, ...] | None = None
-
-    @model_validator(mode="after")
-    def _exactly_one(self) -> Distribution:
-        given = [name for name in type(self).model_fields if getattr(self, name) is not None]
-        if len(given) != 1:
-            raise PydanticCustomError(
-                "distribution",
-                "give exactly one of uniform, log_uniform, integers, choice; got {given}",
-                {"given": given},
-            )
-        for name in ("uniform", "log_uniform", "integers"):
-            bounds = getattr(self, name)
-            if bounds is not None and not bounds[0] < bounds[1]:
-                raise PydanticCustomError(
-                    "distribution", "{name}: low {low} must be below high {high}",
-                    {"name": name, "low": bounds[0], "high": bounds[1]},
-                )  # fmt: skip
-        if self.log_uniform is not None and not self.log_uniform[0] > 0.0:
-            raise PydanticCustomError("distribution", "log_uniform: low must be > 0")
-        if self.choice is not None:
-            if not self.choice:
-                raise PydanticCustomError("distribution", "choice: give at least one value")
-            _unique(self.choice, "choice")
-        return self
-
-    def draw(self, rng: np.random.Generator) -> Any:
-        """One value drawn with ``rng``."""
-        if self.uniform is not None:
-            return float(rng.uniform(*self.uniform))
-        if self.log_uniform is not None:
-            low, high = (math.log(v) for v in self.log_uniform)
-            return float(math.exp(rng.uniform(low, high)))
-        if self.integers is not None:
-            return int(rng.integers(self.integers[0], self.integers[1], endpoint=True))
-        choices = self.choice or ()
-        return _plain(choices[int(rng.integers(len(choices)))])
-
-    def extremes(self) -> tuple[Any, ...]:
-        """The values that bound the draws (the ends of a range, or every choice)."""
-        bounds = self.uniform or self.log_uniform or self.integers
-        return tuple(bounds) if bounds is not None else tuple(_plain(self.choice or ()))
-
-
-class RandomSampling(_Spec):
-    """Seeded random draws of scenario fields; each draw is crossed with the grid.
-
-    Draw k of axis ``path`` uses ``numpy.random.default_rng([seed, k])``, the axes in their
-    order, so adding draws (a larger ``count``) keeps the first ones.
-
-    Attributes:
-        count: number of draws.
-        seed: seed of the draws.
-        axes: scenario path → distribution.
-    """
-
-    count: int = Field(ge=1)
-    seed: int = 0
-    axes: dict[str, Distribution]
-
-    @field_validator("axes")
-    @classmethod
-    def _paths(cls, axes: dict[str, Distribution]) -> dict[str, Distribution]:
-        if not axes:
-            raise PydanticCustomError("axes", "give at least one path: distribution")
-        for path in axes:
-            _parse(path)
-        return axes
-
-    def draws(self) -> tuple[dict[str, Any], ...]:
-        """The drawn values, one ``{path: value}`` per draw."""
-        draws = []
-        for index in range(self.count):
-            rng = np.random.default_rng([self.seed, index])
-            draws.append({path: law.draw(rng) for path, law in self.axes.items()})
-        return tuple(draws)
-
-
-def _parse(path: str) -> ScenarioPath:
-    try:
-        return ScenarioPath.parse(path)
-    except ScenarioPathError as error:
-        raise PydanticCustomError("path", "{message}", {"message": str(error)}) from None
-
-
 # ---------------------------------------------------------------------------- the spec
 Mode = Literal["continuous", "sampled"]
 RelativeError = Annotated[float, Field(ge=0.0, lt=1.0)]
 
 
-class SweepSpec(_Spec):
+class SweepSpec(SpecSection):
     """A sweep: bases, axes, and where the results go.
 
     Attributes:
@@ -383,6 +97,8 @@ class SweepSpec(_Spec):
         random: seeded random draws of scenario paths (column ``draw`` and one per path).
         overrides: scenario path → value, applied to every run.
         tolerance: error band of the settling time and of "reached".  # [m]
+        time_limit: wall time a run may take before it is stopped and recorded as an error
+            (default: :func:`rled_control.sweep.timelimit.run_time_limit`).  # [s]
         out: output folder (default ``out/sweeps/<name>/``).
     """
 
@@ -399,9 +115,10 @@ class SweepSpec(_Spec):
     random: RandomSampling | None = None
     overrides: dict[str, Any] = Field(default_factory=dict)
     tolerance: float = Field(default=1e-3, gt=0.0)  # [m]
+    time_limit: float | None = Field(default=None, gt=0.0)  # [s]
     out: Path | None = None
 
-    _absolute_out = field_validator("out", mode="before")(_absolute)
+    _absolute_out = field_validator("out", mode="before")(absolute_path)
 
     @field_validator("bases")
     @classmethod
@@ -422,25 +139,25 @@ class SweepSpec(_Spec):
     def _seeds(cls, seeds: Any) -> Any:
         if seeds is None:
             return None
-        if _is_integer(seeds):
+        if is_integer(seeds):
             if seeds < 1:
                 raise PydanticCustomError(
                     "seeds", "a seed count must be >= 1, got {n}", {"n": seeds}
                 )
             return seeds
-        if isinstance(seeds, list | tuple) and all(_is_integer(seed) for seed in seeds):
-            _levels(seeds, "seed")
+        if isinstance(seeds, list | tuple) and all(is_integer(seed) for seed in seeds):
+            check_levels(seeds, "seed")
             return tuple(int(seed) for seed in seeds)
         raise PydanticCustomError(
             "seeds", "expected a count N (seeds 1..N) or a list of integer seeds, got {value}",
-            {"value": _plain(seeds)},
+            {"value": plain(seeds)},
         )  # fmt: skip
 
     @field_validator("kinematic_error", "actuator_error", "mode")
     @classmethod
     def _named_levels(cls, levels: tuple[Any, ...] | None) -> tuple[Any, ...] | None:
         if levels is not None:
-            _levels(levels, "level")
+            check_levels(levels, "level")
         return levels
 
     @field_validator("targets", mode="before")
@@ -448,7 +165,7 @@ class SweepSpec(_Spec):
     def _targets(cls, targets: Any) -> Any:
         if targets is None:
             return None
-        if _is_integer(targets):
+        if is_integer(targets):
             if targets < 1:
                 raise PydanticCustomError("targets", "a target count must be >= 1")
             return targets
@@ -458,13 +175,13 @@ class SweepSpec(_Spec):
             and all(isinstance(x, int | float) and not isinstance(x, bool) for x in target)
             for target in targets
         ):
-            _levels(targets, "target")
+            check_levels(targets, "target")
             return tuple(tuple(float(x) for x in target) for target in targets)
         raise PydanticCustomError(
             "targets",
             "expected a count K (targets drawn per base) or a list of targets, each a list of "
             "numbers [m], got {value}",
-            {"value": _plain(targets)},
+            {"value": plain(targets)},
         )
 
     @field_validator("grid", mode="before")
@@ -472,14 +189,14 @@ class SweepSpec(_Spec):
     def _grid_levels(cls, grid: Any) -> Any:
         if isinstance(grid, Mapping):
             for path, values in grid.items():
-                _parse(str(path))
+                parse_path(str(path))
                 if not isinstance(values, list | tuple):
                     raise PydanticCustomError(
                         "grid", "{path}: expected a list of values, got {value}",
                         {"path": str(path), "value": values},
                     )  # fmt: skip
-                _levels(values, f"{path}: value")
-            return {str(path): tuple(_plain(v) for v in values) for path, values in grid.items()}
+                check_levels(values, f"{path}: value")
+            return {str(path): tuple(plain(v) for v in values) for path, values in grid.items()}
         return grid
 
     @field_validator("overrides", mode="before")
@@ -487,8 +204,8 @@ class SweepSpec(_Spec):
     def _override_paths(cls, overrides: Any) -> Any:
         if isinstance(overrides, Mapping):
             for path in overrides:
-                _parse(str(path))
-            return {str(path): _plain(value) for path, value in overrides.items()}
+                parse_path(str(path))
+            return {str(path): plain(value) for path, value in overrides.items()}
         return overrides
 
     @model_validator(mode="after")
@@ -553,18 +270,8 @@ class SweepSpec(_Spec):
 
     def to_yaml(self) -> str:
         """The spec as YAML that :meth:`from_dict` reads back to an equal spec."""
-        data = _plain(self.model_dump(mode="json", exclude_none=True))
+        data = plain(self.model_dump(mode="json", exclude_none=True))
         return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
-
-
-def _is_integer(value: Any) -> bool:
-    return isinstance(value, int | np.integer) and not isinstance(value, bool)
-
-
-def _levels(values: Sequence[Any], what: str) -> None:
-    if not values:
-        raise PydanticCustomError("levels", "give at least one value")
-    _unique(values, what)
 
 
 def _location(loc: Sequence[str | int]) -> str:
@@ -572,7 +279,7 @@ def _location(loc: Sequence[str | int]) -> str:
     for part in loc:
         if isinstance(part, int):
             text += f"[{part}]"
-        elif part in _BASE_TAGS:
+        elif part in BASE_TAGS:
             continue
         elif part.isidentifier():
             text += f".{part}" if text else part
