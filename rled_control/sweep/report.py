@@ -10,8 +10,9 @@ The headline has one table per varied axis (every level of it, split by base whe
 several bases); the figures, written beside ``report.md``:
 
 * ``success_rate.png`` — the success fraction against each varied axis, a line per base;
-* ``settling_time.png`` — the distribution (empirical CDF) of the settling time, a line per
-  level of the first varied axis, a panel per base;
+* ``settling_time.png`` — the fraction of a level's finished runs settled by each time (the
+  empirical CDF of the settling time, ending at the success fraction), a line per level of
+  the first varied axis, a panel per base;
 * ``final_error.png`` — the final error of every run against the first numeric axis (or the
   run's index), coloured by base, marked by outcome.
 """
@@ -150,14 +151,15 @@ def _settling_figure(frame: pd.DataFrame, axes: Sequence[str]) -> Figure:
     level_axis = next((axis for axis in axes if axis != "base"), None)
     figure = Figure(figsize=(max(4.2 * len(bases), 6.0), 3.6), layout="constrained")
     panels = figure.subplots(1, len(bases), squeeze=False, sharey=True)[0]
-    success = frame[(frame["status"] == OK) & frame["reached"].astype(bool)]
+    finished = frame[frame["status"] != INTERRUPTED]
     for panel, base in zip(panels, bases, strict=True):
-        runs = success[success["base"] == base]
+        runs = finished[finished["base"] == base]
         groups = runs.groupby(level_axis, sort=True) if level_axis else [("all", runs)]
         for level, group in groups:
-            times = np.sort(group["settling_time"].dropna().to_numpy(dtype=float))
+            success = group[(group["status"] == OK) & group["reached"].astype(bool)]
+            times = np.sort(success["settling_time"].dropna().to_numpy(dtype=float))
             if times.size:
-                fraction = np.arange(0, times.size + 1) / times.size
+                fraction = np.arange(0, times.size + 1) / len(group)
                 label = f"{level_axis} = {level}" if level_axis else "all"
                 panel.step(np.r_[times[0], times], 100 * fraction, where="post", label=label)
         panel.set_title(str(base))
@@ -166,7 +168,7 @@ def _settling_figure(frame: pd.DataFrame, axes: Sequence[str]) -> Figure:
         panel.grid(True, alpha=0.3)
         if panel.has_data():
             panel.legend(fontsize="small")
-    panels[0].set_ylabel("successful runs settled [%]")
+    panels[0].set_ylabel("runs settled by then [%]")
     return figure
 
 
