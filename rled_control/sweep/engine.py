@@ -15,10 +15,11 @@ Where the runs go:
   core), one thread each, started and closed here.
 
 On a cluster the runs are submitted as independent tasks, at most
-:data:`TASKS_PER_THREAD` per worker thread in flight, and collected with
-:class:`distributed.as_completed`. A worker that dies mid-run has its task rerun elsewhere by
-the scheduler; a run that kills :data:`ALLOWED_FAILURES` workers becomes an ``error`` row.
-Each run id is logged once, so the table holds every run exactly once. Every run is seeded
+:data:`TASKS_PER_THREAD` per worker thread in flight; :class:`distributed.as_completed` says
+which finished, and their rows are fetched here (:func:`_collect`). A worker that dies
+mid-run has its task rerun elsewhere by the scheduler; a run that kills
+:data:`ALLOWED_FAILURES` workers becomes an ``error`` row. Each run id is logged once, so
+the table holds every run exactly once. Every run is seeded
 from its own inputs (:mod:`rled_control.sweep.plan`), so the rows do not depend on the
 number of workers or on which worker ran what.
 """
@@ -56,6 +57,8 @@ RESIZE_EVERY = 16
 #: How many workers a run may kill before it is given up (Dask's
 #: ``distributed.scheduler.allowed-failures`` default).
 ALLOWED_FAILURES = 3
+#: Attempts at fetching a finished task's row before the cluster is taken as lost.
+FETCH_ATTEMPTS = 3
 #: Prefix of a run's task key on the cluster.
 TASK_PREFIX = "rled-run-"
 
@@ -208,6 +211,33 @@ def _is_killed_worker(error: BaseException) -> bool:
     return isinstance(error, KilledWorker)
 
 
+def _collect(future: Any) -> Any:
+    """A finished task's row, or the exception the cluster gave for it (``KilledWorker``).
+
+    The result is fetched here, in this thread, rather than by ``as_completed``: a fault of
+    the connection while fetching (seen as an ``AssertionError`` deep in tornado under load)
+    would otherwise kill ``as_completed``'s own tracking of the future and leave the sweep
+    waiting for it forever. Such a fault is retried :data:`FETCH_ATTEMPTS` times.
+
+    Raises:
+        ClusterLostError: the task was cancelled, or fetching failed every time.
+    """
+    failure: BaseException | None = None
+    for _ in range(FETCH_ATTEMPTS):
+        if future.status == "error":
+            return future.exception()
+        if future.status == "cancelled":
+            break
+        try:
+            return future.result()
+        except Exception as error:  # noqa: BLE001 (a comm fault: fetch again)
+            failure = error
+    raise ClusterLostError(
+        f"the cluster stopped answering for task {future.key} ({failure!r}); the finished "
+        "runs are kept: run the sweep again to resume"
+    ) from failure
+
+
 def _run_on_cluster(
     client: Client, runs: Iterable[PlannedRun], log: RunLog, progress: _Progress
 ) -> None:
@@ -216,7 +246,7 @@ def _run_on_cluster(
     threads = check_workers(client)
     queue: Iterator[PlannedRun] = iter(runs)
     in_flight: dict[str, tuple[PlannedRun, Any]] = {}
-    completed = as_completed(with_results=True, raise_errors=False)
+    completed = as_completed()
 
     def refill(capacity: int) -> None:
         for run in itertools.islice(queue, max(capacity - len(in_flight), 0)):
@@ -227,13 +257,15 @@ def _run_on_cluster(
     capacity = TASKS_PER_THREAD * threads
     refill(capacity)
     try:
-        for done, (future, result) in enumerate(completed, start=1):
+        for done, future in enumerate(completed, start=1):
             run, _ = in_flight.pop(str(future.key))
+            result = _collect(future)
             if isinstance(result, BaseException):
                 if not _is_killed_worker(result):
                     raise ClusterLostError(
-                        f"the cluster stopped answering ({type(result).__name__}: {result}); "
-                        "the finished runs are kept: run the sweep again to resume"
+                        f"the task of run {run.run_id} failed on the cluster "
+                        f"({type(result).__name__}: {result}); the finished runs are kept: run "
+                        "the sweep again to resume"
                     ) from result
                 result = failure_row(
                     run,
