@@ -9,12 +9,17 @@ kinematic errors) four ways, in this order:
 * **1 worker** and **2 workers**: ``run_sweep`` on a ``LocalCluster`` of 1 and of 2 worker
   processes, started and warmed up before the timing (imports done on every worker).
 
-The throughput ratio 2 workers / 1 worker is taken within each repeat. The overhead per run
-is (sweep time − direct time) / runs, against the direct time of one run; "outside the task"
-is the part of it spent away from the workers' run function (scheduling, transfer, writing
-rows): workers × elapsed / runs − the mean task time. The report (figures) is not timed: it
-is written once per sweep, not per run. Goals (``--check`` fails when one is missed): ratio
-≥ 1.7, overhead ≤ 5 % of a run.
+The throughput ratio 2 workers / 1 worker is taken within each repeat; the mean task time
+of each shows how much the two workers slow each other (and are slowed by other work on the
+machine). The overhead per run is measured inside each sweep, so that a change of the
+machine's load between two measurements cannot enter it: the time per run spent away from
+the worker's run function (scheduling, sending the run, fetching and writing its row), i.e.
+elapsed / runs − mean task time, against the mean task time. With 2 workers the same
+difference, workers × elapsed / runs − mean task time, also holds the wait for the last run
+(the tail of a sweep of few runs). "vs direct" compares whole sweeps with the direct loop run
+at another moment; it moves with the load. The report (figures) is not timed: it is written
+once per sweep, not per run. Goals (``--check`` fails when one is missed): ratio ≥ 1.7,
+overhead ≤ 5 % of a run.
 
     .venv/bin/python benchmarks/bench_sweep.py --repeat 3
 """
@@ -85,13 +90,16 @@ def _repeat(runs: int, horizon: float, root: Path, client_1: Any, client_2: Any)
     two_workers, task_2 = _swept(_spec(runs, horizon, root / "two"), client_2)
     return {
         "direct per run [s]": direct / count,
-        "in-process overhead [%]": 100 * (in_process - direct) / direct,
+        "in-process vs direct [%]": 100 * (in_process - direct) / direct,
+        "1 worker vs direct [%]": 100 * (one_worker - direct) / direct,
         "1 worker runs/min": 60 * count / one_worker,
         "2 workers runs/min": 60 * count / two_workers,
         "ratio 2/1": one_worker / two_workers,
-        "1 worker overhead [%]": 100 * (one_worker - direct) / direct,
-        "1 worker outside task [ms]": 1e3 * (one_worker / count - task_1),
-        "2 workers outside task [ms]": 1e3 * (2 * two_workers / count - task_2),
+        "mean task, 1 worker [s]": task_1,
+        "mean task, 2 workers [s]": task_2,
+        "outside the task, 1 worker [ms]": 1e3 * (one_worker / count - task_1),
+        "overhead, 1 worker [% of a run]": 100 * (one_worker / count - task_1) / task_1,
+        "outside the task, 2 workers [ms]": 1e3 * (2 * two_workers / count - task_2),
     }
 
 
@@ -132,7 +140,7 @@ def main() -> int:
     for key, value in medians.items():
         print(f"| {key} | {value:.3g} |")
     ratio = medians["ratio 2/1"]
-    overhead = medians["1 worker overhead [%]"] / 100
+    overhead = medians["overhead, 1 worker [% of a run]"] / 100
     print(f"\ngoal: 2 workers >= {RATIO_GOAL}x the runs per minute of 1: {ratio:.2f}x")
     print(f"goal: overhead per run <= {100 * OVERHEAD_GOAL:g} % of a run: {100 * overhead:.1f} %")
     missed = ratio < RATIO_GOAL or overhead > OVERHEAD_GOAL
