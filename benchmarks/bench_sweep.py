@@ -9,7 +9,9 @@ kinematic errors) four ways, in this order:
 * **1 worker** and **2 workers**: ``run_sweep`` on a ``LocalCluster`` of 1 and of 2 worker
   processes, started and warmed up before the timing (imports done on every worker).
 
-The throughput ratio 2 workers / 1 worker is taken within each repeat; the mean task time
+The throughput ratio 2 workers / 1 worker is taken within each repeat, beside the same ratio
+for a plain CPU-bound loop run in one and then two processes (what the machine offers two
+processes at that moment: 2.0 when two cores are free); the mean task time
 of each shows how much the two workers slow each other (and are slowed by other work on the
 machine). The overhead per run is measured inside each sweep, so that a change of the
 machine's load between two measurements cannot enter it: the time per run spent away from
@@ -55,6 +57,28 @@ def _spec(runs: int, horizon: float, out: Path) -> Any:
     )
 
 
+#: A CPU-bound loop of about a second, run in 1 and then in 2 processes at once.
+_SPIN = "x = 0\nfor i in range(15_000_000):\n    x += i\n"
+
+
+def _machine_ratio() -> float:
+    """How many cores' worth of CPU two processes get here and now.
+
+    The throughput of two concurrent copies of a CPU-bound loop over that of one: 2.0 on an
+    idle 2-core machine, less when other work takes a core.
+    """
+    import subprocess
+
+    def wall(copies: int) -> float:
+        start = time.perf_counter()
+        processes = [subprocess.Popen([sys.executable, "-c", _SPIN]) for _ in range(copies)]
+        for process in processes:
+            process.wait()
+        return time.perf_counter() - start
+
+    return 2 * wall(1) / wall(2)
+
+
 def _direct(spec: Any) -> float:
     from rled_control.scenario import simulate
     from rled_control.sweep import plan_sweep
@@ -84,6 +108,7 @@ def _repeat(runs: int, horizon: float, root: Path, client_1: Any, client_2: Any)
     from rled_control.sweep import plan_sweep
 
     count = len(plan_sweep(_spec(runs, horizon, root / "plan")).runs)
+    machine = _machine_ratio()
     direct = _direct(_spec(runs, horizon, root / "direct"))
     in_process, _ = _swept(_spec(runs, horizon, root / "in-process"))
     one_worker, task_1 = _swept(_spec(runs, horizon, root / "one"), client_1)
@@ -95,6 +120,7 @@ def _repeat(runs: int, horizon: float, root: Path, client_1: Any, client_2: Any)
         "1 worker runs/min": 60 * count / one_worker,
         "2 workers runs/min": 60 * count / two_workers,
         "ratio 2/1": one_worker / two_workers,
+        "machine ratio 2/1 (CPU loop)": machine,
         "mean task, 1 worker [s]": task_1,
         "mean task, 2 workers [s]": task_2,
         "outside the task, 1 worker [ms]": 1e3 * (one_worker / count - task_1),
