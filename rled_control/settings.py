@@ -105,7 +105,8 @@ class SimulationSettings:
             paper configs and of the default rules take (500-5,000); a solver above it is
             crawling (step size collapsing), deterministically so.
         max_wall_time: stall bound in wall-clock seconds, or ``None`` (default: results do
-            not depend on the machine's speed). [s]
+            not depend on the machine's speed); checked at every solver step in continuous
+            mode and every 1 % of the samples in sampled mode. [s]
 
     Raises:
         InvalidParameterError: an unknown mode or method, a rate, tolerance or bound that is

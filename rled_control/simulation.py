@@ -442,6 +442,8 @@ def _run_sampled(loop: _Loop) -> None:
     rng = None if noise is None else np.random.default_rng(noise.seed)
     progress_every = max(1, count // 100)
     screen = min(max_state, max_joint_velocity) ** 2
+    wall_limit = settings.max_wall_time
+    started = time.perf_counter()
 
     # raw per-output-sample records, split into the result's series at the end
     size = count // stride + 2
@@ -490,6 +492,12 @@ def _run_sampled(loop: _Loop) -> None:
                 _check(t + dt, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
             if k % progress_every == 0:
                 bar.update(progress_every * period)
+                if wall_limit is not None and time.perf_counter() - started > wall_limit:
+                    raise _Stalled(
+                        t + dt,
+                        np.concatenate((xp, xc)),
+                        f"wall time above max_wall_time = {wall_limit:g} s",
+                    )
     finally:
         plant_states = record_x[:recorded, :split]
         measurements = Measurement(

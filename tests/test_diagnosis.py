@@ -169,6 +169,26 @@ def test_stalled_solver_stops_with_its_record(monkeypatch: pytest.MonkeyPatch) -
     assert diagnose(partial).reason == "stalled"
 
 
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_wall_time_budget_stops_either_mode_with_its_record(mode: str) -> None:
+    """max_wall_time stops a run in continuous and in sampled mode, keeping its record.
+
+    A budget of 1 µs is spent by the first solver step (continuous) or the first samples
+    (sampled); the same 0.2 s run under a 60 s budget finishes.
+    """
+    plant, q0 = paper.plant(), paper.initial_joints()
+    tight = SimulationSettings(mode=mode, max_wall_time=1e-6)
+    with pytest.raises(SimulationStalledError) as caught:
+        run_closed_loop(plant, paper.controller(1), q0, 10.0, tight, progress=False)
+    partial = caught.value.result
+    assert "max_wall_time = 1e-06 s" in caught.value.reason
+    assert partial.truncated and partial.t[-1] < 10.0
+    assert diagnose(partial).reason == "stalled"
+    loose = SimulationSettings(mode=mode, max_wall_time=60.0)
+    finished = run_closed_loop(plant, paper.controller(1), q0, 0.2, loose, progress=False)
+    assert not finished.truncated and finished.t[-1] == pytest.approx(0.2)
+
+
 def test_run_checks_find_a_self_collision_and_the_rating() -> None:
     """A UR5 record driven through a folded elbow reports its first self-collision.
 
