@@ -26,13 +26,20 @@ def test_options_build_the_spec() -> None:
         str(CASE2),
         "--robot", "ur5", "--tip", "tool0", "--target", "0.4", "0.2", "0.5",
         "--seeds", "4", "--kinematic-error", "0", "0.2", "--actuator-error", "0.3",
-        "--mode", "sampled", "--horizon", "2", "--set", "gains.k_p=150", "--name", "study",
+        "--mode", "sampled", "--horizon", "2", "--set", "controller.gains.k_p=150",
+        "--set", "gains.alpha=4", "--time-limit", "30", "--no-collisions", "--name", "study",
     )  # fmt: skip
     assert spec.bases[:2] == (ConfigBase(config=CASE1), ConfigBase(config=CASE2))
     assert spec.bases[2] == ArmBase(robot="ur5", tip="tool0", target=(0.4, 0.2, 0.5))
     assert spec.seeds == 4 and spec.kinematic_error == (0.0, 0.2)
     assert spec.actuator_error == (0.3,) and spec.mode == ("sampled",)
-    assert spec.overrides == {"horizon": 2.0, "gains.k_p": 150}
+    assert spec.overrides == {
+        "horizon": 2.0,
+        "simulation.max_wall_time": 30.0,
+        "controller.gains.k_p": 150,
+        "gains.alpha": 4,
+    }
+    assert spec.collisions is False
     assert spec.out_dir == Path("out") / "sweeps" / "study"
 
 
@@ -75,7 +82,8 @@ def test_the_command_writes_the_table_and_prints_the_headline(
     [
         ([], "say what to sweep"),
         (["--robot", "ur5", "--target", "0.4", "0.2", "0.5"], "also give --tip"),
-        ([str(CASE1), "--set", "gains.kp=150"], "gains.kp: unknown key 'kp'"),
+        ([str(CASE1), "--set", "gains.kp=150"], "controller.gains.kp: unknown key 'kp'"),
+        ([str(CASE1), "--set", "adapt=false"], "write 'controller.adapt'"),
         ([str(CASE1), "--kinematic-error", "1.5"], "kinematic_error[0]"),
         ([str(CASE1), "--seeds", "3"], "the seeds vary nothing"),
         ([str(CASE1), "--workers", "0"], "--workers must be >= 1"),

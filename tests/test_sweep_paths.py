@@ -23,16 +23,47 @@ def case1_data() -> dict:
     ("text", "parts"),
     [
         ("horizon", ("horizon",)),
-        ("gains.k_p", ("gains", "k_p")),
-        ("gains.K_v[1]", ("gains", "K_v", 1)),
-        ("estimates.theta_J['joint2.x']", ("estimates", "theta_J", "joint2.x")),
-        ('bounds.theta_J_min["tip_joint.y"]', ("bounds", "theta_J_min", "tip_joint.y")),
+        ("controller.gains.k_p", ("controller", "gains", "k_p")),
+        ("controller.gains.K_v[1]", ("controller", "gains", "K_v", 1)),
+        ("controller.type", ("controller", "type")),
+        (
+            "controller.estimates.theta_J['joint2.x']",
+            ("controller", "estimates", "theta_J", "joint2.x"),
+        ),
+        (
+            'controller.bounds.theta_J_min["tip_joint.y"]',
+            ("controller", "bounds", "theta_J_min", "tip_joint.y"),
+        ),
         ("damping[0][1]", ("damping", 0, 1)),
     ],
 )
 def test_parse_splits_sections_keys_and_indices(text: str, parts: tuple) -> None:
     """A path splits into its keys and list indices, as the scenario's errors write them."""
-    assert ScenarioPath.parse(text).parts == parts
+    path = ScenarioPath.parse(text)
+    assert path.parts == parts
+    assert path.text == text and path.name == text.replace('"', "'")
+
+
+@pytest.mark.parametrize("section", ["gains", "estimates", "bounds", "saturation"])
+def test_old_form_sections_are_read_under_controller(section: str) -> None:
+    """``gains.k_p`` is ``controller.gains.k_p``, as a scenario file's top-level form is read.
+
+    The sections mapped are the loader's own (OLD_FORM_SECTIONS); the text stays as written.
+    """
+    from rled_control.scenario.loading import OLD_FORM_SECTIONS
+
+    assert section in OLD_FORM_SECTIONS
+    old = ScenarioPath.parse(f"{section}.x[0]")
+    new = ScenarioPath.parse(f"controller.{section}.x[0]")
+    assert old.parts == new.parts and old.name == new.name == f"controller.{section}.x[0]"
+    assert old.text == f"{section}.x[0]" and old.overlaps(new)
+
+
+@pytest.mark.parametrize("key", ["adapt", "limit_avoidance.width", "type"])
+def test_a_controller_key_at_the_top_level_names_the_path_to_write(key: str) -> None:
+    """Controller keys that never stood at the top level are refused with their new path."""
+    with pytest.raises(ScenarioPathError, match=rf"write 'controller\.{key}'"):
+        ScenarioPath.parse(key)
 
 
 @pytest.mark.parametrize("text", ["", "  ", "gains..k_p", "[1]", "gains k_p", "gains[1]x", "1a"])
@@ -45,22 +76,22 @@ def test_parse_refuses_malformed_paths(text: str) -> None:
 
 def test_set_path_changes_one_field_of_a_copy(case1_data: dict) -> None:
     """set_path returns changed data and leaves its input as it was."""
-    changed = set_path(case1_data, ScenarioPath.parse("gains.k_p"), 150.0)
-    assert changed["gains"]["k_p"] == 150.0
-    assert case1_data["gains"]["k_p"] == 200.0
-    changed.pop("gains")
-    reference = dict(case1_data)
-    reference.pop("gains")
-    assert changed == reference
+    changed = set_path(case1_data, ScenarioPath.parse("controller.gains.k_p"), 150.0)
+    assert changed["controller"]["gains"]["k_p"] == 150.0
+    assert case1_data["controller"]["gains"]["k_p"] == 200.0
+    assert set_path(case1_data, ScenarioPath.parse("gains.k_p"), 150.0) == changed  # old form
+    changed["controller"]["gains"]["k_p"] = 200.0
+    assert changed == case1_data
 
 
 def test_set_path_indexes_lists_and_quoted_keys(case1_data: dict) -> None:
     """A list element and a parameter whose name holds a dot are set in place."""
-    changed = set_path(case1_data, ScenarioPath.parse("estimates.L_hat[1]"), 2.0)
+    changed = set_path(case1_data, ScenarioPath.parse("controller.estimates.L_hat[1]"), 2.0)
     changed = set_path(changed, ScenarioPath.parse("estimates.theta_J['joint2.x']"), 0.45)
-    assert changed["estimates"]["L_hat"] == [2.5, 2.0]
-    assert changed["estimates"]["theta_J"]["joint2.x"] == 0.45
-    assert Scenario.from_dict(changed).estimates.L_hat == (2.5, 2.0)
+    estimates = changed["controller"]["estimates"]
+    assert estimates["L_hat"] == [2.5, 2.0]
+    assert estimates["theta_J"]["joint2.x"] == 0.45
+    assert Scenario.from_dict(changed).controller.estimates.L_hat == (2.5, 2.0)
 
 
 def test_set_path_creates_an_absent_section(case1_data: dict) -> None:
@@ -74,10 +105,11 @@ def test_set_path_creates_an_absent_section(case1_data: dict) -> None:
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ("gains.k_p.x", "gains.k_p is float"),
-        ("estimates.L_hat[2]", "index 2 is outside estimates.L_hat"),
-        ("gains[0]", "gains is a section"),
-        ("estimates.L_hat.first", "index it as estimates.L_hat[0]"),
+        ("controller.gains.k_p.x", "controller.gains.k_p is float"),
+        ("controller.estimates.L_hat[2]", "index 2 is outside controller.estimates.L_hat"),
+        ("gains[0]", "controller.gains is a section"),
+        ("estimates.L_hat.first", "index it as controller.estimates.L_hat[0]"),
+        ("robot[0]", "robot is a section"),
     ],
 )
 def test_set_path_explains_a_path_it_cannot_follow(case1_data: dict, text: str, words: str) -> None:
@@ -90,10 +122,10 @@ def test_set_path_explains_a_path_it_cannot_follow(case1_data: dict, text: str, 
 
 def test_a_misspelt_key_is_named_by_validation(case1_data: dict) -> None:
     """Setting an unknown key passes set_path; validation names its path and the valid keys."""
-    changed = set_path(case1_data, ScenarioPath.parse("gains.kp"), 150.0)
+    changed = set_path(case1_data, ScenarioPath.parse("controller.gains.kp"), 150.0)
     with pytest.raises(ConfigError) as caught:
         Scenario.from_dict(changed)
-    assert caught.value.path == "gains.kp"
+    assert caught.value.path == "controller.gains.kp"
     assert "valid keys" in str(caught.value) and "'k_p'" in str(caught.value)
 
 

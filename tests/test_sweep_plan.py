@@ -33,14 +33,15 @@ def test_the_plan_is_every_combination_once() -> None:
         bases=[{"config": CASE1}, {"config": CASE2}],
         kinematic_error=[0.0, 0.2],
         mode=["continuous", "sampled"],
-        grid={"gains.k_p": [100.0, 200.0, 300.0]},
+        grid={"controller.gains.k_p": [100.0, 200.0, 300.0]},
         seeds=3,
     )
     plan = plan_sweep(spec)
     assert len(plan.runs) == 2 * 2 * 2 * 3 * 3
     combos = [
         tuple(
-            dict(run.columns)[c] for c in ("base", "kinematic_error", "mode", "gains.k_p", "seed")
+            dict(run.columns)[c]
+            for c in ("base", "kinematic_error", "mode", "controller.gains.k_p", "seed")
         )
         for run in plan.runs
     ]
@@ -56,26 +57,35 @@ def test_the_plan_is_every_combination_once() -> None:
     assert combos == expected
     assert [run.index for run in plan.runs] == list(range(len(plan.runs)))
     assert len({run.run_id for run in plan.runs}) == len(plan.runs)
-    assert plan.input_columns == ("base", "kinematic_error", "mode", "gains.k_p", "seed")
-    assert plan.axes == ("base", "kinematic_error", "mode", "gains.k_p")
+    assert plan.input_columns == (
+        "base",
+        "kinematic_error",
+        "mode",
+        "controller.gains.k_p",
+        "seed",
+    )
+    assert plan.axes == ("base", "kinematic_error", "mode", "controller.gains.k_p")
 
 
 def test_run_ids_depend_on_the_inputs_only() -> None:
     """Ids are the same when planned again, with the grid keys reordered, or in a larger spec."""
     common = {"bases": [{"config": CASE1}], "kinematic_error": [0.1], "seeds": 2}
-    first = plan_sweep(SweepSpec(**common, grid={"gains.k_p": [100.0], "gains.alpha": [5.0]}))
-    again = plan_sweep(SweepSpec(**common, grid={"gains.alpha": [5.0], "gains.k_p": [100.0]}))
+    gains = {"controller.gains.k_p": [100.0], "controller.gains.alpha": [5.0]}
+    first = plan_sweep(SweepSpec(**common, grid=gains))
+    again = plan_sweep(SweepSpec(**common, grid=dict(reversed(gains.items()))))
     larger = plan_sweep(
         SweepSpec(
             **{**common, "seeds": 4, "kinematic_error": [0.1, 0.3]},
-            grid={"gains.k_p": [100.0], "gains.alpha": [5.0]},
+            grid=gains,
         )
     )
     ids = [run.run_id for run in first.runs]
     assert ids == [run.run_id for run in again.runs]
     assert set(ids) < {run.run_id for run in larger.runs}
-    other_tolerance = plan_sweep(SweepSpec(**common, tolerance=2e-3))
+    other_tolerance = plan_sweep(SweepSpec(**common, grid=gains, tolerance=2e-3))
     assert not set(ids) & {run.run_id for run in other_tolerance.runs}
+    unchecked = plan_sweep(SweepSpec(**common, grid=gains, collisions=False))
+    assert not set(ids) & {run.run_id for run in unchecked.runs}
 
 
 def test_drawn_targets_are_reachable_and_away_from_the_start() -> None:
@@ -134,6 +144,32 @@ def test_an_arm_run_is_the_builders_scenario() -> None:
     assert scenario_for_run(run.recipe, run.inputs, run.overrides) == direct
 
 
+def test_an_arm_run_is_what_rled_control_run_builds() -> None:
+    """An arm base given as ``rled-control run --robot`` options builds that command's scenario.
+
+    Everything equal, the builder's predicted horizon and a locked joint included.
+    """
+    from rled_control.cli import build_parser
+    from rled_control.commands.run import scenario_from_arguments
+    from rled_control.commands.sweep import spec_from_arguments
+
+    arm = ["--robot", "ur5", "--tip", "tool0", "--lock", "wrist_3_joint=0.3"]
+    options = ["--kinematic-error", "0.2", "--actuator-error", "0.3", "--mode", "sampled"]
+    target = ["--target", "0.4", "0.2", "0.5"]
+    parser = build_parser()
+    command, _ = scenario_from_arguments(
+        parser.parse_args(["run", *arm, *target, *options, "--seed", "7"])
+    )
+    spec = spec_from_arguments(
+        parser.parse_args(["sweep", *arm, *target, *options, "--seeds", "7"])
+    )
+    run = plan_sweep(spec).runs[-1]
+    assert run.inputs.seed == 7
+    built = scenario_for_run(run.recipe, run.inputs, run.overrides)
+    assert built == command
+    assert built.robot.locked_joints == {"wrist_3_joint": 0.3}
+
+
 def test_a_config_runs_estimates_are_redrawn_around_the_truth() -> None:
     """kinematic_error redraws θ̂_J and its bounds by draw_estimates; the motor estimates stay.
 
@@ -150,14 +186,22 @@ def test_a_config_runs_estimates_are_redrawn_around_the_truth() -> None:
     )
     drawn = draw_estimates(truth.theta_J_true, truth.actuators, 0.3, 0.0, 5)
     names = truth.regressor.names
-    assert scenario.estimates.theta_J == dict(zip(names, drawn.theta_J.tolist(), strict=True))
-    assert scenario.bounds.theta_J_min == dict(zip(names, drawn.theta_J_min.tolist(), strict=True))
-    assert scenario.bounds.theta_J_max == dict(zip(names, drawn.theta_J_max.tolist(), strict=True))
+    assert scenario.controller.estimates.theta_J == dict(
+        zip(names, drawn.theta_J.tolist(), strict=True)
+    )
+    assert scenario.controller.bounds.theta_J_min == dict(
+        zip(names, drawn.theta_J_min.tolist(), strict=True)
+    )
+    assert scenario.controller.bounds.theta_J_max == dict(
+        zip(names, drawn.theta_J_max.tolist(), strict=True)
+    )
     relative = np.abs(drawn.theta_J / truth.theta_J_true - 1.0)
     assert np.all((relative >= 0.15 - 1e-12) & (relative <= 0.3 + 1e-12))
     for name in ("L_hat", "R_hat", "K_E_hat", "K_N_hat", "K_N_prime_hat"):
-        assert getattr(scenario.estimates, name) == getattr(config.estimates, name)
-    assert scenario.gains == config.gains
+        assert getattr(scenario.controller.estimates, name) == getattr(
+            config.controller.estimates, name
+        )
+    assert scenario.controller.gains == config.controller.gains
 
 
 def test_actuator_error_redraws_the_motor_estimates() -> None:
@@ -168,12 +212,12 @@ def test_actuator_error_redraws_the_motor_estimates() -> None:
     scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
     truth = config.resolve()
     drawn = draw_estimates(truth.theta_J_true, truth.actuators, 0.0, 0.5, 2)
-    assert scenario.estimates.L_hat == tuple(drawn.inductance.tolist())
-    assert scenario.estimates.R_hat == tuple(drawn.resistance.tolist())
-    assert scenario.estimates.K_E_hat == tuple(drawn.back_emf.tolist())
-    assert scenario.estimates.K_N_hat == tuple(drawn.torque_constant.tolist())
-    assert scenario.estimates.K_N_prime_hat == scenario.estimates.K_N_hat
-    assert scenario.estimates.theta_J == config.estimates.theta_J
+    assert scenario.controller.estimates.L_hat == tuple(drawn.inductance.tolist())
+    assert scenario.controller.estimates.R_hat == tuple(drawn.resistance.tolist())
+    assert scenario.controller.estimates.K_E_hat == tuple(drawn.back_emf.tolist())
+    assert scenario.controller.estimates.K_N_hat == tuple(drawn.torque_constant.tolist())
+    assert scenario.controller.estimates.K_N_prime_hat == scenario.controller.estimates.K_N_hat
+    assert scenario.controller.estimates.theta_J == config.controller.estimates.theta_J
 
 
 def test_paths_and_named_inputs_reach_the_scenario() -> None:
@@ -185,16 +229,19 @@ def test_paths_and_named_inputs_reach_the_scenario() -> None:
             "simulation.mode": "sampled",
             "simulation.noise.position_std": 1e-4,
         },
-        grid={"estimates.L_hat[1]": [2.0], "estimates.theta_J['joint2.x']": [0.45]},
+        grid={
+            "controller.estimates.L_hat[1]": [2.0],
+            "controller.estimates.theta_J['joint2.x']": [0.45],
+        },
         seeds=[11],
     )
     (run,) = plan_sweep(spec).runs
     scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
     assert scenario.horizon == 0.4 and scenario.simulation.mode == "sampled"
-    assert scenario.estimates.L_hat == (2.5, 2.0)
-    assert scenario.estimates.theta_J["joint2.x"] == 0.45
+    assert scenario.controller.estimates.L_hat == (2.5, 2.0)
+    assert scenario.controller.estimates.theta_J["joint2.x"] == 0.45
     assert scenario.simulation.noise is not None and scenario.simulation.noise.seed == 11
-    assert dict(run.columns)["estimates.L_hat[1]"] == 2.0
+    assert dict(run.columns)["controller.estimates.L_hat[1]"] == 2.0
 
 
 def test_random_draws_are_seeded_and_keep_their_order() -> None:
@@ -203,9 +250,13 @@ def test_random_draws_are_seeded_and_keep_their_order() -> None:
     def draws(count: int, seed: int) -> list[float]:
         spec = SweepSpec(
             bases=[{"config": CASE1}],
-            random={"count": count, "seed": seed, "axes": {"gains.alpha": {"uniform": [2, 8]}}},
+            random={
+                "count": count,
+                "seed": seed,
+                "axes": {"controller.gains.alpha": {"uniform": [2, 8]}},
+            },
         )
-        return [dict(run.columns)["gains.alpha"] for run in plan_sweep(spec).runs]
+        return [dict(run.columns)["controller.gains.alpha"] for run in plan_sweep(spec).runs]
 
     assert draws(5, 0)[:3] == draws(3, 0)
     assert all(2.0 <= value <= 8.0 for value in draws(5, 0))

@@ -39,7 +39,10 @@ def _frame() -> pd.DataFrame:
                 "kinematic_error": level,
                 "status": status,
                 "reached": reached,
-                "reason": None if status == "ok" else f"{status} here",
+                "reason": ("reached" if reached else "still_converging")
+                if status == "ok"
+                else status,
+                "reason_detail": f"{status} here",
                 "settling_time": settling,
                 "final_error_norm": final,
             }
@@ -56,7 +59,7 @@ def test_success_table_matches_hand_computed_statistics() -> None:
     assert first["settling_median"] == pytest.approx(2.5)  # (2 + 3) / 2
     assert first["settling_p90"] == pytest.approx(3.7)  # 1 + 0.9 × 3 (linear, 4 values)
     assert first["final_error_median"] == pytest.approx(3e-4)
-    assert first["diverged"] == 1 and first["error"] == 0
+    assert first["diverged"] == 1 and first["error"] == first["stalled"] == 0
     assert second["runs"] == 3 and second["success"] == pytest.approx(1 / 3)
     assert second["settling_median"] == second["settling_p90"] == pytest.approx(5.0)
     assert second["error"] == 1 and second["interrupted"] == 1
@@ -73,22 +76,25 @@ def test_headline_splits_by_base_when_bases_vary() -> None:
 
 
 def test_the_report_renders_its_tables_failures_and_figures(tmp_path: Path) -> None:
-    """report.md holds the headline rows, the failure reasons, the interruption note; PNGs."""
+    """report.md holds the headline rows, why runs missed, the interruption note; PNGs."""
     spec = SweepSpec(bases=[{"config": CASE1}], kinematic_error=[0.1, 0.2], seeds=2)
     plan = plan_sweep(spec)
     frame = build_table(plan, {})  # nothing ran: every run is interrupted
-    for column in ("status", "reached", "reason", "settling_time", "final_error_norm"):
+    columns = ("status", "reached", "reason", "reason_detail", "settling_time", "final_error_norm")
+    for column in columns:
         frame[column] = _frame()[column].iloc[[0, 1, 5, 6]].to_numpy()
     report = write_report(frame, plan, tmp_path).read_text()
-    assert "| 0.1 | 2 | 100 % (2) | 0 | 0 | 1.5 | 1.9 | 0.15 |" in report
-    assert "| 0.2 | 2 | 50 % (1) | 0 | 0 | 5 | 5 | 10.3 |" in report
-    assert "## Failures" not in report
+    assert "| 0.1 | 2 | 100 % (2) | 0 | 0 | 0 | 1.5 | 1.9 | 0.15 |" in report
+    assert "| 0.2 | 2 | 50 % (1) | 0 | 0 | 0 | 5 | 5 | 10.3 |" in report
+    assert "## Why the other runs did not succeed" in report
+    assert "| ok | still_converging | 1 | ok here |" in report
     for name in FIGURE_FILES:
         assert (tmp_path / name).read_bytes()[:8] == PNG
         assert f"({name})" in report
-    frame.loc[3, ["status", "reason"]] = ["diverged", "diverged at t = 0.1 s: boom"]
+    frame.loc[3, ["status", "reason", "reason_detail"]] = ["stalled", "stalled", "at t = 0.1 s"]
     frame.loc[2, "status"] = "interrupted"
     report = write_report(frame, plan, tmp_path).read_text()
-    assert "| diverged | diverged at t = 0.1 s: boom | 1 |" in report
+    assert "| stalled | stalled | 1 | at t = 0.1 s |" in report
+    assert "still_converging" not in report
     assert "**1 runs did not finish**" in report
-    assert "| 0.2 | 1 | 0 % (0) | 1 | 0 | – | – | 20 |" in report
+    assert "| 0.2 | 1 | 0 % (0) | 0 | 1 | 0 | – | – | 20 |" in report

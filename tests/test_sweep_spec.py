@@ -48,10 +48,10 @@ bases:
 seeds: 3
 kinematic_error: [0.0, 0.2]
 mode: [sampled]
-grid: {gains.k_p: [100.0, 200.0]}
+grid: {controller.gains.k_p: [100.0, 200.0]}
 random:
   count: 2
-  axes: {gains.alpha: {uniform: [2.0, 8.0]}}
+  axes: {controller.gains.alpha: {uniform: [2.0, 8.0]}}
 overrides: {horizon: 0.5}
 """
     folder = CONFIGS.parent / "tests"
@@ -67,8 +67,10 @@ overrides: {horizon: 0.5}
         seeds=3,
         kinematic_error=(0.0, 0.2),
         mode=("sampled",),
-        grid={"gains.k_p": (100.0, 200.0)},
-        random=RandomSampling(count=2, axes={"gains.alpha": Distribution(uniform=(2.0, 8.0))}),
+        grid={"controller.gains.k_p": (100.0, 200.0)},
+        random=RandomSampling(
+            count=2, axes={"controller.gains.alpha": Distribution(uniform=(2.0, 8.0))}
+        ),
         overrides={"horizon": 0.5},
     )
     assert from_file == built
@@ -143,11 +145,59 @@ def test_bad_specs_name_the_offending_key(data: dict, path: str, words: str) -> 
     assert words in str(error)
 
 
-def test_a_misspelt_axis_path_is_named_before_anything_runs() -> None:
-    """A grid path that is no scenario field fails planning, naming it and the valid keys."""
-    error = _plan_error(SweepSpec(bases=[{"config": CASE1}], grid={"gains.kp": [100.0]}))
-    assert error.path == "grid['gains.kp']"
-    assert "gains.kp: unknown key 'kp'" in str(error) and "'k_p'" in str(error)
+@pytest.mark.parametrize("written", ["controller.gains.kp", "gains.kp"])
+def test_a_misspelt_axis_path_is_named_before_anything_runs(written: str) -> None:
+    """A grid path that is no scenario field fails planning, naming it and the valid keys.
+
+    The spec key is named as written (old form or new); the scenario path in the new form.
+    """
+    error = _plan_error(SweepSpec(bases=[{"config": CASE1}], grid={written: [100.0]}))
+    assert error.path == f"grid[{written!r}]"
+    assert "controller.gains.kp: unknown key 'kp'" in str(error) and "'k_p'" in str(error)
+
+
+def test_old_and_new_path_forms_are_one_field() -> None:
+    """``gains.k_p`` and ``controller.gains.k_p`` give the same runs (ids) and scenarios.
+
+    The column keeps the name the spec wrote; two spellings of one field in one spec clash.
+    """
+    from rled_control.sweep.recipe import scenario_for_run
+
+    plans = [
+        plan_sweep(SweepSpec(bases=[{"config": CASE1}], grid={path: [150.0, 250.0]}))
+        for path in ("gains.k_p", "controller.gains.k_p")
+    ]
+    old, new = plans
+    assert [run.run_id for run in old.runs] == [run.run_id for run in new.runs]
+    assert old.input_columns == ("base", "gains.k_p")
+    assert new.input_columns == ("base", "controller.gains.k_p")
+    for a, b in zip(old.runs, new.runs, strict=True):
+        scenario = scenario_for_run(a.recipe, a.inputs, a.overrides)
+        assert scenario == scenario_for_run(b.recipe, b.inputs, b.overrides)
+    assert [
+        scenario_for_run(r.recipe, r.inputs, r.overrides).controller.gains.k_p for r in old.runs
+    ] == [150.0, 250.0]
+    clash = _error(
+        {
+            "bases": [{"config": "a.yaml"}],
+            "overrides": {"gains.k_p": 1.0},
+            "grid": {"controller.gains.k_p": [2.0]},
+        }
+    )
+    assert "set the same field" in str(clash)
+
+
+def test_a_controller_key_outside_controller_names_the_path_to_write() -> None:
+    """``limit_avoidance.width`` (never a top-level key) is refused with its new path."""
+    error = _error({"bases": [{"config": "a.yaml"}], "grid": {"adapt": [True, False]}})
+    assert error.path == "grid" and "write 'controller.adapt'" in str(error)
+
+
+def test_the_controller_type_is_validated_by_the_registry() -> None:
+    """An unregistered ``controller.type`` fails planning, listing the registered types."""
+    error = _plan_error(SweepSpec(bases=[{"config": CASE1}], grid={"controller.type": ["pid"]}))
+    assert error.path == "grid['controller.type']"
+    assert "unknown controller type 'pid'" in str(error) and "'spid'" in str(error)
 
 
 def test_a_bad_axis_value_is_named_with_its_base() -> None:

@@ -128,8 +128,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def run_summary(result: SimulationResult, tolerance: float = TOLERANCE) -> dict[str, Any]:
+def run_summary(
+    result: SimulationResult, tolerance: float = TOLERANCE, *, collisions: bool = True
+) -> dict[str, Any]:
     """The key figures of a run: :meth:`SimulationResult.summary` plus the final values.
+
+    ``collisions`` (on, as ``rled-control run`` writes it) includes ``self_collision``, which
+    loads the URDF's collision meshes.
 
     Adds ``scenario`` (its name), ``controller`` (its type), ``final_error`` (e at the end,
     per task axis) [m], ``final_current_error_vector`` (Ĩ at the end) [A],
@@ -142,7 +147,7 @@ def run_summary(result: SimulationResult, tolerance: float = TOLERANCE) -> dict[
         "scenario": result.record.name,
         "controller": result.record.controller.type,
     }
-    summary.update(result.summary(tolerance, collisions=True))
+    summary.update(result.summary(tolerance, collisions=collisions))
     if result.t.size == 0:
         return summary
     settling = summary.get("settling_time")

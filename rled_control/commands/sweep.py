@@ -4,12 +4,15 @@ Three ways to say what to sweep:
 
 * ``rled-control sweep SPEC.yaml``: a sweep spec (see :mod:`rled_control.sweep.spec`);
 * ``rled-control sweep CONFIG [CONFIG ...]``: scenario files, each a base;
-* ``rled-control sweep --robot NAME | --urdf PATH --tip FRAME [--target X ...]``: any arm.
+* ``rled-control sweep --robot NAME | --urdf PATH --tip FRAME [--target X ...]``: any arm,
+  with the arm options of ``rled-control run`` (``--task-axes``, ``--lock``, ``--gravity``,
+  ``--package-dir``, ``--q0``).
 
 and the axes of the common case: ``--seeds N`` (seeds 1..N), ``--kinematic-error E [E ...]``,
 ``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``; fixed changes
-with ``--horizon H`` and ``--set PATH=VALUE`` (any scenario field). Options given with a spec
-replace the spec's values.
+with ``--horizon H``, ``--time-limit S`` (``simulation.max_wall_time``) and
+``--set PATH=VALUE`` (any scenario field, e.g. ``controller.gains.k_p=150``); ``--no-collisions``
+skips the self-collision check. Options given with a spec replace the spec's values.
 
 Writes ``runs.jsonl`` (as runs finish), ``runs.parquet``, ``spec.yaml``, ``report.md`` and its
 figures to ``--out`` (default ``out/sweeps/<name>/``). Running the same sweep into the same
@@ -27,6 +30,7 @@ from typing import Any
 
 import yaml
 
+from rled_control.commands.arm_options import add_arm_arguments
 from rled_control.errors import RLEDControlError
 
 #: The spec fields the axis options set.
@@ -40,7 +44,9 @@ class SweepUsageError(RLEDControlError, ValueError):
 def _assignment(text: str) -> tuple[str, Any]:
     path, separator, value = text.partition("=")
     if not separator or not path.strip():
-        raise argparse.ArgumentTypeError(f"expected PATH=VALUE (e.g. gains.k_p=150), got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected PATH=VALUE (e.g. controller.gains.k_p=150), got {text!r}"
+        )
     return path.strip(), yaml.safe_load(value)
 
 
@@ -49,16 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "files", type=Path, nargs="*", help="a sweep spec, or scenario files (each one base)"
     )
-    arm = parser.add_argument_group("any arm as a base (see `rled-control run --help`)")
-    source = arm.add_mutually_exclusive_group()
-    source.add_argument("--urdf", type=Path, default=None, help="URDF file of the arm")
-    source.add_argument("--robot", default=None, help="example-robot-data robot name")
-    arm.add_argument("--tip", default=None, help="tip frame")
-    arm.add_argument("--target", type=float, nargs="+", default=None, help="X_d [m]")
-    arm.add_argument("--task-axes", default="xyz", help="task axes (default xyz)")
-    arm.add_argument(
-        "--gravity", type=float, nargs=3, default=(0.0, 0.0, -9.81), help="gravity [m/s²]"
-    )
+    arm = parser.add_argument_group("any arm as a base (the options of `rled-control run`)")
+    add_arm_arguments(arm, required=False, tip_required=False)
+    arm.add_argument("--target", type=float, nargs="+", default=None, metavar="X", help="X_d [m]")
     arm.add_argument("--q0", type=float, nargs="+", default=None, help="start joints")
     axes = parser.add_argument_group("axes")
     axes.add_argument("--seeds", type=int, default=None, help="seeds 1..N of the drawn estimates")
@@ -82,7 +81,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--time-limit", type=float, default=None, metavar="SECONDS",
-        help="wall time a run may take (default: 5 s per simulated second, at least 30 s)",
+        help="wall time a run's simulation may take (--set simulation.max_wall_time=SECONDS); "
+        "without it only the deterministic budget simulation.max_evaluations_per_second applies",
+    )  # fmt: skip
+    parser.add_argument(
+        "--no-collisions", action="store_true",
+        help="do not check the runs for self-collisions (saves loading and checking meshes)",
     )  # fmt: skip
     parser.add_argument("--name", default=None, help="the sweep's name")
     parser.add_argument("--out", type=Path, default=None, help="output folder")
@@ -132,17 +136,19 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
         if arm:
             if args.tip is None:
                 raise SweepUsageError("with --urdf/--robot, also give --tip")
-            data["bases"].append(
-                {
-                    "robot": args.robot,
-                    "urdf": args.urdf,
-                    "tip": args.tip,
-                    "target": args.target,
-                    "task_axes": args.task_axes,
-                    "gravity": args.gravity,
-                    "q0": args.q0,
-                }
-            )
+            base = {
+                "robot": args.robot,
+                "urdf": args.urdf,
+                "tip": args.tip,
+                "target": args.target,
+                "task_axes": args.task_axes,
+                "gravity": args.gravity,
+                "q0": args.q0,
+                "locked_joints": dict(args.lock),
+            }
+            if args.package_dir:
+                base["package_dirs"] = list(args.package_dir)
+            data["bases"].append(base)
         if not data["bases"]:
             raise SweepUsageError(
                 "say what to sweep: a spec (rled-control sweep spec.yaml), scenario files "
@@ -155,9 +161,13 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
     overrides = dict(data.get("overrides") or {})
     if args.horizon is not None:
         overrides["horizon"] = args.horizon
+    if args.time_limit is not None:
+        overrides["simulation.max_wall_time"] = args.time_limit
     overrides.update(dict(args.overrides))
     data["overrides"] = overrides
-    for name in ("name", "out", "time_limit"):
+    if args.no_collisions:
+        data["collisions"] = False
+    for name in ("name", "out"):
         if getattr(args, name) is not None:
             data[name] = getattr(args, name)
     return SweepSpec.from_dict(data, source="command line" if not specs else str(specs[0]))

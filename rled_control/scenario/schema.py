@@ -48,6 +48,7 @@ from rled_control.scenario.values import (
     Real,
     Vector,
     absolute_path,
+    absolute_paths,
     config_value_error,
     key_path,
     show,
@@ -99,13 +100,7 @@ class RobotConfig(ConfigSection):
     locked_joints: dict[str, Real] = Field(default_factory=dict)
 
     _absolute_urdf = field_validator("urdf", mode="before")(absolute_path)
-
-    @field_validator("package_dirs", mode="before")
-    @classmethod
-    def _absolute_package_dirs(cls, value: Any, info: ValidationInfo) -> Any:
-        if isinstance(value, list | tuple):
-            return tuple(absolute_path(item, info) for item in value)
-        return value
+    _absolute_package_dirs = field_validator("package_dirs", mode="before")(absolute_paths)
 
     @field_validator("gravity")
     @classmethod

@@ -222,3 +222,10 @@ def absolute_path(value: Any, info: ValidationInfo) -> Any:
         base = (info.context or {}).get("base_dir") or Path.cwd()
         path = Path(base) / path
     return path.resolve()
+
+
+def absolute_paths(value: Any, info: ValidationInfo) -> Any:
+    """A list of paths, each made absolute as by :func:`absolute_path` (other values as given)."""
+    if isinstance(value, list | tuple):
+        return tuple(absolute_path(item, info) for item in value)
+    return value

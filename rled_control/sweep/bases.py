@@ -13,11 +13,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import Discriminator, Tag, ValidationInfo, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from rled_control.errors import ConfigError
-from rled_control.sweep.fields import SpecSection, absolute_path
+from rled_control.scenario.values import absolute_path, absolute_paths
+from rled_control.sweep.fields import SpecSection
 
 
 class ConfigBase(SpecSection):
@@ -84,6 +85,10 @@ class ArmBase(SpecSection):
         task_axes: the task axes, e.g. ``"xy"``.
         gravity: gravity in the base frame.  # [m/s²]
         q0: the start joint positions (default: the builder's rule).  # [rad] or [m]
+        locked_joints: joint → the value it is locked at (``rled-control run --lock``; the
+            joints off the chain are locked at 0 anyway).  # [rad] or [m]
+        package_dirs: with ``urdf``, folders of ``package://`` meshes
+            (``--package-dir``); relative to the spec file's folder.
         name: the ``base`` column's value (default: ``<robot>_<tip>``).
     """
 
@@ -94,15 +99,23 @@ class ArmBase(SpecSection):
     task_axes: str = "xyz"
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     q0: tuple[float, ...] | None = None
+    locked_joints: dict[str, float] = Field(default_factory=dict)
+    package_dirs: tuple[Path, ...] = ()
     name: str | None = None
 
     _absolute_urdf = field_validator("urdf", mode="before")(absolute_path)
+    _absolute_package_dirs = field_validator("package_dirs", mode="before")(absolute_paths)
 
     @model_validator(mode="after")
     def _one_source(self) -> ArmBase:
         if (self.robot is None) == (self.urdf is None):
             raise PydanticCustomError(
                 "arm_source", "give exactly one of 'robot' (example-robot-data) or 'urdf'"
+            )
+        if self.robot is not None and self.package_dirs:
+            raise PydanticCustomError(
+                "arm_source",
+                "package_dirs apply to a urdf; an example-robot-data robot brings its meshes",
             )
         return self
 

@@ -270,7 +270,8 @@ def _run_on_cluster(
                 result = failure_row(
                     run,
                     ERROR,
-                    f"the run killed {ALLOWED_FAILURES} workers (KilledWorker: {result})",
+                    "KilledWorker",
+                    f"the run killed {ALLOWED_FAILURES} workers ({result})",
                 )
             if log.append(result):
                 progress.update(result)

@@ -10,11 +10,10 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationInfo, model_validator
+from pydantic import BaseModel, ConfigDict, model_validator
 from pydantic_core import PydanticCustomError
 
 from rled_control.sweep.paths import ScenarioPath, ScenarioPathError
@@ -48,16 +47,6 @@ def unique(values: Sequence[Any], what: str) -> None:
         if key in seen:
             raise PydanticCustomError("duplicate", f"{what} {key} is listed twice")
         seen.add(key)
-
-
-def absolute_path(value: Any, info: ValidationInfo) -> Any:
-    """A path made absolute against the spec file's folder (``context['base_dir']``)."""
-    if value is None or not isinstance(value, str | os.PathLike):
-        return value
-    path = Path(value).expanduser()
-    if not path.is_absolute():
-        path = Path((info.context or {}).get("base_dir") or Path.cwd()) / path
-    return path.resolve()
 
 
 class SpecSection(BaseModel):

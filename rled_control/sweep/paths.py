@@ -4,17 +4,28 @@ A path is written as the scenario's own errors write it: section and key names j
 dots, list elements and keys that are not identifiers in brackets::
 
     horizon
-    gains.k_p
-    gains.K_v[1]
+    controller.gains.k_p
+    controller.gains.K_v[1]
+    controller.estimates.theta_J['joint2.x']
+    controller.type
     simulation.noise.position_std
-    estimates.theta_J['joint2.x']
     robot.example_robot_data
 
-Paths work on the plain data of a scenario (``Scenario.model_dump(mode="json")``), not on
-the model's classes, so a field that a later version of the schema adds (``controller.type``)
-is a valid path without a change here. Whether the field exists, and whether the value
-suits it, is decided by validating the changed data with
-:meth:`rled_control.scenario.Scenario.from_dict`, whose errors name the path.
+Paths work on the plain data of a scenario (``Scenario.model_dump(mode="json")``, which
+always has the ``controller:`` form), not on the model's classes, so a field that a later
+version of the schema or a newly registered controller adds is a valid path without a change
+here. Whether the field exists, and whether the value suits it, is decided by validating the
+changed data with :meth:`rled_control.scenario.Scenario.from_dict`, whose errors name the
+path (``controller.gains.kp: unknown key 'kp'; valid keys: [...]``).
+
+**The old top-level form.** As a scenario file may give the SP-ID sections ``gains``,
+``estimates``, ``bounds`` and ``saturation`` at its top level
+(:data:`rled_control.scenario.loading.OLD_FORM_SECTIONS`), a path may start with one of them:
+``gains.k_p`` is read as ``controller.gains.k_p``. :attr:`ScenarioPath.text` keeps the path
+as written (the table's column is named so); :attr:`ScenarioPath.parts` and
+:attr:`ScenarioPath.name` are the scenario's own. The other keys of a controller's section
+(``adapt``, ``limit_avoidance``, ``type``) were never top-level keys: a path starting with
+one of them is refused with the path to write instead (``controller.adapt``).
 """
 
 from __future__ import annotations
@@ -58,7 +69,8 @@ class ScenarioPath:
 
     Attributes:
         text: the path as written by the user.
-        parts: its segments, a ``str`` per key and an ``int`` per list index.
+        parts: its segments in the scenario's ``controller:`` form, a ``str`` per key and an
+            ``int`` per list index (``("controller", "gains", "k_p")`` for ``gains.k_p``).
     """
 
     text: str
@@ -66,13 +78,16 @@ class ScenarioPath:
 
     @classmethod
     def parse(cls, text: str) -> ScenarioPath:
-        """Parse ``gains.K_v[1]``-style text.
+        """Parse ``controller.gains.K_v[1]``-style text (``gains.K_v[1]`` in the old form).
 
         Raises:
-            ScenarioPathError: empty text, a stray character, or an index first.
+            ScenarioPathError: empty text, a stray character, an index first, or a key of a
+                controller's section at the top level that never stood there.
         """
         if not isinstance(text, str) or not text.strip():
-            raise ScenarioPathError(str(text), "a path names a scenario field, e.g. 'gains.k_p'")
+            raise ScenarioPathError(
+                str(text), "a path names a scenario field, e.g. 'controller.gains.k_p'"
+            )
         parts: list[str | int] = []
         position = 0
         stripped = text.strip()
@@ -88,7 +103,8 @@ class ScenarioPath:
                     raise ScenarioPathError(
                         text,
                         f"unexpected {stripped[position:]!r}; write sections and keys as "
-                        "'gains.K_v[1]' or \"estimates.theta_J['joint2.x']\"",
+                        "'controller.gains.K_v[1]' or "
+                        "\"controller.estimates.theta_J['joint2.x']\"",
                     )
             if match.group("name") is not None:
                 parts.append(match.group("name"))
@@ -97,7 +113,12 @@ class ScenarioPath:
             else:
                 parts.append(match.group("single") or match.group("double") or "")
             position = match.end()
-        return cls(text=stripped, parts=tuple(parts))
+        return cls(text=stripped, parts=_controller_form(stripped, tuple(parts)))
+
+    @property
+    def name(self) -> str:
+        """The path in the scenario's own form (``controller.gains.k_p`` for ``gains.k_p``)."""
+        return _prefix(self.parts)
 
     def overlaps(self, other: ScenarioPath) -> bool:
         """Whether one path is the other or lies inside it (``gains`` and ``gains.k_p``)."""
@@ -106,6 +127,26 @@ class ScenarioPath:
 
     def __str__(self) -> str:
         return self.text
+
+
+def _controller_form(text: str, parts: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """``parts`` with an old-form SP-ID section moved under ``controller``; see the module."""
+    from rled_control.scenario import Scenario, controller_types
+    from rled_control.scenario.loading import OLD_FORM_SECTIONS
+
+    head = parts[0]
+    if head in OLD_FORM_SECTIONS:
+        return ("controller", *parts)
+    if head in Scenario.model_fields:
+        return parts
+    controller_keys = {key for entry in controller_types() for key in entry.section.model_fields}
+    if head in controller_keys:
+        raise ScenarioPathError(
+            text,
+            f"{head!r} is a key of the controller's section, not of the scenario: write "
+            f"'controller.{text}'",
+        )
+    return parts
 
 
 def _describe(value: Any) -> str:
@@ -171,6 +212,6 @@ def set_path(data: Mapping[str, Any], path: ScenarioPath, value: Any) -> dict[st
             raise ScenarioPathError(
                 path.text,
                 f"{here} is {_describe(container)}, which has no field {part!r}; a vector given "
-                "as one number is changed whole (e.g. gains.K_v: [100, 200])",
+                "as one number is changed whole (e.g. controller.gains.K_v: [100, 200])",
             )
     return result

@@ -8,9 +8,11 @@ keys), and lists the runs: every combination of base, target, ``kinematic_error`
 varies fastest).
 
 A run's id is a hash of everything that makes the run: the base (its name and its scenario
-data or arm), the named inputs, the path values and the tolerance. It does not depend on the
-run's place in the plan, on the spec's order of keys or on the workers, so re-running a spec
-(or a larger one) into the same folder finds the runs already done.
+data or arm), the named inputs, the path values (by the scenario's own path, so
+``gains.k_p`` and ``controller.gains.k_p`` are one field), the tolerance and whether
+collisions are checked. It does not
+depend on the run's place in the plan, on the spec's order of keys or on the workers, so
+re-running a spec (or a larger one) into the same folder finds the runs already done.
 """
 
 from __future__ import annotations
@@ -25,11 +27,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.errors import ConfigError, RLEDControlError, UnknownFrameError
+from rled_control.errors import ConfigError, RLEDControlError, UnknownFrameError, UnknownJointError
 from rled_control.sweep.paths import ScenarioPath, ScenarioPathError, set_path
 from rled_control.sweep.recipe import (
+    REDRAWN_CONTROLLERS,
     ArmRecipe,
     BaseRecipe,
+    RedrawError,
     RunInputs,
     ScenarioRecipe,
     arm_of,
@@ -41,6 +45,7 @@ from rled_control.sweep.targets import TargetDrawError, draw_targets
 
 if TYPE_CHECKING:
     from rled_control.model import ArmModel
+    from rled_control.scenario import Scenario
 
 #: Length of a run id (hex digits of a SHA-256).
 RUN_ID_LENGTH = 16
@@ -59,7 +64,7 @@ class PlannedRun:
         overrides: ``(path, value)`` of the spec's overrides, grid point and draw, by path.
         columns: ``(column, value)`` of the run's input columns, in the table's order.
         tolerance: error band of the settling time.  # [m]
-        time_limit: the spec's wall-time limit of a run, or ``None`` for the default rule.
+        collisions: whether the row checks the run for self-collisions.
     """
 
     run_id: str
@@ -70,7 +75,7 @@ class PlannedRun:
     overrides: tuple[tuple[str, Any], ...]
     columns: tuple[tuple[str, Any], ...]
     tolerance: float
-    time_limit: float | None = None
+    collisions: bool = True
 
 
 @dataclass(frozen=True)
@@ -98,6 +103,11 @@ class _LoadedBase:
     arm: ArmModel
     start_position: np.ndarray
 
+    @property
+    def redraws(self) -> bool:
+        """Whether the error axes redraw this base's estimates (an arm base is rebuilt)."""
+        return isinstance(self.recipe, ScenarioRecipe)
+
 
 def _cell(value: Any) -> Any:
     """A table cell: scalars as they are, vectors and mappings as JSON text."""
@@ -112,14 +122,17 @@ def run_id(
     inputs: RunInputs,
     overrides: Sequence[tuple[str, Any]],
     tolerance: float,
+    collisions: bool = True,
 ) -> str:
     """The stable id of a run: a hash of its inputs (see the module docstring)."""
+    paths = sorted((ScenarioPath.parse(path).name, value) for path, value in overrides)
     payload = {
         "base": base,
         "recipe": dataclasses.asdict(recipe),
         "inputs": dataclasses.asdict(inputs),
-        "overrides": [[path, value] for path, value in overrides],
+        "overrides": [[path, value] for path, value in paths],
         "tolerance": tolerance,
+        "collisions": collisions,
     }
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:RUN_ID_LENGTH]
@@ -136,7 +149,11 @@ def _load_base(index: int, base: Any, spec: SweepSpec) -> _LoadedBase:
         if isinstance(base, ConfigBase):
             where += ".config"
             scenario = load_scenario(base.config, check=False)
-            resolved = scenario.resolve(source=str(base.config))
+            try:
+                resolved = scenario.resolve(source=str(base.config))
+            except ConfigError:
+                load_scenario(base.config)  # the same error, its path as the file spells it
+                raise
         else:
             where += ".scenario"
             scenario = Scenario.from_dict(base.scenario)
@@ -164,11 +181,15 @@ def _load_arm_base(where: str, base: ArmBase, spec: SweepSpec) -> _LoadedBase:
         gravity=base.gravity,
         q0=base.q0,
         target=base.target,
+        locked_joints=tuple(sorted(base.locked_joints.items())),
+        package_dirs=tuple(str(path) for path in base.package_dirs),
     )
     try:
         arm = arm_of(recipe)
     except UnknownFrameError as error:
         raise SweepSpecError(f"{where}.tip", str(error)) from None
+    except UnknownJointError as error:
+        raise SweepSpecError(f"{where}.locked_joints", str(error)) from None
     except RLEDControlError as error:
         field = "robot" if base.robot is not None else "urdf"
         raise SweepSpecError(f"{where}.{field}", str(error)) from None
@@ -221,7 +242,7 @@ def _culprits(error_path: str, values: Mapping[str, Any]) -> list[str]:
 
 def _validate(
     data: Mapping[str, Any], values: Mapping[str, Any], keys: Mapping[str, str], label: str
-) -> None:
+) -> Scenario:
     """Validate the base with ``values`` set; an error names the spec key it comes from."""
     from rled_control.scenario import Scenario
 
@@ -229,7 +250,7 @@ def _validate(
     try:
         for path, value in values.items():
             changed = set_path(changed, ScenarioPath.parse(path), value)
-        Scenario.from_dict(changed)
+        return Scenario.from_dict(changed)
     except ScenarioPathError as error:
         raise SweepSpecError(keys[error.path], f"on base {label!r}: {error}") from None
     except ConfigError as error:
@@ -240,7 +261,11 @@ def _validate(
 
 
 def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
-    """Refuse paths on named fields; validate every grid point (and each random extreme)."""
+    """Refuse paths on named fields; validate every grid point (and each random extreme).
+
+    With an error axis, every grid point of a scenario base must have a controller whose
+    estimates the axis redraws (:data:`~rled_control.sweep.recipe.REDRAWN_CONTROLLERS`).
+    """
     named = [
         name
         for name in ("kinematic_error", "actuator_error", "targets", "mode", "seeds")
@@ -259,6 +284,8 @@ def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
             raise SweepSpecError(
                 where, f"{path} is set by the {clash} axis (see rled_control.sweep.recipe)"
             )
+    redraw = spec.kinematic_error is not None or spec.actuator_error is not None
+    axis = "kinematic_error" if spec.kinematic_error is not None else "actuator_error"
     points = itertools.product(spec.mode or (None,), *spec.grid.values())
     for index, (mode, *point) in enumerate(points):
         values = {**spec.overrides, **dict(zip(spec.grid, point, strict=True))}
@@ -267,7 +294,15 @@ def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
         variants = [values] + [{**values, path: value} for path, value in extremes if not index]
         for base in bases:
             for variant in variants:
-                _validate(base.data, variant, keys, base.label)
+                scenario = _validate(base.data, variant, keys, base.label)
+                kind = scenario.controller.type
+                if redraw and kind not in REDRAWN_CONTROLLERS and base.redraws:
+                    shown = ", ".join(f"{path} = {value!r}" for path, value in variant.items())
+                    raise SweepSpecError(
+                        axis,
+                        f"on base {base.label!r}{' with ' + shown if shown else ''}: "
+                        f"{RedrawError(kind)}",
+                    )
 
 
 def _check_seeds(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
@@ -335,7 +370,9 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
             if seed is not None:
                 row["seed"] = seed
             columns.update(dict.fromkeys(row))
-            identity = run_id(base.label, base.recipe, inputs, overrides, spec.tolerance)
+            identity = run_id(
+                base.label, base.recipe, inputs, overrides, spec.tolerance, spec.collisions
+            )
             runs.append(
                 PlannedRun(
                     run_id=identity,
@@ -346,7 +383,7 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
                     overrides=overrides,
                     columns=tuple(row.items()),
                     tolerance=spec.tolerance,
-                    time_limit=spec.time_limit,
+                    collisions=spec.collisions,
                 )
             )
     axes = tuple(

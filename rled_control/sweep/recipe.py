@@ -13,9 +13,10 @@ rebuild its scenario without the client's files (only the URDF, or the
 * the path values ``(path, value)`` of the spec's ``overrides``, ``grid`` and ``random``.
 
 **Arm base.** The named inputs are the builder's arguments, so a run is exactly
-``rled-control run --robot R --tip T --target ... --kinematic-error E --actuator-error A
---seed S --mode M``; the path values then change the built scenario (the default rules are
-not re-applied: a changed gain is that gain, the rest as derived).
+``rled-control run --robot R --tip T [--lock J=V ...] --target ... --kinematic-error E
+--actuator-error A --seed S --mode M`` (the horizon too: the builder's prediction); the path
+values then change the built scenario (the default rules are not re-applied: a changed gain
+is that gain, the rest as derived).
 
 **Scenario base.** The path values are applied first, then the named inputs:
 ``target`` sets ``target``, ``mode`` sets ``simulation.mode``, and the error levels redraw
@@ -24,14 +25,17 @@ the initial estimates around the scenario's *true* values by the rule of the arm
 axis):
 
 * ``kinematic_error`` σ_J redraws :math:`\hat\theta_J(0)` around the URDF's
-  :math:`\theta_J` and sets the bounds ``theta_J_min``/``theta_J_max`` around both;
+  :math:`\theta_J` and sets the bounds ``controller.bounds.theta_J_min``/``theta_J_max``
+  around both;
 * ``actuator_error`` σ_A redraws :math:`\hat L, \hat R, \hat K_E` and
   :math:`\hat K_N = \hat K'_N` around the scenario's true ``actuators``.
 
-An estimate group whose error is not an axis keeps the scenario's values: a sweep of
-``kinematic_error`` over ``paper_case2.yaml`` keeps that case's wrong motor estimates. The
-scenario's gains and ``theta_K_min`` are kept. With measurement noise
-(``simulation.noise``), ``seed`` also seeds the noise. :data:`NAMED_FIELDS` lists the fields
+These are the SP-ID controller's sections (``controller.estimates``, ``controller.bounds``);
+on a base whose controller is of another type the error axes are refused
+(:data:`REDRAWN_CONTROLLERS`). An estimate group whose error is not an axis keeps the
+scenario's values: a sweep of ``kinematic_error`` over ``paper_case2.yaml`` keeps that case's
+wrong motor estimates. The scenario's gains and ``theta_K_min`` are kept. With measurement
+noise (``simulation.noise``), ``seed`` also seeds the noise. :data:`NAMED_FIELDS` lists the fields
 each named input sets; a spec path on one of them is refused.
 """
 
@@ -43,6 +47,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from rled_control.errors import RLEDControlError
 from rled_control.sweep.paths import ScenarioPath, set_path
 
 if TYPE_CHECKING:
@@ -53,21 +58,42 @@ if TYPE_CHECKING:
 #: The scenario fields each named input sets (on a scenario base; on an arm base, the
 #: builder derives them). A spec path that overlaps one of them is refused.
 NAMED_FIELDS: Mapping[str, tuple[str, ...]] = {
-    "kinematic_error": ("estimates.theta_J", "bounds.theta_J_min", "bounds.theta_J_max"),
+    "kinematic_error": (
+        "controller.estimates.theta_J",
+        "controller.bounds.theta_J_min",
+        "controller.bounds.theta_J_max",
+    ),
     "actuator_error": (
-        "estimates.L_hat",
-        "estimates.R_hat",
-        "estimates.K_E_hat",
-        "estimates.K_N_hat",
-        "estimates.K_N_prime_hat",
+        "controller.estimates.L_hat",
+        "controller.estimates.R_hat",
+        "controller.estimates.K_E_hat",
+        "controller.estimates.K_N_hat",
+        "controller.estimates.K_N_prime_hat",
     ),
     "targets": ("target",),
     "mode": ("simulation.mode",),
     "seeds": ("simulation.noise.seed",),
 }
 
-#: Sections that a later schema may hold under ``controller:`` instead of the top level.
-CONTROLLER_SECTIONS = ("gains", "estimates", "bounds", "saturation")
+#: The controller types whose initial estimates the error axes redraw on a scenario base
+#: (the sections :func:`_redraw_estimates` writes are theirs).
+REDRAWN_CONTROLLERS = ("spid",)
+
+
+class RedrawError(RLEDControlError, ValueError):
+    """An error axis asks to redraw the estimates of a controller that has none of SP-ID's.
+
+    Attributes:
+        controller: the base's controller type.
+    """
+
+    def __init__(self, controller: str) -> None:
+        self.controller = controller
+        super().__init__(
+            f"kinematic_error and actuator_error redraw the initial estimates of a "
+            f"{' or '.join(REDRAWN_CONTROLLERS)} controller; this scenario's controller is "
+            f"{controller!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -117,6 +143,8 @@ class ArmRecipe:
         gravity: gravity in the base frame.  # [m/s²]
         q0: start joint positions, or ``None`` for the builder's rule.  # [rad] or [m]
         target: X_d when no ``targets`` axis gives it.  # [m]
+        locked_joints: ``(joint, value)`` of the joints locked off the chain.  # [rad] or [m]
+        package_dirs: folders of ``package://`` meshes (with ``urdf``).
     """
 
     robot: str | None
@@ -126,57 +154,57 @@ class ArmRecipe:
     gravity: tuple[float, float, float]
     q0: tuple[float, ...] | None
     target: tuple[float, ...] | None
+    locked_joints: tuple[tuple[str, float], ...] = ()
+    package_dirs: tuple[str, ...] = ()
 
 
 BaseRecipe = ScenarioRecipe | ArmRecipe
 
 
 def overlaps_named(path: ScenarioPath, named: Sequence[str]) -> str | None:
-    """The named input whose fields ``path`` touches (``controller.`` prefix ignored)."""
-    parts = path.parts[1:] if path.parts[:1] == ("controller",) else path.parts
-    bare = ScenarioPath(path.text, parts)
+    """The named input (of ``named``) whose fields ``path`` touches, or ``None``."""
     for name in named:
         for field in NAMED_FIELDS.get(name, ()):
-            if bare.overlaps(ScenarioPath.parse(field)):
+            if path.overlaps(ScenarioPath.parse(field)):
                 return name
     return None
 
 
-def _section(data: dict[str, Any], name: str) -> dict[str, Any]:
-    """The scenario's section ``name``, at the top level or under ``controller``."""
-    if isinstance(data.get(name), dict):
-        return dict(data[name])
-    controller = data.get("controller")
-    if isinstance(controller, dict) and isinstance(controller.get(name), dict):
-        return dict(controller[name])
-    return {}
-
-
-def _put_section(data: dict[str, Any], name: str, section: dict[str, Any]) -> None:
-    controller = data.get("controller")
-    if name not in data and isinstance(controller, dict) and name in controller:
-        controller[name] = section
-    else:
-        data[name] = section
-
-
 @functools.lru_cache(maxsize=16)
 def _arm(
-    robot: str | None, urdf: str | None, tip: str, task_axes: str, gravity: tuple[float, ...]
+    robot: str | None,
+    urdf: str | None,
+    tip: str,
+    task_axes: str,
+    gravity: tuple[float, ...],
+    locked_joints: tuple[tuple[str, float], ...],
+    package_dirs: tuple[str, ...],
 ) -> ArmModel:
-    """The arm of an arm recipe, loaded once per process."""
+    """The arm of an arm recipe, loaded once per process (as ``rled-control run`` loads it)."""
     from rled_control.model import ArmModel
 
+    options: dict[str, Any] = {
+        "tip": tip,
+        "task_axes": task_axes,
+        "gravity": gravity,
+        "locked_joints": dict(locked_joints) or None,
+    }
     if robot is not None:
-        return ArmModel.from_example_robot_data(
-            robot, tip=tip, task_axes=task_axes, gravity=gravity
-        )
-    return ArmModel.from_urdf(str(urdf), tip=tip, task_axes=task_axes, gravity=gravity)
+        return ArmModel.from_example_robot_data(robot, **options)
+    return ArmModel.from_urdf(str(urdf), package_dirs=list(package_dirs) or None, **options)
 
 
 def arm_of(recipe: ArmRecipe) -> ArmModel:
     """The (cached) arm model of an arm recipe."""
-    return _arm(recipe.robot, recipe.urdf, recipe.tip, recipe.task_axes, tuple(recipe.gravity))
+    return _arm(
+        recipe.robot,
+        recipe.urdf,
+        recipe.tip,
+        recipe.task_axes,
+        tuple(recipe.gravity),
+        tuple(recipe.locked_joints),
+        tuple(recipe.package_dirs),
+    )
 
 
 @dataclass(frozen=True)
@@ -200,8 +228,17 @@ def _truth(key: str) -> _Truth:
 
 
 def _redraw_estimates(data: dict[str, Any], inputs: RunInputs, truth: _Truth) -> dict[str, Any]:
+    """The data with the SP-ID estimates (and θ_J bounds) redrawn; see the module's rules.
+
+    Raises:
+        RedrawError: the scenario's controller is not one of :data:`REDRAWN_CONTROLLERS`.
+    """
     from rled_control.uncertainty import draw_estimates
 
+    controller = dict(data["controller"])
+    kind = str(controller.get("type", "spid"))
+    if kind not in REDRAWN_CONTROLLERS:
+        raise RedrawError(kind)
     drawn = draw_estimates(
         truth.theta_J,
         truth.actuators,
@@ -209,7 +246,7 @@ def _redraw_estimates(data: dict[str, Any], inputs: RunInputs, truth: _Truth) ->
         inputs.actuator_error or 0.0,
         inputs.seed or 0,
     )
-    estimates, bounds = _section(data, "estimates"), _section(data, "bounds")
+    estimates, bounds = dict(controller["estimates"]), dict(controller["bounds"])
 
     def per_parameter(values: Any) -> dict[str, float]:
         return {name: float(v) for name, v in zip(truth.names, values, strict=True)}
@@ -224,9 +261,7 @@ def _redraw_estimates(data: dict[str, Any], inputs: RunInputs, truth: _Truth) ->
         estimates["K_E_hat"] = drawn.back_emf.tolist()
         estimates["K_N_hat"] = drawn.torque_constant.tolist()
         estimates["K_N_prime_hat"] = drawn.torque_constant.tolist()
-    _put_section(data, "estimates", estimates)
-    _put_section(data, "bounds", bounds)
-    return data
+    return {**data, "controller": {**controller, "estimates": estimates, "bounds": bounds}}
 
 
 def _apply(data: dict[str, Any], overrides: Sequence[tuple[str, Any]]) -> dict[str, Any]:
@@ -265,7 +300,7 @@ def scenario_data(
             seed=inputs.seed or 0,
             mode=inputs.mode or "continuous",
             example_robot_data=recipe.robot,
-        )
+        )  # the call of `rled-control run --robot/--urdf` (commands.run.scenario_from_arguments)
         return _seed_noise(_apply(built.model_dump(mode="json"), overrides), inputs.seed)
     data = _apply(json.loads(recipe.data), overrides)
     redraw = inputs.kinematic_error is not None or inputs.actuator_error is not None

@@ -2,12 +2,14 @@
 
 **Success** is a run that finished (``status`` ``ok``) and ``reached`` the target: its error
 entered the tolerance band and stayed there until the horizon. The success fraction of a
-group is over its *finished* runs (``ok``, ``diverged``, ``error``; an ``interrupted`` run
-has no result yet). The settling-time median and 90th percentile are over the group's
-successful runs; the final-error median over its runs with a final error.
+group is over its *finished* runs (``ok``, ``diverged``, ``stalled``, ``error``; an
+``interrupted`` run has no result yet). The settling-time median and 90th percentile are
+over the group's successful runs; the final-error median over its runs with a final error.
 
 The headline has one table per varied axis (every level of it, split by base when there are
-several bases); the figures, written beside ``report.md``:
+several bases); then why the other runs did not succeed (each ``status`` and ``reason`` with
+its count and one run's ``reason_detail``: a finished run that did not reach says why, e.g.
+``still_converging``). The figures, written beside ``report.md``:
 
 * ``success_rate.png`` — the success fraction against each varied axis, a line per base;
 * ``settling_time.png`` — the fraction of a level's finished runs settled by each time (the
@@ -26,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from rled_control.sweep.rows import DIVERGED, ERROR, INTERRUPTED, OK, STATUSES
+from rled_control.sweep.rows import DIVERGED, ERROR, INTERRUPTED, OK, STALLED, STATUSES
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -46,8 +48,8 @@ def success_table(frame: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
     """The headline statistics of ``frame`` per level of the columns ``by``.
 
     Columns: ``by``, ``runs`` (finished), ``reached``, ``success`` (fraction),
-    ``diverged``, ``error``, ``interrupted``, ``settling_median`` and ``settling_p90`` [s],
-    ``final_error_median`` [m].
+    ``diverged``, ``stalled``, ``error``, ``interrupted``, ``settling_median`` and
+    ``settling_p90`` [s], ``final_error_median`` [m].
     """
     import pandas as pd
 
@@ -66,6 +68,7 @@ def success_table(frame: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
                 "reached": len(success),
                 "success": len(success) / len(finished) if len(finished) else float("nan"),
                 "diverged": int((group["status"] == DIVERGED).sum()),
+                "stalled": int((group["status"] == STALLED).sum()),
                 "error": int((group["status"] == ERROR).sum()),
                 "interrupted": int((group["status"] == INTERRUPTED).sum()),
                 "settling_median": float(np.median(settling)) if settling.size else float("nan"),
@@ -103,7 +106,7 @@ def _text(value: Any, unit_scale: float = 1.0) -> str:
 
 def markdown_table(table: pd.DataFrame, by: Sequence[str]) -> str:
     """A headline table as Markdown (times in s, final errors in mm)."""
-    header = [*by, "runs", "success", "diverged", "error", "settling median [s]"]
+    header = [*by, "runs", "success", "diverged", "stalled", "error", "settling median [s]"]
     header += ["settling p90 [s]", "final ‖e‖ median [mm]"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for record in table.to_dict("records"):
@@ -113,7 +116,7 @@ def markdown_table(table: pd.DataFrame, by: Sequence[str]) -> str:
         cells.append(
             "–" if not np.isfinite(success) else f"{100 * success:.0f} % ({record['reached']})"
         )
-        cells += [str(record["diverged"]), str(record["error"])]
+        cells += [str(record["diverged"]), str(record["stalled"]), str(record["error"])]
         cells += [_text(record["settling_median"]), _text(record["settling_p90"])]
         cells.append(_text(record["final_error_median"], 1e3))
         lines.append("| " + " | ".join(cells) + " |")
@@ -179,14 +182,15 @@ def _final_error_figure(frame: pd.DataFrame, axes: Sequence[str]) -> Figure:
     rng = np.random.default_rng(0)  # jitter only, so points of one level do not overlap
     levels = np.unique(frame[axis].to_numpy(dtype=float)) if axis else np.array([0.0])
     spacing = float(np.min(np.diff(levels))) if levels.size > 1 else 1.0
-    markers = {"reached": "o", "not reached": "x", DIVERGED: "^"}
+    markers = {"reached": "o", "not reached": "x", DIVERGED: "^", STALLED: "v"}
     for index, (base, runs) in enumerate(frame.groupby("base", sort=False)):
         x = runs[axis].to_numpy(dtype=float) if axis else runs.index.to_numpy(dtype=float)
         if axis:
             x = x + rng.uniform(-0.15, 0.15, size=x.size) * spacing
+        status = runs["status"].to_numpy()
         outcome = np.where(
-            runs["status"] == DIVERGED,
-            DIVERGED,
+            np.isin(status, (DIVERGED, STALLED)),
+            status,
             np.where(runs["reached"].astype(bool), "reached", "not reached"),
         )
         for name, marker in markers.items():
@@ -208,6 +212,34 @@ def _final_error_figure(frame: pd.DataFrame, axes: Sequence[str]) -> Figure:
     if panel.has_data():
         panel.legend(fontsize="small")
     return figure
+
+
+def _cell(text: Any, width: int = 160) -> str:
+    shown = str(text).replace("|", "\\|").replace("\n", " ")
+    return shown if len(shown) <= width else shown[: width - 1] + "…"
+
+
+def _reasons(frame: pd.DataFrame) -> list[str]:
+    """The "why not" section: each status and reason of the finished runs that did not succeed."""
+    finished = frame[frame["status"] != INTERRUPTED]
+    missed = finished[~((finished["status"] == OK) & finished["reached"].astype(bool))]
+    if not len(missed):
+        return []
+    lines = [
+        "## Why the other runs did not succeed",
+        "",
+        "| status | reason | runs | one run's detail |",
+        "|---|---|---|---|",
+    ]
+    groups = missed.groupby(["status", "reason"], dropna=False, sort=False)
+    counted = sorted(groups, key=lambda item: (-len(item[1]), str(item[0])))
+    for (status, reason), runs in counted[:REASONS_SHOWN]:
+        detail = runs["reason_detail"].dropna()
+        example = _cell(detail.iloc[0]) if len(detail) else "–"
+        lines.append(f"| {status} | {_cell(reason)} | {len(runs)} | {example} |")
+    if len(counted) > REASONS_SHOWN:
+        lines.append(f"| … | {len(counted) - REASONS_SHOWN} more reasons | | |")
+    return [*lines, ""]
 
 
 def write_figures(frame: pd.DataFrame, axes: Sequence[str], folder: Path) -> list[Path]:
@@ -249,14 +281,7 @@ def write_report(frame: pd.DataFrame, plan: SweepPlan, folder: str | Path) -> Pa
         ]
     for title, by, table in headline_tables(frame, plan.axes):
         lines += [f"## Success {title}", "", markdown_table(table, by), ""]
-    failed = frame[frame["status"].isin([DIVERGED, ERROR])]
-    if len(failed):
-        lines += ["## Failures", "", "| status | reason | runs |", "|---|---|---|"]
-        reasons = failed.groupby(["status", "reason"]).size().sort_values(ascending=False)
-        for (status, reason), count in reasons.head(REASONS_SHOWN).items():
-            shown = str(reason).replace("|", "\\|").replace("\n", " ")
-            lines.append(f"| {status} | {shown[:160]} | {count} |")
-        lines.append("")
+    lines += _reasons(frame)
     figures = write_figures(frame, plan.axes, folder)
     lines += ["## Figures", ""]
     lines += [f"![{path.stem.replace('_', ' ')}]({path.name})" for path in figures]

@@ -3,7 +3,7 @@
 A sweep starts from one or several **bases**, each a complete scenario, and varies it along
 **axes**. A spec is a YAML file (``rled-control sweep SPEC.yaml``) or a :class:`SweepSpec`
 built in Python; both validate the same way, and every error is a :class:`SweepSpecError`
-whose ``path`` names the offending key (``grid['gains.kp']``, ``bases[1].tip``)::
+whose ``path`` names the offending key (``grid['controller.gains.kp']``, ``bases[1].tip``)::
 
     name: robustness                   # output folder out/sweeps/<name>/ (default: the bases)
     bases:                             # one or several; the `base` column names them
@@ -15,20 +15,24 @@ whose ``path`` names the offending key (``grid['gains.kp']``, ``bases[1].tip``):
     targets: 5                         # 5 reachable targets drawn per base (or a list)
     mode: [continuous, sampled]
     grid:                              # any scenario field, every combination
-      gains.k_p: [100.0, 200.0]
+      controller.gains.k_p: [100.0, 200.0]
       simulation.sample_rate: [500.0, 1000.0]
     random:                            # seeded random draws, each crossed with the grid
       count: 20
       seed: 0
       axes:
-        gains.alpha: {uniform: [2.0, 8.0]}
-        gains.K_v: {log_uniform: [100.0, 10000.0]}
-    overrides: {horizon: 5.0}          # fixed changes to every run
+        controller.gains.alpha: {uniform: [2.0, 8.0]}
+        controller.gains.K_v: {log_uniform: [100.0, 10000.0]}
+    overrides: {horizon: 5.0, simulation.max_wall_time: 60.0}   # fixed changes to every run
+    collisions: true                   # check each run for self-collisions (the default)
 
 The runs are every combination of the bases, the targets, the named axes (``seeds``,
 ``kinematic_error``, ``actuator_error``, ``mode``), the grid and the random draws. What each
-named axis means is in :mod:`rled_control.sweep.plan`; a path is as in
-:mod:`rled_control.sweep.paths`. Relative paths in a spec file are relative to its folder.
+named axis means is in :mod:`rled_control.sweep.recipe`; a path is as in
+:mod:`rled_control.sweep.paths` (the SP-ID sections may be named in the old top-level form,
+``gains.k_p`` for ``controller.gains.k_p``, as in a scenario file; the controller itself is a
+field too, ``controller.type`` or the whole ``controller`` section). Relative paths in a spec
+file are relative to its folder.
 """
 
 from __future__ import annotations
@@ -43,10 +47,10 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from rled_control.errors import ConfigError
+from rled_control.scenario.values import absolute_path
 from rled_control.sweep.bases import BASE_TAGS, ArmBase, Base, ConfigBase, ScenarioBase
 from rled_control.sweep.fields import (
     SpecSection,
-    absolute_path,
     check_levels,
     is_integer,
     parse_path,
@@ -97,8 +101,10 @@ class SweepSpec(SpecSection):
         random: seeded random draws of scenario paths (column ``draw`` and one per path).
         overrides: scenario path → value, applied to every run.
         tolerance: error band of the settling time and of "reached".  # [m]
-        time_limit: wall time a run may take before it is stopped and recorded as an error
-            (default: :func:`rled_control.sweep.timelimit.run_time_limit`).  # [s]
+        collisions: check each run for self-collisions (the ``self_collision`` columns), as
+            ``rled-control run`` does; it loads the URDF's collision meshes and checks the
+            record on a 100 Hz grid (measured: 0.05-0.09 s per 10 s run of a UR5, nothing
+            without collision geometry), so a large sweep may turn it off.
         out: output folder (default ``out/sweeps/<name>/``).
     """
 
@@ -115,7 +121,7 @@ class SweepSpec(SpecSection):
     random: RandomSampling | None = None
     overrides: dict[str, Any] = Field(default_factory=dict)
     tolerance: float = Field(default=1e-3, gt=0.0)  # [m]
-    time_limit: float | None = Field(default=None, gt=0.0)  # [s]
+    collisions: bool = True
     out: Path | None = None
 
     _absolute_out = field_validator("out", mode="before")(absolute_path)

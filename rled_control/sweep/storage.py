@@ -44,6 +44,7 @@ RESULT_COLUMNS = (
     "status",
     "reached",
     "reason",
+    "reason_detail",
     *(column.name for column in OUTCOME_COLUMNS),
     "task_time",
 )
@@ -53,6 +54,7 @@ RESULT_KINDS = {
     "status": "str",
     "reached": "bool",
     "reason": "str",
+    "reason_detail": "str",
     **{column.name: column.kind for column in OUTCOME_COLUMNS},
     "task_time": "float",
 }
@@ -155,7 +157,7 @@ def build_table(plan: SweepPlan, rows: Mapping[str, Mapping[str, Any]]) -> pd.Da
     records = [
         {**rows[run.run_id], **dict(run.columns)}
         if run.run_id in rows
-        else failure_row(run, INTERRUPTED, INTERRUPTED_REASON)
+        else failure_row(run, INTERRUPTED, INTERRUPTED, INTERRUPTED_REASON)
         for run in plan.runs
     ]
     frame = pd.DataFrame.from_records(
