@@ -143,3 +143,10 @@ def test_sweep_notebook_text_matches_its_results(sweep_notebook: nbformat.Notebo
     assert "diverged or failed runs: 0" in printed
     assert "paper: median settling time grows with the error: True" in printed
     assert "theta_J stayed in its bounds in every run: True" in printed
+    assert "every run that missed is still converging: True" in printed
+    assert "not reached, by base and reason: {('paper', 'still_converging')" in printed
+    over = next(line for line in printed.splitlines() if "above the motors' rated current" in line)
+    assert not over.split(": ")[1].startswith("0 of")
+    collisions = next(line for line in printed.splitlines() if line.startswith("self-collisions"))
+    assert collisions.count("'base': 'ur5'") == 1 and "'kinematic_error': 0.8" in collisions
+    assert "not checked for self-collision: ['paper']" in printed
