@@ -30,7 +30,11 @@ from typing import Any
 
 import yaml
 
-from rled_control.commands.arm_options import add_arm_arguments
+from rled_control.commands.arm_options import (
+    DEFAULT_GRAVITY,
+    DEFAULT_TASK_AXES,
+    add_arm_arguments,
+)
 from rled_control.errors import RLEDControlError
 
 #: The spec fields the axis options set.
@@ -141,8 +145,8 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
                 "urdf": args.urdf,
                 "tip": args.tip,
                 "target": args.target,
-                "task_axes": args.task_axes,
-                "gravity": args.gravity,
+                "task_axes": args.task_axes if args.task_axes is not None else DEFAULT_TASK_AXES,
+                "gravity": tuple(args.gravity) if args.gravity is not None else DEFAULT_GRAVITY,
                 "q0": args.q0,
                 "locked_joints": dict(args.lock),
             }
