@@ -309,6 +309,20 @@ def _bytes(count: float) -> str:
     return f"{count:.0f} B"
 
 
+class CompiledBackendUnavailableError(RLEDControlError, RuntimeError):
+    """The compiled closed loop was required (``backend: compiled``) but cannot run here.
+
+    Attributes:
+        reason: why (no C++ compiler, a failed build, a feature the kernel does not
+            implement, ...); with ``backend: auto`` the run takes the Python path instead
+            and its record says the same reason.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(f"the compiled closed loop is unavailable: {reason}")
+
+
 class RecordTooLargeError(RLEDControlError, MemoryError):
     """The run's record would not fit in the memory available; raised before allocating.
 

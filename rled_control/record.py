@@ -13,7 +13,9 @@ it by attribute. It holds:
 * the :class:`~rled_control.settings.SimulationSettings`, the target, q(0) and the horizon;
 * :class:`ScenarioRecord` — when the run came from a scenario: its name, its complete YAML
   (``rled-control run`` on it repeats the run), the example-robot-data name and the true
-  kinematic parameters θ_J of the URDF.
+  kinematic parameters θ_J of the URDF;
+* :class:`BackendRecord` — which code computed the run (the compiled kernel or the Python
+  path) and why.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ if TYPE_CHECKING:
     from rled_control.model import ArmModel
     from rled_control.plant import RLEDPlant
 
-__all__ = ["ArmRecord", "ControllerRecord", "RunRecord", "ScenarioRecord"]
+__all__ = ["ArmRecord", "BackendRecord", "ControllerRecord", "RunRecord", "ScenarioRecord"]
 
 
 def _floats(values: Any) -> tuple[float, ...]:
@@ -237,6 +239,29 @@ class ScenarioRecord:
 
 
 @dataclass(frozen=True)
+class BackendRecord:
+    """Which code computed the run, and why (:mod:`rled_control.compiled.selection`).
+
+    Attributes:
+        name: ``"compiled"`` (the closed loop in the compiled kernel) or ``"python"``.
+        reason: why that one: the kernel's build (cached or compiled now, with its time) and
+            its self-test, or why the compiled path was not taken.
+    """
+
+    name: str
+    reason: str
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-able dictionary."""
+        return {"name": self.name, "reason": self.reason}
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> BackendRecord:
+        """The record written by :meth:`to_json`."""
+        return cls(name=str(data["name"]), reason=str(data["reason"]))
+
+
+@dataclass(frozen=True)
 class RunRecord:
     """What one closed-loop run simulated.
 
@@ -254,6 +279,8 @@ class RunRecord:
         stops: the plant's hard stops at the joint limits, or ``None`` (none enforced).
         scenario: the scenario it came from, or ``None`` for a direct
             :func:`~rled_control.simulation.run_closed_loop`.
+        backend: which code computed it and why, or ``None`` (records written before the
+            compiled path existed).
     """
 
     arm: ArmRecord
@@ -268,6 +295,7 @@ class RunRecord:
     horizon: float
     stops: JointStops | None = None
     scenario: ScenarioRecord | None = None
+    backend: BackendRecord | None = None
 
     @classmethod
     def of(
@@ -281,6 +309,7 @@ class RunRecord:
         horizon: float,
         settings: SimulationSettings,
         scenario: ScenarioRecord | None = None,
+        backend: BackendRecord | None = None,
     ) -> RunRecord:
         """The record of a run of ``controller`` on ``plant``."""
         return cls(
@@ -301,6 +330,7 @@ class RunRecord:
             horizon=float(horizon),
             stops=plant.stops,
             scenario=scenario,
+            backend=backend,
         )
 
     @property
@@ -351,6 +381,7 @@ class RunRecord:
             "horizon": self.horizon,
             "stops": None if self.stops is None else self.stops.to_dict(),
             "scenario": None if self.scenario is None else self.scenario.to_json(),
+            "backend": None if self.backend is None else self.backend.to_json(),
         }
 
     @classmethod
@@ -363,6 +394,7 @@ class RunRecord:
         try:
             scenario = data["scenario"]
             stops = data.get("stops")
+            backend = data.get("backend")
             return cls(
                 arm=ArmRecord.from_json(data["arm"]),
                 actuators=Actuators(**data["actuators"]),
@@ -376,6 +408,7 @@ class RunRecord:
                 horizon=float(data["horizon"]),
                 stops=None if stops is None else JointStops.from_dict(stops),
                 scenario=None if scenario is None else ScenarioRecord.from_json(scenario),
+                backend=None if backend is None else BackendRecord.from_json(backend),
             )
         except (KeyError, TypeError, AttributeError) as error:
             raise InvalidParameterError(

@@ -27,6 +27,7 @@ from scipy import integrate
 from rled_control.errors import InvalidParameterError
 
 __all__ = [
+    "BACKENDS",
     "MIN_HORIZON",
     "MODES",
     "SOLVERS",
@@ -48,6 +49,11 @@ SOLVERS: dict[str, type[integrate.OdeSolver]] = {
 
 #: simulation modes
 MODES = ("continuous", "sampled")
+
+#: Which code computes a run (:mod:`rled_control.compiled.selection`): ``auto`` the compiled
+#: kernel when it builds and implements the run, else the Python path (the record says why);
+#: ``compiled`` the kernel or an error; ``python`` the Python path.
+BACKENDS = ("auto", "compiled", "python")
 
 #: Shortest horizon a run accepts [s]. One microsecond: an order of magnitude below the
 #: fastest time constant of the motor models (L/R, 10 µs and up for real armatures), so no
@@ -131,11 +137,18 @@ class SimulationSettings:
         max_wall_time: stall bound in wall-clock seconds, or ``None`` (default: results do
             not depend on the machine's speed); checked at every solver step in continuous
             mode and every 1 % of the samples in sampled mode. [s]
+        backend: which code computes the run, one of :data:`BACKENDS`: ``"auto"`` (default)
+            the compiled kernel of :mod:`rled_control.compiled` when it is available and
+            implements the run, else the Python path; ``"python"`` always the Python path;
+            ``"compiled"`` the kernel or
+            :class:`~rled_control.errors.CompiledBackendUnavailableError`. Both give the same
+            trajectories to round-off (the same integrators, the same equations); the record
+            says which ran and why (:class:`~rled_control.record.BackendRecord`).
 
     Raises:
         InvalidParameterError: an unknown mode or method, a rate, tolerance or bound that is
-            not positive and finite, ``substeps`` < 1, or noise outside sampled mode; the
-            error's ``name`` is the setting's.
+            not positive and finite, ``substeps`` < 1, noise outside sampled mode, or an
+            unknown backend; the error's ``name`` is the setting's.
     """
 
     mode: str = "continuous"
@@ -151,10 +164,15 @@ class SimulationSettings:
     max_joint_velocity: float = 1e3  # [rad/s]
     max_evaluations_per_second: float = 50_000.0
     max_wall_time: float | None = None  # [s]
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise InvalidParameterError("mode", self.mode, f"must be one of {list(MODES)}")
+        if self.backend not in BACKENDS:
+            raise InvalidParameterError(
+                "backend", self.backend, f"must be one of {list(BACKENDS)}"
+            )
         if self.mode == "continuous" and self.method not in SOLVERS:
             raise InvalidParameterError("method", self.method, f"must be one of {list(SOLVERS)}")
         for name in (

@@ -50,7 +50,16 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
+from rled_control.compiled.drive import record_states, run_sampled, solver_rhs
+from rled_control.compiled.drive import store_sampled_records as _store_sampled_records
+from rled_control.compiled.loop import CompiledLoop
+from rled_control.compiled.selection import choose_backend
 from rled_control.controllers.base import Controller
+from rled_control.early_stop import Diverged as _Diverged
+from rled_control.early_stop import Interrupted as _Interrupted
+from rled_control.early_stop import Stalled as _Stalled
+from rled_control.early_stop import check_state as _check
+from rled_control.early_stop import interruption_reason
 from rled_control.errors import (
     InvalidParameterError,
     SimulationDivergedError,
@@ -90,43 +99,6 @@ STALL_BASE_EVALUATIONS = 20_000
 PROGRESS_DELAY = 2.0
 #: output samples measured and evaluated per batch when the continuous mode records its states
 RECORD_BATCH = 4096
-
-
-class _Stalled(Exception):
-    """Internal: the solver ran past its evaluation or wall-time budget."""
-
-    def __init__(self, t: float, state: np.ndarray, reason: str) -> None:
-        self.t = t
-        self.state = state
-        self.reason = reason
-
-
-class _Diverged(Exception):
-    """Internal: raised from inside the ODE right-hand side."""
-
-    def __init__(self, t: float, state: np.ndarray, reason: str) -> None:
-        self.t = t
-        self.state = state
-        self.reason = reason
-
-
-class _Interrupted(Exception):
-    """Internal: a KeyboardInterrupt (its ``__cause__``) caught in a mode's loop."""
-
-    def __init__(self, t: float, state: np.ndarray) -> None:
-        self.t = t
-        self.state = state
-
-
-def interruption_reason(interrupt: BaseException | None) -> str:
-    """The :class:`Divergence` reason of a run stopped by ``interrupt``.
-
-    It starts with ``"interrupted"`` (what :attr:`Divergence.kind` reads): the interrupt's own
-    message when it is one (``"interrupted by SIGTERM"``), else ``"interrupted
-    (KeyboardInterrupt)"``.
-    """
-    message = str(interrupt) if interrupt is not None else ""
-    return message if message.startswith("interrupted") else "interrupted (KeyboardInterrupt)"
 
 
 class _Recorder:
@@ -235,6 +207,7 @@ class _Loop:
     settings: SimulationSettings
     recorder: _Recorder
     bar: Any
+    kernel: CompiledLoop | None = None  # the compiled loop, or None for the Python path
 
 
 def run_closed_loop(
@@ -294,6 +267,7 @@ def run_closed_loop(
         size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()
     )
 
+    backend = choose_backend(plant, controller, settings)
     n = plant.n
     zeros = np.zeros(n)
     qd0 = zeros if qd0 is None else qd0
@@ -309,6 +283,7 @@ def run_closed_loop(
         horizon=horizon,
         settings=settings,
         scenario=scenario,
+        backend=backend.record,
     )
     blocks = {info.name: info.size for info in controller.estimate_info}
     times = _output_times(horizon, settings.recorded_rate)
@@ -331,7 +306,15 @@ def run_closed_loop(
         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]",
     )
     loop = _Loop(
-        plant, controller, plant_state0, controller_state0, horizon, settings, recorder, bar
+        plant,
+        controller,
+        plant_state0,
+        controller_state0,
+        horizon,
+        settings,
+        recorder,
+        bar,
+        backend.loop,
     )
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -360,23 +343,6 @@ def run_closed_loop(
     return finish()
 
 
-def _check(
-    t: float, state: np.ndarray, n: int, max_state: float, max_joint_velocity: float
-) -> None:
-    peak = float(np.max(np.abs(state)))
-    if not math.isfinite(peak):
-        raise _Diverged(t, state.copy(), "non-finite state")
-    if peak > max_state:
-        raise _Diverged(t, state.copy(), f"|state| = {peak:.3g} exceeds max_state = {max_state:g}")
-    velocity = float(np.max(np.abs(state[n : 2 * n])))
-    if velocity > max_joint_velocity:
-        raise _Diverged(
-            t,
-            state.copy(),
-            f"|qd| = {velocity:.3g} rad/s exceeds max_joint_velocity = {max_joint_velocity:g}",
-        )
-
-
 def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     """Integrate the closed loop as one ODE; record states at ``times`` from dense output.
 
@@ -401,6 +367,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     per_second = loop.settings.max_evaluations_per_second
     wall_limit = loop.settings.max_wall_time
     started = time.perf_counter()
+    screen = min(max_state, max_joint_velocity) ** 2
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
         evaluations[0] += 1
@@ -413,6 +380,8 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
             raise _Diverged(t, x.copy(), "non-finite state derivative")
         return dx
 
+    if loop.kernel is not None:  # the compiled right-hand side, the same checks
+        rhs = solver_rhs(loop.kernel, evaluations)
     states = np.empty((times.size, size))
     x0 = np.concatenate((plant_state0, controller_state0))
     states[0] = x0
@@ -429,7 +398,9 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
                 raise _Diverged(
                     solver.t, np.asarray(solver.y).copy(), f"ODE solver failed: {message}"
                 )
-            _check(solver.t, solver.y, n, max_state, max_joint_velocity)
+            # cheap screen, as in sampled mode: ‖y‖² ≤ bound² keeps every entry in bounds
+            if not float(solver.y.dot(solver.y)) <= screen:
+                _check(solver.t, solver.y, n, max_state, max_joint_velocity)
             if evaluations[0] > STALL_BASE_EVALUATIONS + per_second * solver.t:
                 raise _Stalled(
                     solver.t,
@@ -464,7 +435,9 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
         recorder = loop.recorder
         start = recorder.count
         try:
-            _record_states(plant, controller, times[:index], states[:index], recorder)
+            _record_states(
+                plant, controller, times[:index], states[:index], recorder, loop.kernel
+            )
         except KeyboardInterrupt as late:
             # while recording: the record ends with the batches done
             interrupt = interrupt if interrupt is not None else late
@@ -483,12 +456,17 @@ def _record_states(
     times: np.ndarray,
     states: np.ndarray,
     recorder: _Recorder,
+    kernel: CompiledLoop | None = None,
 ) -> None:
     """Measure the recorded closed-loop states and evaluate the controller on all of them.
 
     In batches of :data:`RECORD_BATCH` samples, each added to the recorder whole: an
-    interrupt leaves the batches done, and the temporaries stay the size of one batch.
+    interrupt leaves the batches done, and the temporaries stay the size of one batch. With
+    ``kernel`` the compiled loop evaluates them (:func:`rled_control.compiled.drive.record_states`).
     """
+    if kernel is not None:
+        record_states(kernel, controller, times, states, recorder, RECORD_BATCH)
+        return
     split = plant.state_size
     limit = plant.actuators.voltage_limit
     for start in range(0, times.size, RECORD_BATCH):
@@ -531,6 +509,18 @@ def _rk4(
 def _run_sampled(loop: _Loop) -> None:
     """Digital controller with zero-order hold; the plant by fixed-step RK4 between samples."""
     plant, controller, horizon, bar = loop.plant, loop.controller, loop.horizon, loop.bar
+    if loop.kernel is not None:  # the same loop in the compiled kernel
+        run_sampled(
+            loop.kernel,
+            controller,
+            loop.plant_state0,
+            loop.controller_state0,
+            horizon,
+            loop.settings,
+            loop.recorder,
+            bar,
+        )
+        return
     plant_state0, controller_state0 = loop.plant_state0, loop.controller_state0
     settings = loop.settings
     stride, sample_rate, substeps = settings.output_stride, settings.sample_rate, settings.substeps
@@ -612,17 +602,5 @@ def _run_sampled(loop: _Loop) -> None:
         last = recorded - 1
         raise _Interrupted(float(record_t[last]), record_x[last].copy()) from interrupt
     finally:
-        plant_states = record_x[:recorded, :split]
-        measurements = Measurement(
-            record_X[:recorded],
-            plant_states[:, :n],
-            plant_states[:, n : 2 * n],
-            plant_states[:, 2 * n :],
-        )
-        loop.recorder.add_many(
-            record_t[:recorded],
-            measurements,
-            record_I_d[:recorded],
-            record_u[:recorded],
-            controller.estimates_many(record_x[:recorded, split:]),
-        )
+        records = (record_t, record_x, record_X, record_I_d, record_u)
+        _store_sampled_records(loop.recorder, controller, n, split, records, recorded)

@@ -21,14 +21,25 @@ from rled_control.result import SimulationResult
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
-LONG_HORIZON = 600.0  # [s]
+LONG_HORIZON = 20_000.0  # [s]
+
+
+def _long_case(folder: Path) -> Path:
+    """configs/paper_case1.yaml recorded at 10 Hz (its URDF path made absolute), in ``folder``."""
+    text = CASE1.read_text()
+    text = text.replace("../robots/urdf/", f"{REPO / 'robots' / 'urdf'}/")
+    text = text.replace("output_rate: 1000.0", "output_rate: 10.0")
+    path = folder / "paper_case1_long.yaml"
+    path.write_text(text)
+    return path
 
 
 def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
-    """``python -m rled_control.cli run configs/paper_case1.yaml --horizon 600`` as a child.
+    """``rled-control run`` of the paper's case 1 for 20,000 s at 10 Hz output, as a child.
 
-    600 s of the paper's case take some 40 s of wall time in either mode: the interrupt,
-    2 s after the run has written scenario.yaml, always comes while simulating.
+    20,000 s take 100 s or more of wall time in either mode even on the compiled path (and
+    some 15 min on the Python path), with a record of 2·10⁵ samples: the interrupt, 2 s after
+    the run has written scenario.yaml, always comes while simulating.
     """
     return subprocess.Popen(
         [
@@ -36,7 +47,7 @@ def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
             "-m",
             "rled_control.cli",
             "run",
-            str(CASE1),
+            str(_long_case(out.parent)),
             "--horizon",
             str(LONG_HORIZON),
             "--no-figures",

@@ -44,20 +44,25 @@ def interrupting(controller: SPIDController, after_calls: int) -> SPIDController
 
 
 def run(mode: str, controller: SPIDController) -> SimulationResult:
-    """The paper's case 1 for HORIZON seconds in ``mode`` (1 kHz output)."""
+    """The paper's case 1 for HORIZON seconds in ``mode`` (1 kHz output), Python path.
+
+    A controller whose ``step`` is replaced runs on the Python path anyway (the compiled
+    loop could not follow the replacement); the interrupts of the compiled path are
+    ``tests/test_compiled.py``'s.
+    """
     return run_closed_loop(
         paper.plant(),
         controller,
         paper.initial_joints(),
         HORIZON,
-        SimulationSettings(mode=mode),
+        SimulationSettings(mode=mode, backend="python"),
         progress=False,
     )
 
 
 @pytest.fixture(scope="module")
 def full_runs() -> dict[str, SimulationResult]:
-    """The uninterrupted runs, one per mode."""
+    """The uninterrupted runs, one per mode (Python path, like the interrupted ones)."""
     return {mode: run(mode, paper.controller(1)) for mode in ("continuous", "sampled")}
 
 

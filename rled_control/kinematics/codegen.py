@@ -15,6 +15,7 @@ it; anything else is rebuilt.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.machinery
 import importlib.util
@@ -41,7 +42,8 @@ if TYPE_CHECKING:
     from rled_control.kinematics.symbolic import Program
 
 #: Bumped whenever the generated code or the entry layout changes (invalidates old entries).
-FORMAT_VERSION = 1
+#: 2: the C module reports its functions' addresses (``addresses()``, for the compiled loop).
+FORMAT_VERSION = 2
 
 #: Names of the generated functions and the arguments each takes.
 FUNCTION_ARGUMENTS: Mapping[str, tuple[str, ...]] = {
@@ -201,6 +203,7 @@ def emit_c(program: Program, specs: Sequence[FunctionSpec], module_name: str) ->
         "#define PY_SSIZE_T_CLEAN",
         "#include <Python.h>",
         "#include <math.h>",
+        "#include <stdint.h>",
         "#include <string.h>",
         "",
         "static int get_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t count, int writable,",
@@ -276,6 +279,18 @@ def emit_c(program: Program, specs: Sequence[FunctionSpec], module_name: str) ->
             f'    {{"{spec.name}", (PyCFunction)(void (*)(void))py_{spec.name}, '
             "METH_FASTCALL, NULL},"
         )
+    # the raw C functions' addresses, for compiled code that calls them directly
+    # (rled_control.compiled); the order is that of ``specs``
+    entries = ", ".join(
+        f'"{spec.name}", (unsigned long long)(uintptr_t)&k_{spec.name}' for spec in specs
+    )
+    out.append("static PyObject *py_addresses(PyObject *self, PyObject *unused) {")
+    out.append("    (void)self;")
+    out.append("    (void)unused;")
+    out.append(f'    return Py_BuildValue("{{{",".join(["s:K"] * len(specs))}}}", {entries});')
+    out.append("}")
+    out.append("")
+    methods.append('    {"addresses", (PyCFunction)py_addresses, METH_NOARGS, NULL},')
     out.append("static PyMethodDef methods[] = {")
     out.extend(methods)
     out.append("    {NULL, NULL, 0, NULL}")
@@ -313,6 +328,17 @@ class CKernels:
 
     def __init__(self, module: ModuleType) -> None:
         self._functions = {name: getattr(module, name) for name in FUNCTION_ARGUMENTS}
+        self._module = module
+
+    def addresses(self) -> dict[str, int] | None:
+        """The addresses of the compiled C functions by name, for code that calls them.
+
+        Each ``k_<name>`` takes its input arrays as ``const double *`` and fills ``double
+        *out`` (:func:`emit_c`); the module stays loaded for the process's lifetime.
+        ``None`` for a module generated without them.
+        """
+        table = getattr(self._module, "addresses", None)
+        return None if table is None else dict(table())
 
     def __call__(self, name: str, shape: tuple[int, ...], *arrays: Array) -> Array:
         """Evaluate function ``name`` on ``arrays``; the result has ``shape``."""
@@ -394,9 +420,26 @@ def sha256_file(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+@functools.cache
+def generator_sha256() -> str:
+    """SHA-256 of the modules that generate a cache entry (derivation, tests, emission).
+
+    Part of every cache key: a cache shared by checkouts whose generators differ (branches
+    of the same project, say) never hands one the other's code.
+    """
+    digest = hashlib.sha256()
+    for name in ("symbolic.py", "identify.py", "codegen.py"):  # read, not imported (sympy)
+        digest.update(Path(__file__).with_name(name).read_bytes())
+    return digest.hexdigest()
+
+
 def cache_key(fields: Mapping[str, Any]) -> str:
-    """SHA-256 of the JSON of ``fields`` and :data:`FORMAT_VERSION`."""
-    text = json.dumps({"format": FORMAT_VERSION, **fields}, sort_keys=True, default=repr)
+    """SHA-256 of the JSON of ``fields``, :data:`FORMAT_VERSION` and the generator's code."""
+    text = json.dumps(
+        {"format": FORMAT_VERSION, "generator": generator_sha256(), **fields},
+        sort_keys=True,
+        default=repr,
+    )
     return sha256_text(text)
 
 

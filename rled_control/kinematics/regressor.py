@@ -298,6 +298,17 @@ class KinematicRegressor:
         """The evaluating backend, ``"c"`` or ``"python"``."""
         return self._kernels.name
 
+    def c_function_addresses(self) -> dict[str, int] | None:
+        """The compiled C functions' addresses by name, or ``None`` with the Python backend.
+
+        For compiled code that evaluates the same functions without Python
+        (:mod:`rled_control.compiled`): ``position``, ``jacobian``, ``regressor``,
+        ``free_velocity``, ``jacobian_dot``, each filling its last (``double *``) argument.
+        """
+        if isinstance(self._kernels, codegen.CKernels):
+            return self._kernels.addresses()
+        return None
+
     def position(self, q: Array, theta: Array) -> Array:
         r"""Task position :math:`\hat h(q, \theta)` [m], shape (m,)."""
         return self._kernels(

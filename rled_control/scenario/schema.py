@@ -259,6 +259,8 @@ class SimulationConfig(ConfigSection):
             stops, keeping its record, past 20,000 + this × the simulated time right-hand
             sides (:class:`~rled_control.settings.SimulationSettings` says why 50,000).
         max_wall_time: a wall-clock stall budget, or ``None`` (none).  # [s]
+        backend: ``auto`` (the compiled closed loop when available, else Python),
+            ``compiled`` (required) or ``python``; the record says which ran and why.
     """
 
     mode: Literal["continuous", "sampled"] = "continuous"
@@ -270,6 +272,7 @@ class SimulationConfig(ConfigSection):
     noise: NoiseConfig | None = None
     max_evaluations_per_second: PositiveReal = 50_000.0
     max_wall_time: PositiveReal | None = None  # [s]
+    backend: Literal["auto", "compiled", "python"] = "auto"
 
     def settings(self) -> SimulationSettings:
         """The :class:`~rled_control.settings.SimulationSettings` this section describes."""
@@ -284,6 +287,7 @@ class SimulationConfig(ConfigSection):
             noise=noise,
             max_evaluations_per_second=self.max_evaluations_per_second,
             max_wall_time=self.max_wall_time,
+            backend=self.backend,
         )
 
     @model_validator(mode="after")

@@ -1,0 +1,105 @@
+"""Which code computes a run: the compiled kernel when it can, the Python path otherwise.
+
+:func:`choose_backend` is what :func:`rled_control.simulation.run_closed_loop` asks before a
+run. With :attr:`SimulationSettings.backend <rled_control.settings.SimulationSettings.backend>`
+``"auto"`` it takes the compiled loop when all of these hold, and otherwise the Python path,
+with the first reason that failed in the run's :class:`~rled_control.record.BackendRecord`:
+
+1. every simulation setting is one the compiled loops implement (a setting added to
+   :class:`~rled_control.settings.SimulationSettings` later is refused until they do);
+2. the kernel describes the plant and the controller (:mod:`rled_control.compiled.describe`);
+3. the kernel builds or loads (:mod:`rled_control.compiled.build`);
+4. its measurement, plant derivative and controller step agree with the Python ones on
+   seeded probe states (:meth:`CompiledLoop.check_against`).
+
+The integrators are the same in both paths (SciPy's solvers in continuous mode, the same
+RK4 and Euler updates in sampled mode), so the paths give the same trajectories to
+round-off.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from rled_control.compiled.build import load_kernel
+from rled_control.compiled.describe import NotCompiledError, describe_loop
+from rled_control.compiled.loop import CompiledLoop
+from rled_control.controllers.base import Controller
+from rled_control.errors import CompiledBackendUnavailableError
+from rled_control.plant import RLEDPlant
+from rled_control.record import BackendRecord
+from rled_control.settings import SimulationSettings
+
+__all__ = ["COMPILED_SETTINGS", "BackendChoice", "choose_backend"]
+
+#: The simulation settings the compiled loops implement (any value).
+COMPILED_SETTINGS = frozenset(
+    {
+        "mode",
+        "method",
+        "rtol",
+        "atol",
+        "max_step",
+        "sample_rate",
+        "substeps",
+        "output_rate",
+        "noise",
+        "max_state",
+        "max_joint_velocity",
+        "max_evaluations_per_second",
+        "max_wall_time",
+        "backend",
+    }
+)
+
+
+@dataclass(frozen=True)
+class BackendChoice:
+    """The code that computes a run.
+
+    Attributes:
+        record: its name and the reason, for the run's record.
+        loop: the compiled loop, or ``None`` for the Python path.
+    """
+
+    record: BackendRecord
+    loop: CompiledLoop | None
+
+
+def _unsupported_setting(settings: SimulationSettings) -> str | None:
+    for item in fields(settings):
+        if item.name not in COMPILED_SETTINGS and getattr(settings, item.name) != item.default:
+            return f"the simulation setting {item.name} = {getattr(settings, item.name)!r}"
+    return None
+
+
+def choose_backend(
+    plant: RLEDPlant, controller: Controller, settings: SimulationSettings
+) -> BackendChoice:
+    """The compiled loop for this run when it can compute it, else the Python path.
+
+    Raises:
+        CompiledBackendUnavailableError: ``settings.backend`` is ``"compiled"`` and the
+            compiled loop cannot run (the reason says why).
+    """
+    if settings.backend == "python":
+        return BackendChoice(BackendRecord("python", "requested (backend: python)"), None)
+    try:
+        unsupported = _unsupported_setting(settings)
+        if unsupported is not None:
+            raise NotCompiledError(f"{unsupported} is not compiled")
+        description = describe_loop(plant, controller)
+        module, build = load_kernel()
+        loop = CompiledLoop(module, description)
+        agreement = loop.check_against(plant, controller)
+    except (NotCompiledError, CompiledBackendUnavailableError) as error:
+        if settings.backend == "compiled":
+            raise CompiledBackendUnavailableError(error.reason) from None
+        return BackendChoice(BackendRecord("python", f"not compiled: {error.reason}"), None)
+    origin = (
+        f"loaded from {build.library.parent}"
+        if build.from_cache
+        else f"compiled now in {build.compile_seconds:.1f} s into {build.library.parent}"
+    )
+    reason = f"kernel {origin}; self-test agreement {agreement:.1e} (relative)"
+    return BackendChoice(BackendRecord("compiled", reason), loop)
