@@ -167,7 +167,8 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
         from rled_control.collision import CollisionCheckUnavailableError, SelfCollisionChecker
 
         try:
-            row["start_collides"] = bool(SelfCollisionChecker(arm).in_collision(start))
+            checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
+            row["start_collides"] = bool(checker.in_collision(start))
         except CollisionCheckUnavailableError:
             row["start_collides"] = None
     except _Timeout:
@@ -199,11 +200,11 @@ def tasks(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
         axes = parts[2] if len(parts) > 2 else "xyz"
         specs[Path(path).stem] = {"kind": "urdf", "path": path, "tip": tip, "axes": axes}
     targets = 1 if args.quick else 3
-    seeds = SEEDS[:1] if args.quick else SEEDS
+    seeds = [seed + args.draws_from for seed in (SEEDS[:1] if args.quick else SEEDS)]
     return [
         {"arm": arm, "spec": spec, "target": target, "start": start, "seed": seed}
         for arm, spec in specs.items()
-        for target in range(targets)
+        for target in range(args.draws_from, args.draws_from + targets)
         for start in ("default", "given")
         for seed in seeds
     ]
@@ -257,14 +258,27 @@ def main() -> None:
     parser.add_argument("--urdf", action="append", help="extra arm PATH:TIP[:AXES]")
     parser.add_argument("--arms", nargs="+", help="only these arms (names as in the table)")
     parser.add_argument("--json", type=Path, help="also write every run's row here")
+    parser.add_argument(
+        "--draws-from",
+        type=int,
+        default=0,
+        help="first target/start draw and seed offset (another sample: e.g. 100)",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         work = tasks(args, Path(folder))
         if args.arms:
             work = [task for task in work if task["arm"] in args.arms]
         clock = time.perf_counter()
+        rows = []
         with ProcessPoolExecutor(args.workers) as pool:
-            rows = list(pool.map(run_one, work))
+            for row in pool.map(run_one, work):
+                rows.append(row)
+                print(
+                    f"{len(rows)}/{len(work)} {row['arm']} {row['start']}: {row.get('reason')}",
+                    file=sys.stderr,
+                    flush=True,
+                )
         total = time.perf_counter() - clock
     print(HEADER)
     for arm in dict.fromkeys(row["arm"] for row in rows):

@@ -75,13 +75,16 @@ SAMPLE_RATE = 1000.0  # [Hz]
 #: Shortest default horizon of a run built from an arm [s].
 DEFAULT_HORIZON = 10.0
 #: The default horizon is this times the rule's predicted settling time, if longer [-] ...
-HORIZON_MARGIN = 1.5
+#: (the prediction reads the believed model at its goal; the real arm, with its motor and
+#: kinematic errors and the goal its own flow finds, took up to 2.5 times as long on the
+#: generalisation benchmark's arms: ``benchmarks/README.md``)
+HORIZON_MARGIN = 2.5
 #: ... and at most this [s].
 LONGEST_DEFAULT_HORIZON = 60.0
 
 
 def default_horizon(predicted_settling_time: float) -> float:
-    """The default horizon [s]: max(10 s, 1.5 × the predicted settling time), at most 60 s.
+    """The default horizon [s]: max(10 s, 2.5 × the predicted settling time), at most 60 s.
 
     The prediction is :attr:`rled_control.defaults.DefaultGains.predicted_settling_time`: the
     saturated approach plus the design model's slowest mode from the linear zone to 1 mm.

@@ -166,8 +166,12 @@ KINEMATIC_RATE = 1.0
 DAMPING_PER_INERTIA = 0.5  # [1/s]
 #: Barrier zone width per unit of a joint's range [-] ...
 BARRIER_WIDTH_RATIO = 0.1
-#: ... and at most this [rad] (revolute joints; prismatic ones use the ratio alone).
+#: ... and at most this [rad] (revolute joints) ...
 BARRIER_WIDTH_MAX = 0.5  # [rad]
+#: ... and per unit of a prismatic joint's stroke [-].
+PRISMATIC_BARRIER_WIDTH_RATIO = 0.25
+#: Largest saturated reference speed of a prismatic joint (at most its URDF limit) [m/s].
+PRISMATIC_JOINT_SPEED = 0.5  # [m/s]
 #: Barrier gradient at a limit per unit of the largest task gradient |(Ĵᵀ s)_j| there [-].
 BARRIER_STRENGTH_RATIO = 2.0
 #: The error band a run is judged on [m].
@@ -358,7 +362,10 @@ def _preview(
         OUTER_RATE_RATIO * INTEGRAL_RATE / max(sigma_goal, 1e-9) ** 2,
         FASTEST_OUTER_RATE / max(sigma_max, 1e-9) ** 2,
     )
-    bound = NOMINAL_JOINT_SPEED / (alpha * _reference_gain(jacobians, arm.m))
+    bound = min(
+        NOMINAL_JOINT_SPEED / (alpha * _reference_gain(jacobians, arm.m)),
+        float(np.min(_joint_speeds(arm) / (alpha * _joint_pull(jacobians)))),
+    )
     saturation = LinearSaturation(gamma=2.0 * bound / (1.0 + SATURATION_KNEE), knee=SATURATION_KNEE)
     return believed_flow(
         regressor,
@@ -370,6 +377,27 @@ def _preview(
         barrier=default_limit_avoidance(arm, jacobians, bound),
         lower=np.asarray(arm.lower_limits, dtype=float),
         upper=np.asarray(arm.upper_limits, dtype=float),
+    )
+
+
+def _joint_speeds(arm: ArmModel) -> np.ndarray:
+    """Each joint's largest saturated reference speed [rad/s or m/s], (n,).
+
+    NOMINAL_JOINT_SPEED (revolute) or PRISMATIC_JOINT_SPEED, at most the URDF's velocity limit.
+    """
+    nominal = np.array(
+        [
+            PRISMATIC_JOINT_SPEED if kind == "prismatic" else NOMINAL_JOINT_SPEED
+            for kind in arm.joint_types
+        ]
+    )
+    return np.minimum(nominal, np.asarray(arm.velocity_limits, dtype=float))
+
+
+def _joint_pull(jacobians: list[np.ndarray]) -> np.ndarray:
+    """The largest Σ_i |Ĵ_ij| over the configurations: |(Ĵᵀ s)_j| / s̄ saturated, (n,)."""
+    return np.maximum(
+        np.max([np.abs(jacobian).sum(axis=0) for jacobian in jacobians], axis=0), 1e-12
     )
 
 
@@ -632,7 +660,10 @@ def default_gains(
     # the saturated reference: ‖α Ĵᵀ s‖ ≤ NOMINAL_JOINT_SPEED for every |s_i| ≤ s̄, using the
     # largest ‖Ĵᵀ σ‖ over sign vectors σ on the path
     reference_gain = _reference_gain(jacobians, arm.m)
-    saturation_bound = NOMINAL_JOINT_SPEED / (alpha * reference_gain)  # s̄ [m]
+    saturation_bound = min(  # s̄ [m]
+        NOMINAL_JOINT_SPEED / (alpha * reference_gain),
+        float(np.min(_joint_speeds(arm) / (alpha * _joint_pull(jacobians)))),
+    )
     gamma = 2.0 * saturation_bound / (1.0 + SATURATION_KNEE)
     # predicted settling: the saturated approach along the slowest axis at the goal, then the
     # slowest mode of the design model from the linear zone down to the tolerance
@@ -693,8 +724,9 @@ def default_limit_avoidance(
 ) -> LimitAvoidance | None:
     """The joint-limit barrier by the rule of the module docstring (``None``: no limits).
 
-    Zone width ρ_j = :data:`BARRIER_WIDTH_RATIO` of the joint's range (at most
-    :data:`BARRIER_WIDTH_MAX` for a revolute joint); strength μ_j =
+    Zone width ρ_j = :data:`BARRIER_WIDTH_RATIO` of the joint's range, at most
+    :data:`BARRIER_WIDTH_MAX`, for a revolute joint, :data:`PRISMATIC_BARRIER_WIDTH_RATIO` for a
+    prismatic one (short strokes: the zone is where the joint stops); strength μ_j =
     :data:`BARRIER_STRENGTH_RATIO` × s̄ max Σ_i |Ĵ_ij| on the path: at the limit the barrier's
     pull is twice the largest pull the saturated task term can exert on that joint.
     """
@@ -705,10 +737,12 @@ def default_limit_avoidance(
     if not np.any(limited):
         return None
     revolute = np.array([kind != "prismatic" for kind in arm.joint_types])
-    width = np.where(limited, BARRIER_WIDTH_RATIO * np.where(limited, span, 1.0), 1.0)
+    ratio = np.where(revolute, BARRIER_WIDTH_RATIO, PRISMATIC_BARRIER_WIDTH_RATIO)
+    width = np.where(limited, ratio * np.where(limited, span, 1.0), 1.0)
     width = np.where(revolute & limited, np.minimum(width, BARRIER_WIDTH_MAX), width)
-    pull = np.max([np.abs(jacobian).sum(axis=0) for jacobian in jacobians], axis=0)
-    strength = np.where(limited, BARRIER_STRENGTH_RATIO * saturation_bound * pull, 0.0)
+    strength = np.where(
+        limited, BARRIER_STRENGTH_RATIO * saturation_bound * _joint_pull(jacobians), 0.0
+    )
     return LimitAvoidance(lower=lower, upper=upper, width=width, strength=strength)
 
 

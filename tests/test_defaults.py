@@ -221,7 +221,7 @@ def test_barrier_rule_widths_and_strengths() -> None:
     span = arm.upper_limits - arm.lower_limits
     np.testing.assert_allclose(
         barrier.width, np.minimum(BARRIER_WIDTH_RATIO * span, BARRIER_WIDTH_MAX)
-    )
+    )  # panda's joints are revolute
     s_bar = rule.gamma * 1.5 / 2.0
     regressor = KinematicRegressor(arm)
     at_goal = np.abs(regressor.jacobian(rule.goal, regressor.theta_nominal)).sum(axis=0)
@@ -241,11 +241,11 @@ def test_sampled_data_rates_respect_the_sample_period(arms: tuple[ArmModel, ArmM
 
 
 def test_default_horizon_rule() -> None:
-    """The horizon is 1.5 × the predicted settling time, at least 10 s and at most 60 s."""
-    from rled_control.builder import default_horizon
+    """The horizon is 2.5 × the predicted settling time, at least 10 s and at most 60 s."""
+    from rled_control.builder import HORIZON_MARGIN, default_horizon
 
     assert default_horizon(2.0) == 10.0
-    assert default_horizon(10.0) == 15.0
+    assert default_horizon(10.0) == pytest.approx(10.0 * HORIZON_MARGIN)
     assert default_horizon(100.0) == 60.0
     assert default_horizon(float("inf")) == 60.0
 
