@@ -201,7 +201,8 @@ def test_random_chains_satisfy_the_regressor_identities(
     """Random chains satisfy every identity of the arm tests.
 
     Ĵ(θ_nom) and h(θ_nom) equal Pinocchio; Ĵq̇ = Yθ + Y0 (linearity in θ); dĴ/dt equals
-    central differences; h(θ') and Ĵ(θ') equal Pinocchio of the URDF rewritten to θ'.
+    central differences; h(θ') and Ĵ(θ') equal Pinocchio of the URDF rewritten to θ';
+    h = Y_h θ + h0 with Y_h θ_nom + h0 = Pinocchio; d/dt Y_h = Y_J and d/dt h0 = Y0 along q̇.
     """
     urdf = spec.urdf()
     reg = KinematicRegressor.from_urdf_text(
@@ -234,6 +235,18 @@ def test_random_chains_satisfy_the_regressor_identities(
         - reg.jacobian(q - step * qd, theta_1 - step * theta_dot)
     ) / (2 * step)
     np.testing.assert_allclose(reg.jacobian_dot(q, qd, theta_1, theta_dot), central, atol=1e-7)
+
+    Y_h = reg.Y_h(q)
+    np.testing.assert_allclose(
+        Y_h @ reg.theta_nominal + reg.h0(q), truth.position(q), rtol=0, atol=1e-10
+    )
+    np.testing.assert_allclose(Y_h @ theta_1 + reg.h0(q), reg.position(q, theta_1), atol=1e-12)
+    np.testing.assert_allclose(
+        (reg.Y_h(q + step * qd) - reg.Y_h(q - step * qd)) / (2 * step), Y, atol=1e-7
+    )
+    np.testing.assert_allclose(
+        (reg.h0(q + step * qd) - reg.h0(q - step * qd)) / (2 * step), reg.Y0(q, qd), atol=1e-7
+    )
 
     perturbed = PinocchioChain(
         spec.urdf(dict(zip(reg.names, theta_1, strict=True))),

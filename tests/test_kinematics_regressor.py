@@ -145,6 +145,63 @@ def test_perturbed_kinematics_equal_pinocchio_of_rewritten_urdf(
 
 
 @pytest.mark.parametrize("case", ARMS)
+def test_position_is_affine_in_theta(case: str, regressors: dict[str, KinematicRegressor]) -> None:
+    """h(q, θ) = Y_h(q) θ + h0(q) for random θ; at θ_nominal it is Pinocchio's tip position."""
+    arm, reg = load_arm(case), regressors[case]
+    rng = np.random.default_rng(20)
+    for q, _ in random_states(reg.n, seed=21):
+        Y_h = reg.Y_h(q)
+        assert Y_h.shape == (reg.m, reg.l) and reg.h0(q).shape == (reg.m,)
+        theta = reg.theta_nominal + 0.1 * rng.normal(size=reg.l)
+        np.testing.assert_allclose(
+            Y_h @ theta + reg.h0(q), reg.position(q, theta), rtol=0, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            Y_h @ reg.theta_nominal + reg.h0(q), arm.position(q), rtol=0, atol=1e-10
+        )
+
+
+@pytest.mark.parametrize("case", ARMS)
+def test_position_regressor_equals_finite_differences_in_theta(
+    case: str, regressors: dict[str, KinematicRegressor]
+) -> None:
+    """Each column of Y_h(q) is the central difference of h(q, θ) along that parameter."""
+    reg = regressors[case]
+    rng = np.random.default_rng(22)
+    step = 1e-4
+    for q, _ in random_states(reg.n, seed=23, count=3):
+        theta = reg.theta_nominal + 0.1 * rng.normal(size=reg.l)
+        columns = [
+            (reg.position(q, theta + step * unit) - reg.position(q, theta - step * unit))
+            / (2 * step)
+            for unit in np.eye(reg.l)
+        ]
+        np.testing.assert_allclose(
+            reg.Y_h(q), np.array(columns).T.reshape(reg.m, reg.l), rtol=0, atol=1e-9
+        )
+
+
+@pytest.mark.parametrize("case", ARMS)
+def test_position_regressor_differentiates_to_the_velocity_regressor(
+    case: str, regressors: dict[str, KinematicRegressor]
+) -> None:
+    """d/dt Y_h(q) along q̇ equals Y_J(q, q̇), and d/dt h0(q) equals Y0(q, q̇).
+
+    So d/dt (Y_h θ + h0) = Y_J θ + Y0 = Ĵ q̇ (central differences along q̇, 1e-7).
+    """
+    reg = regressors[case]
+    step = 1e-5
+    for q, qd in random_states(reg.n, seed=24, count=3):
+        forward, backward = q + step * qd, q - step * qd
+        np.testing.assert_allclose(
+            (reg.Y_h(forward) - reg.Y_h(backward)) / (2 * step), reg.Y(q, qd), rtol=0, atol=1e-7
+        )
+        np.testing.assert_allclose(
+            (reg.h0(forward) - reg.h0(backward)) / (2 * step), reg.Y0(q, qd), rtol=0, atol=1e-7
+        )
+
+
+@pytest.mark.parametrize("case", ARMS)
 def test_c_and_python_backends_agree(
     case: str, regressors: dict[str, KinematicRegressor], cache_dir: Path
 ) -> None:
@@ -164,6 +221,8 @@ def test_c_and_python_backends_agree(
             ("Y", (q, qd)),
             ("Y0", (q, qd)),
             ("jacobian_dot", (q, qd, theta, theta_dot)),
+            ("Y_h", (q,)),
+            ("h0", (q,)),
         ):
             np.testing.assert_allclose(
                 getattr(compiled, name)(*args), getattr(python, name)(*args), atol=1e-12
@@ -224,6 +283,13 @@ def test_paper_four_parameter_form_merges_two_columns(tmp_path: Path) -> None:
     assert reg.names == ("joint2.x", "end2_joint.x", "tip_joint.x", "tip_joint.y")
     assert reg.merged == (("end2_joint.x", "tip_joint.x"),)
     assert reg.rank == 3
+    # both members keep their own Y_h column; here the columns coincide too (same link axis)
+    rng = np.random.default_rng(25)
+    for q, _ in random_states(reg.n, seed=26, count=3):
+        Y_h = reg.Y_h(q)
+        np.testing.assert_allclose(Y_h[:, 1], Y_h[:, 2], atol=1e-12)
+        theta = reg.theta_nominal + 0.1 * rng.normal(size=reg.l)
+        np.testing.assert_allclose(Y_h @ theta + reg.h0(q), reg.position(q, theta), atol=1e-12)
 
 
 def test_parameter_subset_keeps_the_others_known(
@@ -298,7 +364,7 @@ def test_regressor_keeps_no_reference_to_the_arm(cache_dir: Path) -> None:
 
 # ---------------------------------------------------------------------------- symbolic
 def test_symbolic_regressor_is_free_of_theta_and_jacobian_is_not() -> None:
-    """Symbolically, Y_J's expressions reach no θ symbol while Ĵ's do (the check can fail)."""
+    """Symbolically, Y_J's and Y_h's expressions reach no θ symbol while Ĵ's and h's do."""
     from rled_control.kinematics.chain import parse_chain
     from rled_control.kinematics.symbolic import derive
 
@@ -306,7 +372,9 @@ def test_symbolic_regressor_is_free_of_theta_and_jacobian_is_not() -> None:
     derivation = derive(chain, chain.nonzero_translation_names())
     theta = set(derivation.symbols.theta)
     assert not derivation.program.leaves(derivation.regressor) & theta
+    assert not derivation.program.leaves(derivation.position_regressor) & theta
     assert derivation.program.leaves(derivation.jacobian) & theta == theta
+    assert derivation.program.leaves(derivation.position) & theta == theta
 
 
 def test_symbolic_position_of_paper_robot_is_the_two_link_formula() -> None:
@@ -330,6 +398,11 @@ def test_symbolic_position_of_paper_robot_is_the_two_link_formula() -> None:
     expected = (t1 * c1 + t2 * c12 - t3 * s12, t1 * s1 + t2 * s12 + t3 * c12)
     for h, formula in zip(derivation.position, expected, strict=True):
         assert sp.expand(derivation.program.inline(h) - formula) == 0
+    # Y_h = ∂h/∂θ row by row: [c1, c12, −s12; s1, s12, c12]
+    for row, formula in enumerate(expected):
+        for column, t in enumerate((t1, t2, t3)):
+            entry = derivation.position_regressor[3 * row + column]
+            assert sp.expand(derivation.program.inline(entry) - formula.diff(t)) == 0
 
 
 # ---------------------------------------------------------------------------- errors

@@ -41,7 +41,8 @@ if TYPE_CHECKING:
     from rled_control.kinematics.symbolic import Program
 
 #: Bumped whenever the generated code or the entry layout changes (invalidates old entries).
-FORMAT_VERSION = 1
+#: 2: the position regressor Y_h and the free position h_0 were added.
+FORMAT_VERSION = 2
 
 #: Names of the generated functions and the arguments each takes.
 FUNCTION_ARGUMENTS: Mapping[str, tuple[str, ...]] = {
@@ -50,6 +51,8 @@ FUNCTION_ARGUMENTS: Mapping[str, tuple[str, ...]] = {
     "regressor": ("q", "qd"),
     "free_velocity": ("q", "qd"),
     "jacobian_dot": ("q", "qd", "th", "thd"),
+    "position_regressor": ("q",),
+    "free_position": ("q",),
 }
 
 Array = np.ndarray

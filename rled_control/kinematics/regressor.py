@@ -2,11 +2,15 @@ r"""The kinematic regressor :math:`Y_J` of a serial URDF chain (paper Property 1
 
 .. math::
 
-    \hat J(q, \theta)\,\dot q = Y_J(q, \dot q)\,\theta + Y_0(q, \dot q)
+    \hat J(q, \theta)\,\dot q = Y_J(q, \dot q)\,\theta + Y_0(q, \dot q), \qquad
+    h(q, \theta) = Y_h(q)\,\theta + h_0(q)
 
 :math:`\theta` holds the origin translations of the chain's joints (``<joint>.x|y|z``), fixed
 joints and the tip's own offset included; :math:`Y_0` is the part free of them (nonzero only
-with prismatic joints, or when some translations are declared known). The regressor is derived
+with prismatic joints, or when some translations are declared known). The position itself is
+affine in the same θ: :math:`Y_h = \partial h/\partial\theta` (the *position regressor*, free
+of θ, with :math:`\dot Y_h = Y_J`) and :math:`h_0 = h(q, 0)`; the composite adaptation of
+:mod:`rled_control.controllers.spid` uses them. The regressor is derived
 symbolically once per chain (:mod:`rled_control.kinematics.symbolic`), turned into numeric
 code and cached on disk (:mod:`rled_control.kinematics.codegen`).
 
@@ -102,7 +106,8 @@ class KinematicRegressor:
 
     .. math::
 
-        X = \hat h(q, \theta), \quad \hat J = \frac{\partial \hat h}{\partial q}, \quad
+        X = \hat h(q, \theta) = Y_h(q)\theta + h_0(q), \quad
+        \hat J = \frac{\partial \hat h}{\partial q}, \quad
         \hat J(q, \theta)\dot q = Y_J(q, \dot q)\theta + Y_0(q, \dot q)
 
     Args:
@@ -324,6 +329,37 @@ class KinematicRegressor:
             "free_velocity", (self.m,), _vector(q, self.n, "q"), _vector(qd, self.n, "qd")
         )
 
+    def Y_h(self, q: Array) -> Array:  # noqa: N802 (the paper's symbol)
+        r"""Position regressor :math:`Y_h(q) = \partial \hat h/\partial\theta`, shape (m, l).
+
+        The task position is affine in θ (each translation enters the chain once, times a
+        product of rotations):
+
+        .. math::
+
+            \hat h(q, \theta) = Y_h(q)\,\theta + h_0(q), \qquad
+            \frac{d}{dt} Y_h(q) = Y_J(q, \dot q), \qquad \frac{d}{dt} h_0(q) = Y_0(q, \dot q).
+
+        The columns follow :attr:`names`. Parameters in :attr:`dropped` have a *constant*
+        (q-independent, possibly nonzero) Y_h column, since their Y_J column is identically
+        zero: they are not in θ and enter :meth:`h0` at their URDF values, so a wrong value
+        there would show up as a constant offset of h that no θ can explain. A group in
+        :attr:`merged` keeps one column per member, as in :meth:`Y`: their Y_J columns
+        coincide, so their Y_h columns differ by a constant vector at most (identical in the
+        usual case, e.g. two offsets along the same link axis, where h too sees only their
+        sum). Derived symbolically and checked to be free of θ (DESIGN.md section 4).
+        """
+        return self._kernels("position_regressor", (self.m, self.l), _vector(q, self.n, "q"))
+
+    def h0(self, q: Array) -> Array:
+        r"""Parameter-free part :math:`h_0(q) = \hat h(q, 0)` of the task position [m], (m,).
+
+        It holds the terms of :math:`\hat h` that no parameter in :attr:`names` multiplies:
+        prismatic displacements and the translations in :attr:`dropped` (or known, when
+        ``parameters`` was given) at their URDF values. See :meth:`Y_h`.
+        """
+        return self._kernels("free_position", (self.m,), _vector(q, self.n, "q"))
+
     def jacobian_dot(self, q: Array, qd: Array, theta: Array, theta_dot: Array) -> Array:
         r"""Time derivative of :math:`\hat J(q, \theta)` along :math:`(\dot q, \dot\theta)`.
 
@@ -413,6 +449,8 @@ def _evaluate_all(
         "regressor": kernels("regressor", (m, l), q, qd),
         "free_velocity": kernels("free_velocity", (m,), q, qd),
         "jacobian_dot": kernels("jacobian_dot", (m, n), q, qd, th, thd),
+        "position_regressor": kernels("position_regressor", (m, l), q),
+        "free_position": kernels("free_position", (m,), q),
     }
 
 
@@ -560,6 +598,7 @@ def _build(
     kept = result.kept
     dropped_values = {candidates[k]: nominal[k] for k in range(len(candidates)) if k not in kept}
     free_velocity = symbolic.derive_free_velocity(derivation, chain, candidates, dropped_values)
+    free_position = symbolic.derive_free_position(derivation, chain, candidates, dropped_values)
     symbols = derivation.symbols
     m, n, total = chain.m, chain.n, len(candidates)
     theta_kept = [symbols.theta[k] for k in kept]
@@ -567,6 +606,9 @@ def _build(
     constants = {symbols.theta[k]: nominal[k] for k in range(total) if k not in kept}
     constants.update({symbols.theta_dot[k]: 0.0 for k in range(total) if k not in kept})
     regressor = [derivation.regressor[r * total + k] for r in range(m) for k in kept]
+    position_regressor = [
+        derivation.position_regressor[r * total + k] for r in range(m) for k in kept
+    ]
     specs = [
         codegen.FunctionSpec(
             "position", {"q": symbols.q, "th": theta_kept}, constants, derivation.position, (m,)
@@ -587,6 +629,10 @@ def _build(
             derivation.jacobian_dot,
             (m, n),
         ),
+        codegen.FunctionSpec(
+            "position_regressor", {"q": symbols.q}, constants, position_regressor, (m, len(kept))
+        ),
+        codegen.FunctionSpec("free_position", {"q": symbols.q}, constants, free_position, (m,)),
     ]
     python_source = codegen.emit_python(derivation.program, specs)
     c_source_body = codegen.emit_c(derivation.program, specs, "MODULE_NAME")
@@ -609,6 +655,11 @@ def _build(
     if not np.allclose(velocity, affine, rtol=1e-9, atol=1e-9):
         raise symbolic.DerivationError(
             f"J q̇ = {velocity} but Y θ + Y0 = {affine} on the self-test sample"
+        )
+    position_affine = outputs["position_regressor"] @ inputs["theta"] + outputs["free_position"]
+    if not np.allclose(outputs["position"], position_affine, rtol=1e-9, atol=1e-9):
+        raise symbolic.DerivationError(
+            f"h = {outputs['position']} but Y_h θ + h0 = {position_affine} on the self-test sample"
         )
     codegen_seconds = time.perf_counter() - started
     return {

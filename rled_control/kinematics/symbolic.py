@@ -22,8 +22,20 @@ expression and chained through the program:
 
 - forward mode (a tangent along a direction) gives :math:`\dot h = \hat J(q,\theta)\dot q`
   and :math:`\tfrac{d}{dt}\hat J` along :math:`(\dot q, \dot\theta)`;
-- reverse mode (adjoints of one output) gives the rows of :math:`\hat J = \partial h/\partial q`
-  and of :math:`Y_J = \partial(\hat J\dot q)/\partial\theta`.
+- reverse mode (adjoints of one output) gives the rows of :math:`\hat J = \partial h/\partial q`,
+  of :math:`Y_J = \partial(\hat J\dot q)/\partial\theta` and of the position regressor
+  :math:`Y_h = \partial h/\partial\theta`.
+
+:math:`h` is affine in the translations (each :math:`p_k` enters the recursion once, times a
+product of rotations), so
+
+.. math::
+
+    h(q, \theta) = Y_h(q)\,\theta + h_0(q), \qquad
+    \frac{d}{dt} Y_h(q) = Y_J(q, \dot q), \qquad \frac{d}{dt} h_0(q) = Y_0(q, \dot q),
+
+with :math:`h_0` the position at :math:`\theta = 0` (dropped or known translations at their
+values); :func:`derive` checks symbolically that :math:`Y_h` reaches no :math:`\theta` symbol.
 
 Reverse mode over the tip-to-base recursion costs a few times the position itself per task
 axis, so the generated code grows linearly with the number of joints.
@@ -319,6 +331,8 @@ class Derivation:
         velocity: Ĵ(q, θ) q̇ by forward mode, (m,).
         regressor: Y_J = ∂(Ĵ q̇)/∂θ, (m, l) row-major, one column per candidate.
         jacobian_dot: d/dt Ĵ along (q̇, θ̇), (m, n) row-major.
+        position_regressor: Y_h = ∂h/∂θ, (m, l) row-major, one column per candidate; free
+            of θ (h is affine in θ).
     """
 
     program: Program
@@ -328,17 +342,19 @@ class Derivation:
     velocity: tuple[sp.Expr, ...]
     regressor: tuple[sp.Expr, ...]
     jacobian_dot: tuple[sp.Expr, ...]
+    position_regressor: tuple[sp.Expr, ...]
 
 
 def derive(chain: SerialChain, candidates: Sequence[str]) -> Derivation:
-    """Derive h, Ĵ, Ĵq̇, Y_J and dĴ/dt symbolically for ``chain``.
+    """Derive h, Ĵ, Ĵq̇, Y_J, dĴ/dt and Y_h symbolically for ``chain``.
 
     Args:
         chain: the serial chain.
         candidates: the parameter names ``<joint>.x|y|z`` (each becomes a symbol).
 
     Raises:
-        DerivationError: Y_J depends on θ (a bug: the chain is linear in its translations).
+        DerivationError: Y_J or Y_h depends on θ (a bug: the chain is linear in its
+            translations).
     """
     program = Program()
     symbols = ChainSymbols.create(chain, len(candidates))
@@ -371,12 +387,15 @@ def derive(chain: SerialChain, candidates: Sequence[str]) -> Derivation:
     rates_with_theta.update(zip(symbols.theta, symbols.theta_dot, strict=True))
     jacobian_dot = program.jvp(jacobian, rates_with_theta)
 
+    position_regressor: list[sp.Expr] = []
+    for h in position:
+        position_regressor.extend(program.gradient(h, symbols.theta))
+
     theta_leaves = set(symbols.theta) | set(symbols.theta_dot)
-    leaked = program.leaves(regressor) & theta_leaves
-    if leaked:
-        raise DerivationError(
-            f"the regressor Y_J depends on the parameters {sorted(str(s) for s in leaked)}"
-        )
+    for name, outputs in (("Y_J", regressor), ("Y_h", position_regressor)):
+        leaked = sorted(str(s) for s in program.leaves(outputs) & theta_leaves)
+        if leaked:
+            raise DerivationError(f"the regressor {name} depends on the parameters {leaked}")
     return Derivation(
         program=program,
         symbols=symbols,
@@ -385,7 +404,38 @@ def derive(chain: SerialChain, candidates: Sequence[str]) -> Derivation:
         velocity=tuple(velocity),
         regressor=tuple(regressor),
         jacobian_dot=tuple(jacobian_dot),
+        position_regressor=tuple(position_regressor),
     )
+
+
+def derive_free_position(
+    derivation: Derivation,
+    chain: SerialChain,
+    candidates: Sequence[str],
+    known: Mapping[str, float],
+) -> tuple[sp.Expr, ...]:
+    r"""h₀(q): the part of h free of the parameters, :math:`h` at θ = 0.
+
+    .. math:: h(q, \theta) = Y_h(q)\,\theta + h_0(q)
+
+    Args:
+        derivation: the derivation to extend (its program and symbols are reused).
+        chain: the serial chain.
+        candidates: every candidate parameter name.
+        known: candidates that are not parameters after all (dropped), with their values [m];
+            they enter h₀ at these values.
+
+    Raises:
+        DerivationError: h₀ depends on θ (a bug).
+    """
+    program, symbols = derivation.program, derivation.symbols
+    translation = {name: number(known.get(name, 0.0)) for name in candidates}
+    full = position_program(program, chain, symbols, translation)
+    free = [program.define(full[a]) for a in chain.task_axis_indices]
+    leaked = program.leaves(free) & (set(symbols.theta) | set(symbols.theta_dot))
+    if leaked:
+        raise DerivationError(f"h0 depends on the parameters {sorted(str(s) for s in leaked)}")
+    return tuple(free)
 
 
 def derive_free_velocity(
@@ -394,7 +444,7 @@ def derive_free_velocity(
     candidates: Sequence[str],
     known: Mapping[str, float],
 ) -> tuple[sp.Expr, ...]:
-    r"""Y₀(q, q̇): the part of Ĵq̇ free of the parameters, :math:`\dot h` at θ = 0.
+    r"""Y₀(q, q̇): the part of Ĵq̇ free of the parameters, :math:`\dot h_0` (ḣ at θ = 0).
 
     Args:
         derivation: the derivation to extend (its program and symbols are reused).
@@ -403,9 +453,7 @@ def derive_free_velocity(
         known: candidates that are not parameters after all (dropped), with their values [m].
     """
     program, symbols = derivation.program, derivation.symbols
-    translation = {name: number(known.get(name, 0.0)) for name in candidates}
-    full = position_program(program, chain, symbols, translation)
-    free_position = [program.define(full[a]) for a in chain.task_axis_indices]
+    free_position = derive_free_position(derivation, chain, candidates, known)
     free = program.jvp(free_position, symbols.time_derivatives())
     leaked = program.leaves(free) & (set(symbols.theta) | set(symbols.theta_dot))
     if leaked:
