@@ -8,7 +8,9 @@ Desired current (backstepping step 1), with :math:`e = X - X_d`:
         \dot z = y \qquad (9) \\
     \dot v &= -\Lambda v + \dot q + \alpha \hat J^T(q) s(e) \qquad (10) \\
     y &= \dot q + \alpha \hat J^T(q) s(e) \qquad (11) \\
-    \dot{\hat\theta}_J &= \Phi_1 L_1 Y_J^T(q, \dot q) s(e) \qquad (12) \\
+    \dot{\hat\theta}_J &= \Phi_1 L_1 \left[Y_J^T(q, \dot q) s(e)
+        - Y_h^T(q)\,\Gamma\,\varepsilon\right], \quad
+        \varepsilon = h(q, \hat\theta_J) - X \qquad (12 + \text{composite}) \\
     \dot{\hat\theta}_K &= -\Phi_2 L_2 \operatorname{diag}(\dot q) \hat J^T(q) s(e) \qquad (13)
 
 Voltage (step 2), with :math:`\tilde I = I - I_d`:
@@ -37,6 +39,15 @@ where :math:`\dot{\hat J}` is the total derivative of :math:`\hat J(q, \hat\thet
 The only approximation is :math:`\hat{\dot e}`: the true :math:`\dot e = J(q)\dot q` needs the
 unknown kinematics (DESIGN notes); it is exact when :math:`\hat\theta_J = \theta_J`.
 
+Law (12) is the paper's when Γ = 0 (the default; the composite term is then skipped, so the
+law is the paper's bit for bit). With Γ ⪰ 0 (diagonal, one entry per task axis) the
+*composite* term adds the prediction error of the believed tip: for link-length parameters
+:math:`h(q, \theta) = Y_h(q)\theta + h_0(q)`, so :math:`\varepsilon = Y_h(q)(\hat\theta_J -
+\theta_J) = -Y_h \Delta\theta_J` is available from the measured X without knowing
+:math:`\theta_J`, and the term adds :math:`-k_p \varepsilon^T \Gamma \varepsilon \le 0` to
+:math:`\dot V_1` of (18) (DESIGN.md section 4, with the projection and the one new cross term
+it brings). Φ₁ (14) acts on the composite rate.
+
 The controller is built from a kinematic regressor, a target and its own gains and estimates:
 it has no access to the plant or the true arm model (it cannot read M, C, g, B, L, R, K_E,
 K_N or θ_J), and :meth:`SPIDController.step` sees only a
@@ -46,7 +57,7 @@ K_N or θ_J), and :meth:`SPIDController.step` sees only a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
@@ -88,11 +99,17 @@ class KinematicRegressorLike(Protocol):
     def l(self) -> int:  # noqa: E743 (the paper's symbol)
         """Number of kinematic parameters."""
 
+    def position(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """h(q, θ) (m,), the believed tip (composite term only)."""
+
     def jacobian(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """Ĵ(q, θ) (m, n)."""
 
     def Y(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:  # noqa: N802
         """Y_J(q, q̇) (m, l)."""
+
+    def Y_h(self, q: np.ndarray) -> np.ndarray:  # noqa: N802
+        """The position regressor ∂h/∂θ at q (m, l) (composite term only)."""
 
     def jacobian_dot(
         self, q: np.ndarray, qd: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray
@@ -190,9 +207,10 @@ def _jsonable(value: Any) -> Any:
 class SPIDGains:
     """Feedback and adaptation gains of the SP-ID law (all diagonal, paper Section III).
 
-    Every gain except ``k_p`` and ``alpha`` is a positive diagonal matrix, given as a scalar
-    (times the identity), its diagonal, or a diagonal matrix; after construction it is a
-    read-only array (0-d for a scalar). Sizes are checked by :class:`SPIDController`.
+    Every gain except ``k_p``, ``alpha`` and ``Gamma`` is a positive diagonal matrix, given as
+    a scalar (times the identity), its diagonal, or a diagonal matrix; after construction it
+    is a read-only array (0-d for a scalar). ``Gamma`` is the same but ⪰ 0 (entries ≥ 0).
+    Sizes are checked by :class:`SPIDController`.
 
     Attributes:
         k_p: proportional gain, K_p = k_p I (eq. 9).
@@ -209,6 +227,10 @@ class SPIDGains:
         L_N: K'_N adaptation gain (eq. 40), (n,).
         allow_zero_integral: permit K_I = 0 (integrator off; e.g. to show the gravity offset
             the integrator removes).
+        Gamma: weight Γ ⪰ 0 of the composite term of the kinematic law,
+            −L₁ Y_hᵀ(q) Γ (h(q, θ̂_J) − X), one entry per task axis (m,) [1/s per m² of
+            L₁]; default 0, the paper's law (12) exactly. Listed by :meth:`to_dict` only when
+            nonzero, so the gains of a paper-law run have the same dictionary as before.
 
     Raises:
         InvalidParameterError: a gain is not positive, finite, scalar/1-D or diagonal (the
@@ -228,6 +250,7 @@ class SPIDGains:
     L_E: np.ndarray
     L_N: np.ndarray
     allow_zero_integral: bool = False
+    Gamma: np.ndarray = field(default_factory=lambda: np.array(0.0))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k_p", _scalar_gain("k_p", self.k_p))
@@ -235,12 +258,21 @@ class SPIDGains:
         for f in fields(self):
             if f.name in ("k_p", "alpha", "allow_zero_integral"):
                 continue
-            allow_zero = f.name == "K_I" and bool(self.allow_zero_integral)
+            allow_zero = f.name == "Gamma" or (f.name == "K_I" and bool(self.allow_zero_integral))
             object.__setattr__(self, f.name, _gain(f.name, getattr(self, f.name), allow_zero))
 
+    @property
+    def composite(self) -> bool:
+        """Whether the composite kinematic term is on (some Γ entry > 0)."""
+        return bool(np.any(self.Gamma > 0.0))
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able dictionary of the gains."""
-        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+        """JSON-able dictionary of the gains (``Gamma`` only when nonzero)."""
+        return {
+            f.name: _jsonable(getattr(self, f.name))
+            for f in fields(self)
+            if f.name != "Gamma" or self.composite
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -467,6 +499,8 @@ class SPIDController(Controller):
         self._L_R = _sized("L_R", gains.L_R, n, joints)
         self._L_E = _sized("L_E", gains.L_E, n, joints)
         self._L_N = _sized("L_N", gains.L_N, n, joints)
+        self._Gamma = _sized("Gamma", gains.Gamma, m, f"m = {m} task axes")
+        self._composite = gains.composite
         self._gains = gains
 
         if bounds.theta_J_min.shape != (l,):
@@ -520,6 +554,9 @@ class SPIDController(Controller):
         self._jacobian = regressor.jacobian
         self._Y = regressor.Y
         self._jacobian_dot = regressor.jacobian_dot
+        if self._composite:  # the composite term's h(q, θ̂_J) and Y_h(q)
+            self._position = regressor.position
+            self._Y_h = regressor.Y_h
         self._s_and_prime = saturation.s_and_prime
         self._state_shape = (self._slices.size,)
         self._KvKI = np.hstack((np.diag(self._K_v), np.diag(self._K_I)))  # (n, 2n)
@@ -686,7 +723,11 @@ class SPIDController(Controller):
 
         if self._adapt:
             theta_J_dot = derivative[sl.theta_J]  # L₁ Y_Jᵀ s(e)  (12)
-            np.multiply(self._L_1, s.dot(self._Y(q, qd)), out=theta_J_dot)
+            rate_J = s.dot(self._Y(q, qd))
+            if self._composite:  # − L₁ Y_hᵀ Γ ε,  ε = h(q, θ̂_J) − X
+                epsilon = self._position(q, theta_J) - measurement.X
+                rate_J -= (self._Gamma * epsilon).dot(self._Y_h(q))
+            np.multiply(self._L_1, rate_J, out=theta_J_dot)
             theta_K_dot = derivative[sl.theta_K]  # −L₂ diag(q̇) Ĵᵀ s(e)  (13)
             np.multiply(self._neg_L_2, qd, out=theta_K_dot)
             theta_K_dot *= JTs
@@ -782,11 +823,14 @@ class SPIDController(Controller):
         if self._adapt:
             Y = np.array([self._Y(q[i], qd[i]) for i in range(count)])
             Y = Y.reshape(count, self._m, self._l)
+            raw_J = np.einsum("kml,km->kl", Y, s)  # Y_Jᵀ s(e)
+            if self._composite:  # − Y_hᵀ Γ ε, ε = h(q, θ̂_J) − X
+                epsilon = self.prediction_error_many(X, q, blocks.theta_J)
+                Y_h = np.array([self._Y_h(q[i]) for i in range(count)])
+                Y_h = Y_h.reshape(count, self._m, self._l)
+                raw_J = raw_J - np.einsum("kml,km->kl", Y_h, self._Gamma * epsilon)
             theta_J_dot = project_kinematic(  # (12), (14)
-                blocks.theta_J,
-                self._L_1 * np.einsum("kml,km->kl", Y, s),
-                self._theta_J_min,
-                self._theta_J_max,
+                blocks.theta_J, self._L_1 * raw_J, self._theta_J_min, self._theta_J_max
             )
             theta_K_dot = project_positive(  # (13), (15)
                 blocks.theta_K, -self._L_2 * qd * JTs, self._theta_K_min
@@ -857,6 +901,35 @@ class SPIDController(Controller):
             theta_J=np.clip(blocks.theta_J, self._theta_J_min, self._theta_J_max),
             theta_K=np.maximum(blocks.theta_K, self._theta_K_min),
         )
+
+    def prediction_error_many(
+        self,
+        X: ArrayLike,  # noqa: N803 (paper symbol)
+        q: ArrayLike,
+        theta_J: ArrayLike,
+    ) -> np.ndarray:
+        r"""The believed tip's error :math:`\varepsilon = h(q, \hat\theta_J) - X`, for a batch.
+
+        The composite term's signal and, against the true X, how far the believed tip (the
+        playback's magenta marker) is from the true one. θ̂_J is projected onto its bounds
+        first, as the controller does (:meth:`estimates_many`), so the estimates of a state
+        vector or of a :class:`~rled_control.result.SimulationResult` can be passed as they
+        are.
+
+        Args:
+            X: task positions (N, m). [m]
+            q: joint positions (N, n).
+            theta_J: kinematic estimates θ̂_J (N, l). [m]
+
+        Returns:
+            ε (N, m). [m]
+        """
+        X = np.asarray(X, dtype=float)
+        q = np.asarray(q, dtype=float)
+        theta = np.clip(np.asarray(theta_J, dtype=float), self._theta_J_min, self._theta_J_max)
+        position = self._regressor.position
+        believed = np.array([position(q[i], theta[i]) for i in range(len(theta))])
+        return believed.reshape(X.shape) - X
 
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         r"""One forward-Euler step of the digital controller, with discrete projection.
