@@ -19,7 +19,9 @@ Two modes:
     A digital controller at ``sample_rate``: at each sample it measures (optionally with
     noise), computes the voltage, holds it (zero-order hold) and advances its own state by
     one forward-Euler step (:meth:`Controller.advance`); the plant is integrated between
-    samples by fixed-step RK4 with ``substeps`` steps per sample.
+    samples by fixed-step RK4 with ``substeps`` steps per sample. Optionally X comes from a
+    :class:`~rled_control.camera.Camera` with its own rate, latency and jitter (the
+    controller holds, or predicts forward, the newest delivered frame).
 
 Divergence (a non-finite state, a state entry beyond ``max_state``, or a joint velocity
 beyond ``max_joint_velocity``) raises :class:`~rled_control.errors.SimulationDivergedError`
@@ -39,6 +41,7 @@ from numpy.typing import ArrayLike
 from scipy import integrate
 from tqdm import tqdm
 
+from rled_control.camera import Camera, CameraSchedule
 from rled_control.controllers.base import Controller
 from rled_control.errors import InvalidParameterError, SimulationDivergedError
 from rled_control.plant import Measurement, RLEDPlant
@@ -233,6 +236,7 @@ def run_closed_loop(
     sample_rate: float = 1000.0,
     output_rate: float = 1000.0,
     noise: MeasurementNoise | None = None,
+    camera: Camera | None = None,
     progress: bool | None = None,
     metadata: dict[str, Any] | None = None,
     qd0: ArrayLike | None = None,
@@ -259,7 +263,11 @@ def run_closed_loop(
         sample_rate: controller rate in sampled mode. [Hz]
         output_rate: rate of the recorded samples (sampled mode: rounded to a whole number
             of controller samples). [Hz]
-        noise: measurement noise on X and q̇ (sampled mode only).
+        noise: measurement noise on X and q̇ (sampled mode only). With a camera, a frame
+            carries the noise drawn at its exposure sample.
+        camera: the camera that measures X (sampled mode only; default: X at every control
+            sample, without delay). Its settings and the frames it delivered (exposure and
+            arrival times, the X they showed) are recorded in ``metadata["camera"]``.
         progress: show a tqdm bar: None = only once the run has taken more than
             :data:`PROGRESS_DELAY` s of wall time, True = always, False = never.
         metadata: extra JSON-able metadata stored in the result (e.g. ``scenario_yaml``);
@@ -277,7 +285,8 @@ def run_closed_loop(
 
     Raises:
         InvalidParameterError: unknown mode or method, bad rates, tolerances, horizon or q0
-            shape, or noise in continuous mode.
+            shape, noise or a camera in continuous mode, a camera faster than the control
+            rate, or a predicting camera with a controller that has no believed kinematics.
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
             (``truncated=True``).
     """
@@ -300,6 +309,19 @@ def run_closed_loop(
             noise,
             "measurement noise needs mode='sampled' (a continuous-time ODE "
             "right-hand side must be deterministic)",
+        )
+    if camera is not None and not isinstance(camera, Camera):
+        raise InvalidParameterError("camera", camera, "must be a rled_control.camera.Camera")
+    if camera is not None and mode != "sampled":
+        raise InvalidParameterError(
+            "camera", camera, "a camera needs mode='sampled' (frames arrive at sample instants)"
+        )
+    if camera is not None and camera.predict and not hasattr(controller, "believed_velocity"):
+        raise InvalidParameterError(
+            "camera",
+            camera,
+            f"predict=True needs a controller with believed kinematics (believed_velocity); "
+            f"{type(controller).__name__} has none",
         )
 
     n = plant.n
@@ -326,6 +348,7 @@ def run_closed_loop(
             "horizon": horizon,
             "mode": mode,
             "noise": None if noise is None else asdict(noise),
+            "camera": None if camera is None else camera.to_dict(),
         }
     )
     stride = 1
@@ -341,11 +364,16 @@ def run_closed_loop(
 
     times = _output_times(horizon, output_rate)
     recorder = _Recorder(times.size + 1, n, plant.m, blocks)
+    frames = None
+    if camera is not None:
+        frames = _CameraFrames(camera, sample_rate, _sample_count(horizon, sample_rate), plant.m)
     clock = time.perf_counter()
 
     def finish(truncated: bool, extra: dict[str, Any] | None = None) -> SimulationResult:
         meta = dict(info)
         meta["wall_time"] = time.perf_counter() - clock
+        if frames is not None:
+            meta["camera"] = frames.record(meta.get("camera"))
         if extra:
             meta.update(extra)
         return recorder.result(target, parameter_names, joint_names, task_axes, meta, truncated)
@@ -394,6 +422,7 @@ def run_closed_loop(
                     sample_rate,
                     int(substeps),
                     noise,
+                    frames,
                     max_state,
                     max_joint_velocity,
                 )
@@ -543,6 +572,32 @@ def _rk4(
     return k1
 
 
+def _sample_count(horizon: float, sample_rate: float) -> int:
+    """Index of the last control sample of a sampled-data run (samples 0 … count)."""
+    return int(math.ceil(horizon * sample_rate - 1e-9))
+
+
+class _CameraFrames:
+    """The camera's precomputed schedule and the frames it captured during a run."""
+
+    def __init__(self, camera: Camera, sample_rate: float, count: int, m: int) -> None:
+        self.camera = camera
+        self.schedule: CameraSchedule = camera.schedule(sample_rate, count)
+        self.images = np.full((self.schedule.frame_count, m), np.nan)  # X of each frame [m]
+        self.captured = 0
+
+    def record(self, settings: Any) -> dict[str, Any]:
+        """Metadata: the settings and the frames captured (times [s] and X [m])."""
+        done = self.captured
+        return {
+            **(settings if isinstance(settings, dict) else self.camera.to_dict()),
+            "frame_count": done,
+            "exposure_times": self.schedule.exposure_times[:done].tolist(),
+            "arrival_times": self.schedule.arrival_times[:done].tolist(),
+            "frame_X": self.images[:done].tolist(),
+        }
+
+
 def _run_sampled(
     plant: RLEDPlant,
     controller: Controller,
@@ -556,10 +611,15 @@ def _run_sampled(
     sample_rate: float,
     substeps: int,
     noise: MeasurementNoise | None,
+    frames: _CameraFrames | None,
     max_state: float,
     max_joint_velocity: float,
 ) -> None:
-    """Digital controller with zero-order hold; the plant by fixed-step RK4 between samples."""
+    """Digital controller with zero-order hold; the plant by fixed-step RK4 between samples.
+
+    With a camera, X is looked up in its precomputed schedule: the frame exposed at this
+    sample (if any) is captured, and the newest delivered frame is held (or predicted).
+    """
     n = plant.n
     split = plant.state_size
     measure = plant.measure
@@ -568,8 +628,15 @@ def _run_sampled(
     advance = controller.advance
     clip = None if plant.actuators.voltage_limit is None else plant.actuators.clip_voltage
     period = 1.0 / sample_rate
-    count = int(math.ceil(horizon * sample_rate - 1e-9))
+    count = _sample_count(horizon, sample_rate)
     rng = None if noise is None else np.random.default_rng(noise.seed)
+    if frames is not None:  # lookups of the precomputed camera schedule
+        exposed_frame = frames.schedule.exposed_frame
+        held_frame = frames.schedule.held_frame
+        age = frames.schedule.age
+        images = frames.images
+        believed_velocity = getattr(controller, "believed_velocity", None)
+        predict = frames.camera.predict
     progress_every = max(1, count // 100)
     screen = min(max_state, max_joint_velocity) ** 2
 
@@ -597,6 +664,15 @@ def _run_sampled(
                     truth.qd + noise.velocity_std * rng.standard_normal(n),
                     truth.I,
                 )
+            if frames is not None:
+                frame = exposed_frame[k]
+                if frame >= 0:
+                    images[frame] = seen.X
+                    frames.captured = frame + 1
+                X_seen = images[held_frame[k]]
+                if predict and believed_velocity is not None:  # X̂ = X_frame + Ĵ q̇ · age
+                    X_seen = X_seen + age[k] * believed_velocity(seen.q, seen.qd, xc)
+                seen = Measurement(X_seen, seen.q, seen.qd, seen.I)
             out = step(seen, xc)
             u = out.voltage if clip is None else clip(out.voltage)
             if k % stride == 0 or k == count:

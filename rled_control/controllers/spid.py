@@ -902,6 +902,21 @@ class SPIDController(Controller):
             theta_K=np.maximum(blocks.theta_K, self._theta_K_min),
         )
 
+    def believed_velocity(self, q: ArrayLike, qd: ArrayLike, state: np.ndarray) -> np.ndarray:
+        r"""The task velocity the controller believes, :math:`\hat J(q, \hat\theta_J)\dot q` [m/s].
+
+        θ̂_J is the state's, projected onto its bounds. A camera that predicts its frames
+        forward (:class:`~rled_control.camera.Camera` with ``predict=True``) uses it.
+
+        Args:
+            q: joint positions (n,).
+            qd: joint velocities (n,).
+            state: the controller state (state_size,).
+        """
+        theta_J = np.clip(state[self._slices.theta_J], self._theta_J_min, self._theta_J_max)
+        velocity: np.ndarray = self._jacobian(np.asarray(q, dtype=float), theta_J).dot(qd)
+        return velocity
+
     def prediction_error_many(
         self,
         X: ArrayLike,  # noqa: N803 (paper symbol)

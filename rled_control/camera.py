@@ -1,0 +1,202 @@
+r"""The camera that measures X: its own frame rate, a latency, a seeded jitter (sampled-data).
+
+The paper's X comes from a vision system, measured continuously and exactly. A real camera
+exposes frame :math:`k` at :math:`t_k = k / f_{\mathrm{cam}}` and delivers it
+:math:`\tau + \delta_k` later (latency :math:`\tau`, jitter
+:math:`\delta_k \sim \mathcal U[0, \delta)`, seeded), while the digital controller samples
+q, q̇ and I at its own rate :math:`f_c \ge f_{\mathrm{cam}}` (period :math:`h`). At control
+sample :math:`i` the controller holds the newest frame delivered by then,
+
+.. math::
+
+    k(i) = \max\{k : a_k \le i\}, \qquad
+    a_k = \left\lceil (t_k + \tau + \delta_k) / h \right\rceil,
+
+and uses either that frame as it is (*hold*, the default) or that frame predicted forward
+over its age with its own believed kinematics (*predict*):
+
+.. math::
+
+    X_{\mathrm{seen}}(i) = X(e_{k(i)}) \quad\text{or}\quad
+    X(e_{k(i)}) + \hat J(q_i, \hat\theta_J)\,\dot q_i\,(i - e_{k(i)})\,h,
+
+with :math:`e_k = \lfloor t_k / h \rfloor` the control sample at or before the exposure
+(exposures are snapped to the control grid, so the effective delay lies in
+:math:`[\tau, \tau + \delta + h)`). Before the first frame of the run arrives, the controller
+holds the last frame taken before the run, which shows the rest position X(0) (assumption
+A9: the arm is at rest before t = 0), i.e. frame 0's value.
+
+**Why hold is the default.** The paper's analysis assumes X exact and instantaneous; it says
+nothing about either a hold or a prediction. A held frame is still a true measurement (old,
+but free of the controller's model), so e and the composite term's ε are never corrupted by
+the kinematic error that the controller is estimating. A prediction uses only what the
+controller has (q, q̇, Ĵ(θ̂_J)) but injects exactly that error, :math:`(J - \hat J)\dot q` times
+the age, into X while the arm moves; it is worth its price only where the delay, not the
+model, dominates. ``benchmarks/bench_camera.py`` measures both.
+
+The whole schedule depends only on the settings, the control rate and the horizon, so it is
+computed once (:meth:`Camera.schedule`) and the simulation loop only looks it up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rled_control.errors import InvalidParameterError
+
+__all__ = ["Camera", "CameraSchedule"]
+
+#: Relative slack of the float → control-sample conversions (13 ms × 1 kHz = 13.000000000000002).
+GRID_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class CameraSchedule:
+    """Which frame the controller holds at each control sample (arrays over the run).
+
+    Attributes:
+        exposure_times: t_k of each frame (F,). [s]
+        arrival_times: t_k + τ + δ_k, when each frame reaches the controller (F,). [s]
+        exposure_samples: e_k, the control sample whose true X the frame shows (F,).
+        arrival_samples: a_k, the first control sample that may use the frame (F,).
+        held_frame: k(i), the frame the controller holds at control sample i (count + 1,).
+        exposed_frame: the frame exposed at control sample i, or −1 (count + 1,).
+        age: (i − e_{k(i)}) h, the age of the held frame at control sample i (count + 1,). [s]
+    """
+
+    exposure_times: np.ndarray
+    arrival_times: np.ndarray
+    exposure_samples: np.ndarray
+    arrival_samples: np.ndarray
+    held_frame: np.ndarray
+    exposed_frame: np.ndarray
+    age: np.ndarray
+
+    @property
+    def frame_count(self) -> int:
+        """Number of frames F exposed during the run."""
+        return int(self.exposure_times.size)
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InvalidParameterError(name, value, "must be a number")
+    number = float(value)
+    if not math.isfinite(number):
+        raise InvalidParameterError(name, value, "must be finite")
+    return number
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A camera measuring X in sampled-data runs (``run_closed_loop(..., camera=...)``).
+
+    Attributes:
+        rate: frame rate f_cam, > 0 and at most the control rate (checked by
+            :meth:`schedule`). [Hz]
+        latency: τ ≥ 0, from exposure to delivery (the shortest delay). [s]
+        jitter: δ ≥ 0, width of the uniform extra delay of each frame, δ_k ∈ [0, δ); below the
+            frame period 1/rate, so that frames never arrive out of order. [s]
+        seed: seed of the jitter draws (``numpy.random.default_rng``).
+        predict: False (default): hold the newest frame; True: predict it forward with
+            Ĵ(q, θ̂_J) q̇ over its age (module docstring: why hold is the default).
+
+    Raises:
+        InvalidParameterError: a rate that is not positive and finite, a negative or
+            non-finite latency, a negative jitter or one that reorders frames (≥ 1/rate),
+            a seed that is not an integer, or a ``predict`` that is not a bool.
+    """
+
+    rate: float  # [Hz]
+    latency: float = 0.0  # [s]
+    jitter: float = 0.0  # [s]
+    seed: int = 0
+    predict: bool = False
+
+    def __post_init__(self) -> None:
+        rate = _number("camera rate", self.rate)
+        if rate <= 0.0:
+            raise InvalidParameterError("camera rate", self.rate, "must be positive (> 0) [Hz]")
+        latency = _number("camera latency", self.latency)
+        if latency < 0.0:
+            raise InvalidParameterError(
+                "camera latency", self.latency, "must be >= 0 [s] (a frame cannot arrive early)"
+            )
+        jitter = _number("camera jitter", self.jitter)
+        if jitter < 0.0:
+            raise InvalidParameterError("camera jitter", self.jitter, "must be >= 0 [s]")
+        if jitter >= 1.0 / rate:
+            raise InvalidParameterError(
+                "camera jitter",
+                self.jitter,
+                f"must be below the frame period 1/rate = {1.0 / rate:.6g} s, or frames "
+                "could arrive out of order",
+            )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer):
+            raise InvalidParameterError("camera seed", self.seed, "must be an integer")
+        if not isinstance(self.predict, bool | np.bool_):
+            raise InvalidParameterError("camera predict", self.predict, "must be true or false")
+        object.__setattr__(self, "rate", rate)
+        object.__setattr__(self, "latency", latency)
+        object.__setattr__(self, "jitter", jitter)
+        object.__setattr__(self, "seed", int(self.seed))
+        object.__setattr__(self, "predict", bool(self.predict))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able settings."""
+        return {
+            "rate": self.rate,
+            "latency": self.latency,
+            "jitter": self.jitter,
+            "seed": self.seed,
+            "predict": self.predict,
+        }
+
+    def schedule(self, sample_rate: float, count: int) -> CameraSchedule:
+        """The frame schedule of a run of control samples 0 … ``count`` at ``sample_rate``.
+
+        Args:
+            sample_rate: the control rate f_c. [Hz]
+            count: the index of the last control sample (the run has count + 1 samples).
+
+        Raises:
+            InvalidParameterError: the camera rate exceeds the control rate (the controller
+                could not use every frame), or a bad sample rate or count.
+        """
+        sample_rate = _number("sample_rate", sample_rate)
+        if sample_rate <= 0.0:
+            raise InvalidParameterError("sample_rate", sample_rate, "must be positive [Hz]")
+        if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 0:
+            raise InvalidParameterError("count", count, "must be an integer >= 0")
+        if self.rate > sample_rate * (1.0 + GRID_TOLERANCE):
+            raise InvalidParameterError(
+                "camera rate",
+                self.rate,
+                f"must not exceed the control rate sample_rate = {sample_rate:g} Hz (the "
+                "controller samples the camera; frames between samples would be lost)",
+            )
+        period = 1.0 / sample_rate
+        horizon = count * period
+        frames = int(math.floor(horizon * self.rate * (1.0 + GRID_TOLERANCE) + GRID_TOLERANCE)) + 1
+        exposure_times = np.arange(frames) / self.rate
+        rng = np.random.default_rng(self.seed)
+        jitter = self.jitter * rng.random(frames) if self.jitter > 0.0 else np.zeros(frames)
+        arrival_times = exposure_times + self.latency + jitter
+        exposure_samples = np.floor(exposure_times * sample_rate + GRID_TOLERANCE).astype(np.int64)
+        arrival_samples = np.ceil(arrival_times * sample_rate - GRID_TOLERANCE).astype(np.int64)
+        arrival_samples = np.maximum(arrival_samples, exposure_samples)
+        samples = np.arange(count + 1)
+        held = np.searchsorted(arrival_samples, samples, side="right") - 1
+        held = np.maximum(held, 0)  # before frame 0 arrives: the pre-run frame, X(0) (A9)
+        exposed = np.full(count + 1, -1, dtype=np.int64)
+        inside = exposure_samples <= count
+        exposed[exposure_samples[inside]] = np.arange(frames)[inside]
+        age = (samples - exposure_samples[held]) * period
+        arrays = (exposure_times, arrival_times, exposure_samples, arrival_samples, held, exposed)
+        for array in (*arrays, age):
+            array.setflags(write=False)
+        return CameraSchedule(*arrays, age)
