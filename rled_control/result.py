@@ -39,6 +39,9 @@ _SERIES = (
     "theta_KN_prime",
 )
 
+#: the time-series fields of a result, in order (public name)
+SERIES = _SERIES
+
 #: format marker written into every file
 _FORMAT = "rled-control-result/1"
 

@@ -114,6 +114,7 @@ class _Recorder:
         self.u = np.empty((count, n))
         self.X = np.empty((count, m))
         self.blocks = {name: np.empty((count, size)) for name, size in blocks.items()}
+        self.final_controller_state: np.ndarray | None = None  # the state at the last sample
 
     def add_many(
         self,
@@ -241,6 +242,7 @@ def run_closed_loop(
     metadata: dict[str, Any] | None = None,
     qd0: ArrayLike | None = None,
     I0: ArrayLike | None = None,  # noqa: N803 (paper symbol)
+    controller_state0: ArrayLike | None = None,
     substeps: int = 1,
     max_step: float = math.inf,
     max_state: float = 1e6,
@@ -249,7 +251,10 @@ def run_closed_loop(
     """Simulate the closed loop of ``plant`` and ``controller`` for ``horizon`` seconds.
 
     The run starts from rest at q0 (DESIGN A9: q̇ = 0, I = 0) with the controller at its
-    initial state.
+    initial state, unless ``qd0``, ``I0`` and ``controller_state0`` say otherwise: a run
+    continues another from its last sample with ``q0, qd0, I0 = result.q[-1],
+    result.qd[-1], result.I[-1]`` and ``controller_state0 =
+    result.metadata["final_controller_state"]`` (:mod:`rled_control.setpoints` does so).
 
     Args:
         plant: the true RLED plant.
@@ -274,6 +279,8 @@ def run_closed_loop(
             its keys override the automatic ones.
         qd0: initial joint velocities (default zero). [rad/s]
         I0: initial currents (default zero). [A]
+        controller_state0: initial controller state (state_size,) (default
+            ``controller.initial_state()``).
         substeps: RK4 steps of the plant per controller sample (sampled mode, >= 1).
         max_step: largest ODE step (continuous mode). [s]
         max_state: divergence bound on |state entries|.
@@ -281,11 +288,13 @@ def run_closed_loop(
 
     Returns:
         The :class:`SimulationResult` (true X, q, q̇, I; controller I_d, applied u, estimates)
-        with metadata: arm description, bounds, settings, ``wall_time``.
+        with metadata: arm description, bounds, settings, ``wall_time``, and
+        ``final_controller_state`` (the controller state at the last sample, a list).
 
     Raises:
         InvalidParameterError: unknown mode or method, bad rates, tolerances, horizon or q0
-            shape, noise or a camera in continuous mode, a camera faster than the control
+            shape, a controller_state0 of the wrong shape or not finite, noise or a camera
+            in continuous mode, a camera faster than the control
             rate, or a predicting camera with a controller that has no believed kinematics.
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
             (``truncated=True``).
@@ -327,7 +336,17 @@ def run_closed_loop(
     n = plant.n
     zeros = np.zeros(n)
     plant_state0 = plant.pack_state(q0, zeros if qd0 is None else qd0, zeros if I0 is None else I0)
-    controller_state0 = np.asarray(controller.initial_state(), dtype=float)
+    if controller_state0 is None:
+        controller_state0 = np.asarray(controller.initial_state(), dtype=float)
+    else:
+        given = np.array(controller_state0, dtype=float)
+        if given.shape != (controller.state_size,) or not np.all(np.isfinite(given)):
+            raise InvalidParameterError(
+                "controller_state0",
+                controller_state0,
+                f"must be {controller.state_size} finite values (the controller state)",
+            )
+        controller_state0 = given
     target = np.asarray(getattr(controller, "target", np.zeros(plant.m)), dtype=float)
     blocks = {
         name: np.asarray(value).size
@@ -374,6 +393,8 @@ def run_closed_loop(
         meta["wall_time"] = time.perf_counter() - clock
         if frames is not None:
             meta["camera"] = frames.record(meta.get("camera"))
+        final_state = recorder.final_controller_state
+        meta["final_controller_state"] = None if final_state is None else final_state.tolist()
         if extra:
             meta.update(extra)
         return recorder.result(target, parameter_names, joint_names, task_axes, meta, truncated)
@@ -548,6 +569,7 @@ def _record_states(
         voltage = np.clip(voltage, -limit, limit)
     estimates = controller.estimates_many(controller_states)
     recorder.add_many(times, batch, output.desired_current, voltage, estimates)
+    recorder.final_controller_state = np.array(controller_states[-1])
 
 
 def _rk4(
@@ -711,3 +733,5 @@ def _run_sampled(
             record_u[:recorded],
             controller.estimates_many(record_x[:recorded, split:]),
         )
+        if recorded:
+            recorder.final_controller_state = record_x[recorded - 1, split:].copy()

@@ -644,6 +644,26 @@ class SPIDController(Controller):
         """7n + l."""
         return self._slices.size
 
+    def retargeted(self, target: ArrayLike) -> SPIDController:
+        """This controller for another target X_d (same regressor, gains, estimates, bounds).
+
+        The saturation and ``adapt`` are kept too. With
+        ``run_closed_loop(..., controller_state0=...)`` a run continues from where the last
+        ended towards a new set-point (:func:`rled_control.setpoints.run_setpoints`).
+
+        Raises:
+            InvalidParameterError: a target of the wrong shape or not finite.
+        """
+        return SPIDController(
+            self._regressor,
+            target,
+            self._gains,
+            self._initial_estimates,
+            self._bounds,
+            saturation=self._saturation,
+            adapt=self._adapt,
+        )
+
     def initial_state(self) -> np.ndarray:
         """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0), L̂(0), R̂(0), K̂_E(0), K̂'_N(0)]`` (DESIGN A9)."""
         return self._initial_state.copy()
