@@ -3,16 +3,16 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_camera.py [--horizon 20] [--rates 250 125 60 30 15 4]
-        [--latencies 0 10 30 60 100 300 500 700 1000] [--gamma 0] [--predict] [--jitter-seeds 5]
+        [--latencies 0 10 30 60 100 300 500 700 1000] [--gamma 0] [--hold] [--jitter-seeds 5]
 
 The paper's case 1 (``configs/paper_case1.yaml``) in sampled-data mode at 1 kHz, X from a
 :class:`~rled_control.camera.Camera` of the given rate [Hz] and latency [ms], jitter 0. Each
 cell is ``settling time [s] / final ‖e‖ [mm]``: the settling time is the first time after
 which ‖e‖ stays within 1 mm until the horizon (``—`` if it never does), ``div`` marks a run
 that diverged. ``--gamma`` adds the composite kinematic term (Γ, DESIGN.md section 4) and a
-second table of the final believed-tip error ‖h(q, θ̂_J) − X‖ [mm]; ``--predict`` uses the
-camera's forward prediction instead of the hold. ``--jitter-seeds N`` adds, for 30 Hz and
-33 ms, the spread over N seeds of a 10 ms jitter. The runs are deterministic: one run per
+second table of the final believed-tip error ‖h(q, θ̂_J) − X‖ [mm]; ``--hold`` holds the
+frames instead of the camera's default forward prediction. ``--jitter-seeds N`` adds, for
+30 Hz and 33 ms, the spread over N seeds of a 10 ms jitter. The runs are deterministic: one run per
 cell (the wall time is not the point here).
 """
 
@@ -98,13 +98,13 @@ def main() -> int:
         "--latencies", type=float, nargs="+", default=[0, 10, 30, 60, 100, 300, 500, 700, 1000]
     )
     parser.add_argument("--gamma", type=float, default=0.0)
-    parser.add_argument("--predict", action="store_true")
+    parser.add_argument("--hold", action="store_true")
     parser.add_argument("--jitter-seeds", type=int, default=0)
     args = parser.parse_args()
 
     resolved = load_scenario(REPO / "configs" / "paper_case1.yaml").resolve()
     started = time.perf_counter()
-    mode = "predict" if args.predict else "hold"
+    mode = "hold" if args.hold else "predict"
     print(
         f"# paper case 1, sampled 1 kHz, {args.horizon:g} s, camera {mode}, Γ = {args.gamma:g} "
         f"({time.strftime('%Y-%m-%d')})\n"
@@ -120,7 +120,7 @@ def main() -> int:
         for latency in args.latencies:
             outcome = run(
                 resolved,
-                Camera(rate, latency * 1e-3, predict=args.predict),
+                Camera(rate, latency * 1e-3, predict=not args.hold),
                 args.gamma,
                 args.horizon,
             )
@@ -139,7 +139,7 @@ def main() -> int:
         runs = [
             run(
                 resolved,
-                Camera(30.0, 0.033, jitter=0.01, seed=s, predict=args.predict),
+                Camera(30.0, 0.033, jitter=0.01, seed=s, predict=not args.hold),
                 args.gamma,
                 args.horizon,
             )

@@ -12,13 +12,13 @@ sample :math:`i` the controller holds the newest frame delivered by then,
     k(i) = \max\{k : a_k \le i\}, \qquad
     a_k = \left\lceil (t_k + \tau + \delta_k) / h \right\rceil,
 
-and uses either that frame as it is (*hold*, the default) or that frame predicted forward
-over its age with its own believed kinematics (*predict*):
+and uses that frame predicted forward over its age with its own believed kinematics
+(*predict*, the default) or the frame as it is (*hold*):
 
 .. math::
 
-    X_{\mathrm{seen}}(i) = X(e_{k(i)}) \quad\text{or}\quad
-    X(e_{k(i)}) + \hat J(q_i, \hat\theta_J)\,\dot q_i\,(i - e_{k(i)})\,h,
+    X_{\mathrm{seen}}(i) = X(e_{k(i)}) + \hat J(q_i, \hat\theta_J)\,\dot q_i\,(i - e_{k(i)})\,h
+    \quad\text{or}\quad X(e_{k(i)}),
 
 with :math:`e_k = \lfloor t_k / h \rfloor` the control sample at or before the exposure
 (exposures are snapped to the control grid, so the effective delay lies in
@@ -26,13 +26,17 @@ with :math:`e_k = \lfloor t_k / h \rfloor` the control sample at or before the e
 holds the last frame taken before the run, which shows the rest position X(0) (assumption
 A9: the arm is at rest before t = 0), i.e. frame 0's value.
 
-**Why hold is the default.** The paper's analysis assumes X exact and instantaneous; it says
-nothing about either a hold or a prediction. A held frame is still a true measurement (old,
-but free of the controller's model), so e and the composite term's ε are never corrupted by
-the kinematic error that the controller is estimating. A prediction uses only what the
-controller has (q, q̇, Ĵ(θ̂_J)) but injects exactly that error, :math:`(J - \hat J)\dot q` times
-the age, into X while the arm moves; it is worth its price only where the delay, not the
-model, dominates. ``benchmarks/bench_camera.py`` measures both.
+**Why prediction is the default.** The paper's analysis assumes X exact and instantaneous;
+it says nothing about either a hold or a prediction. A held frame stays a true measurement,
+free of the model the controller is still estimating, but while the arm moves it is off by
+:math:`J\dot q\,\text{age}`; the prediction uses only what the controller has (q, q̇, θ̂_J and
+the frame's age) and is off by :math:`(J - \hat J)\dot q\,\text{age}` plus second-order terms,
+smaller as soon as Ĵ is roughly right. Measured (``benchmarks/bench_camera.py``, the paper's
+case 1 at 1 kHz): up to 100 ms both settle alike; beyond, the hold slows down and stops
+converging between 0.7 and 1 s of latency, while the prediction still settles at 1 s. With
+the composite kinematic term (Γ > 0) the difference is decisive: the hold feeds the motion
+:math:`J\dot q\,\tau` to ε as if it were a kinematic error, and the loop breaks at 300 ms on
+the paper's case (100 ms on a UR5), where the prediction converges to 1 s (0.5 s on the UR5).
 
 The whole schedule depends only on the settings, the control rate and the horizon, so it is
 computed once (:meth:`Camera.schedule`) and the simulation loop only looks it up.
@@ -102,8 +106,8 @@ class Camera:
         jitter: δ ≥ 0, width of the uniform extra delay of each frame, δ_k ∈ [0, δ); below the
             frame period 1/rate, so that frames never arrive out of order. [s]
         seed: seed of the jitter draws (``numpy.random.default_rng``).
-        predict: False (default): hold the newest frame; True: predict it forward with
-            Ĵ(q, θ̂_J) q̇ over its age (module docstring: why hold is the default).
+        predict: True (default): predict the newest frame forward with Ĵ(q, θ̂_J) q̇ over its
+            age; False: hold it as it is (module docstring: why prediction is the default).
 
     Raises:
         InvalidParameterError: a rate that is not positive and finite, a negative or
@@ -115,7 +119,7 @@ class Camera:
     latency: float = 0.0  # [s]
     jitter: float = 0.0  # [s]
     seed: int = 0
-    predict: bool = False
+    predict: bool = True
 
     def __post_init__(self) -> None:
         rate = _number("camera rate", self.rate)

@@ -201,7 +201,7 @@ def test_the_controller_holds_the_newest_delivered_frame() -> None:
 
     q, q̇ and I are always current; the settings and frames are in the metadata.
     """
-    camera = Camera(rate=50.0, latency=0.013)
+    camera = Camera(rate=50.0, latency=0.013, predict=False)
     controller, result = recorded_run(camera)
     schedule = camera.schedule(1000.0, result.t.size - 1)
     seen = np.array([m.X for m in controller.seen])
@@ -216,7 +216,8 @@ def test_the_controller_holds_the_newest_delivered_frame() -> None:
 
 def test_a_predicting_camera_adds_the_believed_motion_over_the_frame_age() -> None:
     """predict=True: X_seen = X(exposure) + age · Ĵ(q, θ̂_J) q̇, with the controller's θ̂_J."""
-    camera = Camera(rate=50.0, latency=0.013, predict=True)
+    camera = Camera(rate=50.0, latency=0.013)
+    assert camera.predict  # the default
     controller, result = recorded_run(camera)
     schedule = camera.schedule(1000.0, result.t.size - 1)
     exposure = schedule.exposure_samples[schedule.held_frame]
@@ -231,8 +232,9 @@ def test_a_predicting_camera_adds_the_believed_motion_over_the_frame_age() -> No
 def test_a_camera_at_the_control_rate_without_latency_is_the_camera_less_run() -> None:
     """A 1 kHz camera without latency is the camera-less run, bit for bit (noise included).
 
-    500 Hz is close: X is held one extra millisecond every other sample, so the differences
-    are of order ‖Ẋ‖ · 1 ms.
+    Also with the prediction: the frame's age is 0 at every sample. 500 Hz (held) is close:
+    X is held one extra millisecond every other sample, so the differences are of order
+    ‖Ẋ‖ · 1 ms.
     """
     resolved = paper_case()
     noise = MeasurementNoise(position_std=1e-4, velocity_std=1e-3, seed=3)
@@ -249,9 +251,10 @@ def test_a_camera_at_the_control_rate_without_latency_is_the_camera_less_run() -
             progress=False,
         )
 
-    plain, same, half = run(None), run(Camera(rate=1000.0)), run(Camera(rate=500.0))
-    for field in SERIES:
-        np.testing.assert_array_equal(getattr(plain, field), getattr(same, field), field)
+    plain, half = run(None), run(Camera(rate=500.0, predict=False))
+    for same in (run(Camera(rate=1000.0)), run(Camera(rate=1000.0, predict=False))):
+        for field in SERIES:
+            np.testing.assert_array_equal(getattr(plain, field), getattr(same, field), field)
     gap = np.max(np.abs(plain.X - half.X))
     assert 0.0 < gap < 2e-3  # [m]: ‖Ẋ‖ ≲ 1 m/s, one period of hold
 
@@ -266,19 +269,20 @@ def test_jittered_runs_are_reproducible() -> None:
 def test_paper_case_converges_with_a_30_hz_camera_and_33_ms_latency() -> None:
     """Paper case 1 at 1 kHz with X from a 30 Hz camera 33 ms late meets the paper's tolerances.
 
-    ‖e‖ ≤ 1 mm from 5 s on and ≤ 0.2 mm at 10 s, with the default hold.
+    ‖e‖ ≤ 1 mm from 5 s on and ≤ 0.2 mm at 10 s, with the prediction and with the hold.
     """
     resolved = paper_case()
-    result = run_closed_loop(
-        resolved.plant(),
-        resolved.controller(),
-        resolved.q0,
-        10.0,
-        mode="sampled",
-        output_rate=100.0,
-        camera=Camera(rate=30.0, latency=0.033),
-        progress=False,
-    )
-    error = np.linalg.norm(result.e, axis=1)
-    assert np.max(error[result.t >= 5.0]) < 1e-3 and error[-1] < 2e-4
-    assert result.metadata["camera"]["frame_count"] == 301
+    for predict in (True, False):
+        result = run_closed_loop(
+            resolved.plant(),
+            resolved.controller(),
+            resolved.q0,
+            10.0,
+            mode="sampled",
+            output_rate=100.0,
+            camera=Camera(rate=30.0, latency=0.033, predict=predict),
+            progress=False,
+        )
+        error = np.linalg.norm(result.e, axis=1)
+        assert np.max(error[result.t >= 5.0]) < 1e-3 and error[-1] < 2e-4
+        assert result.metadata["camera"]["frame_count"] == 301
