@@ -29,7 +29,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rled_control.camera import Camera  # noqa: E402
-from rled_control.controllers.spid import SPIDController  # noqa: E402
 from rled_control.errors import SimulationDivergedError  # noqa: E402
 from rled_control.scenario import ResolvedScenario, load_scenario  # noqa: E402
 from rled_control.simulation import run_closed_loop  # noqa: E402
@@ -50,14 +49,8 @@ class Outcome:
 
 def run(resolved: ResolvedScenario, camera: Camera | None, gamma: float, horizon: float) -> Outcome:
     """Paper case 1, sampled at 1 kHz, with this camera and Γ."""
-    controller = SPIDController(
-        resolved.regressor,
-        resolved.target,
-        dataclasses.replace(resolved.gains, Gamma=gamma),
-        resolved.estimates,
-        resolved.bounds,
-        saturation=resolved.saturation,
-    )
+    gains = dataclasses.replace(resolved.gains, Gamma=gamma)
+    controller = resolved.controller().with_gains(gains)
     try:
         result = run_closed_loop(
             resolved.plant(),

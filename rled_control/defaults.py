@@ -76,11 +76,42 @@ linear analysis holds inside the knee.
 
 **Adaptation rates** are proportional to the initial estimates they adapt, as in the paper
 (:math:`L_R = L_E = L_N = 3` for estimates of 10-15); :math:`L_1` is the paper's.
+
+**Composite kinematic term** (:func:`composite_gain`; not part of :func:`default_gains`, which
+keeps the paper's law). At rest the believed-tip error obeys
+:math:`\dot\varepsilon = -Y_h L_1 Y_h^T \Gamma \varepsilon` (DESIGN.md section 4): with a scalar
+Γ its rates lie between :math:`L_1 \Gamma \lambda_{\min}(Y_h Y_h^T)` and
+:math:`L_1 \Gamma \lambda_{\max}(Y_h Y_h^T)`. The rule sets the *fastest* identification
+rate anywhere, :math:`\kappa = \bar L_1 \Gamma \bar\sigma_h^2` with
+:math:`\bar\sigma_h^2 = \max_{\mathcal Q \cup \{q_0\}} \lambda_{\max}(Y_h Y_h^T)`, to a multiple
+of the slow closed-loop rate :math:`r = \min_j K_{I,j}\Lambda_j / K_{v,j}` (the integral rate
+above; 1.5 1/s by these rules, 3.1 1/s for the paper's gains):
+
+.. math:: \Gamma = \frac{c_\Gamma\, r}{\bar L_1 \bar\sigma_h^2}, \qquad
+    c_\Gamma = \text{COMPOSITE\_RATE\_RATIO} = 10.
+
+Slower (:math:`c_\Gamma \le 1`) leaves the believed tip millimetres to centimetres off at the
+end of a 10 s run; faster buys little in the well-observed directions (the slow ones are set
+by :math:`\lambda_{\min}/\lambda_{\max}` of the posture: 0.015 for a Panda at its target, 2e-4
+for the generated prismatic chain below) and the forward-Euler update needs :math:`h\kappa < 2`
+(at 1 kHz, :math:`\kappa = 15`-30 1/s is far from it). Measured in
+``benchmarks/bench_composite.py`` (10 s, continuous, ±20 % kinematic and ±30 % actuator
+errors, seeds 0-2): on the 7 arms looked at while choosing :math:`c_\Gamma` and on 3 of the 4
+held-out ones (UR5, the builder tests' 4-DOF chain, a 5-joint generated chain) the settling
+time changes by −0.97 to +0.35 s and the final ‖ε‖ goes from 15-190 mm to at most 2.2 mm
+(below 0.04 mm on 24 of the 30 runs). On the held-out 6-joint generated chain with a
+prismatic joint the rule *slows* the regulation (settling 7.5 → 11.7 s on seed 0; seeds 0 and
+2 not settled at 10 s): there the controller drives the prismatic joint 0.16 m beyond its
+limit (Γ = 0 too) and the final posture is nearly unobservable (:math:`\lambda_{\min}/
+\lambda_{\max} = 2\cdot 10^{-4}`). With a camera, the rule needs the camera's forward
+prediction (with a held frame the motion :math:`J\dot q\tau` looks like a kinematic error,
+and any Γ that matters breaks the loop at τ = 300 ms on the paper's case, 100 ms on a UR5).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -124,6 +155,8 @@ TORQUE_CONSTANT_RATE_RATIO = 0.1
 KINEMATIC_RATE = 1.0
 #: True viscous damping per unit of the largest joint inertia [1/s] (B_j = 0.5 M̄_j).
 DAMPING_PER_INERTIA = 0.5  # [1/s]
+#: Fastest identification rate of the composite term, per unit of the slow rate r [-].
+COMPOSITE_RATE_RATIO = 10.0
 #: Number of seeded configurations the rules are evaluated on.
 SAMPLE_COUNT = 64
 #: Finite-difference step of the gravity stiffness [rad] or [m].
@@ -149,6 +182,30 @@ class DefaultGains:
     sigma_start: float
     sigma_max: float
     lambda_m: float
+
+
+class PositionRegressorLike(Protocol):
+    """What :func:`composite_gain` needs of a kinematic regressor."""
+
+    def Y_h(self, q: np.ndarray) -> np.ndarray:  # noqa: N802 (the paper's symbol)
+        """The position regressor ∂h/∂θ at q (m, l)."""
+
+
+@dataclass(frozen=True)
+class CompositeGain:
+    """The composite kinematic gain Γ of :func:`composite_gain`, with what the rule used.
+
+    Attributes:
+        Gamma: Γ, the same on every task axis [1/s per unit of L₁].
+        integral_rate: r = min_j K_I,j Λ_j / K_v,j, the slow closed-loop rate [1/s].
+        position_sigma_squared: σ̄_h² = max λ_max(Y_h Y_hᵀ) over the sample and q0 [-].
+        identification_rate: κ = max L₁ · Γ · σ̄_h², the fastest identification rate [1/s].
+    """
+
+    Gamma: float
+    integral_rate: float
+    position_sigma_squared: float
+    identification_rate: float
 
 
 @dataclass(frozen=True)
@@ -293,6 +350,53 @@ def default_gains(
         sigma_start=sigma_start,
         sigma_max=sigma_max,
         lambda_m=bounds.lambda_m,
+    )
+
+
+def composite_gain(
+    arm: ArmModel,
+    regressor: PositionRegressorLike,
+    gains: SPIDGains,
+    *,
+    start: np.ndarray | None = None,
+    rate_ratio: float = COMPOSITE_RATE_RATIO,
+    seed: int = 0,
+) -> CompositeGain:
+    """Γ of the composite kinematic term by the rule of the module docstring.
+
+    Args:
+        arm: the nominal arm (its joint limits bound the workspace sample).
+        regressor: its kinematic regressor (the nominal structure: Y_h only).
+        gains: the other gains (K_I, Λ, K_v give the slow rate r; L₁ the adaptation gain).
+        start: the start configuration q0 (n,), added to the sample.
+        rate_ratio: c_Γ, the fastest identification rate per unit of r.
+        seed: seed of the workspace sample.
+
+    Raises:
+        InvalidParameterError: a rate ratio that is not positive and finite.
+    """
+    from rled_control.errors import InvalidParameterError
+
+    if not (np.isfinite(rate_ratio) and rate_ratio > 0.0):
+        raise InvalidParameterError("rate_ratio", rate_ratio, "must be positive and finite")
+    sample = workspace_sample(arm, seed=seed)
+    if start is not None:
+        sample = np.vstack((sample, np.asarray(start, dtype=float)[None, :]))
+    sigma_squared = 0.0
+    for q in sample:
+        position_regressor = regressor.Y_h(q)
+        sigma_squared = max(
+            sigma_squared,
+            float(np.linalg.eigvalsh(position_regressor @ position_regressor.T).max()),
+        )
+    integral_rate = float(np.min(gains.K_I * gains.Lambda / gains.K_v))
+    adaptation = float(np.max(gains.L_1))
+    gamma = rate_ratio * integral_rate / (adaptation * sigma_squared)
+    return CompositeGain(
+        Gamma=gamma,
+        integral_rate=integral_rate,
+        position_sigma_squared=sigma_squared,
+        identification_rate=adaptation * gamma * sigma_squared,
     )
 
 

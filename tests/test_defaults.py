@@ -17,6 +17,7 @@ from rled_control import ArmModel
 from rled_control.actuators import Actuators
 from rled_control.builder import scenario_from_arm, start_configuration
 from rled_control.defaults import (
+    COMPOSITE_RATE_RATIO,
     FILTER_RATIO,
     INTEGRAL_RATE,
     NOMINAL_ACCELERATION,
@@ -24,6 +25,7 @@ from rled_control.defaults import (
     RATED_CURRENT,
     VELOCITY_RATIO,
     DefaultGains,
+    composite_gain,
     default_actuators,
     default_damping,
     default_gains,
@@ -196,3 +198,25 @@ def test_scenario_from_arm_is_the_builder(arms: tuple[ArmModel, ArmModel]) -> No
     target = arm.position(start_configuration(arm)) + np.array([0.2, 0.25])
     options = {"kinematic_error": 0.2, "actuator_error": 0.3, "seed": 3}
     assert Scenario.from_arm(arm, target, **options) == scenario_from_arm(arm, target, **options)
+
+
+def test_composite_rule_on_the_paper_arm_is_worked_out_by_hand(
+    arms: tuple[ArmModel, ArmModel],
+) -> None:
+    """The composite rule on the paper's arm and gains: Γ = c_Γ r / (L₁ σ̄_h²) = 15.6.
+
+    By hand: Y_h = [R₁e_x, R₁₂e_x, R₁₂e_y], so Y_h Y_hᵀ = I + (R₁e_x)(R₁e_x)ᵀ has
+    λ_max = 2 at every q; r = K_I Λ / K_v = 260 · 12 / 1000 = 3.12 1/s, L₁ = 1.
+    """
+    from tests import spid_setup as paper
+
+    arm = arms[0]
+    rule = composite_gain(arm, KinematicRegressor(arm), paper.gains(), start=paper.initial_joints())
+    assert rule.position_sigma_squared == pytest.approx(2.0, abs=1e-12)
+    assert rule.integral_rate == pytest.approx(3.12, rel=1e-12)
+    assert rule.Gamma == pytest.approx(COMPOSITE_RATE_RATIO * 3.12 / 2.0, rel=1e-12)
+    assert rule.identification_rate == pytest.approx(COMPOSITE_RATE_RATIO * 3.12, rel=1e-12)
+    doubled_L1 = composite_gain(arm, KinematicRegressor(arm), paper.gains(L_1=2.0))
+    assert doubled_L1.Gamma == pytest.approx(rule.Gamma / 2.0)  # the rate is L₁ Γ σ̄_h²
+    with pytest.raises(InvalidParameterError, match="rate_ratio"):
+        composite_gain(arm, KinematicRegressor(arm), paper.gains(), rate_ratio=0.0)

@@ -28,10 +28,7 @@ def paper_case() -> ResolvedScenario:
 def controller(gamma: float = 0.0) -> SPIDController:
     """Paper case 1's controller with Γ = ``gamma``."""
     r = paper_case()
-    gains = dataclasses.replace(r.gains, Gamma=gamma)
-    return SPIDController(
-        r.regressor, r.target, gains, r.estimates, r.bounds, saturation=r.saturation
-    )
+    return r.controller().with_gains(dataclasses.replace(r.gains, Gamma=gamma))
 
 
 def test_a_sampled_run_split_in_two_is_the_same_run() -> None:

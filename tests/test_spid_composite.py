@@ -296,14 +296,7 @@ def paper_case() -> ResolvedScenario:
 
 def composite_controller(resolved: ResolvedScenario, gamma: Any) -> SPIDController:
     """The scenario's controller with Γ = ``gamma``."""
-    return SPIDController(
-        resolved.regressor,
-        resolved.target,
-        dataclasses.replace(resolved.gains, Gamma=gamma),
-        resolved.estimates,
-        resolved.bounds,
-        saturation=resolved.saturation,
-    )
+    return resolved.controller().with_gains(dataclasses.replace(resolved.gains, Gamma=gamma))
 
 
 def believed_tip_error(controller: SPIDController, result: SimulationResult) -> np.ndarray:
@@ -338,3 +331,44 @@ def test_paper_case_believed_tip_converges_onto_the_true_tip_while_regulating() 
     assert epsilon[-1] < 1e-6 < 0.02 < runs[0.0][0][-1]
     error = np.linalg.norm(result.e, axis=1)
     assert np.max(error[result.t >= 5.0]) < 1e-3 and error[-1] < 2e-4
+
+
+def test_any_arm_run_with_the_rule_gamma_regulates_and_pins_the_believed_tip() -> None:
+    """UR5 by the default rules (±20 % kinematic, ±30 % actuator errors) with the rule's Γ.
+
+    The tip settles within 1 mm before 10 s and ends within 0.1 mm (as with Γ = 0), and
+    ‖ε‖ ends below 0.1 mm while Γ = 0 leaves it above 10 cm.
+    """
+    from rled_control.builder import scenario_from_arm, start_configuration
+    from rled_control.defaults import composite_gain
+    from tests.arms import load_arm
+    from tests.test_builder import reachable_target
+
+    arm = load_arm("ur5")
+    target = reachable_target(arm, start_configuration(arm))
+    resolved = scenario_from_arm(
+        arm, target.tolist(), kinematic_error=0.2, actuator_error=0.3, seed=0
+    ).resolve()
+    rule = composite_gain(arm, resolved.regressor, resolved.gains, start=resolved.q0)
+    finals = {}
+    for gamma in (0.0, rule.Gamma):
+        controller = composite_controller(resolved, gamma)
+        result = run_closed_loop(resolved.plant(), controller, resolved.q0, 10.0, output_rate=50.0)
+        settling = result.settling_time()
+        assert settling is not None and settling < 10.0 and result.error_norm[-1] < 1e-4
+        finals[gamma] = believed_tip_error(controller, result)[-1]
+    assert finals[rule.Gamma] < 1e-4 and finals[0.0] > 0.1
+
+
+def test_with_gains_and_retargeted_keep_everything_else() -> None:
+    """with_gains(g) and retargeted(x) change only the gains or the target of the controller."""
+    base, composite = rig("paper").controller(), composite_rig("paper").gains
+    for other, gains, target in (
+        (base.with_gains(composite), composite, base.target),
+        (base.retargeted([0.6, 0.3]), base.gains, np.array([0.6, 0.3])),
+    ):
+        assert other.gains is gains and other.regressor is base.regressor
+        np.testing.assert_array_equal(other.target, target)
+        assert other.initial_estimates is base.initial_estimates and other.bounds is base.bounds
+        assert other.saturation is base.saturation and other.adapt == base.adapt
+        np.testing.assert_array_equal(other.initial_state(), base.initial_state())

@@ -654,10 +654,21 @@ class SPIDController(Controller):
         Raises:
             InvalidParameterError: a target of the wrong shape or not finite.
         """
+        return self._rebuilt(target, self._gains)
+
+    def with_gains(self, gains: SPIDGains) -> SPIDController:
+        """This controller with other gains (e.g. ``dataclasses.replace(c.gains, Gamma=...)``).
+
+        Raises:
+            InvalidParameterError: gains of the wrong sizes (see the constructor).
+        """
+        return self._rebuilt(self._target, gains)
+
+    def _rebuilt(self, target: ArrayLike, gains: SPIDGains) -> SPIDController:
         return SPIDController(
             self._regressor,
             target,
-            self._gains,
+            gains,
             self._initial_estimates,
             self._bounds,
             saturation=self._saturation,
