@@ -5,12 +5,15 @@ Uncertain Kinematics", for any serial URDF arm loaded through Pinocchio.
 
 The layers, each its own module: :class:`ArmModel` (the arm from a URDF),
 :class:`KinematicRegressor` (Y_J of its chain), :class:`Actuators` and :class:`RLEDPlant`
-(the plant), :class:`SPIDController` (the paper's law), :func:`run_closed_loop` (the
-simulation), :class:`Scenario` / :func:`load_scenario` / :func:`simulate` (YAML entry points)
-and :mod:`rled_control.viz` (meshcat playback, imported on demand).
+(the plant), :class:`SPIDController` (the paper's law, with an optional composite kinematic
+term), :func:`run_closed_loop` (the simulation; :class:`Camera` for an X that comes late,
+:func:`run_setpoints` for a sequence of targets), :class:`Scenario` / :func:`load_scenario` /
+:func:`simulate` (YAML entry points) and :mod:`rled_control.viz` (meshcat playback, imported
+on demand).
 """
 
 from rled_control.actuators import Actuators
+from rled_control.camera import Camera
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
 from rled_control.errors import RLEDControlError
 from rled_control.kinematics import KinematicRegressor
@@ -19,11 +22,13 @@ from rled_control.plant import Measurement, RLEDPlant
 from rled_control.result import SimulationResult
 from rled_control.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.scenario import Scenario, load_scenario, simulate
+from rled_control.setpoints import run_setpoints
 from rled_control.simulation import MeasurementNoise, run_closed_loop
 
 __all__ = [
     "Actuators",
     "ArmModel",
+    "Camera",
     "KinematicRegressor",
     "LinearSaturation",
     "Measurement",
@@ -40,6 +45,7 @@ __all__ = [
     "get_saturation",
     "load_scenario",
     "run_closed_loop",
+    "run_setpoints",
     "simulate",
 ]
 __version__ = "0.1.0"
