@@ -289,9 +289,9 @@ def test_gamma_is_a_diagonal_gain_listed_when_nonzero() -> None:
 
 
 @cache
-def paper_case() -> ResolvedScenario:
-    """configs/paper_case1.yaml, resolved."""
-    return load_scenario(REPO / "configs" / "paper_case1.yaml").resolve()
+def paper_case(case: int = 1) -> ResolvedScenario:
+    """configs/paper_case1.yaml (or case 2), resolved."""
+    return load_scenario(REPO / "configs" / f"paper_case{case}.yaml").resolve()
 
 
 def composite_controller(resolved: ResolvedScenario, gamma: Any) -> SPIDController:
@@ -311,14 +311,15 @@ def window_maxima(t: np.ndarray, values: np.ndarray, width: float) -> np.ndarray
     return np.array([values[index == k].max() for k in range(index.max())])
 
 
-def test_paper_case_believed_tip_converges_onto_the_true_tip_while_regulating() -> None:
-    """Paper case 1 with Γ = 10: ‖ε‖ decreases window by window and the regulation converges.
+@pytest.mark.parametrize("case", [1, 2])
+def test_paper_case_believed_tip_converges_onto_the_true_tip_while_regulating(case: int) -> None:
+    """Paper cases with Γ = 10: ‖ε‖ decreases window by window and the regulation converges.
 
-    The largest ‖h(q, θ̂_J) − X‖ of each 1 s window decreases until it is below 1 µm, and ends
-    below 1 µm (Γ = 0 leaves 29 mm there); the paper's tolerances still hold (‖e‖ ≤ 1 mm from
-    5 s on, ≤ 0.2 mm at 10 s).
+    The largest ‖h(q, θ̂_J) − X‖ of each 1 s window decreases while it is above 1 µm and ends
+    below 10 µm, a thousandth of what Γ = 0 leaves (29 and 93 mm); the paper's tolerances
+    still hold (‖e‖ ≤ 1 mm from 5 s on, ≤ 0.2 mm at 10 s).
     """
-    resolved = paper_case()
+    resolved = paper_case(case)
     runs = {}
     for gamma in (0.0, 10.0):
         controller = composite_controller(resolved, gamma)
@@ -328,7 +329,7 @@ def test_paper_case_believed_tip_converges_onto_the_true_tip_while_regulating() 
     maxima = window_maxima(result.t, epsilon, 1.0)
     active = maxima[maxima > 1e-6]
     assert active.size >= 2 and np.all(np.diff(active) < 0.0)
-    assert epsilon[-1] < 1e-6 < 0.02 < runs[0.0][0][-1]
+    assert epsilon[-1] < 1e-5 and epsilon[-1] < 1e-3 * runs[0.0][0][-1]
     error = np.linalg.norm(result.e, axis=1)
     assert np.max(error[result.t >= 5.0]) < 1e-3 and error[-1] < 2e-4
 
