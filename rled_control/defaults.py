@@ -76,17 +76,48 @@ linear analysis holds inside the knee.
 
 **Adaptation rates** are proportional to the initial estimates they adapt, as in the paper
 (:math:`L_R = L_E = L_N = 3` for estimates of 10-15); :math:`L_1` is the paper's.
+
+**Composite kinematic term** (:func:`composite_gain`; not part of :func:`default_gains`, which
+keeps the paper's law). At rest the believed-tip error obeys
+:math:`\dot\varepsilon = -Y_h L_1 Y_h^T \Gamma \varepsilon` (DESIGN.md section 5): with a scalar
+Γ its rates lie between :math:`L_1 \Gamma \lambda_{\min}(Y_h Y_h^T)` and
+:math:`L_1 \Gamma \lambda_{\max}(Y_h Y_h^T)`. The rule sets the *fastest* identification
+rate anywhere, :math:`\kappa = \bar L_1 \Gamma \bar\sigma_h^2` with
+:math:`\bar\sigma_h^2 = \max_{\mathcal Q \cup \{q_0\}} \lambda_{\max}(Y_h Y_h^T)`, to a multiple
+of the slow closed-loop rate :math:`r = \min_j K_{I,j}\Lambda_j / K_{v,j}` (the integral rate
+above; 1.5 1/s by these rules, 3.1 1/s for the paper's gains):
+
+.. math:: \Gamma = \frac{c_\Gamma\, r}{\bar L_1 \bar\sigma_h^2}, \qquad
+    c_\Gamma = \text{COMPOSITE\_RATE\_RATIO} = 10.
+
+Slower (:math:`c_\Gamma \le 1`) leaves the believed tip millimetres to centimetres off at the
+end of a 10 s run; faster buys little in the well-observed directions (the slow ones are set
+by :math:`\lambda_{\min}/\lambda_{\max}` of the posture: 0.015 for a Panda at its target, 2e-4
+for the generated prismatic chain below) and the forward-Euler update needs :math:`h\kappa < 2`
+(at 1 kHz, :math:`\kappa = 15`-30 1/s is far from it). Measured in
+``benchmarks/bench_composite.py`` (10 s, continuous, ±20 % kinematic and ±30 % actuator
+errors, seeds 0-2): on the 7 arms looked at while choosing :math:`c_\Gamma` and on 3 of the 4
+held-out ones (UR5, the builder tests' 4-DOF chain, a 5-joint generated chain) the settling
+time changes by −0.97 to +0.35 s and the final ‖ε‖ goes from 15-190 mm to at most 2.2 mm
+(below 0.04 mm on 24 of the 30 runs). On the held-out 6-joint generated chain with a
+prismatic joint the rule *slows* the regulation (settling 7.5 → 11.7 s on seed 0; seeds 0 and
+2 not settled at 10 s): there the controller drives the prismatic joint 0.16 m beyond its
+limit (Γ = 0 too) and the final posture is nearly unobservable (:math:`\lambda_{\min}/
+\lambda_{\max} = 2\cdot 10^{-4}`). With a camera, the rule needs the camera's forward
+prediction (with a held frame the motion :math:`J\dot q\tau` looks like a kinematic error,
+and any Γ that matters breaks the loop at τ = 300 ms on the paper's case, 100 ms on a UR5).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from rled_control.actuators import Actuators
 from rled_control.controllers.spid import SPIDGains
+from rled_control.errors import InvalidParameterError
 from rled_control.ik import inverse_kinematics
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.model import ArmModel
@@ -157,10 +188,36 @@ BARRIER_STRENGTH_RATIO = 2.0
 SETTLING_TOLERANCE = 1e-3  # [m]
 #: Least damping ratio of the linearised design loop that α may give [-].
 LEAST_DAMPING = 0.12
+#: Fastest identification rate of the composite term, per unit of the slow rate r [-].
+COMPOSITE_RATE_RATIO = 10.0
 #: Number of seeded configurations the rules are evaluated on.
 SAMPLE_COUNT = 64
 #: Finite-difference step of the gravity stiffness [rad] or [m].
 GRAVITY_STEP = 1e-5
+
+
+class PositionRegressorLike(Protocol):
+    """What :func:`composite_gain` needs of a kinematic regressor."""
+
+    def Y_h(self, q: np.ndarray) -> np.ndarray:  # noqa: N802 (the paper's symbol)
+        """The position regressor ∂h/∂θ at q (m, l)."""
+
+
+@dataclass(frozen=True)
+class CompositeGain:
+    """The composite kinematic gain Γ of :func:`composite_gain`, with what the rule used.
+
+    Attributes:
+        Gamma: Γ, the same on every task axis [1/s per unit of L₁].
+        integral_rate: r = min_j K_I,j Λ_j / K_v,j, the slow closed-loop rate [1/s].
+        position_sigma_squared: σ̄_h² = max λ_max(Y_h Y_hᵀ) over the sample and q0 [-].
+        identification_rate: κ = max L₁ · Γ · σ̄_h², the fastest identification rate [1/s].
+    """
+
+    Gamma: float
+    integral_rate: float
+    position_sigma_squared: float
+    identification_rate: float
 
 
 @dataclass(frozen=True)
@@ -548,21 +605,22 @@ def default_gains(
     approach = max(start_error - gamma, 0.0) / (alpha * saturation_bound * axis_gain)
     linear = np.log(max(np.sqrt(arm.m) * gamma, SETTLING_TOLERANCE) / SETTLING_TOLERANCE)
     predicted = approach + float(linear) / max(slowest, 1e-9)
+    gains = SPIDGains(
+        k_p=k_p,
+        K_v=K_v,
+        K_I=K_I,
+        Lambda=Lambda,
+        alpha=alpha,
+        K_D=K_D,
+        L_1=np.full(regressor.l, KINEMATIC_RATE),
+        L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
+        L_L=rate * L_hat,
+        L_R=rate * R_hat,
+        L_E=rate * np.asarray(back_emf, dtype=float),
+        L_N=rate * np.asarray(torque_constant, dtype=float),
+    )
     return DefaultGains(
-        gains=SPIDGains(
-            k_p=k_p,
-            K_v=K_v,
-            K_I=K_I,
-            Lambda=Lambda,
-            alpha=alpha,
-            K_D=K_D,
-            L_1=np.full(regressor.l, KINEMATIC_RATE),
-            L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
-            L_L=rate * L_hat,
-            L_R=rate * R_hat,
-            L_E=rate * np.asarray(back_emf, dtype=float),
-            L_N=rate * np.asarray(torque_constant, dtype=float),
-        ),
+        gains=gains,
         gamma=gamma,
         limit_avoidance=default_limit_avoidance(arm, jacobians, saturation_bound),
         goal=goal,
@@ -597,6 +655,51 @@ def default_limit_avoidance(
     pull = np.max([np.abs(jacobian).sum(axis=0) for jacobian in jacobians], axis=0)
     strength = np.where(limited, BARRIER_STRENGTH_RATIO * saturation_bound * pull, 0.0)
     return LimitAvoidance(lower=lower, upper=upper, width=width, strength=strength)
+
+
+def composite_gain(
+    arm: ArmModel,
+    regressor: PositionRegressorLike,
+    gains: SPIDGains,
+    *,
+    start: np.ndarray | None = None,
+    rate_ratio: float = COMPOSITE_RATE_RATIO,
+    seed: int = 0,
+) -> CompositeGain:
+    """Γ of the composite kinematic term by the rule of the module docstring.
+
+    Args:
+        arm: the nominal arm (its joint limits bound the workspace sample).
+        regressor: its kinematic regressor (the nominal structure: Y_h only).
+        gains: the other gains (K_I, Λ, K_v give the slow rate r; L₁ the adaptation gain).
+        start: the start configuration q0 (n,), added to the sample.
+        rate_ratio: c_Γ, the fastest identification rate per unit of r.
+        seed: seed of the workspace sample.
+
+    Raises:
+        InvalidParameterError: a rate ratio that is not positive and finite.
+    """
+    if not (np.isfinite(rate_ratio) and rate_ratio > 0.0):
+        raise InvalidParameterError("rate_ratio", rate_ratio, "must be positive and finite")
+    sample = workspace_sample(arm, seed=seed)
+    if start is not None:
+        sample = np.vstack((sample, np.asarray(start, dtype=float)[None, :]))
+    sigma_squared = 0.0
+    for q in sample:
+        position_regressor = regressor.Y_h(q)
+        sigma_squared = max(
+            sigma_squared,
+            float(np.linalg.eigvalsh(position_regressor @ position_regressor.T).max()),
+        )
+    integral_rate = float(np.min(gains.K_I * gains.Lambda / gains.K_v))
+    adaptation = float(np.max(gains.L_1))
+    gamma = rate_ratio * integral_rate / (adaptation * sigma_squared)
+    return CompositeGain(
+        Gamma=gamma,
+        integral_rate=integral_rate,
+        position_sigma_squared=sigma_squared,
+        identification_rate=adaptation * gamma * sigma_squared,
+    )
 
 
 def scalar_loop_roots(

@@ -10,7 +10,8 @@ it by attribute. It holds:
 * the true motors (:class:`~rled_control.actuators.Actuators`) and damping B;
 * :class:`ControllerRecord` — the controller's type, settings and its estimates'
   descriptions (:class:`~rled_control.controllers.base.EstimateInfo`);
-* the :class:`~rled_control.settings.SimulationSettings`, the target, q(0) and the horizon;
+* the :class:`~rled_control.settings.SimulationSettings` (with the camera, if any), the
+  target, q(0), the controller's initial state when it was not its own, and the horizon;
 * :class:`ScenarioRecord` — when the run came from a scenario: its name, its complete YAML
   (``rled-control run`` on it repeats the run), the example-robot-data name and the true
   kinematic parameters θ_J of the URDF.
@@ -251,6 +252,8 @@ class RunRecord:
         qd0: the initial joint velocities (n,). [rad/s or m/s]
         I0: the initial currents (n,). [A]
         horizon: the requested simulated duration. [s]
+        controller_state0: the controller state the run started from when it was given
+            (a run that continues another), ``None`` for the controller's own initial state.
         stops: the plant's hard stops at the joint limits, or ``None`` (none enforced).
         scenario: the scenario it came from, or ``None`` for a direct
             :func:`~rled_control.simulation.run_closed_loop`.
@@ -266,6 +269,7 @@ class RunRecord:
     qd0: tuple[float, ...]
     I0: tuple[float, ...]  # noqa: N815 (paper symbol)
     horizon: float
+    controller_state0: tuple[float, ...] | None = None
     stops: JointStops | None = None
     scenario: ScenarioRecord | None = None
 
@@ -280,6 +284,7 @@ class RunRecord:
         I0: ArrayLike,  # noqa: N803 (paper symbol)
         horizon: float,
         settings: SimulationSettings,
+        controller_state0: ArrayLike | None = None,
         scenario: ScenarioRecord | None = None,
     ) -> RunRecord:
         """The record of a run of ``controller`` on ``plant``."""
@@ -299,6 +304,7 @@ class RunRecord:
             qd0=_floats(qd0),
             I0=_floats(I0),
             horizon=float(horizon),
+            controller_state0=None if controller_state0 is None else _floats(controller_state0),
             stops=plant.stops,
             scenario=scenario,
         )
@@ -349,6 +355,9 @@ class RunRecord:
             "qd0": list(self.qd0),
             "I0": list(self.I0),
             "horizon": self.horizon,
+            "controller_state0": None
+            if self.controller_state0 is None
+            else list(self.controller_state0),
             "stops": None if self.stops is None else self.stops.to_dict(),
             "scenario": None if self.scenario is None else self.scenario.to_json(),
         }
@@ -363,6 +372,7 @@ class RunRecord:
         try:
             scenario = data["scenario"]
             stops = data.get("stops")
+            state0 = data.get("controller_state0")
             return cls(
                 arm=ArmRecord.from_json(data["arm"]),
                 actuators=Actuators(**data["actuators"]),
@@ -374,6 +384,7 @@ class RunRecord:
                 qd0=_floats(data["qd0"]),
                 I0=_floats(data["I0"]),
                 horizon=float(data["horizon"]),
+                controller_state0=None if state0 is None else _floats(state0),
                 stops=None if stops is None else JointStops.from_dict(stops),
                 scenario=None if scenario is None else ScenarioRecord.from_json(scenario),
             )

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from rled_control.camera import CameraFrames
 from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError, RLEDControlError
 from rled_control.record import RunRecord
@@ -30,12 +31,17 @@ __all__ = ["Divergence", "ResultFileError", "SimulationResult"]
 #: the time-series fields, (N,) for t and (N, ·) for the others
 _SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "e")
 
+#: the time-series fields of a result, in order (public name)
+SERIES = _SERIES
+
 #: format marker written into every file
 _FORMAT = "rled-control-result/2"
 #: the markers of older formats this version recognises but does not read
 _OLD_FORMATS = ("rled-control-result/1",)
 #: prefix of an estimate's array in the file
 _ESTIMATE_PREFIX = "estimate."
+#: prefix of the camera frames' arrays in the file
+_CAMERA_PREFIX = "camera."
 
 
 class ResultFileError(RLEDControlError, ValueError):
@@ -100,6 +106,10 @@ class SimulationResult:
         truncated: True for a partial record (the run diverged; see :attr:`divergence`).
         wall_time: wall-clock duration of the run. [s]
         divergence: where and why a truncated run stopped, or ``None``.
+        final_controller_state: the controller state at the last sample (state_size,), from
+            which a run continues this one
+            (``run_closed_loop(..., controller_state0=...)``); ``None`` for an empty record.
+        camera_frames: the frames the camera exposed (``settings.camera``), or ``None``.
     """
 
     t: np.ndarray
@@ -116,6 +126,8 @@ class SimulationResult:
     truncated: bool = False
     wall_time: float | None = None
     divergence: Divergence | None = None
+    final_controller_state: np.ndarray | None = None
+    camera_frames: CameraFrames | None = None
 
     def __post_init__(self) -> None:
         t = np.array(self.t, dtype=float)
@@ -154,6 +166,18 @@ class SimulationResult:
         object.__setattr__(self, "truncated", bool(self.truncated))
         if self.wall_time is not None:
             object.__setattr__(self, "wall_time", float(self.wall_time))
+        if self.final_controller_state is not None:
+            state = np.array(self.final_controller_state, dtype=float)
+            if state.ndim != 1:
+                raise InvalidParameterError(
+                    "final_controller_state", state.shape, "must be 1-D (state_size,)"
+                )
+            state.setflags(write=False)
+            object.__setattr__(self, "final_controller_state", state)
+        if self.camera_frames is not None and not isinstance(self.camera_frames, CameraFrames):
+            raise InvalidParameterError(
+                "camera_frames", self.camera_frames, "must be a rled_control.camera.CameraFrames"
+            )
 
     def __getattr__(self, name: str) -> np.ndarray:
         """An estimate's series by its name (``result.theta_J``)."""
@@ -350,6 +374,11 @@ class SimulationResult:
         arrays["wall_time"] = np.array(np.nan if self.wall_time is None else self.wall_time)
         divergence = None if self.divergence is None else vars(self.divergence)
         arrays["divergence"] = np.array(json.dumps(divergence))
+        if self.final_controller_state is not None:
+            arrays["final_controller_state"] = self.final_controller_state
+        if self.camera_frames is not None:
+            for name, values in self.camera_frames.to_arrays().items():
+                arrays[_CAMERA_PREFIX + name] = values
         with target.open("wb") as handle:
             np.savez_compressed(handle, **arrays)
         return target
@@ -402,6 +431,15 @@ class SimulationResult:
             values["wall_time"] = None if math.isnan(wall_time) else wall_time
             divergence = json.loads(str(archive["divergence"]))
             values["divergence"] = None if divergence is None else Divergence(**divergence)
+            if "final_controller_state" in archive.files:
+                values["final_controller_state"] = archive["final_controller_state"]
+            camera = {
+                name[len(_CAMERA_PREFIX) :]: archive[name]
+                for name in archive.files
+                if name.startswith(_CAMERA_PREFIX)
+            }
+            if camera:
+                values["camera_frames"] = CameraFrames.from_arrays(camera)
         return cls(**values)
 
     def __repr__(self) -> str:

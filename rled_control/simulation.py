@@ -19,7 +19,9 @@ Two modes:
     A digital controller at ``sample_rate``: at each sample it measures (optionally with
     noise), computes the voltage, holds it (zero-order hold) and advances its own state by
     one forward-Euler step (:meth:`Controller.advance`); the plant is integrated between
-    samples by fixed-step RK4 with ``substeps`` steps per sample.
+    samples by fixed-step RK4 with ``substeps`` steps per sample. Optionally X comes from a
+    :class:`~rled_control.camera.Camera` (``settings.camera``) with its own rate, latency and
+    jitter: the controller holds, or predicts forward, the newest delivered frame.
 
 How to integrate is one value, :class:`~rled_control.settings.SimulationSettings`. The run
 writes its :class:`~rled_control.record.RunRecord` (arm, motors, damping, controller,
@@ -43,6 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
+from rled_control.camera import CameraFeed, CameraFrames
 from rled_control.controllers.base import Controller
 from rled_control.errors import (
     InvalidParameterError,
@@ -106,6 +109,8 @@ class _Recorder:
         self.u = np.empty((count, n))
         self.X = np.empty((count, m))
         self.blocks = {name: np.empty((count, size)) for name, size in blocks.items()}
+        self.controller_state: np.ndarray | None = None  # at the last recorded sample
+        self.camera_frames: CameraFrames | None = None
 
     def add_many(
         self,
@@ -147,6 +152,8 @@ class _Recorder:
             truncated=divergence is not None,
             wall_time=wall_time,
             divergence=divergence,
+            final_controller_state=self.controller_state,
+            camera_frames=self.camera_frames,
             **series,
         )
 
@@ -184,12 +191,16 @@ def run_closed_loop(
     metadata: dict[str, Any] | None = None,
     qd0: ArrayLike | None = None,
     I0: ArrayLike | None = None,  # noqa: N803 (paper symbol)
+    controller_state0: ArrayLike | None = None,
     scenario: ScenarioRecord | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` for ``horizon`` seconds.
 
     The run starts from rest at q0 (DESIGN A9: q̇ = 0, I = 0) with the controller at its
-    initial state.
+    initial state, unless ``qd0``, ``I0`` and ``controller_state0`` say otherwise: a run
+    continues another from its last sample with ``q0, qd0, I0 = r.q[-1], r.qd[-1], r.I[-1]``
+    and ``controller_state0 = r.final_controller_state``
+    (:func:`rled_control.setpoints.run_setpoints` does so).
 
     Args:
         plant: the true RLED plant.
@@ -203,6 +214,8 @@ def run_closed_loop(
         metadata: the caller's own JSON-able notes, stored as ``result.metadata``.
         qd0: initial joint velocities (default zero). [rad/s]
         I0: initial currents (default zero). [A]
+        controller_state0: initial controller state (state_size,); default
+            ``controller.initial_state()``.
         scenario: what the run's scenario knows (name, YAML, true θ_J), for the record.
 
     Returns:
@@ -210,7 +223,9 @@ def run_closed_loop(
         controller's estimates) with its :class:`~rled_control.record.RunRecord`.
 
     Raises:
-        InvalidParameterError: a bad horizon or q0 shape (the settings check their own).
+        InvalidParameterError: a bad horizon or q0 shape, a controller_state0 of the wrong
+            shape or not finite, a predicting camera with a controller that has no believed
+            kinematics (the settings check their own).
         SimulationDivergedError: the loop diverged; ``.result`` holds the record up to then
             (``truncated=True``).
     """
@@ -224,7 +239,18 @@ def run_closed_loop(
     qd0 = zeros if qd0 is None else qd0
     I0 = zeros if I0 is None else I0  # noqa: N806 (paper symbol)
     plant_state0 = plant.pack_state(q0, qd0, I0)
-    controller_state0 = np.asarray(controller.initial_state(), dtype=float)
+    given_state0 = controller_state0
+    controller_state0 = np.array(
+        controller.initial_state() if given_state0 is None else given_state0, dtype=float
+    )
+    if controller_state0.shape != (controller.state_size,) or not np.all(
+        np.isfinite(controller_state0)
+    ):
+        raise InvalidParameterError(
+            "controller_state0",
+            given_state0,
+            f"must be {controller.state_size} finite values (the controller state)",
+        )
     record = RunRecord.of(
         plant,
         controller,
@@ -233,6 +259,7 @@ def run_closed_loop(
         I0=plant_state0[2 * n :],
         horizon=horizon,
         settings=settings,
+        controller_state0=None if given_state0 is None else controller_state0,
         scenario=scenario,
     )
     blocks = {info.name: info.size for info in controller.estimate_info}
@@ -398,6 +425,7 @@ def _record_states(
         voltage = np.clip(voltage, -limit, limit)
     estimates = controller.estimates_many(controller_states)
     recorder.add_many(times, batch, output.desired_current, voltage, estimates)
+    recorder.controller_state = np.array(controller_states[-1])
 
 
 def _rk4(
@@ -440,6 +468,10 @@ def _run_sampled(loop: _Loop) -> None:
     period = 1.0 / sample_rate
     count = int(math.ceil(horizon * sample_rate - 1e-9))
     rng = None if noise is None else np.random.default_rng(noise.seed)
+    camera = None
+    if settings.camera is not None:  # X from the camera's precomputed schedule
+        believed = getattr(controller, "believed_velocity", None)
+        camera = CameraFeed(settings.camera, sample_rate, count, plant.m, believed)
     progress_every = max(1, count // 100)
     screen = min(max_state, max_joint_velocity) ** 2
 
@@ -467,6 +499,8 @@ def _run_sampled(loop: _Loop) -> None:
                     truth.qd + noise.velocity_std * rng.standard_normal(n),
                     truth.I,
                 )
+            if camera is not None:
+                seen = camera.measure(k, seen, xc)
             out = step(seen, xc)
             u = out.voltage if clip is None else clip(out.voltage)
             if k % stride == 0 or k == count:
@@ -505,3 +539,7 @@ def _run_sampled(loop: _Loop) -> None:
             record_u[:recorded],
             controller.estimates_many(record_x[:recorded, split:]),
         )
+        if recorded:
+            loop.recorder.controller_state = record_x[recorded - 1, split:].copy()
+        if camera is not None:
+            loop.recorder.camera_frames = camera.frames()

@@ -20,6 +20,7 @@ from rled_control.defaults import (
     BARRIER_STRENGTH_RATIO,
     BARRIER_WIDTH_MAX,
     BARRIER_WIDTH_RATIO,
+    COMPOSITE_RATE_RATIO,
     CURRENT_STEP_FRACTION,
     FILTER_RATIO,
     INTEGRAL_RATE,
@@ -34,6 +35,7 @@ from rled_control.defaults import (
     TORQUE_STEP_RATIO,
     VELOCITY_RATIO,
     DefaultGains,
+    composite_gain,
     default_actuators,
     default_damping,
     default_gains,
@@ -453,3 +455,25 @@ def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(
     np.testing.assert_array_equal(settings.estimates.theta_J, drawn.theta_J)
     np.testing.assert_array_equal(settings.estimates.theta_KE, drawn.back_emf)
     np.testing.assert_array_equal(settings.bounds.theta_J_max, drawn.theta_J_max)
+
+
+def test_composite_rule_on_the_paper_arm_is_worked_out_by_hand(
+    arms: tuple[ArmModel, ArmModel],
+) -> None:
+    """The composite rule on the paper's arm and gains: Γ = c_Γ r / (L₁ σ̄_h²) = 15.6.
+
+    By hand: Y_h = [R₁e_x, R₁₂e_x, R₁₂e_y], so Y_h Y_hᵀ = I + (R₁e_x)(R₁e_x)ᵀ has
+    λ_max = 2 at every q; r = K_I Λ / K_v = 260 · 12 / 1000 = 3.12 1/s, L₁ = 1.
+    """
+    from tests import spid_setup as paper
+
+    arm = arms[0]
+    rule = composite_gain(arm, KinematicRegressor(arm), paper.gains(), start=paper.initial_joints())
+    assert rule.position_sigma_squared == pytest.approx(2.0, abs=1e-12)
+    assert rule.integral_rate == pytest.approx(3.12, rel=1e-12)
+    assert rule.Gamma == pytest.approx(COMPOSITE_RATE_RATIO * 3.12 / 2.0, rel=1e-12)
+    assert rule.identification_rate == pytest.approx(COMPOSITE_RATE_RATIO * 3.12, rel=1e-12)
+    doubled_L1 = composite_gain(arm, KinematicRegressor(arm), paper.gains(L_1=2.0))
+    assert doubled_L1.Gamma == pytest.approx(rule.Gamma / 2.0)  # the rate is L₁ Γ σ̄_h²
+    with pytest.raises(InvalidParameterError, match="rate_ratio"):
+        composite_gain(arm, KinematicRegressor(arm), paper.gains(), rate_ratio=0.0)

@@ -9,7 +9,7 @@ r"""The SP-ID controller in a scenario: its section, its resolution, its registr
       type: spid            # the default when a scenario names no type
       gains: {k_p: 200.0, K_v: 1000.0, K_I: 260.0, Lambda: 12.0, alpha: 5.0, K_D: 300.0,
               L_1: 1.0, L_2: 1.0, L_L: 3.0, L_R: 3.0, L_E: 3.0, L_N: 3.0,
-              allow_zero_integral: false}
+              allow_zero_integral: false, Gamma: 0.0}
       estimates: {theta_J: {joint2.x: 0.5, ...}, L_hat: 2.5, R_hat: [10.0, 12.0],
                   K_E_hat: [15.0, 10.0], K_N_hat: [15.0, 12.0], K_N_prime_hat: null}
       bounds: {theta_J_min: {...}, theta_J_max: {...}, theta_K_min: 0.001}
@@ -87,6 +87,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ESTIMATE_SYMBOLS",
     "PER_PARAMETER_GAINS",
+    "PER_TASK_AXIS_GAINS",
     "SPID",
     "BoundsConfig",
     "EstimatesConfig",
@@ -107,17 +108,22 @@ ESTIMATE_SYMBOLS: dict[str, str] = {
     "R_hat": "theta_R",
     "K_E_hat": "theta_KE",
 }
-#: The gains with one value per kinematic parameter (the others: one per joint, or a scalar).
+#: The gains with one value per kinematic parameter (the others: one per joint, or a scalar,
+#: or one per task axis).
 PER_PARAMETER_GAINS = ("L_1",)
+#: The gains with one value per task axis.
+PER_TASK_AXIS_GAINS = ("Gamma",)
 
 
 class GainsConfig(ConfigSection):
     r"""SP-ID gains: the fields of :class:`~rled_control.controllers.spid.SPIDGains`.
 
-    Each vector gain is a number (every joint, or every parameter for ``L_1``) or one value
-    per joint (per parameter). The paper's values for its robot are in
-    ``configs/paper_case1.yaml``; :func:`rled_control.defaults.default_gains` scales gains
-    for any arm (there are no defaults here: a gain has no arm-independent value).
+    Each vector gain is a number (every joint, every parameter for ``L_1``, every task axis
+    for ``Gamma``) or one value per joint (per parameter, per task axis). The paper's values
+    for its robot are in ``configs/paper_case1.yaml``;
+    :func:`rled_control.defaults.default_gains` scales gains for any arm (there are no
+    defaults here, but for ``Gamma``: a gain has no arm-independent value; ``Gamma = 0``
+    switches the extension off).
 
     Attributes:
         k_p: :math:`K_p = k_p I` (eq. 9).
@@ -134,6 +140,10 @@ class GainsConfig(ConfigSection):
         L_N: :math:`L_N` (eq. 40).
         allow_zero_integral: permit K_I = 0 (the integrator off; e.g. to show the gravity
             offset it removes); off by default, as the paper's proof needs K_I > 0.
+        Gamma: :math:`\Gamma \succeq 0`, the weight of the composite kinematic term, an
+            **extension of the paper's law** (:class:`~rled_control.controllers.spid.SPIDGains`,
+            DESIGN.md section 5): a number for every task axis or one value ≥ 0 per task
+            axis. 0 (the default, and the paper configs') is law (12) exactly.
     """
 
     k_p: PositiveReal
@@ -149,6 +159,7 @@ class GainsConfig(ConfigSection):
     L_E: PositiveVector
     L_N: PositiveVector
     allow_zero_integral: bool = False
+    Gamma: NonNegativeVector = 0.0
 
     @model_validator(mode="after")
     def _valid_gains(self) -> GainsConfig:
@@ -378,6 +389,11 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             sized[name] = value
         elif name in PER_PARAMETER_GAINS:
             sized[name] = context.vector(f"gains.{name}", value, len(names), per_parameter)
+        elif name in PER_TASK_AXIS_GAINS:
+            axes = context.arm.task_axes
+            sized[name] = context.vector(
+                f"gains.{name}", value, len(axes), f"one per task axis {list(axes)}"
+            )
         else:
             sized[name] = context.joint_vector(f"gains.{name}", value)
     try:
