@@ -49,19 +49,14 @@ class Outcome:
 
 def run(resolved: ResolvedScenario, camera: Camera | None, gamma: float, horizon: float) -> Outcome:
     """Paper case 1, sampled at 1 kHz, with this camera and Γ."""
-    gains = dataclasses.replace(resolved.gains, Gamma=gamma)
+    gains = dataclasses.replace(resolved.controller_settings.gains, Gamma=gamma)
     controller = resolved.controller().with_gains(gains)
+    settings = dataclasses.replace(
+        resolved.simulation, mode="sampled", sample_rate=1000.0, output_rate=100.0, camera=camera
+    )
     try:
         result = run_closed_loop(
-            resolved.plant(),
-            controller,
-            resolved.q0,
-            horizon,
-            mode="sampled",
-            sample_rate=1000.0,
-            output_rate=100.0,
-            camera=camera,
-            progress=False,
+            resolved.plant(), controller, resolved.q0, horizon, settings, progress=False
         )
     except SimulationDivergedError:
         return Outcome(None, float("nan"), float("nan"), True)

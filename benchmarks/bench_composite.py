@@ -12,11 +12,12 @@ Three tables (DESIGN.md section 5, :func:`rled_control.defaults.composite_gain`)
     settling time (1 mm), final ‖e‖, ‖ε‖ = ‖h(q, θ̂_J) − X‖ at 1 s, 3 s and the end, peak current.
 ``rule``
     Every arm regulated by the default rules of :mod:`rled_control.builder` (±20 % kinematic,
-    ±30 % actuator errors, seeds ``--seeds``, a target 0.3-0.45 m away), with Γ = 0 and with
-    the rule's Γ: settling time, final ‖e‖ and final ‖ε‖. The arms are split into the ones
-    looked at while the rule's constant was chosen and held-out ones (UR5, the builder tests'
-    4-DOF chain, two generated chains). ``--camera 30 100`` runs them sampled at 1 kHz with a
-    30 Hz camera 100 ms late (forward prediction; ``--hold`` for the hold).
+    ±30 % actuator errors, seeds ``--seeds``, a target 0.3-0.45 m away, the builder's own
+    horizon), built with ``composite=False`` (Γ = 0) and with the default (the rule's Γ):
+    settling time, final ‖e‖, final ‖ε‖ and wall time. The arms are split into the ones looked
+    at while the rule's constant was chosen and held-out ones (UR5, the builder tests' 4-DOF
+    chain, two generated chains). ``--arms`` picks some. ``--camera 30 100`` runs them sampled
+    at 1 kHz with a 30 Hz camera 100 ms late (forward prediction; ``--hold`` for the hold).
 ``excitation``
     The paper's robot through a sequence of set-points (each run continuing the last, as
     :func:`rled_control.setpoints.run_setpoints` does) with Γ = 0, the rule's Γ, and the
@@ -41,9 +42,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rled_control.builder import scenario_from_arm, start_configuration  # noqa: E402
 from rled_control.camera import Camera  # noqa: E402
-from rled_control.controllers.base import Controller  # noqa: E402
+from rled_control.controllers.base import Controller, EstimateInfo  # noqa: E402
 from rled_control.controllers.spid import SPIDController  # noqa: E402
 from rled_control.defaults import composite_gain  # noqa: E402
+from rled_control.errors import SimulationDivergedError  # noqa: E402
 from rled_control.model import ArmModel  # noqa: E402
 from rled_control.scenario import ResolvedScenario, load_scenario  # noqa: E402
 from rled_control.simulation import run_closed_loop  # noqa: E402
@@ -54,11 +56,15 @@ from tests.test_builder import generated_urdf, reachable_target  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 TUNING_ARMS = ("paper", "ur3", "ur10", "panda", "xarm7", "z1", "kinova")
 HELD_OUT_ARMS = ("ur5", "generated4", "serial5_rpy", "serial6_prismatic")
+#: arms nobody looked at for the rule, added when it was re-checked under the later rules
+#: (damping-limited α from the believed goal)
+LATER_ARMS = ("so101", "finger_edu", "baxter", "double_pendulum", "asr_twodof")
 
 
 def controller(resolved: ResolvedScenario, gamma: float) -> SPIDController:
     """The scenario's SP-ID controller with Γ = ``gamma``."""
-    return resolved.controller().with_gains(dataclasses.replace(resolved.gains, Gamma=gamma))
+    gains = dataclasses.replace(resolved.controller_settings.gains, Gamma=gamma)
+    return resolved.controller().with_gains(gains)
 
 
 def believed_error(control: SPIDController, result: Any) -> np.ndarray:
@@ -84,7 +90,9 @@ def seconds(value: float | None) -> str:
 def paper_table() -> None:
     """Γ on the paper's case 1."""
     resolved = load_scenario(REPO / "configs" / "paper_case1.yaml").resolve()
-    rule = composite_gain(resolved.arm, resolved.regressor, resolved.gains, start=resolved.q0)
+    gains = resolved.controller_settings.gains
+    rule = composite_gain(resolved.arm, resolved.regressor, gains, start=resolved.q0)
+    settings = dataclasses.replace(resolved.simulation, output_rate=100.0)
     print(
         f"## paper case 1 (continuous, 10 s); rule: r = {rule.integral_rate:.3g} 1/s, "
         f"σ̄_h² = {rule.position_sigma_squared:.3g}, Γ = {rule.Gamma:.3g}\n"
@@ -96,7 +104,7 @@ def paper_table() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for gamma in (0.0, 1.0, 3.0, rule.Gamma, 50.0):
         control = controller(resolved, gamma)
-        result = run_closed_loop(resolved.plant(), control, resolved.q0, 10.0, output_rate=100.0)
+        result = run_closed_loop(resolved.plant(), control, resolved.q0, 10.0, settings)
         epsilon = believed_error(control, result)
         theta_error = float(np.linalg.norm(result.theta_J[-1] - resolved.theta_J_true))
         print(
@@ -122,8 +130,8 @@ def load(name: str, folder: Path) -> ArmModel:
     return load_arm(name)
 
 
-def rule_table(seeds: list[int], camera: Camera | None) -> None:
-    """The rule's Γ against Γ = 0 on every arm and seed."""
+def rule_table(seeds: list[int], camera: Camera | None, arms: list[str]) -> None:
+    """The default rules with the composite term (the rule's Γ) against Γ = 0."""
     mode = "continuous" if camera is None else "sampled"
     print(
         f"\n## default rule (c_Γ = 10) on any arm, {mode}"
@@ -136,49 +144,64 @@ def rule_table(seeds: list[int], camera: Camera | None) -> None:
         + "\n"
     )
     print(
-        "| arm | seed | l | σ̄_h² | Γ | settling Γ=0 / rule [s] | final ‖e‖ Γ=0 / rule [mm] | "
-        "final ‖ε‖ Γ=0 / rule [mm] |"
+        "| arm | seed | l | horizon [s] | σ̄_h² | Γ | settling Γ=0 / rule [s] | "
+        "final ‖e‖ Γ=0 / rule [mm] | final ‖ε‖ Γ=0 / rule [mm] | wall Γ=0 / rule [s] |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as folder:
-        for group, names in (("tuning", TUNING_ARMS), ("held out", HELD_OUT_ARMS)):
-            for name in names:
+        groups = (("tuning", TUNING_ARMS), ("held out", HELD_OUT_ARMS), ("later", LATER_ARMS))
+        for group, names in groups:
+            for name in (name for name in names if not arms or name in arms):
                 arm = load(name, Path(folder))
                 q0 = start_configuration(arm)
-                target = reachable_target(arm, q0)
+                try:
+                    target = reachable_target(arm, q0)
+                except RuntimeError as error:  # a small arm: no target 0.3-0.45 m away
+                    print(f"| {name} ({group}) | — | {error} |", flush=True)
+                    continue
                 for seed in seeds:
-                    resolved = scenario_from_arm(
-                        arm, target.tolist(), kinematic_error=0.2, actuator_error=0.3, seed=seed
-                    ).resolve()
-                    rule = composite_gain(
-                        arm, resolved.regressor, resolved.gains, start=resolved.q0
-                    )
                     cells = []
-                    simulation = resolved.scenario.simulation  # the builder's tolerances
-                    for gamma in (0.0, rule.Gamma):
-                        control = controller(resolved, gamma)
-                        result = run_closed_loop(
-                            resolved.plant(),
-                            control,
-                            resolved.q0,
-                            10.0,
+                    for composite in (False, True):
+                        scenario = scenario_from_arm(
+                            arm,
+                            target.tolist(),
+                            kinematic_error=0.2,
+                            actuator_error=0.3,
+                            seed=seed,
                             mode=mode,
-                            rtol=simulation.rtol,
-                            atol=simulation.atol,
-                            output_rate=100.0,
-                            camera=camera,
-                            progress=False,
+                            composite=composite,
                         )
-                        cells.append((result, believed_error(control, result)))
-                    (plain, e0), (composite, e1) = cells
+                        resolved = scenario.resolve()
+                        control = resolved.controller()
+                        settings = dataclasses.replace(
+                            resolved.simulation, output_rate=100.0, camera=camera
+                        )
+                        started = time.perf_counter()
+                        try:
+                            result = run_closed_loop(
+                                resolved.plant(),
+                                control,
+                                resolved.q0,
+                                scenario.horizon,
+                                settings,
+                                progress=False,
+                            )
+                        except SimulationDivergedError as error:
+                            result = error.result
+                        wall = time.perf_counter() - started
+                        cells.append((result, believed_error(control, result), wall))
+                    gains = resolved.controller_settings.gains
+                    rule = composite_gain(arm, resolved.regressor, gains, start=resolved.q0)
+                    (plain, e0, w0), (composite_run, e1, w1) = cells
                     settling = f"{seconds(plain.settling_time())} / "
-                    settling += seconds(composite.settling_time())
+                    settling += seconds(composite_run.settling_time())
                     final = f"{millimetres(plain.error_norm[-1])} / "
-                    final += millimetres(composite.error_norm[-1])
+                    final += millimetres(composite_run.error_norm[-1])
                     print(
                         f"| {name} ({group}) | {seed} | {resolved.regressor.l} | "
-                        f"{rule.position_sigma_squared:.3g} | {rule.Gamma:.3g} | {settling} | "
-                        f"{final} | {millimetres(e0[-1])} / {millimetres(e1[-1])} |",
+                        f"{scenario.horizon:.3g} | {rule.position_sigma_squared:.3g} | "
+                        f"{float(np.max(gains.Gamma)):.3g} | {settling} | {final} | "
+                        f"{millimetres(e0[-1])} / {millimetres(e1[-1])} | {w0:.1f} / {w1:.1f} |",
                         flush=True,
                     )
 
@@ -196,10 +219,17 @@ class RestMemory(Controller):
     def __init__(self, inner: SPIDController, stored: list[tuple[np.ndarray, np.ndarray]]):
         self.inner = inner
         self.stored = stored
-        self.target = inner.target
         self.parameter_names = inner.parameter_names
         n, l = inner.n, inner.l  # noqa: E741
         self.theta_J = slice(2 * n, 2 * n + l)  # the θ̂_J block of the state (SPIDState)
+
+    @property
+    def target(self) -> np.ndarray:  # noqa: D102
+        return self.inner.target
+
+    @property
+    def estimate_info(self) -> tuple[EstimateInfo, ...]:  # noqa: D102
+        return self.inner.estimate_info
 
     @property
     def state_size(self) -> int:  # noqa: D102
@@ -236,7 +266,9 @@ class RestMemory(Controller):
 def excitation_table() -> None:
     """θ̂_J through a set-point sequence on the paper's robot (sampled, 1 kHz)."""
     resolved = load_scenario(REPO / "configs" / "paper_case1.yaml").resolve()
-    rule = composite_gain(resolved.arm, resolved.regressor, resolved.gains, start=resolved.q0)
+    gains = resolved.controller_settings.gains
+    rule = composite_gain(resolved.arm, resolved.regressor, gains, start=resolved.q0)
+    sampled = dataclasses.replace(resolved.simulation, mode="sampled", output_rate=100.0)
     targets = [(0.5, 0.55), (0.35, 0.49), (0.7, 0.57), (0.6, 0.2), (0.5, 0.55)]
     print(
         f"\n## excitation: paper robot, set-points of 8 s (sampled 1 kHz), Γ = 0, Γ = "
@@ -262,15 +294,14 @@ def excitation_table() -> None:
                 runner.retargeted(np.array(target)),
                 q,
                 8.0,
+                sampled,
                 qd0=qd,
                 I0=current,
                 controller_state0=state,
-                mode="sampled",
-                output_rate=100.0,
                 progress=False,
             )
             q, qd, current = segment.q[-1], segment.qd[-1], segment.I[-1]
-            state = np.array(segment.metadata["final_controller_state"])
+            state = segment.final_controller_state
             stored.append((q.copy(), segment.X[-1].copy()))
             rows.append((segment, float(np.linalg.norm(segment.theta_J[-1] - true))))
             rows[-1] += (float(believed_error(control, segment)[-1]),)
@@ -284,7 +315,8 @@ def excitation_table() -> None:
             f"{millimetres(segment.error_norm[-1])} |"
         )
     print(
-        f"\nθ_J = {true.round(4).tolist()}, θ̂_J(0) = {resolved.estimates.theta_J.round(4).tolist()}"
+        f"\nθ_J = {true.round(4).tolist()}, θ̂_J(0) = "
+        f"{resolved.controller_settings.estimates.theta_J.round(4).tolist()}"
     )
 
 
@@ -295,6 +327,7 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--camera", type=float, nargs=2, metavar=("RATE", "LATENCY_MS"))
     parser.add_argument("--hold", action="store_true")
+    parser.add_argument("--arms", nargs="+", default=[], help="only these arms (rule table)")
     args = parser.parse_args()
     started = time.perf_counter()
     print(f"# composite kinematic adaptation ({time.strftime('%Y-%m-%d')})\n")
@@ -304,7 +337,7 @@ def main() -> int:
         camera = None
         if args.camera is not None:
             camera = Camera(args.camera[0], args.camera[1] * 1e-3, predict=not args.hold)
-        rule_table(args.seeds, camera)
+        rule_table(args.seeds, camera, args.arms)
     if "excitation" in args.part:
         excitation_table()
     print(f"\n(wall time {time.perf_counter() - started:.0f} s)")

@@ -2,9 +2,10 @@ r"""A complete scenario from an arm and a target, without a config file.
 
 :func:`scenario_from_arm` (also :meth:`rled_control.scenario.Scenario.from_arm`) fills in what
 the user did not give by the documented rules of :mod:`rled_control.defaults` (motors, gains,
-damping, and the threshold γ of the default ``linear_saturation``, which limits the
-joint-velocity reference) and :mod:`rled_control.uncertainty` (initial estimates and bounds),
-and picks the start configuration by the rule of :func:`start_configuration`; the
+damping, the threshold γ of the default ``linear_saturation``, which limits the
+joint-velocity reference, and two extensions of the paper's law: the joint-limit barrier and
+the composite kinematic term's Γ) and :mod:`rled_control.uncertainty` (initial estimates and
+bounds), and picks the start configuration by the rule of :func:`start_configuration`; the
 continuous-time solver runs at :data:`SOLVER_RTOL`. The result is an ordinary
 :class:`~rled_control.scenario.Scenario`, built section by section from typed objects
 (:class:`~rled_control.scenario.spid.SPIDConfig` from the
@@ -141,6 +142,7 @@ def scenario_from_arm(
     damping: Sequence[float] | None = None,
     horizon: float | None = None,
     mode: str = "continuous",
+    composite: bool = True,
     name: str | None = None,
     example_robot_data: str | None = None,
 ) -> Scenario:
@@ -159,6 +161,10 @@ def scenario_from_arm(
         horizon: simulated duration; by default :func:`default_horizon` of the rule's
             predicted settling time.  # [s]
         mode: ``continuous`` or ``sampled`` (1 kHz).
+        composite: add the composite kinematic term (an extension of the paper's law; Γ by
+            :func:`rled_control.defaults.composite_gain`), so that the believed tip
+            h(q, θ̂_J) converges onto the measured one; ``False``: Γ = 0, law (12) as in the
+            paper.
         name: a name for the scenario.
         example_robot_data: the robot's example-robot-data name, when it is one (the scenario
             then names the robot rather than the file).
@@ -203,6 +209,7 @@ def scenario_from_arm(
             if true_actuators.rated_current is not None
             else RATED_CURRENT
         ),
+        composite=composite,
     )
     names = tuple(regressor.names)
     # the scenario names the robot when it is an example-robot-data one, else its file
@@ -238,6 +245,7 @@ def scenario_from_arm(
             f"regulate '{arm.tip}' of {arm.urdf.robot_name} to {target_vector.tolist()} m; "
             f"kinematic error {kinematic_error:g}, actuator error {actuator_error:g}, "
             f"seed {seed}; motors, damping and gains by the rules of rled_control.defaults"
+            + ("" if composite else "; composite kinematic term off (Gamma = 0)")
         ),
         robot=robot,
         actuators=ActuatorsConfig(

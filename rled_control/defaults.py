@@ -77,15 +77,17 @@ linear analysis holds inside the knee.
 **Adaptation rates** are proportional to the initial estimates they adapt, as in the paper
 (:math:`L_R = L_E = L_N = 3` for estimates of 10-15); :math:`L_1` is the paper's.
 
-**Composite kinematic term** (:func:`composite_gain`; not part of :func:`default_gains`, which
-keeps the paper's law). At rest the believed-tip error obeys
-:math:`\dot\varepsilon = -Y_h L_1 Y_h^T \Gamma \varepsilon` (DESIGN.md section 5): with a scalar
-Γ its rates lie between :math:`L_1 \Gamma \lambda_{\min}(Y_h Y_h^T)` and
-:math:`L_1 \Gamma \lambda_{\max}(Y_h Y_h^T)`. The rule sets the *fastest* identification
-rate anywhere, :math:`\kappa = \bar L_1 \Gamma \bar\sigma_h^2` with
+**Composite kinematic term** (an extension of the paper's law, :func:`composite_gain`; on in
+:func:`default_gains` unless ``composite=False``, which keeps law (12)). At rest the
+believed-tip error obeys :math:`\dot\varepsilon = -Y_h L_1 Y_h^T \Gamma \varepsilon`
+(DESIGN.md section 5): with a scalar Γ its rates lie between
+:math:`L_1 \Gamma \lambda_{\min}(Y_h Y_h^T)` and :math:`L_1 \Gamma \lambda_{\max}(Y_h Y_h^T)`.
+The rule sets the *fastest* identification rate anywhere,
+:math:`\kappa = \bar L_1 \Gamma \bar\sigma_h^2` with
 :math:`\bar\sigma_h^2 = \max_{\mathcal Q \cup \{q_0\}} \lambda_{\max}(Y_h Y_h^T)`, to a multiple
-of the slow closed-loop rate :math:`r = \min_j K_{I,j}\Lambda_j / K_{v,j}` (the integral rate
-above; 1.5 1/s by these rules, 3.1 1/s for the paper's gains):
+of the slow closed-loop rate :math:`r = \min_j K_{I,j}\Lambda_j / K_{v,j} = \min_j K_{I,j}/D_j`
+(the integral rate above: 1.5 1/s by these rules, more where the gravity stiffness sets K_I;
+3.1 1/s for the paper's gains):
 
 .. math:: \Gamma = \frac{c_\Gamma\, r}{\bar L_1 \bar\sigma_h^2}, \qquad
     c_\Gamma = \text{COMPOSITE\_RATE\_RATIO} = 10.
@@ -93,23 +95,28 @@ above; 1.5 1/s by these rules, 3.1 1/s for the paper's gains):
 Slower (:math:`c_\Gamma \le 1`) leaves the believed tip millimetres to centimetres off at the
 end of a 10 s run; faster buys little in the well-observed directions (the slow ones are set
 by :math:`\lambda_{\min}/\lambda_{\max}` of the posture: 0.015 for a Panda at its target, 2e-4
-for the generated prismatic chain below) and the forward-Euler update needs :math:`h\kappa < 2`
-(at 1 kHz, :math:`\kappa = 15`-30 1/s is far from it). Measured in
-``benchmarks/bench_composite.py`` (10 s, continuous, ±20 % kinematic and ±30 % actuator
-errors, seeds 0-2): on the 7 arms looked at while choosing :math:`c_\Gamma` and on 3 of the 4
-held-out ones (UR5, the builder tests' 4-DOF chain, a 5-joint generated chain) the settling
-time changes by −0.97 to +0.35 s and the final ‖ε‖ goes from 15-190 mm to at most 2.2 mm
-(below 0.04 mm on 24 of the 30 runs). On the held-out 6-joint generated chain with a
-prismatic joint the rule *slows* the regulation (settling 7.5 → 11.7 s on seed 0; seeds 0 and
-2 not settled at 10 s): there the controller drives the prismatic joint 0.16 m beyond its
-limit (Γ = 0 too) and the final posture is nearly unobservable (:math:`\lambda_{\min}/
-\lambda_{\max} = 2\cdot 10^{-4}`). With a camera, the rule needs the camera's forward
-prediction (with a held frame the motion :math:`J\dot q\tau` looks like a kinematic error,
-and any Γ that matters breaks the loop at τ = 300 ms on the paper's case, 100 ms on a UR5).
+for a generated prismatic chain) and the forward-Euler update needs :math:`h\kappa < 2` (at
+1 kHz, :math:`\kappa = 15`-30 1/s is far from it). :math:`c_\Gamma` was chosen under the
+earlier gain rules on 7 arms (paper, ur3, ur10, panda, xarm7, z1, kinova). Re-checked under
+these rules (``benchmarks/bench_composite.py --part rule``: the builder's scenarios with and
+without the term, ±20 % kinematic and ±30 % actuator errors, seeds 0-2, the builder's
+horizon, continuous time): on those 7 arms, on the 3 held out then (UR5, the builder tests'
+4-DOF chain, a 5-joint generated chain) and on 2 arms nobody had looked at (so101, baxter),
+36 runs, every run that settles with Γ = 0 settles with the rule (settling time changed by
+−2.1 to +0.33 s), the final ‖e‖ is within −69 %/+25 % of Γ = 0's, and the final ‖ε‖ goes
+from 11-200 mm to at most 2.4 mm (below 0.01 mm on 24 of the 36 runs; the slow directions of
+the Panda, z1 and the two generated chains leave 0.1-2.4 mm). Where the regulation itself
+does not settle within the horizon with Γ = 0 (a 6-joint generated chain with a prismatic
+joint, finger_edu, asr_twodof: 9 runs), it does not with the rule either; ‖ε‖ still falls
+(to 0.3-14 mm on the prismatic chain, below 0.001 mm on the others) and the final ‖e‖ changes
+by −44 % to +12 %. With a camera, the rule needs the camera's forward prediction (with a
+held frame the motion :math:`J\dot q\tau` looks like a kinematic error; see
+:mod:`rled_control.camera` for where the loop breaks).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -237,6 +244,9 @@ class DefaultGains:
             :data:`SETTLING_TOLERANCE` (saturated approach, then the slowest mode) [s].
         current_bandwidth: (R̂ + K_D)/L̂, the believed current loop [1/s].
         lambda_m: λ_m = max λ_max(J M Jᵀ) over the sample, of the paper's condition (20).
+        composite: the composite kinematic term's rule (:func:`composite_gain`, an
+            extension; its Γ is ``gains.Gamma``), ``None`` when it was switched off
+            (``gains.Gamma`` = 0, the paper's law (12)).
     """
 
     gains: SPIDGains
@@ -249,6 +259,7 @@ class DefaultGains:
     predicted_settling_time: float
     current_bandwidth: float
     lambda_m: float
+    composite: CompositeGain | None = None
 
 
 @dataclass(frozen=True)
@@ -510,6 +521,7 @@ def default_gains(
     torque_constant: np.ndarray,
     sample_rate: float | None = None,
     rated_current: float | np.ndarray = RATED_CURRENT,
+    composite: bool = True,
     seed: int = 0,
 ) -> DefaultGains:
     """SP-ID gains by the rules of the module docstring.
@@ -527,6 +539,8 @@ def default_gains(
         sample_rate: the digital controller's rate in sampled-data mode [Hz]; ``None`` for
             continuous time. It caps the current loop, and with it every other rate.
         rated_current: the motors' stated current rating [A].
+        composite: add the composite kinematic term, Γ by :func:`composite_gain` (an
+            extension of the paper's law); ``False``: Γ = 0, law (12) as in the paper.
         seed: seed of the workspace sample.
     """
     bounds = arm_bounds(arm, seed)
@@ -619,6 +633,9 @@ def default_gains(
         L_E=rate * np.asarray(back_emf, dtype=float),
         L_N=rate * np.asarray(torque_constant, dtype=float),
     )
+    rule = composite_gain(arm, regressor, gains, start=q0, seed=seed) if composite else None
+    if rule is not None:
+        gains = dataclasses.replace(gains, Gamma=np.array(rule.Gamma))
     return DefaultGains(
         gains=gains,
         gamma=gamma,
@@ -630,6 +647,7 @@ def default_gains(
         predicted_settling_time=predicted,
         current_bandwidth=current_bandwidth,
         lambda_m=bounds.lambda_m,
+        composite=rule,
     )
 
 

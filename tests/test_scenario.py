@@ -7,6 +7,7 @@ folder with the URDF path made absolute.
 from __future__ import annotations
 
 import copy
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -579,3 +580,89 @@ def test_old_form_and_its_written_controller_form_run_the_same(tmp_path: Path) -
     a, b = simulate(old, progress=False), simulate(new, progress=False)
     for name in ("q", "qd", "I", "u", *a.estimates):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+# ------------------------------------------------------- the extensions: Gamma and a camera
+BAD_GAMMA = {
+    "negative": (-1.0, "gains.Gamma", ">= 0"),
+    "negative entry": ([1.0, -2.0], "gains.Gamma[1]", ">= 0"),
+    "one per joint too many": ([1.0, 1.0, 1.0], "gains.Gamma", "expected 2 values.*task axis"),
+    "text": ("strong", "gains.Gamma", "number"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_GAMMA), ids=list(BAD_GAMMA))
+def test_bad_gamma_is_named_by_its_path(tmp_path: Path, base_config: dict, case: str) -> None:
+    """A negative, mis-sized or non-numeric Γ fails naming gains.Gamma (and its entry)."""
+    value, path, message = BAD_GAMMA[case]
+    error = config_error(tmp_path, base_config, _set("gains", "Gamma", value=value))
+    assert error.path == path and re.search(message, error.message), (error.path, str(error))
+
+
+def test_gamma_reaches_the_controller_and_the_written_yaml(
+    tmp_path: Path, base_config: dict
+) -> None:
+    """Γ per task axis resolves to SPIDGains.Gamma and to_yaml writes it back; 0 by default."""
+    scenario = load_edited(tmp_path, base_config, _set("gains", "Gamma", value=[3.0, 7.0]))
+    np.testing.assert_array_equal(scenario.resolve().controller_settings.gains.Gamma, [3.0, 7.0])
+    again = Scenario.from_yaml_text(scenario.to_yaml())
+    assert again == scenario and again.controller.gains.Gamma == (3.0, 7.0)
+    paper = load_scenario(CASE1)
+    assert paper.controller.gains.Gamma == 0.0
+    assert not paper.resolve().controller_settings.gains.composite
+
+
+BAD_CAMERA = {
+    "faster than the controller": ({"rate": 2000.0}, "simulation.camera.rate", "exceed.*1000 Hz"),
+    "negative latency": ({"rate": 30.0, "latency": -0.01}, "simulation.camera.latency", ">= 0"),
+    "reordering jitter": ({"rate": 50.0, "jitter": 0.03}, "simulation.camera.jitter", "period"),
+    "no rate": ({"latency": 0.03}, "simulation.camera.rate", "missing"),
+    "unknown key": ({"rate": 30.0, "delay": 0.1}, "simulation.camera.delay", "valid keys"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CAMERA), ids=list(BAD_CAMERA))
+def test_bad_camera_settings_are_named_by_their_path(
+    tmp_path: Path, base_config: dict, case: str
+) -> None:
+    """A camera faster than the control rate, a negative latency, ...: errors at their key."""
+    camera, path, message = BAD_CAMERA[case]
+
+    def edit(data: dict[str, Any]) -> None:
+        data["simulation"].update({"mode": "sampled", "camera": camera})
+
+    error = config_error(tmp_path, base_config, edit)
+    assert error.path == path and re.search(message, error.message), (error.path, str(error))
+
+
+def test_a_camera_needs_sampled_mode(tmp_path: Path, base_config: dict) -> None:
+    """A camera in a continuous-time run fails at simulation, as noise does."""
+    error = config_error(tmp_path, base_config, _set("simulation", "camera", value={"rate": 30}))
+    assert error.path == "simulation" and "mode: sampled" in error.message
+
+
+def test_camera_reaches_the_settings_and_the_record(tmp_path: Path, base_config: dict) -> None:
+    """simulation.camera becomes SimulationSettings.camera (the record's) and round-trips."""
+    from rled_control.camera import Camera
+    from rled_control.record import RunRecord
+
+    def edit(data: dict[str, Any]) -> None:
+        data["simulation"].update(
+            {"mode": "sampled", "camera": {"rate": 30, "latency": 0.033, "jitter": 0.01}}
+        )
+
+    scenario = load_edited(tmp_path, base_config, edit)
+    camera = scenario.simulation.settings().camera
+    assert camera == Camera(rate=30.0, latency=0.033, jitter=0.01, seed=0, predict=True)
+    assert Scenario.from_yaml_text(scenario.to_yaml()) == scenario
+    resolved = scenario.resolve()
+    record = RunRecord.of(
+        resolved.plant(),
+        resolved.controller(),
+        q0=resolved.q0,
+        qd0=np.zeros(2),
+        I0=np.zeros(2),
+        horizon=1.0,
+        settings=resolved.simulation,
+    )
+    assert RunRecord.from_json(record.to_json()).simulation.camera == camera

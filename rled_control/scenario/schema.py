@@ -32,6 +32,7 @@ from pydantic import (
     model_validator,
 )
 
+from rled_control.camera import Camera
 from rled_control.errors import InvalidParameterError
 from rled_control.scenario.registry import (
     DEFAULT_CONTROLLER,
@@ -62,6 +63,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ACTUATOR_FIELDS",
     "ActuatorsConfig",
+    "CameraConfig",
     "ControllerSection",
     "IKBranch",
     "InitialStateConfig",
@@ -239,6 +241,31 @@ class NoiseConfig(ConfigSection):
     seed: int = 0
 
 
+class CameraConfig(ConfigSection):
+    """The camera that measures X in a sampled-data run, an **extension** (the paper's X is exact).
+
+    Frames are exposed at ``rate`` and reach the controller ``latency`` plus a seeded jitter
+    later; the controller holds the newest frame, predicted forward with its believed
+    kinematics by default (:mod:`rled_control.camera` says why). Off unless given (the paper
+    configs give none).
+
+    Attributes:
+        rate: frame rate, at most ``simulation.sample_rate``.  # [Hz]
+        latency: delay from exposure to delivery, >= 0.  # [s]
+        jitter: width of the uniform extra delay of each frame, >= 0 and below the frame
+            period 1/rate (frames never overtake each other).  # [s]
+        seed: seed of the jitter draws.
+        predict: predict the newest frame forward with Ĵ(q, θ̂_J) q̇ over its age (true,
+            the default), or hold it as it is (false).
+    """
+
+    rate: PositiveReal  # [Hz]
+    latency: NonNegativeReal = 0.0  # [s]
+    jitter: NonNegativeReal = 0.0  # [s]
+    seed: int = 0
+    predict: bool = True
+
+
 class SimulationConfig(ConfigSection):
     """How to integrate the closed loop: the scenario's :class:`SimulationSettings`.
 
@@ -260,6 +287,8 @@ class SimulationConfig(ConfigSection):
         sample_rate: controller rate in ``sampled`` mode.  # [Hz]
         output_rate: rate of the stored trajectory.  # [Hz]
         noise: measurement noise (``sampled`` mode only), or ``None`` (the paper's).
+        camera: the camera that measures X (``sampled`` mode only), or ``None`` (the
+            paper's exact, instantaneous X).
         max_evaluations_per_second: the solver's stall budget (continuous mode): a run
             stops, keeping its record, past 20,000 + this × the simulated time right-hand
             sides (:class:`~rled_control.settings.SimulationSettings` says why 50,000).
@@ -273,12 +302,14 @@ class SimulationConfig(ConfigSection):
     sample_rate: PositiveReal = 1000.0  # [Hz]
     output_rate: PositiveReal = 1000.0  # [Hz]
     noise: NoiseConfig | None = None
+    camera: CameraConfig | None = None
     max_evaluations_per_second: PositiveReal = 50_000.0
     max_wall_time: PositiveReal | None = None  # [s]
 
     def settings(self) -> SimulationSettings:
         """The :class:`~rled_control.settings.SimulationSettings` this section describes."""
         noise = None if self.noise is None else MeasurementNoise(**self.noise.model_dump())
+        camera = None if self.camera is None else Camera(**self.camera.model_dump())
         return SimulationSettings(
             mode=self.mode,
             method=self.method,
@@ -287,6 +318,7 @@ class SimulationConfig(ConfigSection):
             sample_rate=self.sample_rate,
             output_rate=self.output_rate,
             noise=noise,
+            camera=camera,
             max_evaluations_per_second=self.max_evaluations_per_second,
             max_wall_time=self.max_wall_time,
         )
@@ -296,8 +328,14 @@ class SimulationConfig(ConfigSection):
         try:
             self.settings()
         except InvalidParameterError as error:
-            # noise is checked against the mode: the section as a whole is wrong
-            subpath = "" if error.name == "noise" else key_path(error.name)
+            # noise and a camera are checked against the mode: the section as a whole is
+            # wrong; a camera's own settings ("camera rate", ...) are its keys
+            if error.name in ("noise", "camera"):
+                subpath = ""
+            elif error.name.startswith("camera "):
+                subpath = ".camera" + key_path(error.name.removeprefix("camera "))
+            else:
+                subpath = key_path(error.name)
             raise config_value_error("settings", error.requirement, subpath) from None
         return self
 
@@ -386,6 +424,7 @@ class Scenario(ConfigSection):
         damping: Sequence[float] | None = None,
         horizon: float | None = None,
         mode: str = "continuous",
+        composite: bool = True,
         name: str | None = None,
         example_robot_data: str | None = None,
     ) -> Scenario:
@@ -409,6 +448,7 @@ class Scenario(ConfigSection):
             damping=damping,
             horizon=horizon,
             mode=mode,
+            composite=composite,
             name=name,
             example_robot_data=example_robot_data,
         )
