@@ -83,6 +83,7 @@ gains:
   L_R: 3.0
   L_E: 3.0
   L_N: 3.0
+  Gamma: 0.0  # the composite kinematic term (an extension, configs/paper_case1_composite.yaml) off
 
 saturation:
   name: tanh  # A6: s(e) = tanh(e) elementwise, S(e) = ln cosh(e) (the paper shows a shape only)
@@ -105,3 +106,4 @@ simulation:
   sample_rate: 1000.0  # [Hz] (sampled mode only)
   output_rate: 1000.0  # [Hz] stored trajectory
   noise: null  # the paper simulates noise-free measurements
+  camera: null  # the paper's X is exact and instantaneous (no frame rate, no latency)

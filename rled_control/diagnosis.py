@@ -148,12 +148,12 @@ def _decay_rate(result: SimulationResult, window: np.ndarray) -> float | None:
 
 def _believed_sigma_ratio(result: SimulationResult, arm: ArmModel | None) -> float | None:
     """σ_min/σ_max of the controller's Ĵ(q, θ̂_J) at the last sample (None if it has none)."""
-    if "theta_J" not in result.estimates:
-        return None
-    from rled_control.kinematics import KinematicRegressor
+    from rled_control.believed import KINEMATIC_ESTIMATE, believed_regressor
 
-    model = arm if arm is not None else result.record.arm.load()
-    jacobian = KinematicRegressor(model).jacobian(result.q[-1], result.estimates["theta_J"][-1])
+    regressor = believed_regressor(result, arm)
+    if regressor is None:
+        return None
+    jacobian = regressor.jacobian(result.q[-1], result.estimates[KINEMATIC_ESTIMATE][-1])
     values = np.linalg.svd(jacobian, compute_uv=False)
     return float(values[-1] / values[0]) if values[0] > 0 else 0.0
 

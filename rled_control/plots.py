@@ -10,6 +10,9 @@ r"""Figures of a closed-loop run, after the paper's Figs. 3-6, plus the adaptive
   :math:`\hat\theta_K, \hat K'_N, \hat L, \hat R, \hat K_E`), with their bounds and the
   true motor constants.
 * :func:`plot_voltages` — the armature voltages u(t).
+* :func:`plot_believed_tip_error` — the believed tip's error
+  :math:`\|\varepsilon\| = \|h(q, \hat\theta_J) - X\|` beside :math:`\|e\|`, on the same log
+  scale: what the composite kinematic term (DESIGN.md section 5) drives to zero.
 
 The estimate figures draw whatever the run's controller describes
 (``result.record.controller.estimates``: names, symbols, units, bounds, the true quantity);
@@ -39,6 +42,7 @@ __all__ = [
     "FIGURES",
     "available_figures",
     "plot_actuator_estimates",
+    "plot_believed_tip_error",
     "plot_currents",
     "plot_kinematic_estimates",
     "plot_position_errors",
@@ -240,6 +244,52 @@ def plot_voltages(result: SimulationResult) -> Figure:
     return figure
 
 
+def plot_believed_tip_error(result: SimulationResult) -> Figure:
+    r"""The believed tip's error :math:`\|h(q, \hat\theta_J) - X\|` beside :math:`\|e\|`.
+
+    Left: :math:`\|e(t)\| = \|X - X_d\|`, the regulation; right: :math:`\|\varepsilon(t)\|`,
+    how far the tip the controller believes in (the playback's magenta marker) is from the
+    true tip (blue). Both [m] on one log scale, with the 1 mm band. With the paper's law (12)
+    ‖ε‖ freezes when the arm stops; with the composite term (Γ > 0) it decays to zero.
+
+    Raises:
+        InvalidParameterError: the run's controller has no kinematic estimate.
+        UrdfNotFoundError: the recorded URDF is gone (h needs the chain).
+    """
+    from rled_control.believed import believed_tip_error
+
+    epsilon = believed_tip_error(result)
+    if epsilon is None:
+        raise InvalidParameterError(
+            "result", result.record.controller.type, "the controller has no kinematic estimate"
+        )
+    figure = Figure(figsize=(10.0, 3.6), layout="constrained")
+    left, right = figure.subplots(1, 2, sharey=True)
+    tiny = np.finfo(float).tiny
+    left.semilogy(result.t, np.maximum(result.error_norm, tiny), color="k", label=r"$\|e\|$")
+    right.semilogy(
+        result.t,
+        np.maximum(np.linalg.norm(epsilon, axis=1), tiny),
+        color="tab:purple",
+        label=r"$\|h(q, \hat\theta_J) - X\|$",
+    )
+    gains = result.record.controller.settings.get("gains", {})
+    gamma = gains.get("Gamma") if isinstance(gains, dict) else None
+    for panel, label in (
+        (left, r"regulation $\|e\| = \|X - X_d\|$ [m]"),
+        (right, r"believed tip $\|\varepsilon\|$ [m]"),
+    ):
+        panel.axhline(ERROR_BAND, color="tab:red", linestyle="--", linewidth=0.8, label="1 mm")
+        _finish(panel, label)
+        panel.set_xlabel(_TIME_LABEL)
+    right.tick_params(labelleft=True)
+    what = "Regulation and believed tip"
+    if gamma is not None:
+        what += rf" ($\Gamma$ = {gamma})"
+    figure.suptitle(_title(result, what))
+    return figure
+
+
 #: File stem → figure function, in the order :func:`save_figures` writes them.
 FIGURES: dict[str, Callable[[SimulationResult], Figure]] = {
     "position_errors": plot_position_errors,
@@ -247,6 +297,7 @@ FIGURES: dict[str, Callable[[SimulationResult], Figure]] = {
     "kinematic_estimates": plot_kinematic_estimates,
     "actuator_estimates": plot_actuator_estimates,
     "voltages": plot_voltages,
+    "believed_tip_error": plot_believed_tip_error,
 }
 
 
@@ -256,7 +307,11 @@ def available_figures(result: SimulationResult) -> list[str]:
     An estimate figure needs the run's controller to have estimates of its kind.
     """
     entries = {info.entries for info in result.estimate_info}
-    needs = {"kinematic_estimates": "kinematic_parameter", "actuator_estimates": "joint"}
+    needs = {
+        "kinematic_estimates": "kinematic_parameter",
+        "actuator_estimates": "joint",
+        "believed_tip_error": "kinematic_parameter",
+    }
     return [name for name in FIGURES if name not in needs or needs[name] in entries]
 
 

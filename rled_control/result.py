@@ -283,9 +283,14 @@ class SimulationResult:
             :func:`rled_control.diagnosis.diagnose`; ``stop_contact``,
             ``velocity_limit_exceeded``, ``rated_current_exceeded``,
             ``voltage_saturated_fraction`` (and with ``collisions``, ``self_collision``) of
-            :func:`rled_control.diagnosis.check_run`.
+            :func:`rled_control.diagnosis.check_run`; for a run whose controller has a
+            kinematic estimate θ̂_J, ``final_believed_tip_error`` ‖h(q, θ̂_J) − X‖ at the end
+            [m] (:func:`rled_control.believed.believed_tip_error`; None when the recorded
+            URDF is gone).
         """
+        from rled_control.believed import believed_tip_error
         from rled_control.diagnosis import check_run, diagnose
+        from rled_control.errors import UrdfNotFoundError
 
         empty = self.t.size == 0
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
@@ -300,6 +305,14 @@ class SimulationResult:
             "rms_current_error": rms_current_error,
             "final_current_error": None if empty else float(current_error[-1]),
         }
+        if "theta_J" in self.estimates:
+            try:
+                epsilon = None if empty else believed_tip_error(self, samples=slice(-1, None))
+            except UrdfNotFoundError:
+                epsilon = None
+            summary["final_believed_tip_error"] = (
+                None if epsilon is None else float(np.linalg.norm(epsilon[-1]))
+            )
         for info in self.estimate_info:
             if info.bounded:
                 summary[f"{info.name}_in_bounds"] = self.in_bounds(info.name)

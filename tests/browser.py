@@ -155,6 +155,16 @@ class ViewerPage:
         )
         self.settle()
 
+    def node_position(self, path: list[str]) -> np.ndarray:
+        """Where the node at ``path`` is drawn now: its world position in the scene (3,)."""
+        position = self.page.evaluate(
+            "path => { const o = viewer.scene_tree.find(path).object;"
+            " o.updateMatrixWorld(true); const m = o.matrixWorld.elements;"
+            " return [m[12], m[13], m[14]]; }",
+            path,
+        )
+        return np.asarray(position, dtype=float)
+
     def node_pixels(self, path: list[str]) -> int:
         """How many pixels the node at ``path`` covers (changed when it is hidden)."""
         shown = self.canvas()

@@ -20,6 +20,7 @@ from rled_control.commands.run import NOT_REACHED
 from rled_control.errors import SimulationDivergedError
 from rled_control.plots import FIGURES
 from rled_control.result import SimulationResult
+from rled_control.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
@@ -87,6 +88,7 @@ def test_printed_table_reports_the_summary(case1_run: dict[str, Any]) -> None:
     stdout = case1_run["stdout"]
     assert f"{summary['final_error_norm']:.4g} m" in stdout
     assert f"from t = {summary['settling_time']:.4g} s" in stdout
+    assert f"= {summary['final_believed_tip_error']:.4g} m at the end" in stdout
 
 
 def test_default_output_folder_and_horizon_override(
@@ -199,6 +201,19 @@ def test_scenario_written_back_reproduces_the_trajectory(tmp_path: Path) -> None
     b = SimulationResult.load(second / "result.npz")
     for name in ("t", "q", "qd", "I", "u", "theta_J", "theta_K", "theta_R"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert min(a.record.controller.settings["gains"]["Gamma"]) > 0.0  # the default rules' Γ
+
+
+def test_no_composite_builds_the_papers_kinematic_law(tmp_path: Path) -> None:
+    """--no-composite writes Γ = 0 into the run's scenario (the paper's law (12))."""
+    code, _, _ = run_cli(
+        "run", "--urdf", str(PAPER_URDF), "--tip", "tip", "--task-axes", "xy",
+        "--gravity", "0", "-9.81", "0", "--target", "0.5", "0.55", "--no-composite",
+        "--horizon", "0.05", "--out", str(tmp_path), "--no-progress", "--no-figures",
+    )  # fmt: skip
+    assert code in (0, NOT_REACHED)
+    written = load_scenario(tmp_path / "scenario.yaml")
+    assert written.controller.gains.Gamma == 0.0
 
 
 @pytest.mark.parametrize(

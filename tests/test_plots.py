@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 from rled_control.plots import (
     FIGURES,
     plot_actuator_estimates,
+    plot_believed_tip_error,
     plot_currents,
     plot_kinematic_estimates,
     plot_position_errors,
@@ -183,6 +184,35 @@ def test_actuator_estimates_plot_each_estimate_with_true_constants() -> None:
         for k in range(2):
             assert any(c.shape == result.t.shape and np.allclose(c, values[:, k]) for c in curves)
             assert getattr(result.record.actuators, key)[k] in levels
+
+
+def test_believed_tip_error_is_drawn_beside_the_regulation_error() -> None:
+    """Left ‖e(t)‖, right ‖h(q, θ̂_J) − X‖ with h of the paper's arm written out (A4), log scale.
+
+    h(q, θ) = θ₁ (cos q₁, sin q₁) + R(q₁ + q₂) (θ₂, θ₃) for θ_J = (joint2.x, tip_joint.x,
+    tip_joint.y).
+    """
+    result = synthetic_result()
+    q, theta = result.q, result.theta_J
+    angle = q[:, 0] + q[:, 1]
+    believed = np.column_stack(
+        (
+            theta[:, 0] * np.cos(q[:, 0])
+            + theta[:, 1] * np.cos(angle)
+            - theta[:, 2] * np.sin(angle),
+            theta[:, 0] * np.sin(q[:, 0])
+            + theta[:, 1] * np.sin(angle)
+            + theta[:, 2] * np.cos(angle),
+        )
+    )
+    figure = plot_believed_tip_error(result)
+    left, right = figure.axes[0], figure.axes[1]
+    assert any(np.allclose(c, result.error_norm) for c in _line_data(figure, 0))
+    expected = np.linalg.norm(believed - result.X, axis=1)
+    assert any(
+        c.shape == expected.shape and np.allclose(c, expected) for c in _line_data(figure, 1)
+    )
+    assert left.get_yscale() == right.get_yscale() == "log"
 
 
 def test_truncated_result_is_marked_in_the_title() -> None:

@@ -69,7 +69,7 @@ def _synthetic(
             target=(1.0, 1.0),
             horizon=horizon,
             estimates=infos,
-            parameter_names=("a", "b", "c"),
+            parameter_names=("joint2.x", "tip_joint.x", "tip_joint.y"),
         ),
         wall_time=wall_time,
     )
@@ -196,7 +196,10 @@ def test_settling_time_is_the_first_time_after_which_the_error_stays_in_the_band
 
 
 def test_summary_figures_match_their_definitions() -> None:
-    """Final error norm, peaks, RMS and final current error, horizon, bound checks."""
+    """Final error norm, peaks, RMS and final current error, horizon, bound checks.
+
+    And the final believed-tip error ‖h(q, θ̂_J) − X‖, with h of the paper's arm written out.
+    """
     rng = np.random.default_rng(9)
     e = rng.normal(size=(12, 2)) * 1e-3
     unit_box = SPIDBounds([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
@@ -220,6 +223,11 @@ def test_summary_figures_match_their_definitions() -> None:
     assert "theta_J_in_bounds" not in unbounded.summary()
     # estimates the law neither bounds nor needs positive get no such figure
     assert not any(key.startswith(("theta_L_", "theta_R_")) for key in summary)
+    # the believed tip at q = 0: h = (θ₁ + θ₂, θ₃) = (1.0, 0.5) for the paper's arm (A4)
+    believed = np.array([1.0, 0.5])
+    assert summary["final_believed_tip_error"] == pytest.approx(
+        float(np.linalg.norm(believed - result.X[-1]))
+    )
 
 
 def test_result_arrays_are_read_only_and_shapes_are_checked() -> None:

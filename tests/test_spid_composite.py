@@ -298,33 +298,44 @@ def window_maxima(t: np.ndarray, values: np.ndarray, width: float) -> np.ndarray
 
 @pytest.mark.parametrize("case", [1, 2])
 def test_paper_case_believed_tip_converges_onto_the_true_tip_while_regulating(case: int) -> None:
-    """Paper cases with Γ = 10: ‖ε‖ decreases window by window and the regulation converges.
+    """The paper cases with configs/paper_case1_composite.yaml's Γ = 15.6, against Γ = 0.
 
-    The largest ‖h(q, θ̂_J) − X‖ of each 1 s window decreases while it is above 1 µm and ends
-    below 10 µm, a thousandth of what Γ = 0 leaves (29 and 93 mm); the paper's tolerances
-    still hold (‖e‖ ≤ 1 mm from 5 s on, ≤ 0.2 mm at 10 s).
+    Case 1 runs that config itself; case 2 its own config with the same Γ. The largest
+    ‖h(q, θ̂_J) − X‖ of each 1 s window decreases while it is above 1 µm and ends below
+    10 µm, a thousandth of what Γ = 0 leaves (29 and 93 mm); the paper's tolerances still
+    hold (‖e‖ ≤ 1 mm from 5 s on, ≤ 0.2 mm at 10 s).
     """
+    composite_config = load_scenario(REPO / "configs" / "paper_case1_composite.yaml").resolve()
+    gamma = composite_config.controller_settings.gains.Gamma
+    np.testing.assert_array_equal(gamma, [15.6, 15.6])
     resolved = paper_case(case)
+    controllers = {
+        "paper": composite_controller(resolved, 0.0),
+        "composite": composite_config.controller()
+        if case == 1
+        else composite_controller(resolved, gamma),
+    }
     runs = {}
-    for gamma in (0.0, 10.0):
-        controller = composite_controller(resolved, gamma)
+    for label, controller in controllers.items():
         settings = dataclasses.replace(resolved.simulation, output_rate=100.0)
         result = run_closed_loop(resolved.plant(), controller, resolved.q0, 10.0, settings)
-        runs[gamma] = (believed_tip_error(controller, result), result)
-    epsilon, result = runs[10.0]
+        runs[label] = (believed_tip_error(controller, result), result)
+    epsilon, result = runs["composite"]
     maxima = window_maxima(result.t, epsilon, 1.0)
     active = maxima[maxima > 1e-6]
     assert active.size >= 2 and np.all(np.diff(active) < 0.0)
-    assert epsilon[-1] < 1e-5 and epsilon[-1] < 1e-3 * runs[0.0][0][-1]
+    assert epsilon[-1] < 1e-5 and epsilon[-1] < 1e-3 * runs["paper"][0][-1]
     error = np.linalg.norm(result.e, axis=1)
     assert np.max(error[result.t >= 5.0]) < 1e-3 and error[-1] < 2e-4
 
 
-def test_any_arm_run_with_the_rule_gamma_regulates_and_pins_the_believed_tip() -> None:
-    """UR5 by the default rules (±20 % kinematic, ±30 % actuator errors) with the rule's Γ.
+def test_any_arm_defaults_add_the_rule_gamma_which_pins_the_believed_tip() -> None:
+    """UR5 by the default rules (±20 % kinematic, ±30 % actuator errors): Γ is the rule's.
 
-    The tip settles within 1 mm before 10 s and ends within 0.1 mm (as with Γ = 0), and
-    ‖ε‖ ends below 0.1 mm while Γ = 0 leaves it above 10 cm.
+    The builder's Γ is :func:`composite_gain` of its other gains (``composite=False`` gives
+    Γ = 0). Both runs settle within 1 mm before the horizon and end within 0.1 mm; the
+    believed tip ends within 0.1 mm of the tip with the composite term, and more than 1 cm
+    away without it.
     """
     from rled_control.builder import scenario_from_arm, start_configuration
     from rled_control.defaults import composite_gain
@@ -332,22 +343,34 @@ def test_any_arm_run_with_the_rule_gamma_regulates_and_pins_the_believed_tip() -
     from tests.test_builder import reachable_target
 
     arm = load_arm("ur5")
-    target = reachable_target(arm, start_configuration(arm))
-    resolved = scenario_from_arm(
-        arm, target.tolist(), kinematic_error=0.2, actuator_error=0.3, seed=0
-    ).resolve()
-    rule = composite_gain(
-        arm, resolved.regressor, resolved.controller_settings.gains, start=resolved.q0
-    )
+    target = reachable_target(arm, start_configuration(arm)).tolist()
     finals = {}
-    settings = dataclasses.replace(resolved.simulation, output_rate=50.0)
-    for gamma in (0.0, rule.Gamma):
-        controller = composite_controller(resolved, gamma)
-        result = run_closed_loop(resolved.plant(), controller, resolved.q0, 10.0, settings)
+    for composite in (True, False):
+        scenario = scenario_from_arm(
+            arm, target, kinematic_error=0.2, actuator_error=0.3, seed=0, composite=composite
+        )
+        resolved = scenario.resolve()
+        gains = resolved.controller_settings.gains
+        if composite:
+            without = dataclasses.replace(gains, Gamma=0.0)
+            rule = composite_gain(arm, resolved.regressor, without, start=resolved.q0)
+            np.testing.assert_allclose(gains.Gamma, rule.Gamma, rtol=1e-12)
+        else:
+            assert not gains.composite
+        controller = resolved.controller()
+        settings = dataclasses.replace(resolved.simulation, output_rate=50.0)
+        result = run_closed_loop(
+            resolved.plant(), controller, resolved.q0, scenario.horizon, settings
+        )
         settling = result.settling_time()
-        assert settling is not None and settling < 10.0 and result.error_norm[-1] < 1e-4
-        finals[gamma] = believed_tip_error(controller, result)[-1]
-    assert finals[rule.Gamma] < 1e-4 and finals[0.0] > 0.1
+        assert settling is not None and settling < scenario.horizon
+        assert result.error_norm[-1] < 1e-4
+        epsilon = believed_tip_error(controller, result)
+        finals[composite] = epsilon[-1]
+        if composite:  # ‖ε‖ falls: its values at every fifth of the run decrease
+            fifths = epsilon[:: max(1, epsilon.size // 5)]
+            assert np.all(np.diff(fifths) < 0.0), fifths
+    assert finals[True] < 1e-4 and finals[False] > 1e-2
 
 
 def test_with_gains_and_retargeted_keep_everything_else() -> None:

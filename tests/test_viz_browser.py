@@ -34,6 +34,7 @@ pytestmark = pytest.mark.browser
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
+CASE1_COMPOSITE = REPO / "configs" / "paper_case1_composite.yaml"
 SPEED = {"paper": 2.0, "ur5": 1.0, "no_visuals": 1.0}
 #: UR5 poses with the shoulder, elbow and wrist housings in view.
 UR5_START = np.array([0.3, -1.2, 1.4, -1.8, -1.57, 0.0])
@@ -188,3 +189,41 @@ def test_ur5_housings_are_drawn_only_with_the_patch(
     assert patched_groups["broken"] == 0 and patched_groups["groups"] > 0
     print(f"UR5 robot pixels and draw groups: {counts}")
     assert patched_pixels > 1.05 * unpatched_pixels, counts
+
+
+def test_the_believed_tip_marker_lands_on_the_true_tip_with_the_composite_term(
+    browser: Any,  # noqa: F811
+    results: Callable[[str], SimulationResult],
+    pages: Callable[[str], Path],
+    tmp_path: Path,
+) -> None:
+    """At the end of the playback the magenta marker is where h(q, θ̂_J) is: on the tip.
+
+    Paper case 1 with the composite term (configs/paper_case1_composite.yaml): the drawn
+    believed-tip and tip markers are within 0.1 mm of each other at the last frame, while
+    for the paper's law (configs/paper_case1.yaml) they are as far apart as the result's
+    final ‖h(q, θ̂_J) − X‖ says (29 mm), to 0.1 mm (the viewer's float32 tracks).
+    """
+    from rled_control.believed import believed_tip_error
+    from rled_control.scenario import load_scenario, simulate
+
+    composite = simulate(load_scenario(CASE1_COMPOSITE), progress=False)
+    composite_page = to_html(composite, tmp_path / "composite.html", fps=30.0, speed=2.0)
+    gaps = {}
+    for label, result, page in (
+        ("paper_law", results("paper"), pages("paper")),
+        ("composite", composite, composite_page),
+    ):
+        viewer = open_viewer(browser, page.resolve().as_uri())
+        viewer.seek(viewer.page.evaluate("viewer.animator.duration"))
+        keep_screenshot(viewer.canvas(), f"believed_tip_{label}_at_end")
+        tip = viewer.node_position(["meshcat", "markers", "tip"])
+        believed = viewer.node_position(["meshcat", "markers", "believed_tip"])
+        viewer.page.context.close()
+        epsilon = believed_tip_error(result)
+        assert epsilon is not None
+        gaps[label] = (float(np.linalg.norm(believed - tip)), float(np.linalg.norm(epsilon[-1])))
+    drawn, computed = gaps["paper_law"]
+    assert computed > 0.02 and drawn == pytest.approx(computed, abs=1e-4)
+    drawn, computed = gaps["composite"]
+    assert computed < 1e-6 and drawn < 1e-4, gaps

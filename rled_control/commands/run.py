@@ -107,6 +107,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arm.add_argument(
         "--mode", choices=("continuous", "sampled"), default="continuous", help="simulation mode"
     )
+    arm.add_argument(
+        "--no-composite",
+        action="store_true",
+        help="the paper's kinematic law (12) without the composite term (Gamma = 0)",
+    )
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: out/<scenario name>/)"
     )
@@ -223,6 +228,14 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{_format(summary.get('peak_current'))} A, {_format(summary.get('peak_voltage'))} V",
         ),
     ]
+    if "final_believed_tip_error" in summary:
+        rows.append(
+            (
+                "believed tip",
+                f"|h(q, theta_J_hat) - X| = {_format(summary['final_believed_tip_error'])} m "
+                "at the end",
+            )
+        )
     for name, unit in summary.get("estimate_units", {}).items():
         text = f"{_format(summary.get(name))} {unit}"
         if f"{name}_true" in summary:
@@ -309,6 +322,7 @@ def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
         actuator_error=args.actuator_error,
         seed=args.seed,
         mode=args.mode,
+        composite=not args.no_composite,
         example_robot_data=args.robot,
     )
     return scenario, str(scenario.name)
