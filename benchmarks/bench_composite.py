@@ -3,12 +3,13 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_composite.py [--part paper rule excitation]
-        [--seeds 0 1 2] [--camera RATE LATENCY_MS] [--hold]
+        [--seeds 0 1 2] [--arms NAME ...] [--camera RATE LATENCY_MS] [--hold]
 
 Three tables (DESIGN.md section 5, :func:`rled_control.defaults.composite_gain`):
 
 ``paper``
-    ``configs/paper_case1.yaml`` (continuous, 10 s) for Γ = 0, 1, 3, the rule's Γ and 50:
+    ``configs/paper_case1.yaml`` and ``paper_case2.yaml`` (continuous, 10 s) for Γ = 0, 1, 3,
+    the rule's Γ and 50:
     settling time (1 mm), final ‖e‖, ‖ε‖ = ‖h(q, θ̂_J) − X‖ at 1 s, 3 s and the end, peak current.
 ``rule``
     Every arm regulated by the default rules of :mod:`rled_control.builder` (±20 % kinematic,
@@ -42,7 +43,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rled_control.builder import scenario_from_arm, start_configuration  # noqa: E402
 from rled_control.camera import Camera  # noqa: E402
-from rled_control.controllers.base import Controller, EstimateInfo  # noqa: E402
 from rled_control.controllers.spid import SPIDController  # noqa: E402
 from rled_control.defaults import composite_gain  # noqa: E402
 from rled_control.errors import SimulationDivergedError  # noqa: E402
@@ -52,6 +52,7 @@ from rled_control.simulation import run_closed_loop  # noqa: E402
 from rled_control.synthetic import serial_arm_urdf  # noqa: E402
 from tests.arms import load_arm  # noqa: E402
 from tests.test_builder import generated_urdf, reachable_target  # noqa: E402
+from tests.wrapped import WrappedController  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 TUNING_ARMS = ("paper", "ur3", "ur10", "panda", "xarm7", "z1", "kinova")
@@ -87,14 +88,14 @@ def seconds(value: float | None) -> str:
     return "—" if value is None else f"{value:.2f}"
 
 
-def paper_table() -> None:
-    """Γ on the paper's case 1."""
-    resolved = load_scenario(REPO / "configs" / "paper_case1.yaml").resolve()
+def paper_table(case: int) -> None:
+    """Γ on one of the paper's cases."""
+    resolved = load_scenario(REPO / "configs" / f"paper_case{case}.yaml").resolve()
     gains = resolved.controller_settings.gains
     rule = composite_gain(resolved.arm, resolved.regressor, gains, start=resolved.q0)
     settings = dataclasses.replace(resolved.simulation, output_rate=100.0)
     print(
-        f"## paper case 1 (continuous, 10 s); rule: r = {rule.integral_rate:.3g} 1/s, "
+        f"## paper case {case} (continuous, 10 s); rule: r = {rule.integral_rate:.3g} 1/s, "
         f"σ̄_h² = {rule.position_sigma_squared:.3g}, Γ = {rule.Gamma:.3g}\n"
     )
     print(
@@ -114,6 +115,7 @@ def paper_table() -> None:
             f"{np.max(np.abs(result.I)):.3g} | {millimetres(theta_error)} |",
             flush=True,
         )
+    print()
 
 
 def load(name: str, folder: Path) -> ArmModel:
@@ -206,7 +208,7 @@ def rule_table(seeds: list[int], camera: Camera | None, arms: list[str]) -> None
                     )
 
 
-class RestMemory(Controller):
+class RestMemory(WrappedController):
     """EXPERIMENT, not part of the package: the SP-ID law plus a memory of past rest frames.
 
     Adds −L₁ Σ_k Y_hᵀ(q_k) Γ (h(q_k, θ̂_J) − X_k) to θ̂̇_J, over the (q_k, X_k) measured at the
@@ -217,35 +219,10 @@ class RestMemory(Controller):
     """
 
     def __init__(self, inner: SPIDController, stored: list[tuple[np.ndarray, np.ndarray]]):
-        self.inner = inner
+        super().__init__(inner)
         self.stored = stored
-        self.parameter_names = inner.parameter_names
         n, l = inner.n, inner.l  # noqa: E741
         self.theta_J = slice(2 * n, 2 * n + l)  # the θ̂_J block of the state (SPIDState)
-
-    @property
-    def target(self) -> np.ndarray:  # noqa: D102
-        return self.inner.target
-
-    @property
-    def estimate_info(self) -> tuple[EstimateInfo, ...]:  # noqa: D102
-        return self.inner.estimate_info
-
-    @property
-    def state_size(self) -> int:  # noqa: D102
-        return self.inner.state_size
-
-    def initial_state(self) -> np.ndarray:  # noqa: D102
-        return self.inner.initial_state()
-
-    def unpack_state(self, state: np.ndarray) -> Any:  # noqa: D102
-        return self.inner.unpack_state(state)
-
-    def estimates_many(self, states: np.ndarray) -> Any:  # noqa: D102
-        return self.inner.estimates_many(states)
-
-    def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:  # noqa: D102
-        return self.inner.advance(state, state_derivative, dt)
 
     def retargeted(self, target: Any) -> RestMemory:  # noqa: D102
         return RestMemory(self.inner.retargeted(target), self.stored)
@@ -332,7 +309,8 @@ def main() -> int:
     started = time.perf_counter()
     print(f"# composite kinematic adaptation ({time.strftime('%Y-%m-%d')})\n")
     if "paper" in args.part:
-        paper_table()
+        for case in (1, 2):
+            paper_table(case)
     if "rule" in args.part:
         camera = None
         if args.camera is not None:

@@ -32,11 +32,14 @@ free of the model the controller is still estimating, but while the arm moves it
 :math:`J\dot q\,\text{age}`; the prediction uses only what the controller has (q, q̇, θ̂_J and
 the frame's age) and is off by :math:`(J - \hat J)\dot q\,\text{age}` plus second-order terms,
 smaller as soon as Ĵ is roughly right. Measured (``benchmarks/bench_camera.py``, the paper's
-case 1 at 1 kHz): up to 100 ms both settle alike; beyond, the hold slows down and stops
-converging between 0.7 and 1 s of latency, while the prediction still settles at 1 s. With
-the composite kinematic term (Γ > 0) the difference is decisive: the hold feeds the motion
-:math:`J\dot q\,\tau` to ε as if it were a kinematic error, and the loop breaks at 300 ms on
-the paper's case (100 ms on a UR5), where the prediction converges to 1 s (0.5 s on the UR5).
+case 1 at 1 kHz, 30 Hz): up to 100 ms both settle alike; beyond, the hold slows down more
+and stops converging between 1.2 and 1.5 s of latency (a sustained swing of ‖e‖ ≈ 0.5 m),
+while with the prediction the loop only slows down (settled at 1-3 s of latency, still
+converging at 5 s). With the composite kinematic term (Γ > 0) the difference is decisive:
+the hold feeds the motion :math:`J\dot q\,\tau` to ε as if it were a kinematic error, and
+the loop breaks at 300 ms on the paper's case; on a UR5 (default rules, Γ by their rule,
+seeds 0-1) the hold slows the settling from 100 ms and neither the Γ = 0 nor the composite
+run settles within 10 s from 300 ms, while with the prediction both settle up to 500 ms.
 
 The whole schedule depends only on the settings, the control rate and the horizon, so it is
 computed once (:meth:`Camera.schedule`) and the simulation loop only looks it up: the

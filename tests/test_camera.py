@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 from rled_control.camera import Camera
-from rled_control.controllers.base import Controller, EstimateInfo
 from rled_control.controllers.spid import SPIDController
 from rled_control.errors import InvalidParameterError
 from rled_control.plant import Measurement
@@ -24,6 +23,7 @@ from rled_control.scenario import ResolvedScenario, load_scenario
 from rled_control.settings import MeasurementNoise, SimulationSettings
 from rled_control.simulation import run_closed_loop
 from tests.arms import REPO
+from tests.wrapped import WrappedController
 
 SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "theta_J", "theta_K", "theta_L")
 
@@ -40,39 +40,13 @@ def sampled(camera: Camera | None = None, **changes: Any) -> SimulationSettings:
     return dataclasses.replace(paper_case().simulation, camera=camera, **values)
 
 
-class Recording(Controller):
+class Recording(WrappedController):
     """An SP-ID controller that records every measurement it is given (the test's eyes)."""
 
     def __init__(self, inner: SPIDController) -> None:
-        self.inner = inner
-        self._target = inner.target
-        self.parameter_names = inner.parameter_names
+        super().__init__(inner)
         self.seen: list[Measurement] = []
         self.states: list[np.ndarray] = []
-
-    @property
-    def target(self) -> np.ndarray:  # noqa: D102
-        return self._target
-
-    @property
-    def estimate_info(self) -> tuple[EstimateInfo, ...]:  # noqa: D102
-        return self.inner.estimate_info
-
-    @property
-    def state_size(self) -> int:  # noqa: D102
-        return self.inner.state_size
-
-    def initial_state(self) -> np.ndarray:  # noqa: D102
-        return self.inner.initial_state()
-
-    def unpack_state(self, state: np.ndarray) -> Any:  # noqa: D102
-        return self.inner.unpack_state(state)
-
-    def estimates_many(self, states: np.ndarray) -> Any:  # noqa: D102
-        return self.inner.estimates_many(states)
-
-    def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:  # noqa: D102
-        return self.inner.advance(state, state_derivative, dt)
 
     def step(self, measurement: Measurement, state: np.ndarray) -> Any:  # noqa: D102
         self.seen.append(Measurement(*(np.array(v) for v in measurement)))

@@ -2,7 +2,7 @@
 
 Visualisation stays out of the model, plant and controller: everything here reads a finished
 :class:`~rled_control.result.SimulationResult` (and rebuilds the arm and its believed
-kinematics from the result's metadata unless they are given).
+kinematics from the result's record unless they are given).
 
 - :func:`to_html` (alias :func:`export_html`) writes one HTML file that plays the animation
   offline, with meshcat's play/pause/time controls, requesting nothing from the network;
