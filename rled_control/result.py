@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from rled_control.camera import CameraFrames
 from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError, RLEDControlError
 from rled_control.record import RunRecord
@@ -33,12 +34,17 @@ __all__ = ["Divergence", "ResultFileError", "ResultNotFoundError", "SimulationRe
 #: the time-series fields, (N,) for t and (N, ·) for the others
 _SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "e")
 
+#: the time-series fields of a result, in order (public name)
+SERIES = _SERIES
+
 #: format marker written into every file
 _FORMAT = "rled-control-result/2"
 #: the markers of older formats this version recognises but does not read
 _OLD_FORMATS = ("rled-control-result/1",)
 #: prefix of an estimate's array in the file
 _ESTIMATE_PREFIX = "estimate."
+#: prefix of the camera frames' arrays in the file
+_CAMERA_PREFIX = "camera."
 
 
 class ResultFileError(RLEDControlError, ValueError):
@@ -194,6 +200,18 @@ def _read_fields(archive: Any, source: str) -> dict[str, Any]:
         raise ResultFileError(
             source, f"field 'divergence' is not {{time, reason}}: {divergence!r}"
         ) from None
+    if "final_controller_state" in archive.files:
+        values["final_controller_state"] = _numbers(archive, "final_controller_state", source)
+    camera = {
+        name[len(_CAMERA_PREFIX) :]: _numbers(archive, name, source)
+        for name in archive.files
+        if name.startswith(_CAMERA_PREFIX)
+    }
+    if camera:
+        try:
+            values["camera_frames"] = CameraFrames.from_arrays(camera)
+        except (KeyError, TypeError, ValueError, RLEDControlError) as exc:
+            raise ResultFileError(source, f"unreadable camera frames ({exc})") from None
     return values
 
 
@@ -221,6 +239,10 @@ class SimulationResult:
             interrupted; see :attr:`divergence`).
         wall_time: wall-clock duration of the run. [s]
         divergence: where and why a truncated run stopped, or ``None``.
+        final_controller_state: the controller state at the last sample (state_size,), from
+            which a run continues this one
+            (``run_closed_loop(..., controller_state0=...)``); ``None`` for an empty record.
+        camera_frames: the frames the camera exposed (``settings.camera``), or ``None``.
     """
 
     t: np.ndarray
@@ -237,6 +259,8 @@ class SimulationResult:
     truncated: bool = False
     wall_time: float | None = None
     divergence: Divergence | None = None
+    final_controller_state: np.ndarray | None = None
+    camera_frames: CameraFrames | None = None
 
     def __post_init__(self) -> None:
         t = np.array(self.t, dtype=float)
@@ -275,6 +299,18 @@ class SimulationResult:
         object.__setattr__(self, "truncated", bool(self.truncated))
         if self.wall_time is not None:
             object.__setattr__(self, "wall_time", float(self.wall_time))
+        if self.final_controller_state is not None:
+            state = np.array(self.final_controller_state, dtype=float)
+            if state.ndim != 1:
+                raise InvalidParameterError(
+                    "final_controller_state", state.shape, "must be 1-D (state_size,)"
+                )
+            state.setflags(write=False)
+            object.__setattr__(self, "final_controller_state", state)
+        if self.camera_frames is not None and not isinstance(self.camera_frames, CameraFrames):
+            raise InvalidParameterError(
+                "camera_frames", self.camera_frames, "must be a rled_control.camera.CameraFrames"
+            )
 
     def __getattr__(self, name: str) -> np.ndarray:
         """An estimate's series by its name (``result.theta_J``)."""
@@ -387,9 +423,14 @@ class SimulationResult:
             :func:`rled_control.diagnosis.diagnose`; ``stop_contact``,
             ``velocity_limit_exceeded``, ``rated_current_exceeded``,
             ``voltage_saturated_fraction`` (and with ``collisions``, ``self_collision``) of
-            :func:`rled_control.diagnosis.check_run`.
+            :func:`rled_control.diagnosis.check_run`; for a run whose controller has a
+            kinematic estimate θ̂_J, ``final_believed_tip_error`` ‖h(q, θ̂_J) − X‖ at the end
+            [m] (:func:`rled_control.believed.believed_tip_error`; None when the recorded
+            URDF is gone).
         """
+        from rled_control.believed import believed_tip_error
         from rled_control.diagnosis import check_run, diagnose
+        from rled_control.errors import UrdfNotFoundError
 
         empty = self.t.size == 0
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
@@ -404,6 +445,14 @@ class SimulationResult:
             "rms_current_error": rms_current_error,
             "final_current_error": None if empty else float(current_error[-1]),
         }
+        if "theta_J" in self.estimates:
+            try:
+                epsilon = None if empty else believed_tip_error(self, samples=slice(-1, None))
+            except UrdfNotFoundError:
+                epsilon = None
+            summary["final_believed_tip_error"] = (
+                None if epsilon is None else float(np.linalg.norm(epsilon[-1]))
+            )
         for info in self.estimate_info:
             if info.bounded:
                 summary[f"{info.name}_in_bounds"] = self.in_bounds(info.name)
@@ -486,6 +535,11 @@ class SimulationResult:
         arrays["wall_time"] = np.array(np.nan if self.wall_time is None else self.wall_time)
         divergence = None if self.divergence is None else vars(self.divergence)
         arrays["divergence"] = np.array(json.dumps(divergence))
+        if self.final_controller_state is not None:
+            arrays["final_controller_state"] = self.final_controller_state
+        if self.camera_frames is not None:
+            for name, values in self.camera_frames.to_arrays().items():
+                arrays[_CAMERA_PREFIX + name] = values
         # write a temporary file beside the target and rename it: an interrupted save leaves
         # the previous file (or none), never a truncated archive
         handle, temporary = tempfile.mkstemp(

@@ -148,5 +148,5 @@ def test_sweep_notebook_text_matches_its_results(sweep_notebook: nbformat.Notebo
     over = next(line for line in printed.splitlines() if "above the motors' rated current" in line)
     assert not over.split(": ")[1].startswith("0 of")
     collisions = next(line for line in printed.splitlines() if line.startswith("self-collisions"))
-    assert collisions.count("'base': 'ur5'") == 1 and "'kinematic_error': 0.8" in collisions
+    assert collisions == "self-collisions: []"  # "No UR5 run here brings two of its links ..."
     assert "not checked for self-collision: ['paper']" in printed

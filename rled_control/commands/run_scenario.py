@@ -152,6 +152,7 @@ def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
         actuator_error=args.actuator_error or 0.0,
         seed=args.seed or 0,
         mode=args.mode or "continuous",
+        composite=not getattr(args, "no_composite", False),
         example_robot_data=args.robot,
     )
     return scenario, str(scenario.name)
