@@ -144,17 +144,22 @@ def test_an_arm_run_is_the_builders_scenario() -> None:
     assert scenario_for_run(run.recipe, run.inputs, run.overrides) == direct
 
 
-def test_an_arm_run_is_what_rled_control_run_builds() -> None:
+@pytest.mark.parametrize("composite", [[], ["--no-composite"]])
+def test_an_arm_run_is_what_rled_control_run_builds(composite: list[str]) -> None:
     """An arm base given as ``rled-control run --robot`` options builds that command's scenario.
 
-    Everything equal, the builder's predicted horizon and a locked joint included.
+    Everything equal, the builder's predicted horizon, a locked joint and the composite
+    term's Γ (by its rule, or 0 with ``--no-composite``) included.
     """
     from rled_control.cli import build_parser
     from rled_control.commands.run import scenario_from_arguments
     from rled_control.commands.sweep import spec_from_arguments
 
     arm = ["--robot", "ur5", "--tip", "tool0", "--lock", "wrist_3_joint=0.3"]
-    options = ["--kinematic-error", "0.2", "--actuator-error", "0.3", "--mode", "sampled"]
+    options = [
+        *("--kinematic-error", "0.2", "--actuator-error", "0.3", "--mode", "sampled"),
+        *composite,
+    ]
     target = ["--target", "0.4", "0.2", "0.5"]
     parser = build_parser()
     command, _ = scenario_from_arguments(
@@ -168,6 +173,8 @@ def test_an_arm_run_is_what_rled_control_run_builds() -> None:
     built = scenario_for_run(run.recipe, run.inputs, run.overrides)
     assert built == command
     assert built.robot.locked_joints == {"wrist_3_joint": 0.3}
+    Gamma = np.asarray(built.controller.gains.Gamma, dtype=float)
+    assert np.all(Gamma == 0.0) if composite else np.all(Gamma > 0.0)
 
 
 def test_a_config_runs_estimates_are_redrawn_around_the_truth() -> None:

@@ -63,6 +63,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_arm_arguments(arm, required=False, tip_required=False)
     arm.add_argument("--target", type=float, nargs="+", default=None, metavar="X", help="X_d [m]")
     arm.add_argument("--q0", type=float, nargs="+", default=None, help="start joints")
+    arm.add_argument(
+        "--no-composite", action="store_true",
+        help="the paper's kinematic law (12) without the composite term (Gamma = 0)",
+    )  # fmt: skip
     axes = parser.add_argument_group("axes")
     axes.add_argument("--seeds", type=int, default=None, help="seeds 1..N of the drawn estimates")
     axes.add_argument(
@@ -149,6 +153,7 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
                 "gravity": tuple(args.gravity) if args.gravity is not None else DEFAULT_GRAVITY,
                 "q0": args.q0,
                 "locked_joints": dict(args.lock),
+                "composite": not args.no_composite,
             }
             if args.package_dir:
                 base["package_dirs"] = list(args.package_dir)

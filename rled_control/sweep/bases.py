@@ -90,6 +90,8 @@ class ArmBase(SpecSection):
         package_dirs: with ``urdf``, folders of ``package://`` meshes
             (``--package-dir``); relative to the spec file's folder.
         name: the ``base`` column's value (default: ``<robot>_<tip>``).
+        composite: the composite kinematic term with Γ by its rule (the builder's default);
+            ``false``: Γ = 0, the paper's law (12) (``rled-control run --no-composite``).
     """
 
     robot: str | None = None
@@ -102,6 +104,7 @@ class ArmBase(SpecSection):
     locked_joints: dict[str, float] = Field(default_factory=dict)
     package_dirs: tuple[Path, ...] = ()
     name: str | None = None
+    composite: bool = True
 
     _absolute_urdf = field_validator("urdf", mode="before")(absolute_path)
     _absolute_package_dirs = field_validator("package_dirs", mode="before")(absolute_paths)

@@ -183,6 +183,7 @@ def _load_arm_base(where: str, base: ArmBase, spec: SweepSpec) -> _LoadedBase:
         target=base.target,
         locked_joints=tuple(sorted(base.locked_joints.items())),
         package_dirs=tuple(str(path) for path in base.package_dirs),
+        composite=base.composite,
     )
     try:
         arm = arm_of(recipe)

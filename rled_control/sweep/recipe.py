@@ -145,6 +145,7 @@ class ArmRecipe:
         target: X_d when no ``targets`` axis gives it.  # [m]
         locked_joints: ``(joint, value)`` of the joints locked off the chain.  # [rad] or [m]
         package_dirs: folders of ``package://`` meshes (with ``urdf``).
+        composite: the composite kinematic term on (Γ by its rule) or off (Γ = 0).
     """
 
     robot: str | None
@@ -156,6 +157,7 @@ class ArmRecipe:
     target: tuple[float, ...] | None
     locked_joints: tuple[tuple[str, float], ...] = ()
     package_dirs: tuple[str, ...] = ()
+    composite: bool = True
 
 
 BaseRecipe = ScenarioRecipe | ArmRecipe
@@ -299,6 +301,7 @@ def scenario_data(
             actuator_error=inputs.actuator_error or 0.0,
             seed=inputs.seed or 0,
             mode=inputs.mode or "continuous",
+            composite=recipe.composite,
             example_robot_data=recipe.robot,
         )  # the call of `rled-control run --robot/--urdf` (commands.run.scenario_from_arguments)
         return _seed_noise(_apply(built.model_dump(mode="json"), overrides), inputs.seed)
