@@ -37,6 +37,10 @@ where :math:`\dot{\hat J}` is the total derivative of :math:`\hat J(q, \hat\thet
 The only approximation is :math:`\hat{\dot e}`: the true :math:`\dot e = J(q)\dot q` needs the
 unknown kinematics (DESIGN notes); it is exact when :math:`\hat\theta_J = \theta_J`.
 
+Step 1, (9)-(15) with İ_d, is
+:class:`~rled_control.controllers.desired_current.DesiredCurrentLaw`, which the baselines
+that track I_d with a PI current loop share; this module adds step 2, (36)-(40).
+
 The controller is built from a kinematic regressor, a target and its own gains and estimates:
 it has no access to the plant or the true arm model (it cannot read M, C, g, B, L, R, K_E,
 K_N or θ_J), and :meth:`SPIDController.step` sees only a
@@ -47,17 +51,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from rled_control.adaptation import project_kinematic, project_positive
 from rled_control.controllers.base import Controller, EstimateInfo, TrueQuantity
+from rled_control.controllers.desired_current import (
+    DesiredCurrentLaw,
+    KinematicRegressorLike,
+    step_one_estimate_info,
+)
+from rled_control.controllers.parameters import diagonal_gain as _gain
+from rled_control.controllers.parameters import jsonable as _jsonable
+from rled_control.controllers.parameters import scalar_gain as _scalar_gain
+from rled_control.controllers.parameters import sized as _sized
+from rled_control.controllers.parameters import vector as _vector
 from rled_control.errors import InvalidParameterError, OutsideBoundsError
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.plant import Measurement
-from rled_control.saturation import SaturationFunction, Tanh
+from rled_control.saturation import SaturationFunction
 
 __all__ = [
     "KinematicRegressorLike",
@@ -69,119 +82,6 @@ __all__ = [
     "SPIDState",
     "spid_estimate_info",
 ]
-
-
-class KinematicRegressorLike(Protocol):
-    """What the controller needs of :class:`rled_control.kinematics.KinematicRegressor`."""
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """Kinematic parameter names (l,)."""
-
-    @property
-    def n(self) -> int:
-        """Number of joints."""
-
-    @property
-    def m(self) -> int:
-        """Task-space dimension."""
-
-    @property
-    def l(self) -> int:  # noqa: E743 (the paper's symbol)
-        """Number of kinematic parameters."""
-
-    def jacobian(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """Ĵ(q, θ) (m, n)."""
-
-    def Y(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:  # noqa: N802
-        """Y_J(q, q̇) (m, l)."""
-
-    def jacobian_dot(
-        self, q: np.ndarray, qd: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray
-    ) -> np.ndarray:
-        """d/dt Ĵ along (q̇, θ̇) (m, n)."""
-
-
-# --------------------------------------------------------------------------------------------
-# Validation helpers
-
-
-def _array(name: str, value: Any) -> np.ndarray:
-    if isinstance(value, str | bytes):
-        raise InvalidParameterError(name, value, "must be a number or a sequence of numbers")
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(
-            name, value, "must be a number or a sequence of numbers"
-        ) from exc
-    return array
-
-
-def _gain(name: str, value: Any, allow_zero: bool = False) -> np.ndarray:
-    """A diagonal gain: a scalar (times identity), a 1-D diagonal or a diagonal matrix."""
-    array = _array(name, value)
-    if array.ndim == 2:
-        if array.shape[0] != array.shape[1] or np.any(array - np.diag(np.diag(array))):
-            raise InvalidParameterError(
-                name, value, "must be diagonal (give a scalar, its diagonal, or a diagonal matrix)"
-            )
-        array = np.diag(array).copy()
-    elif array.ndim > 2:
-        raise InvalidParameterError(name, value, f"must be a scalar or 1-D, got {array.shape}")
-    if array.size == 0:
-        raise InvalidParameterError(name, value, "must not be empty")
-    if not np.all(np.isfinite(array)):
-        raise InvalidParameterError(name, value, "every entry must be finite")
-    if allow_zero:
-        if not np.all(array >= 0.0):
-            raise InvalidParameterError(name, value, "every entry must be >= 0")
-    elif not np.all(array > 0.0):
-        raise InvalidParameterError(name, value, "every entry must be > 0 (positive)")
-    array.setflags(write=False)
-    return array
-
-
-def _scalar_gain(name: str, value: Any) -> float:
-    array = _array(name, value)
-    if array.ndim != 0:
-        raise InvalidParameterError(name, value, "must be a scalar")
-    number = float(array)
-    if not (math.isfinite(number) and number > 0.0):
-        raise InvalidParameterError(name, value, "must be positive (> 0) and finite")
-    return number
-
-
-def _sized(name: str, array: np.ndarray, size: int, what: str) -> np.ndarray:
-    """Broadcast a 0-d array to (size,) or check a 1-D array has ``size`` entries."""
-    if array.ndim == 0:
-        out = np.full(size, float(array))
-    elif array.shape == (size,):
-        out = np.array(array, dtype=float)
-    else:
-        raise InvalidParameterError(
-            name,
-            array.tolist(),
-            f"must be a scalar or have {size} entries ({what}), got shape {array.shape}",
-        )
-    out.setflags(write=False)
-    return out
-
-
-def _vector(name: str, value: Any, finite: bool = True) -> np.ndarray:
-    array = _array(name, value)
-    if array.ndim > 1:
-        raise InvalidParameterError(name, value, f"must be a scalar or 1-D, got {array.shape}")
-    if np.any(np.isnan(array)) or (finite and not np.all(np.isfinite(array))):
-        raise InvalidParameterError(name, value, "every entry must be finite")
-    array.setflags(write=False)
-    return array
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
 
 
 # --------------------------------------------------------------------------------------------
@@ -403,31 +303,7 @@ def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo
     ) -> EstimateInfo:
         return EstimateInfo(name, symbol, meaning, unit, "joint", n, truth=truth, equation=equation)
 
-    kinematic = EstimateInfo(
-        "theta_J",
-        r"\hat\theta_J",
-        "kinematic parameters",
-        "m",
-        "kinematic_parameter",
-        l,
-        lower=tuple(bounds.theta_J_min.tolist()),
-        upper=tuple(bounds.theta_J_max.tolist()),
-        truth="kinematic_parameters",
-        equation="12",
-    )
-    torque = EstimateInfo(
-        "theta_K",
-        r"\hat\theta_K",
-        "diagonal of K̂_N in I_d",
-        "N·m/A",
-        "joint",
-        n,
-        lower=(bounds.theta_K_min,) * n,
-        upper=(math.inf,) * n,
-        positive=True,
-        truth="torque_constant",
-        equation="13",
-    )
+    kinematic, torque = step_one_estimate_info(n, l, bounds)  # (12)-(15)
     return (
         kinematic,
         torque,
@@ -502,15 +378,6 @@ class SPIDController(Controller):
         limit_avoidance: LimitAvoidance | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
-        if limit_avoidance is not None and (
-            not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
-        ):
-            raise InvalidParameterError(
-                "limit_avoidance",
-                limit_avoidance,
-                f"must be a rled_control.limit_avoidance.LimitAvoidance for n = {n} joints",
-            )
-        self._barrier = limit_avoidance
         if not isinstance(gains, SPIDGains):
             raise InvalidParameterError("gains", gains, "must be an SPIDGains")
         if not isinstance(initial_estimates, SPIDEstimates):
@@ -519,91 +386,47 @@ class SPIDController(Controller):
             )
         if not isinstance(bounds, SPIDBounds):
             raise InvalidParameterError("bounds", bounds, "must be an SPIDBounds")
-        saturation = Tanh() if saturation is None else saturation
-        if not isinstance(saturation, SaturationFunction):
-            raise InvalidParameterError(
-                "saturation", saturation, "must be a rled_control.saturation.SaturationFunction"
-            )
-        target_array = _vector("target", target)
-        if target_array.shape != (m,):
-            raise InvalidParameterError(
-                "target", target, f"must have shape ({m},) (task axes of the regressor)"
-            )
+        est = initial_estimates
+        # step 1, (9)-(15): target, saturation, barrier, its gains and θ̂_J(0), θ̂_K(0) checked
+        self._desired = DesiredCurrentLaw(
+            regressor,
+            target,
+            k_p=gains.k_p,
+            K_v=gains.K_v,
+            K_I=gains.K_I,
+            Lambda=gains.Lambda,
+            alpha=gains.alpha,
+            L_1=gains.L_1,
+            L_2=gains.L_2,
+            theta_J=est.theta_J,
+            theta_K=est.theta_K,
+            bounds=bounds,
+            saturation=saturation,
+            adapt=adapt,
+            limit_avoidance=limit_avoidance,
+        )
+        self._barrier = limit_avoidance
         self._regressor = regressor
-        self._target = target_array
-        self._saturation = saturation
+        self._target = self._desired.target
+        self._saturation = self._desired.saturation
         self._adapt = bool(adapt)
         self._n, self._m, self._l = n, m, l
         self._parameter_names = tuple(regressor.names)
 
         joints = f"n = {n} joints"
-        params = f"l = {l} kinematic parameters {self._parameter_names}"
-        self._k_p = float(gains.k_p)
-        self._alpha = float(gains.alpha)
-        self._K_v = _sized("K_v", gains.K_v, n, joints)
-        self._K_I = _sized("K_I", gains.K_I, n, joints)
-        self._Lambda = _sized("Lambda", gains.Lambda, n, joints)
         self._K_D = _sized("K_D", gains.K_D, n, joints)
-        self._L_1 = _sized("L_1", gains.L_1, l, params)
-        self._L_2 = _sized("L_2", gains.L_2, n, joints)
         self._L_L = _sized("L_L", gains.L_L, n, joints)
         self._L_R = _sized("L_R", gains.L_R, n, joints)
         self._L_E = _sized("L_E", gains.L_E, n, joints)
         self._L_N = _sized("L_N", gains.L_N, n, joints)
         self._gains = gains
-
-        if bounds.theta_J_min.shape != (l,):
-            raise InvalidParameterError(
-                "theta_J_min/theta_J_max",
-                bounds.theta_J_min.tolist(),
-                f"must have {l} entries ({params})",
-            )
         self._bounds = bounds
         self._theta_J_min = bounds.theta_J_min
         self._theta_J_max = bounds.theta_J_max
         self._theta_K_min = bounds.theta_K_min
-
-        est = initial_estimates
-        theta_J0 = est.theta_J
-        if theta_J0.shape != (l,):
-            raise InvalidParameterError(
-                "theta_J", theta_J0.tolist(), f"must have {l} entries ({params})"
-            )
-        outside = (theta_J0 < bounds.theta_J_min) | (theta_J0 > bounds.theta_J_max)
-        if np.any(outside):
-            names = [p for p, o in zip(self._parameter_names, outside, strict=True) if o]
-            index = int(np.flatnonzero(outside)[0])
-            below = bool(theta_J0[index] < bounds.theta_J_min[index])
-            raise OutsideBoundsError(
-                "theta_J",
-                theta_J0.tolist(),
-                f"initial estimate outside its projection bounds for {names}: "
-                f"[{bounds.theta_J_min.tolist()}, {bounds.theta_J_max.tolist()}]",
-                index=index,
-                entry=self._parameter_names[index],
-                entry_value=float(theta_J0[index]),
-                bound_name="theta_J_min" if below else "theta_J_max",
-                bound=float((bounds.theta_J_min if below else bounds.theta_J_max)[index]),
-            )
-        theta_K0 = _sized("theta_K", est.theta_K, n, joints)
-        if np.any(theta_K0 < bounds.theta_K_min):
-            index = int(np.flatnonzero(theta_K0 < bounds.theta_K_min)[0])
-            raise OutsideBoundsError(
-                "theta_K",
-                theta_K0.tolist(),
-                f"must be >= theta_K_min = {bounds.theta_K_min}",
-                index=index,
-                entry=None,
-                entry_value=float(theta_K0[index]),
-                bound_name="theta_K_min",
-                bound=float(bounds.theta_K_min),
-            )
         self._initial_estimates = est
         blocks = (
-            np.zeros(n),  # v
-            np.zeros(n),  # z
-            theta_J0,
-            theta_K0,
+            self._desired.initial_head,  # v = 0, z = 0, θ̂_J(0), θ̂_K(0)
             _sized("theta_L", est.theta_L, n, joints),
             _sized("theta_R", est.theta_R, n, joints),
             _sized("theta_KE", est.theta_KE, n, joints),
@@ -611,37 +434,24 @@ class SPIDController(Controller):
         )
         self._initial_state = np.concatenate(blocks)
         self._initial_state.setflags(write=False)
-        edges = np.cumsum([0] + [b.size for b in blocks]).tolist()
-        span = {name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields)}
-        self._slices = _Slices(size=edges[-1], **span)
-        # Hot-path shortcuts (bound methods of the regressor and the saturation).
+        head = self._desired.slices
+        edges = np.cumsum([head.size] + [b.size for b in blocks[1:]]).tolist()
+        actuator = {
+            name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields[4:])
+        }
+        self._slices = _Slices(
+            v=head.v,
+            z=head.z,
+            theta_J=head.theta_J,
+            theta_K=head.theta_K,
+            size=edges[-1],
+            **actuator,
+        )
         self._jacobian = regressor.jacobian
-        self._Y = regressor.Y
-        self._jacobian_dot = regressor.jacobian_dot
-        self._s_and_prime = saturation.s_and_prime
         self._state_shape = (self._slices.size,)
-        self._KvKI = np.hstack((np.diag(self._K_v), np.diag(self._K_I)))  # (n, 2n)
-        self._neg_L_2 = -self._L_2
         self._signs_4 = np.array([1.0, 1.0, 1.0, -1.0])  # u = L̂İ_d + R̂I_d + K̂_E q̇ − K̂'_N y
         self._actuator_start = self._slices.theta_L.start
-        # Hot-path test "θ̂_J and θ̂_K strictly inside their bounds" as |θ̂ − mid| < half on the
-        # contiguous block [θ̂_J, θ̂_K], conservative (it may send an interior estimate
-        # through the exact projections, never the reverse): infinite bounds are replaced by
-        # finite surrogates 1e6 beyond the other bound (θ̂_K: [θ_K,min, θ_K,min + 2e6]).
-        lower = np.concatenate((self._theta_J_min, np.full(n, self._theta_K_min)))
-        upper = np.concatenate((self._theta_J_max, np.full(n, np.inf)))
-        other = np.where(np.isfinite(upper), upper, np.where(np.isfinite(lower), lower, 0.0))
-        lower_s = np.where(np.isfinite(lower), lower, other - 1e6)
-        other = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper, 0.0))
-        upper_s = np.where(np.isfinite(upper), upper, other + 2e6)
-        self._JK = slice(self._slices.theta_J.start, self._slices.theta_K.stop)
-        self._JK_mid = 0.5 * (lower_s + upper_s)
-        self._JK_half = 0.5 * (upper_s - lower_s) * (1.0 - 1e-12)
         self._actuator_gains = np.vstack((-self._L_L, -self._L_R, -self._L_E, self._L_N))
-        self._zero_l = np.zeros(l)
-        self._zero_l.setflags(write=False)
-        self._zero_n = np.zeros(n)
-        self._zero_n.setflags(write=False)
 
     # ---------------------------------------------------------------------------------- API
 
@@ -780,80 +590,15 @@ class SPIDController(Controller):
                 "state", state, f"controller state must have shape {self._state_shape}"
             )
         n = self._n
-        n2 = 2 * n
-        sl = self._slices
-        q = measurement.q
-        qd = measurement.qd
-        theta_J = x[sl.theta_J]
-        theta_K = x[sl.theta_K]
-        # Near a bound (hot-path test), the estimate is the projection of the integrator's
-        # state onto the box: an ODE solver's step may cross a bound by its tolerance.
-        near_bound = bool(np.count_nonzero(np.abs(x[self._JK] - self._JK_mid) >= self._JK_half))
-        if near_bound:
-            theta_J = np.clip(theta_J, self._theta_J_min, self._theta_J_max)
-            theta_K = np.maximum(theta_K, self._theta_K_min)
-
-        s, s_prime = self._s_and_prime(measurement.X - self._target)  # s(e), s'(e)
-        J = self._jacobian(q, theta_J)  # Ĵ (m, n)
-        JTs = s.dot(J)  # Ĵᵀ s(e)   (s.dot(J) == J.T @ s)
-        barrier_curvature = None
-        if self._barrier is not None and self._barrier.inside_zone(q):
-            # extension: p = Ĵᵀ s(e) + ∇𝓑(q) replaces Ĵᵀ s(e) in (9)-(11), (13)
-            barrier = self._barrier.terms(q)
-            JTs = JTs + barrier.gradient
-            barrier_curvature = barrier.curvature
-
-        derivative = np.empty(sl.size)
-        y = derivative[n:n2]  # ż = y  (9)
-        np.multiply(JTs, self._alpha, out=y)
-        y += qd  # y = q̇ + α Ĵᵀ s(e)  (11)
-        v_dot = derivative[:n]
-        np.multiply(self._Lambda, x[:n], out=v_dot)
-        np.subtract(y, v_dot, out=v_dot)  # v̇ = −Λ v + y  (10)
-
-        if self._adapt:
-            theta_J_dot = derivative[sl.theta_J]  # L₁ Y_Jᵀ s(e)  (12)
-            np.multiply(self._L_1, s.dot(self._Y(q, qd)), out=theta_J_dot)
-            theta_K_dot = derivative[sl.theta_K]  # −L₂ diag(q̇) Ĵᵀ s(e)  (13)
-            np.multiply(self._neg_L_2, qd, out=theta_K_dot)
-            theta_K_dot *= JTs
-            # Φ₁ (14), Φ₂ (15): only needed when θ̂_J or θ̂_K touches a bound
-            if near_bound:
-                derivative[sl.theta_J] = project_kinematic(
-                    theta_J, theta_J_dot, self._theta_J_min, self._theta_J_max
-                )
-                derivative[sl.theta_K] = project_positive(theta_K, theta_K_dot, self._theta_K_min)
-        else:
-            theta_J_dot = self._zero_l
-            theta_K_dot = self._zero_n
-            derivative[sl.theta_J.start :] = 0.0
-
-        # w = Ĵᵀ k_p s(e) + K_v v + K_I z,  I_d = −w / θ̂_K  (9)
-        w = self._KvKI.dot(x[:n2])
-        w += self._k_p * JTs
-        minus_inverse_K = np.divide(-1.0, theta_K)
+        # step 1, (9)-(15): I_d, İ_d, y and the rates of v, z, θ̂_J, θ̂_K (into derivative)
+        derivative = np.empty(self._slices.size)
+        step_one = self._desired.evaluate(measurement, x, derivative)
         signals = np.empty((4, n))  # rows İ_d, I_d, q̇, y: the regressors of (36)-(40)
+        signals[0] = step_one.desired_current_rate
+        signals[1] = step_one.desired_current
+        signals[2] = measurement.qd
+        signals[3] = step_one.y
         I_d = signals[1]
-        np.multiply(w, minus_inverse_K, out=I_d)  # [A]
-
-        # ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ Ĵ q̇) + K_v v̇ + K_I y,  with (v̇, y) = derivative[:2n]
-        J_dot = self._jacobian_dot(q, qd, theta_J, theta_J_dot)
-        w_dot = s.dot(J_dot)
-        w_dot += (s_prime * J.dot(qd)).dot(J)
-        if barrier_curvature is not None:  # d/dt ∇𝓑 = diag(∇²𝓑) q̇
-            w_dot += barrier_curvature * qd
-        w_dot *= self._k_p
-        w_dot += self._KvKI.dot(derivative[:n2])
-        # İ_d = −ẇ/θ̂_K + w θ̂̇_K/θ̂_K² = −(ẇ + I_d θ̂̇_K)/θ̂_K  [A/s]
-        I_d_dot = signals[0]
-        if self._adapt:
-            np.multiply(I_d, theta_K_dot, out=I_d_dot)
-            I_d_dot += w_dot
-            I_d_dot *= minus_inverse_K
-        else:
-            np.multiply(w_dot, minus_inverse_K, out=I_d_dot)
-        signals[2] = qd
-        signals[3] = y
 
         I_tilde = measurement.I - I_d  # Ĩ [A]
         # u = L̂ İ_d + R̂ I_d + K̂_E q̇ − diag(y) θ̂_K'N − K_D Ĩ  (36) [V]
@@ -864,7 +609,7 @@ class SPIDController(Controller):
             rates = derivative[self._actuator_start :].reshape(4, n)
             np.multiply(signals, I_tilde, out=rates)
             rates *= self._actuator_gains
-        return SPIDOutput(u, derivative, I_d, I_d_dot, measurement.X - self._target, y)
+        return SPIDOutput(u, derivative, I_d, signals[0], step_one.error, step_one.y)
 
     def evaluate_many(
         self,
@@ -898,53 +643,14 @@ class SPIDController(Controller):
             raise InvalidParameterError(
                 "states", x.shape, f"must have shape (N, {self.state_size})"
             )
-        count = x.shape[0]
         blocks = self.estimates_many(x)
-        e = X - self._target
-        s = self._saturation.s(e)
-        s_prime = self._saturation.s_prime(e)
-        J = np.array([self._jacobian(q[i], blocks.theta_J[i]) for i in range(count)])
-        J = J.reshape(count, self._m, self._n)
-        JTs = np.einsum("kmn,km->kn", J, s)  # Ĵᵀ s(e)
-        barrier_rate = np.zeros_like(qd)
-        if self._barrier is not None:  # extension: p = Ĵᵀ s(e) + ∇𝓑(q)
-            barrier = self._barrier.terms(q)
-            JTs = JTs + barrier.gradient
-            barrier_rate = barrier.curvature * qd
-        y = qd + self._alpha * JTs  # (11)
-        v_dot = -self._Lambda * blocks.v + y  # (10)
-        if self._adapt:
-            Y = np.array([self._Y(q[i], qd[i]) for i in range(count)])
-            Y = Y.reshape(count, self._m, self._l)
-            theta_J_dot = project_kinematic(  # (12), (14)
-                blocks.theta_J,
-                self._L_1 * np.einsum("kml,km->kl", Y, s),
-                self._theta_J_min,
-                self._theta_J_max,
-            )
-            theta_K_dot = project_positive(  # (13), (15)
-                blocks.theta_K, -self._L_2 * qd * JTs, self._theta_K_min
-            )
-        else:
-            theta_J_dot = np.zeros((count, self._l))
-            theta_K_dot = np.zeros((count, self._n))
-        w = self._k_p * JTs + self._K_v * blocks.v + self._K_I * blocks.z
-        I_d = -w / blocks.theta_K  # (9)
-        J_dot = np.array(
-            [
-                self._jacobian_dot(q[i], qd[i], blocks.theta_J[i], theta_J_dot[i])
-                for i in range(count)
-            ]
-        ).reshape(count, self._m, self._n)
-        e_dot_hat = np.einsum("kmn,kn->km", J, qd)  # Ĵ q̇
-        w_dot = (
-            self._k_p * np.einsum("kmn,km->kn", J_dot, s)
-            + self._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)
-            + self._k_p * barrier_rate
-            + self._K_v * v_dot
-            + self._K_I * y
+        batch = self._desired.evaluate_many(  # step 1, (9)-(15)
+            X, q, qd, blocks.v, blocks.z, blocks.theta_J, blocks.theta_K
         )
-        I_d_dot = -w_dot / blocks.theta_K + w * theta_K_dot / blocks.theta_K**2
+        e, I_d, I_d_dot, y = batch.error, batch.desired_current, batch.desired_current_rate, batch.y
+        if I_d_dot is None:  # rate=True (the default) always gives it
+            raise RuntimeError("the desired-current step returned no rate")
+        count = x.shape[0]
         I_tilde = current - I_d
         u = (  # (36)
             blocks.theta_L * I_d_dot
@@ -962,7 +668,9 @@ class SPIDController(Controller):
             ]
         else:
             rates = [np.zeros((count, self._n))] * 4
-        derivative = np.concatenate((v_dot, y, theta_J_dot, theta_K_dot, *rates), axis=1)
+        derivative = np.concatenate(
+            (batch.v_dot, y, batch.theta_J_dot, batch.theta_K_dot, *rates), axis=1
+        )
         return SPIDOutput(u, derivative, I_d, I_d_dot, e, y)
 
     def unpack_state_many(self, states: np.ndarray) -> SPIDState:
@@ -988,10 +696,8 @@ class SPIDController(Controller):
         controller (:meth:`step`) then uses the projection.
         """
         blocks = self.unpack_state_many(states)
-        return blocks._replace(
-            theta_J=np.clip(blocks.theta_J, self._theta_J_min, self._theta_J_max),
-            theta_K=np.maximum(blocks.theta_K, self._theta_K_min),
-        )
+        theta_J, theta_K = self._desired.projected(blocks.theta_J, blocks.theta_K)
+        return blocks._replace(theta_J=theta_J, theta_K=theta_K)
 
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         r"""One forward-Euler step of the digital controller, with discrete projection.
@@ -1005,12 +711,7 @@ class SPIDController(Controller):
             \xi_{k+1} = \Pi\left(\xi_k + \Delta t\, \dot\xi_k\right)
         """
         new = state + dt * state_derivative
-        sl = self._slices
-        theta_J = new[sl.theta_J]
-        np.minimum(theta_J, self._theta_J_max, out=theta_J)
-        np.maximum(theta_J, self._theta_J_min, out=theta_J)
-        theta_K = new[sl.theta_K]
-        np.maximum(theta_K, self._theta_K_min, out=theta_K)
+        self._desired.project_in_place(new)
         return new
 
     def __repr__(self) -> str:
