@@ -45,6 +45,8 @@ from rled_control.scenario import (
     Scenario,
     SimulationConfig,
     SPIDConfig,
+    controller_type,
+    scenario_for,
 )
 from rled_control.settings import MODES
 from rled_control.uncertainty import draw_estimates
@@ -143,6 +145,7 @@ def scenario_from_arm(
     mode: str = "continuous",
     name: str | None = None,
     example_robot_data: str | None = None,
+    controller: str = "spid",
 ) -> Scenario:
     """Build a scenario that regulates ``arm``'s tip to ``target`` with default rules.
 
@@ -162,6 +165,10 @@ def scenario_from_arm(
         name: a name for the scenario.
         example_robot_data: the robot's example-robot-data name, when it is one (the scenario
             then names the robot rather than the file).
+        controller: the registered controller type; SP-ID's section is built by the rules,
+            and another type's from it by that type's rule
+            (:func:`rled_control.scenario.scenario_for`): the same motors, damping, start,
+            target and initial estimates.
 
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
@@ -170,6 +177,7 @@ def scenario_from_arm(
     """
     from rled_control.kinematics import KinematicRegressor
 
+    controller_type(controller)  # an unknown name fails before any work
     target_vector = np.asarray(target, dtype=float)
     if target_vector.shape != (arm.m,):
         raise InvalidParameterError(
@@ -232,7 +240,7 @@ def scenario_from_arm(
         drawn.theta_J_min, drawn.theta_J_max, 1e-3 * float(np.min(drawn.torque_constant))
     )
     saturation = LinearSaturation(gamma=gains.gamma, knee=SATURATION_KNEE)
-    return Scenario(
+    scenario = Scenario(
         name=name or f"{arm.urdf.robot_name}_{arm.tip}",
         description=(
             f"regulate '{arm.tip}' of {arm.urdf.robot_name} to {target_vector.tolist()} m; "
@@ -278,3 +286,4 @@ def scenario_from_arm(
             }
         ),
     )
+    return scenario if controller == "spid" else scenario_for(scenario, controller)

@@ -15,7 +15,20 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "rled_control" / "scenario"
 #: The stages, in the order they may import each other.
-ORDER = ("values", "registry", "schema", "loading", "resolution", "spid", "running")
+ORDER = (
+    "values",
+    "registry",
+    "schema",
+    "loading",
+    "resolution",
+    "spid",
+    "current_loop",
+    "adaptive_jacobian_cascade",
+    "approximate_jacobian",
+    "ta_pd",
+    "derivation",
+    "running",
+)
 
 
 def _module_imports(path: Path) -> set[str]:

@@ -6,7 +6,12 @@ Two ways to say what to run:
 * ``rled-control run --robot NAME | --urdf PATH --tip FRAME --target X [Y [Z]]``: any arm
   without a config file; motors, damping, gains and the start configuration follow the
   documented rules of :mod:`rled_control.builder` and :mod:`rled_control.defaults`, and
-  ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates.
+  ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates
+  (:mod:`rled_control.commands.scenario_options`).
+
+``--controller NAME`` runs another registered controller (``adaptive_jacobian_cascade``,
+``approximate_jacobian``, ``ta_pd``, ...) on the same scenario, its gains by its rule from the
+scenario's SP-ID ones.
 
 Writes, under ``--out`` (default ``out/<config stem>/`` or ``out/<robot>_<tip>/``):
 
@@ -33,16 +38,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
+from rled_control.commands.scenario_options import (
+    add_scenario_arguments,
+    scenario_from_arguments,
+)
 from rled_control.errors import (
-    RLEDControlError,
     SimulationDivergedError,
     SimulationStalledError,
 )
 
 if TYPE_CHECKING:
     from rled_control.result import SimulationResult
-    from rled_control.scenario import Scenario
 
 #: Exit status of a run that ends without reaching its target (0: reached, 1: diverged or
 #: stalled, 2: bad input).
@@ -64,49 +70,9 @@ def _positive_seconds(text: str) -> float:
     return value
 
 
-def _relative_error(text: str) -> float:
-    value = float(text)
-    if not 0.0 <= value < 1.0:
-        raise argparse.ArgumentTypeError(
-            f"a relative error lies in [0, 1) (e.g. 0.2 for ±20 %), got {text}"
-        )
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    parser.add_argument(
-        "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
-    )
-    arm = parser.add_argument_group("any arm without a config file (instead of CONFIG)")
-    add_arm_arguments(arm, required=False, tip_required=False)
-    arm.add_argument(
-        "--target",
-        type=float,
-        nargs="+",
-        default=None,
-        metavar="X",
-        help="X_d, one value per task axis [m]",
-    )
-    arm.add_argument(
-        "--q0", type=float, nargs="+", default=None, help="start joint positions [rad or m]"
-    )
-    arm.add_argument(
-        "--kinematic-error",
-        type=_relative_error,
-        default=0.0,
-        help="relative error of the initial link-length estimates (e.g. 0.2)",
-    )
-    arm.add_argument(
-        "--actuator-error",
-        type=_relative_error,
-        default=0.0,
-        help="relative error of the initial L, R, K_E, K_N estimates (e.g. 0.3)",
-    )
-    arm.add_argument("--seed", type=int, default=0, help="seed of the drawn estimates")
-    arm.add_argument(
-        "--mode", choices=("continuous", "sampled"), default="continuous", help="simulation mode"
-    )
+    add_scenario_arguments(parser, controller=True)
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: out/<scenario name>/)"
     )
@@ -270,48 +236,6 @@ def write_outputs(
     summary_path.write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
     files.append(summary_path)
     return summary, files
-
-
-class UsageError(RLEDControlError, ValueError):
-    """The command line names no scenario, or mixes a config file with arm options."""
-
-
-def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
-    """The scenario the command line asks for, and the default name of its output folder.
-
-    Raises:
-        UsageError: neither CONFIG nor ``--urdf``/``--robot``, both, or arm options missing.
-    """
-    from rled_control.scenario import load_scenario
-
-    arm_options = args.urdf is not None or args.robot is not None
-    if args.config is not None and arm_options:
-        raise UsageError("give either CONFIG or --urdf/--robot with --tip and --target, not both")
-    if args.config is not None:
-        return load_scenario(args.config), Path(args.config).stem
-    if not arm_options:
-        raise UsageError(
-            "say what to run: a scenario file (rled-control run configs/paper_case1.yaml) or "
-            "an arm (rled-control run --robot ur5 --tip tool0 --target 0.4 0.2 0.5)"
-        )
-    missing = [
-        flag for flag, value in (("--tip", args.tip), ("--target", args.target)) if value is None
-    ]
-    if missing:
-        raise UsageError(f"with --urdf/--robot, also give {' and '.join(missing)}")
-    from rled_control.builder import scenario_from_arm
-
-    scenario = scenario_from_arm(
-        arm_from_arguments(args),
-        args.target,
-        q0=args.q0,
-        kinematic_error=args.kinematic_error,
-        actuator_error=args.actuator_error,
-        seed=args.seed,
-        mode=args.mode,
-        example_robot_data=args.robot,
-    )
-    return scenario, str(scenario.name)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -13,7 +13,8 @@ In continuous-time simulation ξ is integrated with the plant in one ODE; a samp
 (digital) controller advances it once per sample with :meth:`Controller.advance`.
 
 A controller describes itself: its :attr:`Controller.name` (the registry's name for its law),
-its :meth:`Controller.settings` (JSON-able), and its adaptive estimates
+its :meth:`Controller.settings` (JSON-able), its law with the estimates frozen
+(:meth:`Controller.frozen`, for the local stability test), and its adaptive estimates
 (:attr:`Controller.estimate_info`, one :class:`EstimateInfo` each: name, symbol, unit, size,
 bounds, positivity, the true quantity it estimates). The simulation records exactly those
 estimates, and the result's summary and figures show whatever a controller describes.
@@ -135,6 +136,22 @@ class Controller(ABC):
     def settings(self) -> dict[str, Any]:
         """The controller's settings (gains, initial estimates, ...), JSON-able (default: {})."""
         return {}
+
+    def frozen(self) -> Controller:
+        """The same law with every adaptive estimate held at its initial value.
+
+        The local stability test (:mod:`rled_control.linearization`) linearises this law. A
+        controller without estimates is its own frozen law (the default); one with estimates
+        must say how to freeze them.
+
+        Raises:
+            NotImplementedError: the controller has estimates and does not override this.
+        """
+        if self.estimate_info:
+            raise NotImplementedError(
+                f"{type(self).__name__} has adaptive estimates but no frozen() law"
+            )
+        return self
 
     @property
     @abstractmethod

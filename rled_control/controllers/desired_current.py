@@ -116,6 +116,38 @@ class ProjectionBounds(Protocol):
         """Lower bound of every θ̂_K entry (> 0) [N·m/A]."""
 
 
+class StepOneGainsLike(Protocol):
+    """The step-1 gains of :class:`DesiredCurrentGains` or :class:`SPIDGains`."""
+
+    @property
+    def k_p(self) -> float:
+        """k_p (eq. 9)."""
+
+    @property
+    def K_v(self) -> np.ndarray:  # noqa: N802
+        """K_v (eq. 9)."""
+
+    @property
+    def K_I(self) -> np.ndarray:  # noqa: N802
+        """K_I (eq. 9)."""
+
+    @property
+    def Lambda(self) -> np.ndarray:  # noqa: N802
+        """Λ (eq. 10)."""
+
+    @property
+    def alpha(self) -> float:
+        """α (eqs. 10-11)."""
+
+    @property
+    def L_1(self) -> np.ndarray | None:  # noqa: N802
+        """L_1 (eq. 12)."""
+
+    @property
+    def L_2(self) -> np.ndarray | None:  # noqa: N802
+        """L_2 (eq. 13)."""
+
+
 @dataclass(frozen=True, eq=False)
 class DesiredCurrentGains:
     """The gains of step 1, (9)-(13) (all diagonal), for the controllers that use it alone.
@@ -243,8 +275,8 @@ def step_one_estimate_info(
         n: number of joints.
         l: number of kinematic parameters.
         bounds: the projection bounds (14)-(15).
-        adaptive: whether (12)-(13) adapt them (otherwise they keep their initial values,
-            and no equation is named).
+        adaptive: whether (12)-(13) adapt them; otherwise they keep their initial values,
+            no equation is named and no bounds are described (nothing projects them).
     """
     kinematic = EstimateInfo(
         "theta_J",
@@ -253,8 +285,8 @@ def step_one_estimate_info(
         "m",
         "kinematic_parameter",
         l,
-        lower=tuple(bounds.theta_J_min.tolist()),
-        upper=tuple(bounds.theta_J_max.tolist()),
+        lower=tuple(bounds.theta_J_min.tolist()) if adaptive else None,
+        upper=tuple(bounds.theta_J_max.tolist()) if adaptive else None,
         truth="kinematic_parameters",
         equation="12" if adaptive else "",
     )
@@ -265,8 +297,8 @@ def step_one_estimate_info(
         "N·m/A",
         "joint",
         n,
-        lower=(bounds.theta_K_min,) * n,
-        upper=(math.inf,) * n,
+        lower=(bounds.theta_K_min,) * n if adaptive else None,
+        upper=(math.inf,) * n if adaptive else None,
         positive=True,
         truth="torque_constant",
         equation="13" if adaptive else "",
@@ -438,6 +470,39 @@ class DesiredCurrentLaw:
         self._zero_l.setflags(write=False)
         self._zero_n = np.zeros(n)
         self._zero_n.setflags(write=False)
+
+    @classmethod
+    def from_gains(
+        cls,
+        regressor: KinematicRegressorLike,
+        target: Any,
+        gains: StepOneGainsLike,
+        *,
+        theta_J: Any,
+        theta_K: Any,
+        bounds: ProjectionBounds,
+        saturation: SaturationFunction | None = None,
+        adapt: bool = True,
+        limit_avoidance: LimitAvoidance | None = None,
+    ) -> DesiredCurrentLaw:
+        """The law with the step-1 gains of ``gains`` (an SPIDGains or a DesiredCurrentGains)."""
+        return cls(
+            regressor,
+            target,
+            k_p=gains.k_p,
+            K_v=gains.K_v,
+            K_I=gains.K_I,
+            Lambda=gains.Lambda,
+            alpha=gains.alpha,
+            L_1=gains.L_1,
+            L_2=gains.L_2,
+            theta_J=np.asarray(theta_J, dtype=float),
+            theta_K=np.asarray(theta_K, dtype=float),
+            bounds=bounds,
+            saturation=saturation,
+            adapt=adapt,
+            limit_avoidance=limit_avoidance,
+        )
 
     # ---------------------------------------------------------------------------- values
 

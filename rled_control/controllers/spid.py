@@ -388,16 +388,10 @@ class SPIDController(Controller):
             raise InvalidParameterError("bounds", bounds, "must be an SPIDBounds")
         est = initial_estimates
         # step 1, (9)-(15): target, saturation, barrier, its gains and θ̂_J(0), θ̂_K(0) checked
-        self._desired = DesiredCurrentLaw(
+        self._desired = DesiredCurrentLaw.from_gains(
             regressor,
             target,
-            k_p=gains.k_p,
-            K_v=gains.K_v,
-            K_I=gains.K_I,
-            Lambda=gains.Lambda,
-            alpha=gains.alpha,
-            L_1=gains.L_1,
-            L_2=gains.L_2,
+            gains,
             theta_J=est.theta_J,
             theta_K=est.theta_K,
             bounds=bounds,
@@ -472,6 +466,19 @@ class SPIDController(Controller):
             "adapt": self._adapt,
             "limit_avoidance": None if self._barrier is None else self._barrier.to_dict(),
         }
+
+    def frozen(self) -> SPIDController:
+        """The same law with every adaptation rate zero (``adapt=False``)."""
+        return SPIDController(
+            self._regressor,
+            self._target,
+            self._gains,
+            self._initial_estimates,
+            self._bounds,
+            saturation=self._saturation,
+            adapt=False,
+            limit_avoidance=self._barrier,
+        )
 
     @property
     def regressor(self) -> KinematicRegressorLike:

@@ -13,9 +13,15 @@ The package is split by stage; its modules import one way, each only from those 
    the old top-level SP-ID form, :func:`load_scenario`;
 5. :mod:`~rled_control.scenario.resolution` — the checks that need the arm (lengths, names,
    bounds, reach), into a :class:`ResolvedScenario` that builds the plant and the controller;
-6. the controllers' scenario modules, which register themselves when imported: today
-   :mod:`~rled_control.scenario.spid` (``type: spid``, the default);
-7. :mod:`~rled_control.scenario.running` — :func:`simulate`.
+6. the controllers' scenario modules, which register themselves when imported:
+   :mod:`~rled_control.scenario.spid` (``type: spid``, the default), the baselines' PI loop
+   :mod:`~rled_control.scenario.current_loop`,
+   :mod:`~rled_control.scenario.adaptive_jacobian_cascade`,
+   :mod:`~rled_control.scenario.approximate_jacobian` and :mod:`~rled_control.scenario.ta_pd`
+   (the oracle, the one type that reads the true model);
+7. :mod:`~rled_control.scenario.derivation` — :func:`scenario_for`, a scenario for another
+   controller by that controller's rule from SP-ID's;
+8. :mod:`~rled_control.scenario.running` — :func:`simulate`.
 
 Paths in a config file are relative to the file's folder; a loaded scenario holds them
 absolute, so ``Scenario.from_yaml_text(scenario.to_yaml()) == scenario``.
@@ -45,7 +51,7 @@ from rled_control.scenario.schema import (
 
 # The built-in controllers register themselves when imported (one import per controller
 # module); the package imports them all, so the registry is complete before any validation.
-from rled_control.scenario.spid import (
+from rled_control.scenario.spid import (  # isort: split
     BoundsConfig,
     EstimatesConfig,
     GainsConfig,
@@ -54,8 +60,18 @@ from rled_control.scenario.spid import (
     SPIDConfig,
 )
 
+from rled_control.scenario.adaptive_jacobian_cascade import (  # isort: split
+    AdaptiveJacobianCascadeConfig,
+)
+
+from rled_control.scenario.approximate_jacobian import ApproximateJacobianConfig
+from rled_control.scenario.derivation import scenario_for
+from rled_control.scenario.ta_pd import TakegakiArimotoConfig
+
 __all__ = [
     "ActuatorsConfig",
+    "AdaptiveJacobianCascadeConfig",
+    "ApproximateJacobianConfig",
     "BoundsConfig",
     "ControllerConfig",
     "ControllerInputs",
@@ -73,9 +89,11 @@ __all__ = [
     "SaturationConfig",
     "Scenario",
     "SimulationConfig",
+    "TakegakiArimotoConfig",
     "controller_type",
     "controller_types",
     "load_scenario",
     "register",
+    "scenario_for",
     "simulate",
 ]

@@ -23,7 +23,9 @@ needs the arm (vector lengths, parameter names, bounds) and raising
 (:class:`~rled_control.scenario.resolution.ResolutionContext` names them); ``build`` makes a
 fresh controller from those settings and the :class:`ControllerInputs`, which hold only what
 a controller may see (the regressor's structure and the target) unless the type declares
-``reads_true_model`` (an oracle baseline), which adds the true plant.
+``reads_true_model`` (an oracle baseline), which adds the true plant. ``from_spid``, when a
+type has it, is its rule for its own section in an SP-ID scenario (the baselines' gains from
+SP-ID's, for ``rled-control compare`` and ``Scenario.from_arm(controller=...)``).
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ if TYPE_CHECKING:
     from rled_control.controllers.base import Controller
     from rled_control.kinematics import KinematicRegressor
     from rled_control.plant import RLEDPlant
-    from rled_control.scenario.resolution import ResolutionContext
+    from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
 
 __all__ = [
     "DEFAULT_CONTROLLER",
@@ -104,6 +106,10 @@ class ControllerType(Generic[SectionT, SettingsT]):
         build: ``(settings, inputs) -> Controller``: a fresh controller at its initial state.
         reads_true_model: whether ``build`` is given the true plant (an oracle); every other
             controller sees only the regressor and the target.
+        from_spid: the type's documented rule for its section in a scenario whose controller
+            is SP-ID (``resolved -> section``: same plant, start, target and initial
+            estimates, its own gains from SP-ID's); what ``rled-control compare`` runs.
+            ``None``: the type has no such rule.
     """
 
     name: str
@@ -112,6 +118,7 @@ class ControllerType(Generic[SectionT, SettingsT]):
     resolve: Callable[[SectionT, ResolutionContext], SettingsT]
     build: Callable[[SettingsT, ControllerInputs], Controller]
     reads_true_model: bool = False
+    from_spid: Callable[[ResolvedScenario], SectionT] | None = None
 
 
 class UnknownControllerError(RLEDControlError, _MessageKeyError):

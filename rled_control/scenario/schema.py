@@ -388,13 +388,15 @@ class Scenario(ConfigSection):
         mode: str = "continuous",
         name: str | None = None,
         example_robot_data: str | None = None,
+        controller: str = "spid",
     ) -> Scenario:
         """A complete scenario for ``arm`` without a config file, by the default rules.
 
         The same as :func:`rled_control.builder.scenario_from_arm`, which documents the
         arguments (``horizon=None``: the builder's rule,
-        :func:`rled_control.builder.default_horizon`); ``scenario.to_yaml()`` writes the result
-        out so the run can be repeated exactly.
+        :func:`rled_control.builder.default_horizon`; ``controller``: a registered type, its
+        section by its rule from the SP-ID one the defaults give); ``scenario.to_yaml()``
+        writes the result out so the run can be repeated exactly.
         """
         from rled_control.builder import scenario_from_arm
 
@@ -411,6 +413,7 @@ class Scenario(ConfigSection):
             mode=mode,
             name=name,
             example_robot_data=example_robot_data,
+            controller=controller,
         )
 
     # ------------------------------------------------------------------ entry points

@@ -49,6 +49,7 @@ below its upper one) and the controller itself (initial estimates inside their b
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -61,7 +62,7 @@ from rled_control.controllers.spid import (
     SPIDEstimates,
     SPIDGains,
 )
-from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.errors import ConfigError, InvalidParameterError, OutsideBoundsError
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.saturation import SaturationFunction, get_saturation
 from rled_control.scenario.registry import (
@@ -82,7 +83,7 @@ from rled_control.scenario.values import (
 )
 
 if TYPE_CHECKING:
-    from rled_control.scenario.resolution import ResolutionContext
+    from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
 
 __all__ = [
     "ESTIMATE_SYMBOLS",
@@ -95,6 +96,12 @@ __all__ = [
     "SPIDConfig",
     "SPIDSettings",
     "SaturationConfig",
+    "bounds_error",
+    "check_gains",
+    "resolve_gains",
+    "resolve_limit_avoidance",
+    "resolve_saturation",
+    "spid_parts",
 ]
 
 #: YAML key of ``estimates`` → the estimate's one spelling in the code (SPIDEstimates, state,
@@ -152,13 +159,7 @@ class GainsConfig(ConfigSection):
 
     @model_validator(mode="after")
     def _valid_gains(self) -> GainsConfig:
-        try:
-            self.to_gains()
-        except InvalidParameterError as error:
-            message = error.requirement
-            if error.name == "K_I" and not self.allow_zero_integral:
-                message += " (K_I = 0 switches the integrator off: allow_zero_integral: true)"
-            raise config_value_error("gains", message, key_path(error.name)) from None
+        check_gains(self.to_gains, self.allow_zero_integral)
         return self
 
     def to_gains(self) -> SPIDGains:
@@ -174,6 +175,17 @@ class GainsConfig(ConfigSection):
         """The section that gives ``gains`` (every field of SPIDGains, as numbers or lists)."""
         data = gains.to_dict()
         return cls(**{name: _yaml_value(value) for name, value in data.items()})
+
+
+def check_gains(build: Callable[[], object], allow_zero_integral: bool) -> None:
+    """Build a gains section's gains; a rule they break becomes an error at ``gains.<name>``."""
+    try:
+        build()
+    except InvalidParameterError as error:
+        message = error.requirement
+        if error.name == "K_I" and not allow_zero_integral:
+            message += " (K_I = 0 switches the integrator off: allow_zero_integral: true)"
+        raise config_value_error("gains", message, key_path(error.name)) from None
 
 
 class EstimatesConfig(ConfigSection):
@@ -353,9 +365,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             saturation function; the path is the section's (``gains.K_v``,
             ``bounds.theta_J_max['tip_joint.x']``, ...).
     """
-    names = tuple(context.regressor.names)
     est, bounds_cfg = section.estimates, section.bounds
-    per_parameter = f"one per kinematic parameter {list(names)}"
     estimates_fields = {
         symbol: context.joint_vector(f"estimates.{key}", getattr(est, key))
         for key, symbol in ESTIMATE_SYMBOLS.items()
@@ -371,37 +381,9 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
     )
     lower = context.parameters("bounds.theta_J_min", bounds_cfg.theta_J_min)
     upper = context.parameters("bounds.theta_J_max", bounds_cfg.theta_J_max)
-    sized: dict[str, Any] = {}
-    for name, field in GainsConfig.model_fields.items():
-        value = getattr(section.gains, name)
-        if field.annotation in (float, bool):  # k_p, alpha, allow_zero_integral
-            sized[name] = value
-        elif name in PER_PARAMETER_GAINS:
-            sized[name] = context.vector(f"gains.{name}", value, len(names), per_parameter)
-        else:
-            sized[name] = context.joint_vector(f"gains.{name}", value)
-    try:
-        saturation = get_saturation(section.saturation.name, **section.saturation.params)
-    except KeyError as error:
-        raise context.fail("saturation.name", str(error).strip("\"'")) from None
-    except (TypeError, ValueError) as error:
-        raise context.fail("saturation.params", str(error)) from None
-    barrier = None
-    if section.limit_avoidance is not None:
-        width = context.joint_vector("limit_avoidance.width", section.limit_avoidance.width)
-        strength = context.joint_vector(
-            "limit_avoidance.strength", section.limit_avoidance.strength
-        )
-        joint_lower, joint_upper = context.arm.lower_limits, context.arm.upper_limits
-        span = joint_upper - joint_lower
-        # joints without finite limits: their zones are never entered, any width will do
-        width = np.where(np.isfinite(span), width, np.minimum(width, 1.0))
-        try:
-            barrier = LimitAvoidance(
-                lower=joint_lower, upper=joint_upper, width=width, strength=strength
-            )
-        except InvalidParameterError as error:
-            raise context.fail(f"limit_avoidance.{error.name}", error.requirement) from None
+    sized = resolve_gains(section.gains, context)
+    saturation = resolve_saturation(section.saturation, context)
+    barrier = resolve_limit_avoidance(section.limit_avoidance, context)
     try:
         settings = SPIDSettings(
             gains=SPIDGains(**sized),
@@ -413,16 +395,83 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:
-        raise _bounds_error(error, section, context) from None
+        raise bounds_error(error, section, context) from None
     except InvalidParameterError as error:  # a rule of the law this module does not map
         raise context.fail("", str(error)) from None
     return settings
 
 
-def _bounds_error(
-    error: OutsideBoundsError, section: SPIDConfig, context: ResolutionContext
-) -> Exception:
-    """The ConfigError naming the key of the entry an :class:`OutsideBoundsError` is about."""
+def spid_parts(resolved: ResolvedScenario) -> tuple[SPIDConfig, SPIDSettings]:
+    """The SP-ID section and settings of a resolved scenario (the baselines' rules read them).
+
+    Raises:
+        ConfigError: the scenario's controller is not SP-ID.
+    """
+    section = resolved.scenario.controller
+    settings = resolved.controller_settings
+    if not isinstance(section, SPIDConfig) or not isinstance(settings, SPIDSettings):
+        raise ConfigError(
+            "controller.type",
+            f"the baselines' gains are derived from an SP-ID scenario (type: spid); this one "
+            f"names {section.type!r}",
+        )
+    return section, settings
+
+
+def resolve_gains(gains: ConfigSection, context: ResolutionContext) -> dict[str, Any]:
+    """A gains section's values sized: a number or one per joint, ``L_1`` one per parameter.
+
+    Scalars of the law (``k_p``, ``alpha``) and flags stay as they are; the path of a wrong
+    length is ``gains.<name>``.
+    """
+    names = tuple(context.regressor.names)
+    per_parameter = f"one per kinematic parameter {list(names)}"
+    sized: dict[str, Any] = {}
+    for name, field in type(gains).model_fields.items():
+        value = getattr(gains, name)
+        if field.annotation in (float, bool):  # k_p, alpha, allow_zero_integral
+            sized[name] = value
+        elif name in PER_PARAMETER_GAINS:
+            sized[name] = context.vector(f"gains.{name}", value, len(names), per_parameter)
+        else:
+            sized[name] = context.joint_vector(f"gains.{name}", value)
+    return sized
+
+
+def resolve_saturation(section: SaturationConfig, context: ResolutionContext) -> SaturationFunction:
+    """The saturated function a ``saturation`` section names (errors at its path)."""
+    try:
+        return get_saturation(section.name, **section.params)
+    except KeyError as error:
+        raise context.fail("saturation.name", str(error).strip("\"'")) from None
+    except (TypeError, ValueError) as error:
+        raise context.fail("saturation.params", str(error)) from None
+
+
+def resolve_limit_avoidance(
+    section: LimitAvoidanceConfig | None, context: ResolutionContext
+) -> LimitAvoidance | None:
+    """The joint-limit barrier a ``limit_avoidance`` section describes, or ``None``."""
+    if section is None:
+        return None
+    width = context.joint_vector("limit_avoidance.width", section.width)
+    strength = context.joint_vector("limit_avoidance.strength", section.strength)
+    joint_lower, joint_upper = context.arm.lower_limits, context.arm.upper_limits
+    span = joint_upper - joint_lower
+    # joints without finite limits: their zones are never entered, any width will do
+    width = np.where(np.isfinite(span), width, np.minimum(width, 1.0))
+    try:
+        return LimitAvoidance(lower=joint_lower, upper=joint_upper, width=width, strength=strength)
+    except InvalidParameterError as error:
+        raise context.fail(f"limit_avoidance.{error.name}", error.requirement) from None
+
+
+def bounds_error(error: OutsideBoundsError, section: Any, context: ResolutionContext) -> Exception:
+    """The ConfigError naming the key of the entry an :class:`OutsideBoundsError` is about.
+
+    ``section`` is a controller section with ``estimates`` (``theta_J``, ``K_N_hat``) and
+    ``bounds`` (:class:`BoundsConfig`), as SP-ID's and the adaptive cascade's are.
+    """
     names = tuple(context.regressor.names)
     i = error.index
     est, bounds = section.estimates, section.bounds
@@ -458,5 +507,6 @@ SPID: ControllerType[SPIDConfig, SPIDSettings] = register(
         section=SPIDConfig,
         resolve=resolve_spid,
         build=build_spid,
+        from_spid=lambda resolved: spid_parts(resolved)[0],
     )
 )
