@@ -146,6 +146,11 @@ class AdaptiveJacobianCascade(CurrentLoopCascade):
         return self._n
 
     @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the kinematic parameters θ̂_J has one entry per (the regressor's)."""
+        return self._desired.parameter_names
+
+    @property
     def estimate_info(self) -> tuple[EstimateInfo, ...]:
         """θ̂_J and θ̂_K (adapted by (12)-(13), or frozen)."""
         return self._desired.estimate_info()
