@@ -19,6 +19,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("info", "load an arm and print its model summary"),
     "regressor": ("regressor", "derive the kinematic regressor Y_J of a URDF chain"),
     "run": ("run", "simulate a scenario (YAML config) and write its summary and figures"),
+    "compare": ("compare", "run several controllers on one scenario and write a comparison"),
+    "check": ("check", "the paper's stability conditions and the local test for a scenario"),
     "play": ("play", "play a saved result in a live meshcat viewer"),
     "export": ("export", "export a saved result as a self-contained HTML playback"),
     "frames": ("frames", "list the frames of a URDF that may serve as tip"),

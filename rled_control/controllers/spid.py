@@ -481,6 +481,11 @@ class SPIDController(Controller):
         )
 
     @property
+    def desired_current_law(self) -> DesiredCurrentLaw:
+        """Step 1, (9)-(15) (its gains, initial θ̂_J, θ̂_K, bounds, saturation)."""
+        return self._desired
+
+    @property
     def regressor(self) -> KinematicRegressorLike:
         """The kinematic regressor (structure only; no true parameters)."""
         return self._regressor
