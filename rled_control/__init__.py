@@ -6,15 +6,18 @@ Uncertain Kinematics", for any serial URDF arm loaded through Pinocchio.
 The layers, each its own module: :class:`ArmModel` (the arm from a URDF),
 :class:`KinematicRegressor` (Y_J of its chain), :class:`Actuators` and :class:`RLEDPlant`
 (the plant), :class:`SelfCollisionChecker` (self-collision of the arm's links),
-:class:`SPIDController` (the paper's law), :func:`run_closed_loop` with its
+:class:`SPIDController` (the paper's law; the baselines are in
+:mod:`rled_control.controllers`), :func:`run_closed_loop` with its
 :class:`SimulationSettings` (the simulation), :class:`SimulationResult` with its
 :class:`RunRecord` (what was run), :class:`Scenario` / :func:`load_scenario` /
-:func:`simulate` (YAML entry points) and :mod:`rled_control.viz` (meshcat playback, imported
-on demand).
+:func:`simulate` (YAML entry points), :func:`compare` (several controllers on one scenario),
+:func:`check_stability` (the paper's conditions and the local test) and
+:mod:`rled_control.viz` (meshcat playback, imported on demand).
 """
 
 from rled_control.actuators import Actuators
 from rled_control.collision import SelfCollisionChecker
+from rled_control.comparison import Comparison, compare
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
 from rled_control.errors import RLEDControlError, RLEDControlWarning
 from rled_control.kinematics import KinematicRegressor
@@ -26,10 +29,12 @@ from rled_control.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.scenario import Scenario, load_scenario, simulate
 from rled_control.settings import SimulationSettings
 from rled_control.simulation import MeasurementNoise, run_closed_loop
+from rled_control.stability import StabilityReport, check_stability
 
 __all__ = [
     "Actuators",
     "ArmModel",
+    "Comparison",
     "KinematicRegressor",
     "LinearSaturation",
     "Measurement",
@@ -46,7 +51,10 @@ __all__ = [
     "SelfCollisionChecker",
     "SimulationResult",
     "SimulationSettings",
+    "StabilityReport",
     "Tanh",
+    "check_stability",
+    "compare",
     "get_saturation",
     "load_scenario",
     "run_closed_loop",

@@ -16,7 +16,11 @@ from __future__ import annotations
 
 import argparse
 
-from rled_control.commands.scenario_options import add_scenario_arguments, scenario_from_arguments
+from rled_control.commands.scenario_options import (
+    add_scenario_arguments,
+    positive_number,
+    scenario_from_arguments,
+)
 
 #: Exit status of an unstable local test.
 UNSTABLE = 1
@@ -29,19 +33,12 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
     add_scenario_arguments(parser, controller=True)
     parser.add_argument(
         "--speed-bound",
-        type=_positive_float,
+        type=positive_number,
         nargs="+",
         default=None,
         metavar="W",

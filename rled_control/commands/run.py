@@ -40,6 +40,7 @@ import numpy as np
 
 from rled_control.commands.scenario_options import (
     add_scenario_arguments,
+    positive_number,
     scenario_from_arguments,
 )
 from rled_control.errors import (
@@ -63,13 +64,6 @@ SUMMARY_FILE = "summary.json"
 SCENARIO_FILE = "scenario.yaml"
 
 
-def _positive_seconds(text: str) -> float:
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"must be > 0 seconds, got {text}")
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
     add_scenario_arguments(parser, controller=True)
@@ -88,7 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--horizon",
-        type=_positive_seconds,
+        type=positive_number,
         default=None,
         help="override the scenario's horizon [s]",
     )

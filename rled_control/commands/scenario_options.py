@@ -20,7 +20,14 @@ from rled_control.errors import RLEDControlError
 if TYPE_CHECKING:
     from rled_control.scenario import Scenario
 
-__all__ = ["UsageError", "add_scenario_arguments", "controller_names", "scenario_from_arguments"]
+__all__ = [
+    "UsageError",
+    "add_scenario_arguments",
+    "controller_names",
+    "positive_number",
+    "relative_error",
+    "scenario_from_arguments",
+]
 
 
 class UsageError(RLEDControlError, ValueError):
@@ -34,6 +41,14 @@ def relative_error(text: str) -> float:
         raise argparse.ArgumentTypeError(
             f"a relative error lies in [0, 1) (e.g. 0.2 for ±20 %), got {text}"
         )
+    return value
+
+
+def positive_number(text: str) -> float:
+    """A number > 0 (seconds, a speed bound); an :mod:`argparse` type."""
+    value = float(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
     return value
 
 
