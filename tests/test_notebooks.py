@@ -111,3 +111,37 @@ def test_any_urdf_notebook_regulates_and_embeds_the_playback(
     assert "within 1 mm" in printed
     within = [line for line in printed.splitlines() if line.startswith("within 1 mm")]
     assert within and "never" not in within[0]
+
+
+@pytest.fixture(scope="module")
+def comparison_notebook() -> nbformat.NotebookNode:
+    """notebooks/04_controller_comparison.ipynb, executed once."""
+    return execute(REPO / "notebooks" / "04_controller_comparison.ipynb")
+
+
+@pytest.mark.slow
+def test_comparison_notebook_shows_the_comparison_figures(
+    comparison_notebook: nbformat.NotebookNode,
+) -> None:
+    """The comparison notebook runs without error, shows 3 overlay figures and both tables.
+
+    The tables mark the oracle; on the slow-motor arm SP-ID reaches the target.
+    """
+    images = 0
+    markdown = []
+    for cell in comparison_notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        for output in cell.get("outputs", []):
+            assert output["output_type"] != "error", output
+            data = output.get("data", {})
+            images += "image/png" in data
+            if "text/markdown" in data:
+                markdown.append(data["text/markdown"])
+    assert images == 3
+    assert len(markdown) == 2 and all("ta_pd (ORACLE: reads the true model)" in t for t in markdown)
+    printed = "\n".join(
+        _text(cell) for cell in comparison_notebook.cells if cell.cell_type == "code"
+    )
+    spid = next(line for line in printed.splitlines() if line.startswith("spid "))
+    assert "reached True" in spid
