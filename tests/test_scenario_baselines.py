@@ -148,36 +148,38 @@ def test_cascade_rules_copy_spid_step_one_and_its_current_bandwidth() -> None:
     assert derived("approximate_jacobian").resolve().controller_settings.gains.L_1 is None
 
 
-def _least_damping(K_p: float, mass: np.ndarray, jacobian: np.ndarray, total: np.ndarray) -> float:
-    """Least ζ of M δq̈ + total δq̇ + K_p JᵀJ δq = 0, from its characteristic polynomial's roots."""
-    # written apart from the rule: the quadratic eigenvalue problem as a companion matrix
-    n = mass.shape[0]
-    stiffness = K_p * jacobian.T @ jacobian
-    companion = np.block(
-        [
-            [np.zeros((n, n)), np.eye(n)],
-            [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, total)],
-        ]
-    )
-    values = np.linalg.eigvals(companion)
-    return float(np.min(-values.real / np.abs(values)))
+def test_oracle_rule_gives_spid_damping_and_its_weakest_rate() -> None:
+    """The oracle's rule: K_d = K_v/Λ, and K_p matching SP-ID's weakest quasi-static rate.
 
-
-def test_oracle_rule_gives_spid_damping_and_the_stiffest_well_damped_stiffness() -> None:
-    """K_d = K_v/Λ; at q* every mode has ζ ≥ 1/√2 with K_p and some mode less with 1.02 K_p."""
+    For the paper's scalar gains K_p = k_p + αD; on an arm with per-joint D the oracle's
+    rate K_p λ_min[J D⁻¹ Jᵀ] at q* equals SP-ID's λ_min[J (α + k_p D⁻¹) Jᵀ].
+    """
     resolved = case1().resolve()
     spid = resolved.controller_settings
     oracle = derived("ta_pd").resolve().controller_settings
     damping = spid.gains.K_v / spid.gains.Lambda
     np.testing.assert_allclose(oracle.gains.K_d, damping)
+    np.testing.assert_allclose(oracle.gains.K_p, spid.gains.k_p + spid.gains.alpha * damping[0])
+    assert oracle.saturation == spid.saturation
+
     arm = resolved.arm
-    goal = inverse_kinematics(arm, resolved.target, seed=resolved.q0).q
-    mass, jacobian = arm.mass_matrix(goal), arm.jacobian(goal)
-    total = np.diag(resolved.damping + damping)
-    K_p = float(np.asarray(oracle.gains.K_p)[0])
-    assert _least_damping(K_p, mass, jacobian, total) >= 2.0**-0.5 - 1e-9
-    assert _least_damping(1.02 * K_p, mass, jacobian, total) < 2.0**-0.5
-    assert 1e3 < K_p < 3e3  # the paper's gains: K_p ≈ 1.8e3 N/m (module docstring)
+    per_joint = Scenario.from_arm(arm, [0.5, 0.55], kinematic_error=0.2, seed=2)
+    spid = per_joint.resolve().controller_settings
+    damping = np.asarray(spid.gains.K_v) / np.asarray(spid.gains.Lambda)
+    assert not np.allclose(damping[0], damping[1])  # the default rules give per-joint D
+    oracle = scenario_for(per_joint, "ta_pd").resolve().controller_settings
+    q0 = per_joint.resolve().q0
+    goal = inverse_kinematics(arm, np.array([0.5, 0.55]), seed=q0).q
+    J = arm.jacobian(goal)
+    spid_rate = np.linalg.eigvalsh(J @ np.diag(spid.gains.alpha + spid.gains.k_p / damping) @ J.T)[
+        0
+    ]
+    oracle_rate = (
+        float(np.asarray(oracle.gains.K_p)[0])
+        * np.linalg.eigvalsh(J @ np.diag(1 / damping) @ J.T)[0]
+    )
+    assert oracle_rate == pytest.approx(spid_rate, rel=1e-9)
+    assert oracle.limit_avoidance is not None  # SP-ID's barrier, as the rule says
 
 
 def test_baseline_sections_name_their_errors(tmp_path: Path) -> None:

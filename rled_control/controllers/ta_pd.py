@@ -13,6 +13,11 @@ plain :math:`e`):
     \tau_d &= -J^T(q)\, K_p\, s(e) - K_d\, \dot q + g(q) \qquad \text{([18])} \\
     I_d &= K_N^{-1} \tau_d
 
+With the joint-limit barrier of :mod:`rled_control.limit_avoidance` (an extension, as for
+SP-ID), its gradient joins the task pull at the stiffness :math:`\bar k_p = \max_i K_{p,i}`:
+:math:`\tau_d \mathrel{-}= \bar k_p \nabla\mathcal B(q)` (a potential's gradient again, so the
+torque-level argument below holds with :math:`\bar k_p \mathcal B` added to the energy).
+
 then the PI current loop of :mod:`rled_control.controllers.current_loop`,
 :math:`u = K_{Pc}(I_d - I) + K_{Ic}\xi + \hat K_E \dot q`, :math:`\dot\xi = I_d - I`, tuned from
 the same initial actuator estimates :math:`\hat L, \hat R, \hat K_E` as the other laws (the
@@ -36,6 +41,7 @@ from numpy.typing import ArrayLike
 from rled_control.controllers.current_loop import CurrentLoopCascade, PICurrentLoop
 from rled_control.controllers.parameters import diagonal_gain, jsonable, sized, vector
 from rled_control.errors import InvalidParameterError
+from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.plant import Measurement
 from rled_control.saturation import SaturationFunction
 
@@ -90,6 +96,7 @@ class TakegakiArimotoPD(CurrentLoopCascade):
         gains: K_p (task axes) and K_d (joints).
         current_loop: the PI loop (tuned from the estimates L̂, R̂, K̂_E, not the truth).
         saturation: s(e) in place of e, or ``None`` for the plain PD.
+        limit_avoidance: the joint-limit barrier (an extension), or ``None``.
 
     Raises:
         InvalidParameterError: wrong sizes (named), a target of the wrong shape.
@@ -104,6 +111,7 @@ class TakegakiArimotoPD(CurrentLoopCascade):
         gains: TakegakiArimotoGains,
         current_loop: PICurrentLoop,
         saturation: SaturationFunction | None = None,
+        limit_avoidance: LimitAvoidance | None = None,
     ) -> None:
         arm = plant.arm
         n, m = arm.n, arm.m
@@ -122,6 +130,14 @@ class TakegakiArimotoPD(CurrentLoopCascade):
             raise InvalidParameterError("current_loop", current_loop.n, f"must have n = {n}")
         self._K_p = sized("K_p", gains.K_p, m, f"m = {m} task axes '{arm.task_axes}'")
         self._K_d = sized("K_d", gains.K_d, n, f"n = {n} joints")
+        if limit_avoidance is not None and (
+            not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
+        ):
+            raise InvalidParameterError(
+                "limit_avoidance", limit_avoidance, f"must be a LimitAvoidance for n = {n}"
+            )
+        self._barrier = limit_avoidance
+        self._barrier_stiffness = float(np.max(self._K_p))
         self._gains = gains
         self._saturation = saturation
         self._arm = arm  # the oracle's privilege
@@ -145,19 +161,21 @@ class TakegakiArimotoPD(CurrentLoopCascade):
             "gains": self._gains.to_dict(),
             "saturation": None if self._saturation is None else self._saturation.to_dict(),
             "current_loop": self.current_loop.to_dict(),
+            "limit_avoidance": None if self._barrier is None else self._barrier.to_dict(),
             "reads_true_model": True,
         }
 
     def desired_torque(self, measurement: Measurement) -> np.ndarray:
-        """τ_d = −Jᵀ(q) K_p s(e) − K_d q̇ + g(q) with the exact J and g [N·m]."""
+        """τ_d = −Jᵀ(q) K_p s(e) − K_d q̇ + g(q) (− k̄_p ∇𝓑) with the exact J and g [N·m]."""
         q = measurement.q
         error = measurement.X - self.target
         pulled = error if self._saturation is None else self._saturation.s(error)
         jacobian = self._arm.jacobian(q)
         gravity = self._arm.gravity_torque(q)
-        return np.asarray(
-            -(self._K_p * pulled).dot(jacobian) - self._K_d * measurement.qd + gravity
-        )
+        torque = -(self._K_p * pulled).dot(jacobian) - self._K_d * measurement.qd + gravity
+        if self._barrier is not None and self._barrier.inside_zone(q):
+            torque -= self._barrier_stiffness * self._barrier.terms(q).gradient
+        return np.asarray(torque)
 
     def desired_current(
         self, measurement: Measurement, state: np.ndarray, derivative: np.ndarray

@@ -11,23 +11,33 @@ the true plant.
 
     controller:
       type: ta_pd
-      gains: {K_p: 1800.0, K_d: 83.33}   # [N/m] per task axis, [N·m·s/rad] per joint
+      gains: {K_p: 616.7, K_d: 83.33}   # [N/m] per task axis, [N·m·s/rad] per joint
       current_loop: {bandwidth: [124.0, 124.8]}  # [1/s]
       estimates: {L_hat: 2.5, R_hat: [10.0, 12.0], K_E_hat: [15.0, 10.0]}
       saturation: {name: tanh}  # or null: the plain −Jᵀ K_p e
+      limit_avoidance: null     # or {width, strength}: the barrier of SP-ID's extension
 
-**Rule from an SP-ID scenario** (:func:`from_spid`). The oracle gets SP-ID's velocity
-damping and a stiffness chosen by a standard PD criterion for it. Quasi-statically (v ≈ y/Λ)
-SP-ID's step 1 damps the joints with :math:`D = K_v / \Lambda`; the oracle's damping is the
-same, :math:`K_d = D`, so both ask the same of the current loop. Its stiffness is the largest
-:math:`K_p` (one value for every task axis) for which every mode of its torque-level loop
-linearised at the goal q* (the true inverse kinematics of X_d seeded at q(0); exact gravity
-compensation, so :math:`M\delta\ddot q = -K_p J^T J \delta q - (K_d + B)\delta\dot q`) has a
-damping ratio of at least :data:`ORACLE_DAMPING_RATIO` = 1/√2: as stiff as its damping allows
-without ringing (the slowest mode is then as fast as that damping permits). The paper's gains
-give :math:`K_d` = 83.3 N·m·s/rad and :math:`K_p` ≈ 1.8·10³ N/m. The saturated function is
-SP-ID's; the PI loop is at SP-ID's current-loop bandwidth on the same L̂, R̂, K̂_E
-(:func:`rled_control.scenario.current_loop.current_loop_from_spid`).
+**Rule from an SP-ID scenario** (:func:`from_spid`): the oracle gets SP-ID's proportional
+and derivative action, as SP-ID applies them quasi-statically. With v ≈ y/Λ, SP-ID's step 1
+is the torque :math:`-k_p J^T s - D y - K_I\int y`, :math:`D = K_v/\Lambda`,
+:math:`y = \dot q + \alpha J^T s`; its velocity loop drives :math:`\dot q \to -(\alpha I +
+k_p D^{-1}) J^T s`, so the task error decays at the rates of :math:`J(\alpha I + k_p
+D^{-1})J^T`. The oracle's quasi-static rates are those of :math:`K_p J K_d^{-1} J^T`; it gets
+the same damping and the stiffness that gives its weakest task direction at the goal q* (the
+true inverse kinematics of X_d seeded at q(0)) the same rate:
+
+.. math::
+
+    K_d = K_v / \Lambda, \qquad
+    K_p = \frac{\lambda_{\min}\left[J (\alpha I + k_p D^{-1}) J^T\right]}
+               {\lambda_{\min}\left[J D^{-1} J^T\right]}\Bigg|_{q^*}
+
+(with a scalar D this is :math:`K_p = k_p + \alpha D`, SP-ID's proportional action exactly;
+the paper's gains give 616.7 N/m and 83.3 N·m·s/rad). What the oracle does not get is SP-ID's
+integral: it has no need of one (exact gravity compensation), and the difference in the
+comparison is what the integral, the filter and the estimates do. The saturated function and
+the joint-limit barrier are SP-ID's; the PI loop is at SP-ID's current-loop bandwidth on the
+same L̂, R̂, K̂_E (:func:`rled_control.scenario.current_loop.current_loop_from_spid`).
 """
 
 from __future__ import annotations
@@ -41,6 +51,7 @@ from rled_control.controllers.current_loop import PICurrentLoop
 from rled_control.controllers.ta_pd import TakegakiArimotoGains, TakegakiArimotoPD
 from rled_control.errors import ConfigError, InvalidParameterError
 from rled_control.ik import inverse_kinematics
+from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.saturation import SaturationFunction
 from rled_control.scenario.current_loop import (
     ActuatorEstimatesConfig,
@@ -56,23 +67,19 @@ from rled_control.scenario.registry import (
     ControllerType,
     register,
 )
-from rled_control.scenario.spid import SaturationConfig, resolve_saturation, spid_parts
+from rled_control.scenario.spid import (
+    LimitAvoidanceConfig,
+    SaturationConfig,
+    resolve_limit_avoidance,
+    resolve_saturation,
+    spid_parts,
+)
 from rled_control.scenario.values import ConfigSection, PositiveVector
 
 if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
 
-__all__ = [
-    "ORACLE_DAMPING_RATIO",
-    "TA_PD",
-    "TakegakiArimotoConfig",
-    "TakegakiArimotoGainsConfig",
-    "oracle_gains",
-    "oracle_modes",
-]
-
-#: Least damping ratio of every mode of the oracle's linearised loop at the goal [-] (1/√2).
-ORACLE_DAMPING_RATIO = 2.0**-0.5
+__all__ = ["TA_PD", "TakegakiArimotoConfig", "TakegakiArimotoGainsConfig", "oracle_gains"]
 
 
 class TakegakiArimotoGainsConfig(ConfigSection):
@@ -97,6 +104,8 @@ class TakegakiArimotoConfig(ControllerConfig):
         estimates: the loop's L̂, R̂, K̂_E.
         saturation: s(e) in place of e (tanh by default, SP-ID's), or ``None`` for the plain
             PD.
+        limit_avoidance: the joint-limit barrier (an extension: its gradient, times the
+            stiffness, joins the task pull), or ``None``.
     """
 
     type: Literal["ta_pd"] = "ta_pd"
@@ -104,6 +113,7 @@ class TakegakiArimotoConfig(ControllerConfig):
     current_loop: CurrentLoopConfig
     estimates: ActuatorEstimatesConfig
     saturation: SaturationConfig | None = SaturationConfig()
+    limit_avoidance: LimitAvoidanceConfig | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,11 +124,13 @@ class TakegakiArimotoSettings:
         gains: K_p (m,) and K_d (n,).
         current_loop: the tuned PI loop.
         saturation: s(e), or ``None`` (plain e).
+        limit_avoidance: the barrier, or ``None``.
     """
 
     gains: TakegakiArimotoGains
     current_loop: PICurrentLoop
     saturation: SaturationFunction | None
+    limit_avoidance: LimitAvoidance | None = None
 
 
 def build_ta_pd(settings: TakegakiArimotoSettings, inputs: ControllerInputs) -> TakegakiArimotoPD:
@@ -137,6 +149,7 @@ def build_ta_pd(settings: TakegakiArimotoSettings, inputs: ControllerInputs) -> 
         settings.gains,
         settings.current_loop,
         saturation=settings.saturation,
+        limit_avoidance=settings.limit_avoidance,
     )
 
 
@@ -161,6 +174,7 @@ def resolve_ta_pd(
         saturation=None
         if section.saturation is None
         else resolve_saturation(section.saturation, context),
+        limit_avoidance=resolve_limit_avoidance(section.limit_avoidance, context),
     )
     try:
         build_ta_pd(settings, context.inputs())  # the controller's own checks
@@ -169,77 +183,26 @@ def resolve_ta_pd(
     return settings
 
 
-def oracle_modes(
-    mass: np.ndarray, jacobian: np.ndarray, damping: np.ndarray, stiffness: float
-) -> np.ndarray:
-    r"""Eigenvalues of the oracle's torque-level loop at the goal (module docstring).
-
-    .. math::
-
-        M\delta\ddot q = -K_p J^T J\,\delta q - D_{tot}\,\delta\dot q
-
-    Args:
-        mass: M(q*) (n, n). [kg·m²]
-        jacobian: J(q*) (m, n). [m/rad]
-        damping: D_tot = K_d + B, (n, n). [N·m·s/rad]
-        stiffness: K_p. [N/m]
-    """
-    n = mass.shape[0]
-    inverse = np.linalg.inv(mass)
-    system = np.block(
-        [
-            [np.zeros((n, n)), np.eye(n)],
-            [-stiffness * inverse @ (jacobian.T @ jacobian), -inverse @ damping],
-        ]
-    )
-    return np.linalg.eigvals(system)
-
-
-def _least_damping_ratio(values: np.ndarray) -> float:
-    magnitude = np.abs(values)
-    kept = values[magnitude > 1e-9 * max(float(np.max(magnitude)), 1.0)]  # self-motions out
-    return float(np.min(-kept.real / np.abs(kept))) if kept.size else 1.0
-
-
 def oracle_gains(
-    mass: np.ndarray, jacobian: np.ndarray, plant_damping: np.ndarray, K_d: np.ndarray
+    jacobian: np.ndarray, alpha: float, k_p: float, damping: np.ndarray
 ) -> TakegakiArimotoGains:
-    r"""K_d as given; K_p the largest stiffness with every mode damped ≥ 1/√2 at q*.
-
-    A geometric scan from 10⁻³ to 10⁹ N/m (8 points per decade), then bisection on log K_p at
-    the first stiffness that rings more.
+    r"""The rule of the module docstring: K_d = D and K_p matching SP-ID's weakest rate at q*.
 
     Args:
-        mass: M(q*) (n, n). [kg·m²]
-        jacobian: J(q*) (m, n). [m/rad]
-        plant_damping: the true B, (n,) or (n, n). [N·m·s/rad]
-        K_d: the oracle's damping (n,). [N·m·s/rad]
+        jacobian: the true J(q*) (m, n). [m/rad]
+        alpha: SP-ID's α.
+        k_p: SP-ID's k_p.
+        damping: D = K_v / Λ (n,). [N·m·s/rad]
     """
-    B = np.asarray(plant_damping, dtype=float)
-    total = (np.diag(B) if B.ndim == 1 else B) + np.diag(np.asarray(K_d, dtype=float))
-
-    def damped(log_stiffness: float) -> bool:
-        values = oracle_modes(mass, jacobian, total, float(np.exp(log_stiffness)))
-        return _least_damping_ratio(values) >= ORACLE_DAMPING_RATIO
-
-    grid = np.log(np.logspace(-3.0, 9.0, 97))
-    ok = [damped(x) for x in grid]
-    if all(ok):
-        return TakegakiArimotoGains(K_p=np.array(np.exp(grid[-1])), K_d=np.asarray(K_d))
-    first_bad = ok.index(False)
-    low = grid[max(first_bad - 1, 0)]
-    high = grid[first_bad]
-    for _ in range(40):
-        middle = 0.5 * (low + high)
-        if damped(middle):
-            low = middle
-        else:
-            high = middle
-    return TakegakiArimotoGains(K_p=np.array(float(np.exp(low))), K_d=np.asarray(K_d))
+    inverse = 1.0 / np.asarray(damping, dtype=float)
+    spid_rates = jacobian @ ((alpha + k_p * inverse)[:, None] * jacobian.T)
+    oracle_rates = jacobian @ (inverse[:, None] * jacobian.T)
+    stiffness = float(np.linalg.eigvalsh(spid_rates)[0] / np.linalg.eigvalsh(oracle_rates)[0])
+    return TakegakiArimotoGains(K_p=np.array(stiffness), K_d=np.asarray(damping, dtype=float))
 
 
 def from_spid(resolved: ResolvedScenario) -> TakegakiArimotoConfig:
-    """The oracle with SP-ID's damping and the stiffest well-damped K_p (module docstring).
+    """The oracle with SP-ID's damping and matched stiffness (module docstring).
 
     Raises:
         ConfigError: the target's inverse kinematics fails, or J(q*) is singular.
@@ -251,8 +214,7 @@ def from_spid(resolved: ResolvedScenario) -> TakegakiArimotoConfig:
         raise ConfigError("target", "no regular goal configuration for the oracle's K_p rule")
     gains = settings.gains
     damping = np.asarray(gains.K_v, dtype=float) / np.asarray(gains.Lambda, dtype=float)
-    mass = resolved.arm.mass_matrix(goal.q)
-    derived = oracle_gains(mass, jacobian, resolved.damping, damping)
+    derived = oracle_gains(jacobian, float(gains.alpha), float(gains.k_p), damping)
     return TakegakiArimotoConfig(
         gains=TakegakiArimotoGainsConfig(
             K_p=float(derived.K_p), K_d=joint_values(np.asarray(derived.K_d))
@@ -260,6 +222,7 @@ def from_spid(resolved: ResolvedScenario) -> TakegakiArimotoConfig:
         current_loop=current_loop_from_spid(settings),
         estimates=actuator_estimates_from_spid(settings),
         saturation=spid.saturation,
+        limit_avoidance=spid.limit_avoidance,
     )
 
 
