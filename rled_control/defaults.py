@@ -65,7 +65,8 @@ h Λ ≤ 0.3 and h (R + K_D)/L ≈ 0.28, far from forward Euler's limit 2). :mat
 the outer gain :math:`\alpha D_j` (at most ×1.5 on the lightest joint); a large :math:`k_p`
 only slows the slow mode, so it is kept small. The paper's sufficient condition (20),
 :math:`\tfrac12 k_p c > \alpha^2 \lambda_m`, would need :math:`k_p \sim 10^4`-:math:`10^5`
-N/m with these α and is not used.
+N/m with these α and is not used (``rled-control check`` evaluates it, with (33) and (34),
+beside the exact local test).
 
 **Saturation.** The law has no speed limit: with ``tanh`` a 0.35 m error gave joint speeds
 :math:`\alpha \sigma_{\max} |e|` of up to 8 rad/s, tens of A and kV. The default saturated function

@@ -1,7 +1,9 @@
 """Controllers: a small base protocol, the SP-ID law, its step 1, and the baselines.
 
 * :mod:`~rled_control.controllers.base` — the :class:`Controller` protocol and
-  :class:`EstimateInfo`;
+  :class:`EstimateInfo`; :mod:`~rled_control.controllers.protocols` — what the laws need of
+  the regressor, the bounds and the gains; :mod:`~rled_control.controllers.parameters` — the
+  checks of gains and vectors;
 * :mod:`~rled_control.controllers.desired_current` — the paper's step 1, (9)-(15);
 * :mod:`~rled_control.controllers.spid` — SP-ID, step 1 and the voltage (36)-(40);
 * :mod:`~rled_control.controllers.current_loop` — the PI current loop of the baselines;

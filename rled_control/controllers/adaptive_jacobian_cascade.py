@@ -40,11 +40,8 @@ from numpy.typing import ArrayLike
 
 from rled_control.controllers.base import EstimateInfo
 from rled_control.controllers.current_loop import CurrentLoopCascade, PICurrentLoop
-from rled_control.controllers.desired_current import (
-    DesiredCurrentGains,
-    DesiredCurrentLaw,
-    KinematicRegressorLike,
-)
+from rled_control.controllers.desired_current import DesiredCurrentGains, DesiredCurrentLaw
+from rled_control.controllers.protocols import KinematicRegressorLike
 from rled_control.controllers.spid import SPIDBounds
 from rled_control.errors import InvalidParameterError
 from rled_control.limit_avoidance import LimitAvoidance

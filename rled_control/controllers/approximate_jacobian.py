@@ -32,8 +32,9 @@ from numpy.typing import ArrayLike
 
 from rled_control.controllers.adaptive_jacobian_cascade import AdaptiveJacobianCascade
 from rled_control.controllers.current_loop import PICurrentLoop
-from rled_control.controllers.desired_current import DesiredCurrentGains, KinematicRegressorLike
+from rled_control.controllers.desired_current import DesiredCurrentGains
 from rled_control.controllers.parameters import vector
+from rled_control.controllers.protocols import KinematicRegressorLike
 from rled_control.controllers.spid import SPIDBounds
 from rled_control.errors import InvalidParameterError
 from rled_control.limit_avoidance import LimitAvoidance

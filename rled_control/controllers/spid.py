@@ -57,16 +57,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from rled_control.controllers.base import Controller, EstimateInfo, TrueQuantity
-from rled_control.controllers.desired_current import (
-    DesiredCurrentLaw,
-    KinematicRegressorLike,
-    step_one_estimate_info,
-)
+from rled_control.controllers.desired_current import DesiredCurrentLaw, step_one_estimate_info
 from rled_control.controllers.parameters import diagonal_gain as _gain
 from rled_control.controllers.parameters import jsonable as _jsonable
 from rled_control.controllers.parameters import scalar_gain as _scalar_gain
 from rled_control.controllers.parameters import sized as _sized
 from rled_control.controllers.parameters import vector as _vector
+from rled_control.controllers.protocols import KinematicRegressorLike
 from rled_control.errors import InvalidParameterError, OutsideBoundsError
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.plant import Measurement
