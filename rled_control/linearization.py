@@ -69,12 +69,10 @@ Array = np.ndarray
 class EquilibriumNotFoundError(RLEDControlError, ValueError):
     """No rest of the closed loop at the target (the residual of f stays large)."""
 
-    def __init__(self, residual: float) -> None:
+    def __init__(self, residual: float, reason: str = "") -> None:
         self.residual = residual
-        super().__init__(
-            f"no equilibrium of the closed loop at the target: the residual of the right-hand "
-            f"side stays at {residual:.3g}"
-        )
+        self.reason = reason or (f"the residual of the right-hand side stays at {residual:.3g}")
+        super().__init__(f"no equilibrium of the closed loop at the target: {self.reason}")
 
 
 @dataclass(frozen=True)
@@ -145,9 +143,16 @@ class LinearisedLoop:
         return min(self.modes, key=lambda mode: mode.damping)
 
 
-def _controller_rhs(plant: RLEDPlant, controller: Controller) -> Callable[[Array, Array], Array]:
-    """(x_plant, x_controller) -> (ẋ_plant, ẋ_controller), the simulation's right-hand side."""
-    clip = None if plant.actuators.voltage_limit is None else plant.actuators.clip_voltage
+def _controller_rhs(
+    plant: RLEDPlant, controller: Controller, limited: bool = True
+) -> Callable[[Array, Array], Array]:
+    """(x_plant, x_controller) -> (ẋ_plant, ẋ_controller), the simulation's right-hand side.
+
+    With ``limited`` false the voltage is not clipped to the supply (the rest is solved for
+    without the clip, whose zero slope would stall Gauss-Newton, and checked against it).
+    """
+    limit = plant.actuators.voltage_limit
+    clip = None if limit is None or not limited else plant.actuators.clip_voltage
 
     def rhs(xp: Array, xc: Array) -> Array:
         out = controller.step(plant.measure(xp), xc)
@@ -210,7 +215,7 @@ def closed_loop_equilibrium(
     n = plant.n
     q = _rest_target(plant, controller, q_near)
     free = np.array(dynamic_states(plant, controller) if dynamic is None else dynamic, dtype=int)
-    rhs = _controller_rhs(plant, controller)
+    rhs = _controller_rhs(plant, controller, limited=False)
     base = controller.initial_state()
     current = plant.arm.gravity_torque(q) / plant.actuators.torque_constant  # K_N I = g(q*)
     unknowns = np.concatenate((current, base[free]))
@@ -242,7 +247,15 @@ def closed_loop_equilibrium(
         raise EquilibriumNotFoundError(size)
     xc = base.copy()
     xc[free] = unknowns[n:]
-    return np.concatenate((q, np.zeros(n), unknowns[:n], xc))
+    state = np.concatenate((q, np.zeros(n), unknowns[:n], xc))
+    limit = plant.actuators.voltage_limit
+    if limit is not None:
+        voltage = controller.step(plant.measure(state[: plant.state_size]), xc).voltage
+        if np.any(np.abs(voltage) > limit):
+            raise EquilibriumNotFoundError(
+                size, f"its rest needs u = {np.round(voltage, 3).tolist()} V, beyond the supply"
+            )
+    return state
 
 
 def linearise_closed_loop(

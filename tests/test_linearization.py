@@ -21,6 +21,7 @@ from rled_control.controllers.ta_pd import TakegakiArimotoGains, TakegakiArimoto
 from rled_control.defaults import mechanical_loop_modes
 from rled_control.ik import inverse_kinematics
 from rled_control.linearization import (
+    EquilibriumNotFoundError,
     closed_loop_equilibrium,
     dynamic_states,
     linearise_closed_loop,
@@ -182,3 +183,21 @@ def test_redundant_arm_counts_its_self_motions_as_marginal() -> None:
     loop = linearise_closed_loop(plant, controller, np.full(7, 0.2))
     assert loop.marginal == 4
     assert len(loop.modes) == loop.jacobian.shape[0] - 4
+
+
+def test_a_supply_limit_changes_nothing_at_a_rest_inside_it_and_is_reported_beyond() -> None:
+    """A 100 V supply (the rest needs R I* ≈ 64 V on joint 1): the same modes as without one.
+
+    The rest is solved without the clip (its zero slope would stall Gauss-Newton) and checked
+    against it; with a 50 V supply the rest is out of reach and the error says so.
+    """
+    free = linearise_closed_loop(paper.plant(), paper.controller(1), paper.initial_joints())
+    actuators = replace(paper.ACTUATORS, voltage_limit=np.array([100.0, 100.0]))
+    limited = linearise_closed_loop(
+        paper.plant(actuators), paper.controller(1), paper.initial_joints()
+    )
+    np.testing.assert_allclose(limited.state, free.state, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(limited.jacobian, free.jacobian, rtol=1e-7, atol=1e-6)
+    short = replace(paper.ACTUATORS, voltage_limit=np.array([50.0, 50.0]))
+    with pytest.raises(EquilibriumNotFoundError, match="beyond the supply"):
+        linearise_closed_loop(paper.plant(short), paper.controller(1), paper.initial_joints())
