@@ -48,6 +48,8 @@ from rled_control.scenario import (
     Scenario,
     SimulationConfig,
     SPIDConfig,
+    controller_type,
+    scenario_for,
 )
 from rled_control.settings import MODES
 from rled_control.uncertainty import draw_estimates
@@ -163,6 +165,7 @@ def scenario_from_arm(
     composite: bool = True,
     name: str | None = None,
     example_robot_data: str | None = None,
+    controller: str = "spid",
 ) -> Scenario:
     """Build a scenario that regulates ``arm``'s tip to ``target`` with default rules.
 
@@ -186,6 +189,10 @@ def scenario_from_arm(
         name: a name for the scenario.
         example_robot_data: the robot's example-robot-data name, when it is one (the scenario
             then names the robot rather than the file).
+        controller: the registered controller type; SP-ID's section is built by the rules,
+            and another type's from it by that type's rule
+            (:func:`rled_control.scenario.scenario_for`): the same motors, damping, start,
+            target and initial estimates.
 
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
@@ -197,6 +204,7 @@ def scenario_from_arm(
     """
     from rled_control.kinematics import KinematicRegressor
 
+    controller_type(controller)  # an unknown name fails before any work
     target_vector = np.asarray(target, dtype=float)
     if target_vector.shape != (arm.m,):
         raise InvalidParameterError(
@@ -273,7 +281,7 @@ def scenario_from_arm(
         drawn.theta_J_min, drawn.theta_J_max, 1e-3 * float(np.min(drawn.torque_constant))
     )
     saturation = LinearSaturation(gamma=gains.gamma, knee=SATURATION_KNEE)
-    return Scenario(
+    scenario = Scenario(
         name=name or f"{arm.urdf.robot_name}_{arm.tip}",
         description=(
             f"regulate '{arm.tip}' of {arm.urdf.robot_name} to {target_vector.tolist()} m; "
@@ -320,3 +328,4 @@ def scenario_from_arm(
             }
         ),
     )
+    return scenario if controller == "spid" else scenario_for(scenario, controller)

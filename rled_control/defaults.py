@@ -73,7 +73,8 @@ crawled); the filter (10) faster than the velocity loop and than Routh's bound
 :math:`a < \Lambda K_v/(K_v + K_I)`; the integral spring above twice the gravity
 stiffness :math:`\bar G'_j = \max_{\mathcal Q} \sum_k |\partial g_j / \partial q_k|`. The
 paper's sufficient condition (20), :math:`\tfrac12 k_p c > \alpha^2 \lambda_m`, would need
-:math:`k_p \sim 10^4`-:math:`10^5` N/m with these α and is not used.
+:math:`k_p \sim 10^4`-:math:`10^5` N/m with these α and is not used (``rled-control check``
+evaluates it, with (33) and (34), beside the exact local test).
 
 **Saturation.** ``linear_saturation`` with γ such that the saturated reference
 :math:`\|\alpha \hat J^T s\|` is at most :data:`NOMINAL_JOINT_SPEED` for every saturated s

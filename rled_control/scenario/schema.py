@@ -432,13 +432,15 @@ class Scenario(ConfigSection):
         composite: bool = True,
         name: str | None = None,
         example_robot_data: str | None = None,
+        controller: str = "spid",
     ) -> Scenario:
         """A complete scenario for ``arm`` without a config file, by the default rules.
 
         The same as :func:`rled_control.builder.scenario_from_arm`, which documents the
         arguments (``horizon=None``: the builder's rule,
-        :func:`rled_control.builder.default_horizon`); ``scenario.to_yaml()`` writes the result
-        out so the run can be repeated exactly.
+        :func:`rled_control.builder.default_horizon`; ``controller``: a registered type, its
+        section by its rule from the SP-ID one the defaults give); ``scenario.to_yaml()``
+        writes the result out so the run can be repeated exactly.
         """
         from rled_control.builder import scenario_from_arm
 
@@ -456,6 +458,7 @@ class Scenario(ConfigSection):
             composite=composite,
             name=name,
             example_robot_data=example_robot_data,
+            controller=controller,
         )
 
     # ------------------------------------------------------------------ entry points

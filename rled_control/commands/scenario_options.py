@@ -1,12 +1,20 @@
-"""Which scenario ``rled-control run`` runs: CONFIG (with its overrides) or an arm's defaults.
+"""Command-line options that say which scenario to run, shared by ``run``, ``compare``, ``check``.
 
-``rled-control run CONFIG`` loads the file; ``--mode``, ``--q0``, ``--target`` and
-``--gravity`` then change its scenario (:func:`apply_config_overrides`), and the options that
-only mean something without a config (``--tip``, ``--task-axes``, ``--lock``,
-``--package-dir``, ``--kinematic-error``, ``--actuator-error``, ``--seed``) are refused
-rather than ignored. ``rled-control run --robot NAME | --urdf PATH --tip FRAME --target
-X...`` loads the arm through :mod:`rled_control.commands.arm_options` and builds the scenario
-by the default rules of :mod:`rled_control.builder`.
+Two ways:
+
+* ``CONFIG``, a scenario YAML file; ``--mode``, ``--q0``, ``--target`` and ``--gravity`` then
+  change its scenario (:func:`apply_config_overrides`), and the options that only mean
+  something without a config (``--tip``, ``--task-axes``, ``--lock``, ``--package-dir``,
+  ``--kinematic-error``, ``--actuator-error``, ``--seed``, ``--no-composite``) are refused
+  rather than ignored;
+* any arm without a config file (``--robot NAME | --urdf PATH --tip FRAME --target X [Y
+  [Z]]``, with ``--q0``, ``--kinematic-error``, ``--actuator-error``, ``--seed``, ``--mode``,
+  ``--no-composite``), loaded through :mod:`rled_control.commands.arm_options`; the scenario
+  is built by the default rules of :mod:`rled_control.builder`.
+
+With ``controller=True`` the command also takes ``--controller NAME``: another registered
+controller on the same scenario, its section by its rule from the SP-ID one
+(:func:`rled_control.scenario.scenario_for`).
 """
 
 from __future__ import annotations
@@ -15,15 +23,89 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rled_control.commands.arm_options import arm_from_arguments
+from rled_control.commands.argument_types import finite_number, relative_error, seed
+from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
 from rled_control.errors import InvalidParameterError, RLEDControlError
 
 if TYPE_CHECKING:
     from rled_control.scenario import Scenario
 
+__all__ = [
+    "UsageError",
+    "add_scenario_arguments",
+    "apply_config_overrides",
+    "config_source",
+    "controller_names",
+    "scenario_from_arguments",
+]
+
 
 class UsageError(RLEDControlError, ValueError):
     """The command line names no scenario, or mixes a config file with arm options."""
+
+
+def controller_names() -> list[str]:
+    """The registered controller types (the choices of ``--controller``)."""
+    from rled_control.scenario import controller_types
+
+    return [entry.name for entry in controller_types()]
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser, *, controller: bool = False) -> None:
+    """Declare ``CONFIG`` and the any-arm options (and ``--controller`` with ``controller``)."""
+    parser.add_argument(
+        "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
+    )
+    arm = parser.add_argument_group(
+        "any arm without a config file (instead of CONFIG); with CONFIG, --mode, --q0, "
+        "--target and --gravity change its scenario and the others are refused"
+    )
+    add_arm_arguments(arm, required=False, tip_required=False)
+    arm.add_argument(
+        "--target",
+        type=finite_number,
+        nargs="+",
+        default=None,
+        metavar="X",
+        help="X_d, one value per task axis [m]",
+    )
+    arm.add_argument(
+        "--q0", type=finite_number, nargs="+", default=None, help="start joint positions [rad or m]"
+    )
+    arm.add_argument(
+        "--kinematic-error",
+        type=relative_error,
+        default=None,
+        help="relative error of the initial link-length estimates (e.g. 0.2; default 0)",
+    )
+    arm.add_argument(
+        "--actuator-error",
+        type=relative_error,
+        default=None,
+        help="relative error of the initial L, R, K_E, K_N estimates (e.g. 0.3; default 0)",
+    )
+    arm.add_argument(
+        "--seed", type=seed, default=None, help="seed of the drawn estimates (default 0)"
+    )
+    arm.add_argument(
+        "--mode",
+        choices=("continuous", "sampled"),
+        default=None,
+        help="simulation mode (default continuous)",
+    )
+    arm.add_argument(
+        "--no-composite",
+        action="store_true",
+        help="the paper's kinematic law (12) without the composite term (Gamma = 0)",
+    )
+    if controller:
+        parser.add_argument(
+            "--controller",
+            choices=controller_names(),
+            default=None,
+            help="run this controller on the scenario instead of its own (its gains by its "
+            "rule from the scenario's SP-ID ones; default: the scenario's controller)",
+        )
 
 
 #: arm options that CONFIG states for itself, with the reason they cannot apply to it
@@ -35,6 +117,7 @@ _REFUSED_WITH_CONFIG = {
     "--kinematic-error": "estimates",
     "--actuator-error": "estimates",
     "--seed": "estimates",
+    "--no-composite": "gains",
 }
 _REFUSAL_REASONS = {
     "task": "the config's estimates, bounds and target are stated for its own arm, tip and "
@@ -43,13 +126,15 @@ _REFUSAL_REASONS = {
     "estimates": "these options draw the initial estimates of an arm run without a config, and the "
     "config states its own (the estimates section; the measurement-noise seed is "
     "simulation.noise.seed)",
+    "gains": "the config states its own gains (controller.gains.Gamma = 0 is the paper's "
+    "law (12) without the composite term)",
 }
 
 
 def _option_value(args: argparse.Namespace, flag: str) -> Any:
-    """The option's value, ``None`` when it was not given (an empty ``--lock`` list too)."""
+    """The option's value, ``None`` when not given (an empty ``--lock`` list, an unset switch)."""
     value = getattr(args, flag.removeprefix("--").replace("-", "_"), None)
-    return value if value != [] else None
+    return None if value is False or (isinstance(value, list) and not value) else value
 
 
 def apply_config_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:
@@ -62,7 +147,7 @@ def apply_config_overrides(scenario: Scenario, args: argparse.Namespace) -> Scen
     Raises:
         UsageError: an option that cannot apply to a config (``--tip``, ``--task-axes``,
             ``--lock``, ``--package-dir``, ``--kinematic-error``, ``--actuator-error``,
-            ``--seed``) was given.
+            ``--seed``, ``--no-composite``) was given.
         ConfigError: the changed scenario is invalid.
     """
     from rled_control.scenario import Scenario
@@ -113,7 +198,20 @@ def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
         UsageError: neither CONFIG nor ``--urdf``/``--robot``, both, arm options missing,
             or an arm option that cannot apply to CONFIG.
         InvalidParameterError: ``--q0`` does not give one value per joint.
+        ConfigError: ``--controller`` on a scenario whose controller is not SP-ID.
     """
+    from rled_control.scenario import scenario_for
+
+    scenario, name = _chosen_scenario(args)
+    chosen = getattr(args, "controller", None)
+    if chosen is not None and chosen != scenario.controller.type:
+        scenario = scenario_for(scenario, chosen)
+        name = f"{name}_{chosen}"
+    return scenario, name
+
+
+def _chosen_scenario(args: argparse.Namespace) -> tuple[Scenario, str]:
+    """CONFIG with its overrides, or the arm's scenario by the default rules."""
     from rled_control.scenario import load_scenario
 
     arm_options = args.urdf is not None or args.robot is not None
