@@ -2,9 +2,10 @@ r"""A complete scenario from an arm and a target, without a config file.
 
 :func:`scenario_from_arm` (also :meth:`rled_control.scenario.Scenario.from_arm`) fills in what
 the user did not give by the documented rules of :mod:`rled_control.defaults` (motors, gains,
-damping, and the threshold γ of the default ``linear_saturation``, which limits the
-joint-velocity reference) and :mod:`rled_control.uncertainty` (initial estimates and bounds),
-and picks the start configuration by the rule of :func:`start_configuration`; the
+damping, the threshold γ of the default ``linear_saturation``, which limits the
+joint-velocity reference, and two extensions of the paper's law: the joint-limit barrier and
+the composite kinematic term's Γ) and :mod:`rled_control.uncertainty` (initial estimates and
+bounds), and picks the start configuration by the rule of :func:`start_configuration`; the
 continuous-time solver runs at :data:`SOLVER_RTOL`. The result is an ordinary
 :class:`~rled_control.scenario.Scenario`, built section by section from typed objects
 (:class:`~rled_control.scenario.spid.SPIDConfig` from the
@@ -47,6 +48,8 @@ from rled_control.scenario import (
     Scenario,
     SimulationConfig,
     SPIDConfig,
+    controller_type,
+    scenario_for,
 )
 from rled_control.settings import MODES
 from rled_control.uncertainty import draw_estimates
@@ -75,13 +78,16 @@ SAMPLE_RATE = 1000.0  # [Hz]
 #: Shortest default horizon of a run built from an arm [s].
 DEFAULT_HORIZON = 10.0
 #: The default horizon is this times the rule's predicted settling time, if longer [-] ...
-HORIZON_MARGIN = 1.5
+#: (the prediction reads the believed model at its goal; the real arm, with its motor and
+#: kinematic errors and the goal its own flow finds, took up to 2.5 times as long on the
+#: generalisation benchmark's arms: ``benchmarks/README.md``)
+HORIZON_MARGIN = 2.5
 #: ... and at most this [s].
 LONGEST_DEFAULT_HORIZON = 60.0
 
 
 def default_horizon(predicted_settling_time: float) -> float:
-    """The default horizon [s]: max(10 s, 1.5 × the predicted settling time), at most 60 s.
+    """The default horizon [s]: max(10 s, 2.5 × the predicted settling time), at most 60 s.
 
     The prediction is :attr:`rled_control.defaults.DefaultGains.predicted_settling_time`: the
     saturated approach plus the design model's slowest mode from the linear zone to 1 mm.
@@ -156,8 +162,10 @@ def scenario_from_arm(
     damping: Sequence[float] | None = None,
     horizon: float | None = None,
     mode: str = "continuous",
+    composite: bool = True,
     name: str | None = None,
     example_robot_data: str | None = None,
+    controller: str = "spid",
 ) -> Scenario:
     """Build a scenario that regulates ``arm``'s tip to ``target`` with default rules.
 
@@ -174,9 +182,17 @@ def scenario_from_arm(
         horizon: simulated duration; by default :func:`default_horizon` of the rule's
             predicted settling time.  # [s]
         mode: ``continuous`` or ``sampled`` (1 kHz).
+        composite: add the composite kinematic term (an extension of the paper's law; Γ by
+            :func:`rled_control.defaults.composite_gain`), so that the believed tip
+            h(q, θ̂_J) converges onto the measured one; ``False``: Γ = 0, law (12) as in the
+            paper.
         name: a name for the scenario.
         example_robot_data: the robot's example-robot-data name, when it is one (the scenario
             then names the robot rather than the file).
+        controller: the registered controller type; SP-ID's section is built by the rules,
+            and another type's from it by that type's rule
+            (:func:`rled_control.scenario.scenario_for`): the same motors, damping, start,
+            target and initial estimates.
 
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
@@ -188,6 +204,7 @@ def scenario_from_arm(
     """
     from rled_control.kinematics import KinematicRegressor
 
+    controller_type(controller)  # an unknown name fails before any work
     target_vector = np.asarray(target, dtype=float)
     if target_vector.shape != (arm.m,):
         raise InvalidParameterError(
@@ -220,6 +237,7 @@ def scenario_from_arm(
             torque_constant=drawn.torque_constant,
             sample_rate=SAMPLE_RATE if mode == "sampled" else None,
             rated_current=rating if rating is not None else RATED_CURRENT,
+            composite=composite,
         )
 
     if q0 is not None:
@@ -263,12 +281,13 @@ def scenario_from_arm(
         drawn.theta_J_min, drawn.theta_J_max, 1e-3 * float(np.min(drawn.torque_constant))
     )
     saturation = LinearSaturation(gamma=gains.gamma, knee=SATURATION_KNEE)
-    return Scenario(
+    scenario = Scenario(
         name=name or f"{arm.urdf.robot_name}_{arm.tip}",
         description=(
             f"regulate '{arm.tip}' of {arm.urdf.robot_name} to {target_vector.tolist()} m; "
             f"kinematic error {kinematic_error:g}, actuator error {actuator_error:g}, "
             f"seed {seed}; motors, damping and gains by the rules of rled_control.defaults"
+            + ("" if composite else "; composite kinematic term off (Gamma = 0)")
         ),
         robot=robot,
         actuators=ActuatorsConfig(
@@ -309,3 +328,4 @@ def scenario_from_arm(
             }
         ),
     )
+    return scenario if controller == "spid" else scenario_for(scenario, controller)

@@ -73,7 +73,8 @@ crawled); the filter (10) faster than the velocity loop and than Routh's bound
 :math:`a < \Lambda K_v/(K_v + K_I)`; the integral spring above twice the gravity
 stiffness :math:`\bar G'_j = \max_{\mathcal Q} \sum_k |\partial g_j / \partial q_k|`. The
 paper's sufficient condition (20), :math:`\tfrac12 k_p c > \alpha^2 \lambda_m`, would need
-:math:`k_p \sim 10^4`-:math:`10^5` N/m with these α and is not used.
+:math:`k_p \sim 10^4`-:math:`10^5` N/m with these α and is not used (``rled-control check``
+evaluates it, with (33) and (34), beside the exact local test).
 
 **Saturation.** ``linear_saturation`` with γ such that the saturated reference
 :math:`\|\alpha \hat J^T s\|` is at most :data:`NOMINAL_JOINT_SPEED` for every saturated s
@@ -92,18 +93,54 @@ from the linear zone :math:`\sqrt m\,\gamma` down to 1 mm;
 
 What this does and does not give is measured by ``benchmarks/bench_generalization.py``
 (table in ``benchmarks/README.md``).
+**Composite kinematic term** (an extension of the paper's law, :func:`composite_gain`; on in
+:func:`default_gains` unless ``composite=False``, which keeps law (12)). At rest the
+believed-tip error obeys :math:`\dot\varepsilon = -Y_h L_1 Y_h^T \Gamma \varepsilon`
+(DESIGN.md section 5): with a scalar Γ its rates lie between
+:math:`L_1 \Gamma \lambda_{\min}(Y_h Y_h^T)` and :math:`L_1 \Gamma \lambda_{\max}(Y_h Y_h^T)`.
+The rule sets the *fastest* identification rate anywhere,
+:math:`\kappa = \bar L_1 \Gamma \bar\sigma_h^2` with
+:math:`\bar\sigma_h^2 = \max_{\mathcal Q \cup \{q_0\}} \lambda_{\max}(Y_h Y_h^T)`, to a multiple
+of the slow closed-loop rate :math:`r = \min_j K_{I,j}\Lambda_j / K_{v,j} = \min_j K_{I,j}/D_j`
+(the integral rate above: 1.5 1/s by these rules, more where the gravity stiffness sets K_I;
+3.1 1/s for the paper's gains):
+
+.. math:: \Gamma = \frac{c_\Gamma\, r}{\bar L_1 \bar\sigma_h^2}, \qquad
+    c_\Gamma = \text{COMPOSITE\_RATE\_RATIO} = 10.
+
+Slower (:math:`c_\Gamma \le 1`) leaves the believed tip millimetres to centimetres off at the
+end of a 10 s run; faster buys little in the well-observed directions (the slow ones are set
+by :math:`\lambda_{\min}/\lambda_{\max}` of the posture: 0.015 for a Panda at its target, 2e-4
+for a generated prismatic chain) and the forward-Euler update needs :math:`h\kappa < 2` (at
+1 kHz, :math:`\kappa = 15`-30 1/s is far from it). :math:`c_\Gamma` was chosen under the
+earlier gain rules on 7 arms (paper, ur3, ur10, panda, xarm7, z1, kinova). Re-checked under
+these rules (``benchmarks/bench_composite.py --part rule``: the builder's scenarios with and
+without the term, ±20 % kinematic and ±30 % actuator errors, seeds 0-2, the builder's
+horizon, continuous time): on those 7 arms, on the 3 held out then (UR5, the builder tests'
+4-DOF chain, a 5-joint generated chain) and on 2 arms nobody had looked at (so101, baxter),
+36 runs, every run that settles with Γ = 0 settles with the rule (settling time changed by
+−2.1 to +0.33 s), the final ‖e‖ is within −69 %/+25 % of Γ = 0's, and the final ‖ε‖ goes
+from 11-200 mm to at most 2.4 mm (below 0.01 mm on 24 of the 36 runs; the slow directions of
+the Panda, z1 and the two generated chains leave 0.1-2.4 mm). Where the regulation itself
+does not settle within the horizon with Γ = 0 (a 6-joint generated chain with a prismatic
+joint, finger_edu, asr_twodof: 9 runs), it does not with the rule either; ‖ε‖ still falls
+(to 0.3-14 mm on the prismatic chain, below 0.001 mm on the others) and the final ‖e‖ changes
+by −44 % to +12 %. With a camera, the rule needs the camera's forward prediction (with a
+held frame the motion :math:`J\dot q\tau` looks like a kinematic error; see
+:mod:`rled_control.camera` for where the loop breaks).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from rled_control.actuators import Actuators
 from rled_control.controllers.spid import SPIDGains
-from rled_control.errors import StationaryTipError
+from rled_control.errors import InvalidParameterError, StationaryTipError
 from rled_control.flow import BelievedFlow, believed_flow
 from rled_control.ik import inverse_kinematics
 from rled_control.limit_avoidance import LimitAvoidance
@@ -166,8 +203,12 @@ KINEMATIC_RATE = 1.0
 DAMPING_PER_INERTIA = 0.5  # [1/s]
 #: Barrier zone width per unit of a joint's range [-] ...
 BARRIER_WIDTH_RATIO = 0.1
-#: ... and at most this [rad] (revolute joints; prismatic ones use the ratio alone).
+#: ... and at most this [rad] (revolute joints) ...
 BARRIER_WIDTH_MAX = 0.5  # [rad]
+#: ... and per unit of a prismatic joint's stroke [-].
+PRISMATIC_BARRIER_WIDTH_RATIO = 0.25
+#: Largest saturated reference speed of a prismatic joint (at most its URDF limit) [m/s].
+PRISMATIC_JOINT_SPEED = 0.5  # [m/s]
 #: Barrier gradient at a limit per unit of the largest task gradient |(Ĵᵀ s)_j| there [-].
 BARRIER_STRENGTH_RATIO = 2.0
 #: The error band a run is judged on [m].
@@ -178,6 +219,8 @@ SETTLING_TOLERANCE = 1e-3  # [m]
 FLOW_LIMIT_MARGIN = 1.5
 #: Least damping ratio of the linearised design loop that α may give [-].
 LEAST_DAMPING = 0.12
+#: Fastest identification rate of the composite term, per unit of the slow rate r [-].
+COMPOSITE_RATE_RATIO = 10.0
 #: Number of seeded configurations the rules are evaluated on.
 SAMPLE_COUNT = 64
 #: Finite-difference step of the gravity stiffness [rad] or [m].
@@ -186,6 +229,30 @@ GRAVITY_STEP = 1e-5
 #: [m/rad or m/m]: rounding leaves ~1e-16 where J is exactly zero, while any real lever arm
 #: (a micrometre at least) gives 1e-6 or more.
 STATIONARY_TIP = 1e-12
+
+
+class PositionRegressorLike(Protocol):
+    """What :func:`composite_gain` needs of a kinematic regressor."""
+
+    def Y_h(self, q: np.ndarray) -> np.ndarray:  # noqa: N802 (the paper's symbol)
+        """The position regressor ∂h/∂θ at q (m, l)."""
+
+
+@dataclass(frozen=True)
+class CompositeGain:
+    """The composite kinematic gain Γ of :func:`composite_gain`, with what the rule used.
+
+    Attributes:
+        Gamma: Γ, the same on every task axis [1/s per unit of L₁].
+        integral_rate: r = min_j K_I,j Λ_j / K_v,j, the slow closed-loop rate [1/s].
+        position_sigma_squared: σ̄_h² = max λ_max(Y_h Y_hᵀ) over the sample and q0 [-].
+        identification_rate: κ = max L₁ · Γ · σ̄_h², the fastest identification rate [1/s].
+    """
+
+    Gamma: float
+    integral_rate: float
+    position_sigma_squared: float
+    identification_rate: float
 
 
 @dataclass(frozen=True)
@@ -209,6 +276,9 @@ class DefaultGains:
             barrier balances the task pull).
         current_bandwidth: (R̂ + K_D)/L̂, the believed current loop [1/s].
         lambda_m: λ_m = max λ_max(J M Jᵀ) over the sample, of the paper's condition (20).
+        composite: the composite kinematic term's rule (:func:`composite_gain`, an
+            extension; its Γ is ``gains.Gamma``), ``None`` when it was switched off
+            (``gains.Gamma`` = 0, the paper's law (12)).
     """
 
     gains: SPIDGains
@@ -222,6 +292,7 @@ class DefaultGains:
     flow_reaches_target: bool
     current_bandwidth: float
     lambda_m: float
+    composite: CompositeGain | None = None
 
 
 @dataclass(frozen=True)
@@ -358,7 +429,10 @@ def _preview(
         OUTER_RATE_RATIO * INTEGRAL_RATE / max(sigma_goal, 1e-9) ** 2,
         FASTEST_OUTER_RATE / max(sigma_max, 1e-9) ** 2,
     )
-    bound = NOMINAL_JOINT_SPEED / (alpha * _reference_gain(jacobians, arm.m))
+    bound = min(
+        NOMINAL_JOINT_SPEED / (alpha * _reference_gain(jacobians, arm.m)),
+        float(np.min(_joint_speeds(arm) / (alpha * _joint_pull(jacobians)))),
+    )
     saturation = LinearSaturation(gamma=2.0 * bound / (1.0 + SATURATION_KNEE), knee=SATURATION_KNEE)
     return believed_flow(
         regressor,
@@ -370,6 +444,27 @@ def _preview(
         barrier=default_limit_avoidance(arm, jacobians, bound),
         lower=np.asarray(arm.lower_limits, dtype=float),
         upper=np.asarray(arm.upper_limits, dtype=float),
+    )
+
+
+def _joint_speeds(arm: ArmModel) -> np.ndarray:
+    """Each joint's largest saturated reference speed [rad/s or m/s], (n,).
+
+    NOMINAL_JOINT_SPEED (revolute) or PRISMATIC_JOINT_SPEED, at most the URDF's velocity limit.
+    """
+    nominal = np.array(
+        [
+            PRISMATIC_JOINT_SPEED if kind == "prismatic" else NOMINAL_JOINT_SPEED
+            for kind in arm.joint_types
+        ]
+    )
+    return np.minimum(nominal, np.asarray(arm.velocity_limits, dtype=float))
+
+
+def _joint_pull(jacobians: list[np.ndarray]) -> np.ndarray:
+    """The largest Σ_i |Ĵ_ij| over the configurations: |(Ĵᵀ s)_j| / s̄ saturated, (n,)."""
+    return np.maximum(
+        np.max([np.abs(jacobian).sum(axis=0) for jacobian in jacobians], axis=0), 1e-12
     )
 
 
@@ -552,6 +647,7 @@ def default_gains(
     torque_constant: np.ndarray,
     sample_rate: float | None = None,
     rated_current: float | np.ndarray = RATED_CURRENT,
+    composite: bool = True,
     seed: int = 0,
 ) -> DefaultGains:
     """SP-ID gains by the rules of the module docstring.
@@ -569,6 +665,8 @@ def default_gains(
         sample_rate: the digital controller's rate in sampled-data mode [Hz]; ``None`` for
             continuous time. It caps the current loop, and with it every other rate.
         rated_current: the motors' stated current rating [A].
+        composite: add the composite kinematic term, Γ by :func:`composite_gain` (an
+            extension of the paper's law); ``False``: Γ = 0, law (12) as in the paper.
         seed: seed of the workspace sample.
     """
     bounds = arm_bounds(arm, seed)
@@ -632,7 +730,10 @@ def default_gains(
     # the saturated reference: ‖α Ĵᵀ s‖ ≤ NOMINAL_JOINT_SPEED for every |s_i| ≤ s̄, using the
     # largest ‖Ĵᵀ σ‖ over sign vectors σ on the path
     reference_gain = _reference_gain(jacobians, arm.m)
-    saturation_bound = NOMINAL_JOINT_SPEED / (alpha * reference_gain)  # s̄ [m]
+    saturation_bound = min(  # s̄ [m]
+        NOMINAL_JOINT_SPEED / (alpha * reference_gain),
+        float(np.min(_joint_speeds(arm) / (alpha * _joint_pull(jacobians)))),
+    )
     gamma = 2.0 * saturation_bound / (1.0 + SATURATION_KNEE)
     # predicted settling: the saturated approach along the slowest axis at the goal, then the
     # slowest mode of the design model from the linear zone down to the tolerance
@@ -660,21 +761,25 @@ def default_gains(
     predicted = approach + float(linear) / max(slowest, 1e-9)
     barrier = default_limit_avoidance(arm, jacobians, saturation_bound)
     held = barrier is not None and any(_near_limit(barrier, q) for q in (flow.end, goal))
+    gains = SPIDGains(
+        k_p=k_p,
+        K_v=K_v,
+        K_I=K_I,
+        Lambda=Lambda,
+        alpha=alpha,
+        K_D=K_D,
+        L_1=np.full(regressor.l, KINEMATIC_RATE),
+        L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
+        L_L=rate * L_hat,
+        L_R=rate * R_hat,
+        L_E=rate * np.asarray(back_emf, dtype=float),
+        L_N=rate * np.asarray(torque_constant, dtype=float),
+    )
+    rule = composite_gain(arm, regressor, gains, start=q0, seed=seed) if composite else None
+    if rule is not None:
+        gains = dataclasses.replace(gains, Gamma=np.array(rule.Gamma))
     return DefaultGains(
-        gains=SPIDGains(
-            k_p=k_p,
-            K_v=K_v,
-            K_I=K_I,
-            Lambda=Lambda,
-            alpha=alpha,
-            K_D=K_D,
-            L_1=np.full(regressor.l, KINEMATIC_RATE),
-            L_2=TORQUE_CONSTANT_RATE_RATIO * np.asarray(torque_constant, dtype=float),
-            L_L=rate * L_hat,
-            L_R=rate * R_hat,
-            L_E=rate * np.asarray(back_emf, dtype=float),
-            L_N=rate * np.asarray(torque_constant, dtype=float),
-        ),
+        gains=gains,
         gamma=gamma,
         limit_avoidance=barrier,
         goal=goal,
@@ -685,6 +790,7 @@ def default_gains(
         flow_reaches_target=flow.entered_linear_zone and not held,
         current_bandwidth=current_bandwidth,
         lambda_m=bounds.lambda_m,
+        composite=rule,
     )
 
 
@@ -693,8 +799,9 @@ def default_limit_avoidance(
 ) -> LimitAvoidance | None:
     """The joint-limit barrier by the rule of the module docstring (``None``: no limits).
 
-    Zone width ρ_j = :data:`BARRIER_WIDTH_RATIO` of the joint's range (at most
-    :data:`BARRIER_WIDTH_MAX` for a revolute joint); strength μ_j =
+    Zone width ρ_j = :data:`BARRIER_WIDTH_RATIO` of the joint's range, at most
+    :data:`BARRIER_WIDTH_MAX`, for a revolute joint, :data:`PRISMATIC_BARRIER_WIDTH_RATIO` for a
+    prismatic one (short strokes: the zone is where the joint stops); strength μ_j =
     :data:`BARRIER_STRENGTH_RATIO` × s̄ max Σ_i |Ĵ_ij| on the path: at the limit the barrier's
     pull is twice the largest pull the saturated task term can exert on that joint.
     """
@@ -705,11 +812,58 @@ def default_limit_avoidance(
     if not np.any(limited):
         return None
     revolute = np.array([kind != "prismatic" for kind in arm.joint_types])
-    width = np.where(limited, BARRIER_WIDTH_RATIO * np.where(limited, span, 1.0), 1.0)
+    ratio = np.where(revolute, BARRIER_WIDTH_RATIO, PRISMATIC_BARRIER_WIDTH_RATIO)
+    width = np.where(limited, ratio * np.where(limited, span, 1.0), 1.0)
     width = np.where(revolute & limited, np.minimum(width, BARRIER_WIDTH_MAX), width)
-    pull = np.max([np.abs(jacobian).sum(axis=0) for jacobian in jacobians], axis=0)
-    strength = np.where(limited, BARRIER_STRENGTH_RATIO * saturation_bound * pull, 0.0)
+    strength = np.where(
+        limited, BARRIER_STRENGTH_RATIO * saturation_bound * _joint_pull(jacobians), 0.0
+    )
     return LimitAvoidance(lower=lower, upper=upper, width=width, strength=strength)
+
+
+def composite_gain(
+    arm: ArmModel,
+    regressor: PositionRegressorLike,
+    gains: SPIDGains,
+    *,
+    start: np.ndarray | None = None,
+    rate_ratio: float = COMPOSITE_RATE_RATIO,
+    seed: int = 0,
+) -> CompositeGain:
+    """Γ of the composite kinematic term by the rule of the module docstring.
+
+    Args:
+        arm: the nominal arm (its joint limits bound the workspace sample).
+        regressor: its kinematic regressor (the nominal structure: Y_h only).
+        gains: the other gains (K_I, Λ, K_v give the slow rate r; L₁ the adaptation gain).
+        start: the start configuration q0 (n,), added to the sample.
+        rate_ratio: c_Γ, the fastest identification rate per unit of r.
+        seed: seed of the workspace sample.
+
+    Raises:
+        InvalidParameterError: a rate ratio that is not positive and finite.
+    """
+    if not (np.isfinite(rate_ratio) and rate_ratio > 0.0):
+        raise InvalidParameterError("rate_ratio", rate_ratio, "must be positive and finite")
+    sample = workspace_sample(arm, seed=seed)
+    if start is not None:
+        sample = np.vstack((sample, np.asarray(start, dtype=float)[None, :]))
+    sigma_squared = 0.0
+    for q in sample:
+        position_regressor = regressor.Y_h(q)
+        sigma_squared = max(
+            sigma_squared,
+            float(np.linalg.eigvalsh(position_regressor @ position_regressor.T).max()),
+        )
+    integral_rate = float(np.min(gains.K_I * gains.Lambda / gains.K_v))
+    adaptation = float(np.max(gains.L_1))
+    gamma = rate_ratio * integral_rate / (adaptation * sigma_squared)
+    return CompositeGain(
+        Gamma=gamma,
+        integral_rate=integral_rate,
+        position_sigma_squared=sigma_squared,
+        identification_rate=adaptation * gamma * sigma_squared,
+    )
 
 
 def scalar_loop_roots(

@@ -3,7 +3,8 @@
 :func:`rled_control.simulation.run_closed_loop` takes a :class:`SimulationSettings`; a scenario's
 ``simulation:`` section produces one (:meth:`rled_control.scenario.SimulationConfig.settings`),
 and the run's record (:class:`rled_control.record.RunRecord`) stores it. The settings own their
-invariants (known mode and method, positive rates and tolerances, noise only in sampled mode):
+invariants (known mode and method, positive rates and tolerances, noise and a camera only in
+sampled mode, a camera no faster than the controller):
 a bad value raises :class:`~rled_control.errors.InvalidParameterError` naming the setting, and
 the config layer maps that name onto its path.
 
@@ -24,6 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import integrate
 
+from rled_control.camera import Camera
 from rled_control.errors import InvalidParameterError
 
 __all__ = [
@@ -126,7 +128,11 @@ class SimulationSettings:
         output_rate: rate of the recorded samples (sampled mode: rounded to a whole number
             of controller samples, :attr:`output_stride`); 1 kHz resolves the paper's
             figures. [Hz]
-        noise: measurement noise on X and q̇ (sampled mode only), or ``None``.
+        noise: measurement noise on X and q̇ (sampled mode only), or ``None``. With a
+            camera, a frame carries the noise drawn at its exposure sample.
+        camera: the :class:`~rled_control.camera.Camera` that measures X (sampled mode only,
+            at most ``sample_rate``), or ``None`` (default): X at every control sample,
+            without delay, as in the paper.
         max_state: divergence bound on |state entries|.
         max_joint_velocity: divergence bound on |q̇|. [rad/s]
         max_evaluations_per_second: stall bound (continuous mode): the run stops when the
@@ -147,8 +153,9 @@ class SimulationSettings:
 
     Raises:
         InvalidParameterError: an unknown mode or method, a rate, tolerance or bound that is
-            not positive and finite, ``substeps`` < 1, noise outside sampled mode, or an
-            unknown backend; the error's ``name`` is the setting's.
+            not positive and finite, ``substeps`` < 1, noise or a camera outside sampled
+            mode, a camera faster than ``sample_rate``, or an unknown backend; the error's
+            ``name`` is the setting's.
     """
 
     mode: str = "continuous"
@@ -160,6 +167,7 @@ class SimulationSettings:
     substeps: int = 1
     output_rate: float = 1000.0  # [Hz]
     noise: MeasurementNoise | None = None
+    camera: Camera | None = None
     max_state: float = 1e6
     max_joint_velocity: float = 1e3  # [rad/s]
     max_evaluations_per_second: float = 50_000.0
@@ -211,6 +219,19 @@ class SimulationSettings:
                     "measurement noise needs mode: sampled (mode='sampled'); a continuous-time "
                     "ODE right-hand side must be deterministic",
                 )
+        if self.camera is not None:
+            if not isinstance(self.camera, Camera):
+                raise InvalidParameterError(
+                    "camera", self.camera, "must be a rled_control.camera.Camera"
+                )
+            if self.mode != "sampled":
+                raise InvalidParameterError(
+                    "camera",
+                    self.camera.to_dict(),
+                    "a camera needs mode: sampled (mode='sampled'): its frames arrive at "
+                    "control samples",
+                )
+            self.camera.schedule(self.sample_rate, 0)  # the camera's own rate checks
 
     @property
     def output_stride(self) -> int:
@@ -250,4 +271,7 @@ class SimulationSettings:
         noise = values.get("noise")
         if noise is not None:
             values["noise"] = MeasurementNoise(**noise)
+        camera = values.get("camera")
+        if camera is not None:
+            values["camera"] = Camera(**camera)
         return cls(**values)

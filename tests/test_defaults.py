@@ -20,6 +20,7 @@ from rled_control.defaults import (
     BARRIER_STRENGTH_RATIO,
     BARRIER_WIDTH_MAX,
     BARRIER_WIDTH_RATIO,
+    COMPOSITE_RATE_RATIO,
     CURRENT_STEP_FRACTION,
     FILTER_RATIO,
     INTEGRAL_RATE,
@@ -35,6 +36,7 @@ from rled_control.defaults import (
     VELOCITY_RATIO,
     DefaultGains,
     check_tip_moves,
+    composite_gain,
     default_actuators,
     default_damping,
     default_gains,
@@ -221,7 +223,7 @@ def test_barrier_rule_widths_and_strengths() -> None:
     span = arm.upper_limits - arm.lower_limits
     np.testing.assert_allclose(
         barrier.width, np.minimum(BARRIER_WIDTH_RATIO * span, BARRIER_WIDTH_MAX)
-    )
+    )  # panda's joints are revolute
     s_bar = rule.gamma * 1.5 / 2.0
     regressor = KinematicRegressor(arm)
     at_goal = np.abs(regressor.jacobian(rule.goal, regressor.theta_nominal)).sum(axis=0)
@@ -241,11 +243,11 @@ def test_sampled_data_rates_respect_the_sample_period(arms: tuple[ArmModel, ArmM
 
 
 def test_default_horizon_rule() -> None:
-    """The horizon is 1.5 × the predicted settling time, at least 10 s and at most 60 s."""
-    from rled_control.builder import default_horizon
+    """The horizon is 2.5 × the predicted settling time, at least 10 s and at most 60 s."""
+    from rled_control.builder import HORIZON_MARGIN, default_horizon
 
     assert default_horizon(2.0) == 10.0
-    assert default_horizon(10.0) == 15.0
+    assert default_horizon(10.0) == pytest.approx(10.0 * HORIZON_MARGIN)
     assert default_horizon(100.0) == 60.0
     assert default_horizon(float("inf")) == 60.0
 
@@ -517,3 +519,25 @@ def test_check_tip_moves_is_the_largest_lever_arm_on_the_sample(
     q = workspace_sample(arm)[:, 0]
     rate = a * np.sin(q) + b * np.cos(q) if axes == "x" else a * np.cos(q) - b * np.sin(q)
     assert check_tip_moves(arm) == pytest.approx(float(np.max(np.abs(rate))), rel=1e-12)
+
+
+def test_composite_rule_on_the_paper_arm_is_worked_out_by_hand(
+    arms: tuple[ArmModel, ArmModel],
+) -> None:
+    """The composite rule on the paper's arm and gains: Γ = c_Γ r / (L₁ σ̄_h²) = 15.6.
+
+    By hand: Y_h = [R₁e_x, R₁₂e_x, R₁₂e_y], so Y_h Y_hᵀ = I + (R₁e_x)(R₁e_x)ᵀ has
+    λ_max = 2 at every q; r = K_I Λ / K_v = 260 · 12 / 1000 = 3.12 1/s, L₁ = 1.
+    """
+    from tests import spid_setup as paper
+
+    arm = arms[0]
+    rule = composite_gain(arm, KinematicRegressor(arm), paper.gains(), start=paper.initial_joints())
+    assert rule.position_sigma_squared == pytest.approx(2.0, abs=1e-12)
+    assert rule.integral_rate == pytest.approx(3.12, rel=1e-12)
+    assert rule.Gamma == pytest.approx(COMPOSITE_RATE_RATIO * 3.12 / 2.0, rel=1e-12)
+    assert rule.identification_rate == pytest.approx(COMPOSITE_RATE_RATIO * 3.12, rel=1e-12)
+    doubled_L1 = composite_gain(arm, KinematicRegressor(arm), paper.gains(L_1=2.0))
+    assert doubled_L1.Gamma == pytest.approx(rule.Gamma / 2.0)  # the rate is L₁ Γ σ̄_h²
+    with pytest.raises(InvalidParameterError, match="rate_ratio"):
+        composite_gain(arm, KinematicRegressor(arm), paper.gains(), rate_ratio=0.0)

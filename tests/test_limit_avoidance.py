@@ -17,10 +17,9 @@ import pytest
 from rled_control.controllers import SPIDController
 from rled_control.errors import InvalidParameterError
 from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.plant import Measurement
 from rled_control.simulation import run_closed_loop
 from tests import spid_setup as paper
-from tests.test_spid import RIGS, Rig, random_samples, rig
+from tests.test_spid import RIGS, Rig, numeric_desired_current_rate, random_samples, rig
 
 
 def _barrier(n: int, lower: float, upper: float, width: float, seed: int = 0) -> LimitAvoidance:
@@ -136,24 +135,8 @@ def test_desired_current_rate_is_the_total_derivative_with_the_barrier(name: str
     r = rig(name)
     controller = r.controller(limit_avoidance=_barrier_for(name))
     for _, m, xc in _samples_in_zones(r, controller, 8, seed=5):
-        out = controller.step(m, xc)
-        theta_J = controller.unpack_state(xc).theta_J
-        X_dot_hat = r.regressor.jacobian(m.q, theta_J) @ m.qd
-        h = 1e-6
-
-        def current(
-            step: float,
-            m: Measurement = m,
-            xc: np.ndarray = xc,
-            X_dot_hat: np.ndarray = X_dot_hat,
-            rate: np.ndarray = out.state_derivative,
-        ) -> np.ndarray:
-            shifted = Measurement(m.X + step * X_dot_hat, m.q + step * m.qd, m.qd, m.I)
-            return controller.step(shifted, xc + step * rate).desired_current
-
-        numeric = (current(h) - current(-h)) / (2 * h)
-        scale = max(1.0, float(np.max(np.abs(out.desired_current_rate))))
-        np.testing.assert_allclose(out.desired_current_rate, numeric, rtol=0, atol=1e-6 * scale)
+        analytic, numeric, scale = numeric_desired_current_rate(controller, r.regressor, m, xc)
+        np.testing.assert_allclose(analytic, numeric, rtol=0, atol=1e-6 * scale)
 
 
 @pytest.mark.parametrize("name", RIGS)

@@ -249,10 +249,38 @@ def test_step_agrees_with_the_batch_reference_form(name: str, adapt: bool) -> No
             )
 
 
-def _desired_current(
-    controller: SPIDController, X: np.ndarray, q: np.ndarray, m: Measurement, xc: np.ndarray
-) -> np.ndarray:
-    return controller.step(Measurement(X, q, m.qd, m.I), xc).desired_current
+def numeric_desired_current_rate(
+    controller: SPIDController,
+    regressor: Any,
+    m: Measurement,
+    xc: np.ndarray,
+    one_sided: bool = False,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """İ_d of ``step`` and its finite-difference value along (Ĵq̇, q̇, ξ̇), and a scale.
+
+    I_d depends on the measurement only through X and q, so the directional derivative of
+    I_d(X, q, ξ) along the controller's own estimate of Ẋ and its own state rates is İ_d.
+    ``one_sided``: forward, second-order differences (for a θ̂_J on its bound, which a step
+    backwards along ξ̇ would carry out of the box).
+
+    Returns:
+        (analytic İ_d, numeric İ_d, max(1, max |İ_d|)).
+    """
+    out = controller.step(m, xc)
+    theta_J = controller.unpack_state(xc).theta_J
+    X_dot_hat = regressor.jacobian(m.q, theta_J) @ m.qd
+    h = 1e-6
+
+    def along(step: float) -> np.ndarray:
+        moved = Measurement(m.X + step * X_dot_hat, m.q + step * m.qd, m.qd, m.I)
+        return controller.step(moved, xc + step * out.state_derivative).desired_current
+
+    if one_sided:
+        numeric = (-3.0 * along(0.0) + 4.0 * along(h) - along(2.0 * h)) / (2.0 * h)
+    else:
+        numeric = (along(h) - along(-h)) / (2.0 * h)
+    scale = max(1.0, float(np.max(np.abs(out.desired_current_rate))))
+    return out.desired_current_rate, numeric, scale
 
 
 @pytest.mark.parametrize("name", RIGS)
@@ -275,35 +303,10 @@ def test_desired_current_rate_is_the_total_derivative_along_believed_dynamics(
         if at_bound:
             blocks = controller.unpack_state(xc)
             blocks.theta_J[::2] = r.bounds.theta_J_max[::2]
-        out = controller.step(m, xc)
-        theta_J = controller.unpack_state(xc).theta_J
-        X_dot_hat = r.regressor.jacobian(m.q, theta_J) @ m.qd
-        derivative = out.state_derivative
-        h = 1e-6
-
-        def along(
-            step: float,
-            m: Measurement = m,
-            xc: np.ndarray = xc,
-            X_dot_hat: np.ndarray = X_dot_hat,
-            derivative: np.ndarray = derivative,
-        ) -> np.ndarray:
-            return _desired_current(
-                controller,
-                m.X + step * X_dot_hat,
-                m.q + step * m.qd,
-                m,
-                xc + step * derivative,
-            )
-
-        if at_bound:
-            # Forward, second order: backwards along ξ̇ a θ̂_J on its bound would leave the
-            # box (where the controller uses the projection); forwards it stays inside.
-            numeric = (-3.0 * along(0.0) + 4.0 * along(h) - along(2.0 * h)) / (2.0 * h)
-        else:
-            numeric = (along(h) - along(-h)) / (2.0 * h)
-        scale = max(1.0, float(np.max(np.abs(out.desired_current_rate))))
-        np.testing.assert_allclose(out.desired_current_rate, numeric, rtol=0, atol=1e-6 * scale)
+        analytic, numeric, scale = numeric_desired_current_rate(
+            controller, r.regressor, m, xc, one_sided=at_bound
+        )
+        np.testing.assert_allclose(analytic, numeric, rtol=0, atol=1e-6 * scale)
 
 
 def test_desired_current_rate_matches_finite_difference_along_a_trajectory() -> None:

@@ -6,7 +6,12 @@ Two ways to say what to run:
 * ``rled-control run --robot NAME | --urdf PATH --tip FRAME --target X [Y [Z]]``: any arm
   without a config file; motors, damping, gains and the start configuration follow the
   documented rules of :mod:`rled_control.builder` and :mod:`rled_control.defaults`, and
-  ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates.
+  ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates
+  (:mod:`rled_control.commands.scenario_options`).
+
+``--controller NAME`` runs another registered controller (``adaptive_jacobian_cascade``,
+``approximate_jacobian``, ``ta_pd``, ...) on the same scenario, its gains by its rule from the
+scenario's SP-ID ones.
 
 Writes, under ``--out`` (default ``out/<config stem>/`` or ``out/<robot>_<tip>/``):
 
@@ -26,7 +31,7 @@ With CONFIG, ``--mode``, ``--q0``, ``--target`` and ``--gravity`` change the con
 (simulation mode, start joints, X_d, the true arm's gravity) and the written
 ``scenario.yaml`` records the change; the other arm options are refused, since the config
 states its arm, estimates and bounds for its own tip and task axes
-(:mod:`rled_control.commands.run_scenario`).
+(:mod:`rled_control.commands.scenario_options`).
 
 Before anything is written, the output folder, the ``--html`` file and the size of the
 record (:mod:`rled_control.record_size`) are checked: a problem is a one-line error, exit
@@ -50,21 +55,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.commands.argument_types import (
-    finite_number,
-    horizon_seconds,
-    relative_error,
-    seed,
-)
-from rled_control.commands.arm_options import add_arm_arguments
+from rled_control.commands.argument_types import horizon_seconds
 from rled_control.commands.paths import (
     OutputPathError,
     check_output_file,
     output_folder,
     write_text,
 )
-from rled_control.commands.run_scenario import (
+from rled_control.commands.scenario_options import (
     UsageError,
+    add_scenario_arguments,
     apply_config_overrides,
     config_source,
     scenario_from_arguments,
@@ -108,46 +108,7 @@ __all__ = [
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    parser.add_argument(
-        "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
-    )
-    arm = parser.add_argument_group(
-        "any arm without a config file (instead of CONFIG); with CONFIG, --mode, --q0, "
-        "--target and --gravity change its scenario and the others are refused"
-    )
-    add_arm_arguments(arm, required=False, tip_required=False)
-    arm.add_argument(
-        "--target",
-        type=finite_number,
-        nargs="+",
-        default=None,
-        metavar="X",
-        help="X_d, one value per task axis [m]",
-    )
-    arm.add_argument(
-        "--q0", type=finite_number, nargs="+", default=None, help="start joint positions [rad or m]"
-    )
-    arm.add_argument(
-        "--kinematic-error",
-        type=relative_error,
-        default=None,
-        help="relative error of the initial link-length estimates (e.g. 0.2; default 0)",
-    )
-    arm.add_argument(
-        "--actuator-error",
-        type=relative_error,
-        default=None,
-        help="relative error of the initial L, R, K_E, K_N estimates (e.g. 0.3; default 0)",
-    )
-    arm.add_argument(
-        "--seed", type=seed, default=None, help="seed of the drawn estimates (default 0)"
-    )
-    arm.add_argument(
-        "--mode",
-        choices=("continuous", "sampled"),
-        default=None,
-        help="simulation mode (default continuous)",
-    )
+    add_scenario_arguments(parser, controller=True)
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: out/<scenario name>/)"
     )
@@ -269,6 +230,14 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{_format(summary.get('peak_current'))} A, {_format(summary.get('peak_voltage'))} V",
         ),
     ]
+    if "final_believed_tip_error" in summary:
+        rows.append(
+            (
+                "believed tip",
+                f"|h(q, theta_J_hat) - X| = {_format(summary['final_believed_tip_error'])} m "
+                "at the end",
+            )
+        )
     for name, unit in summary.get("estimate_units", {}).items():
         text = f"{_format(summary.get(name))} {unit}"
         if f"{name}_true" in summary:

@@ -73,6 +73,7 @@ def record_states(
         measured = Measurement(X, block[:, :n], block[:, n : 2 * n], block[:, 2 * n : split])
         estimates = controller.estimates_many(block[:, split:])
         recorder.add_many(times[start : start + batch], measured, desired, voltage, estimates)
+        recorder.controller_state = np.array(block[-1, split:])
 
 
 def store_sampled_records(
@@ -99,6 +100,8 @@ def store_sampled_records(
         voltage[:recorded],
         controller.estimates_many(states[:recorded, split:]),
     )
+    if recorded:
+        recorder.controller_state = states[recorded - 1, split:].copy()
 
 
 def run_sampled(

@@ -42,8 +42,9 @@ if TYPE_CHECKING:
     from rled_control.kinematics.symbolic import Program
 
 #: Bumped whenever the generated code or the entry layout changes (invalidates old entries).
-#: 2: the C module reports its functions' addresses (``addresses()``, for the compiled loop).
-FORMAT_VERSION = 2
+#: 2: the position regressor Y_h and the free position h_0 were added.
+#: 3: the C module reports its functions' addresses (``addresses()``, for the compiled loop).
+FORMAT_VERSION = 3
 
 #: Names of the generated functions and the arguments each takes.
 FUNCTION_ARGUMENTS: Mapping[str, tuple[str, ...]] = {
@@ -52,6 +53,8 @@ FUNCTION_ARGUMENTS: Mapping[str, tuple[str, ...]] = {
     "regressor": ("q", "qd"),
     "free_velocity": ("q", "qd"),
     "jacobian_dot": ("q", "qd", "th", "thd"),
+    "position_regressor": ("q",),
+    "free_position": ("q",),
 }
 
 Array = np.ndarray

@@ -9,7 +9,7 @@ r"""The SP-ID controller in a scenario: its section, its resolution, its registr
       type: spid            # the default when a scenario names no type
       gains: {k_p: 200.0, K_v: 1000.0, K_I: 260.0, Lambda: 12.0, alpha: 5.0, K_D: 300.0,
               L_1: 1.0, L_2: 1.0, L_L: 3.0, L_R: 3.0, L_E: 3.0, L_N: 3.0,
-              allow_zero_integral: false}
+              allow_zero_integral: false, Gamma: 0.0}
       estimates: {theta_J: {joint2.x: 0.5, ...}, L_hat: 2.5, R_hat: [10.0, 12.0],
                   K_E_hat: [15.0, 10.0], K_N_hat: [15.0, 12.0], K_N_prime_hat: null}
       bounds: {theta_J_min: {...}, theta_J_max: {...}, theta_K_min: 0.001}
@@ -49,6 +49,7 @@ below its upper one) and the controller itself (initial estimates inside their b
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -61,7 +62,7 @@ from rled_control.controllers.spid import (
     SPIDEstimates,
     SPIDGains,
 )
-from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.errors import ConfigError, InvalidParameterError, OutsideBoundsError
 from rled_control.limit_avoidance import LimitAvoidance
 from rled_control.saturation import SaturationFunction, get_saturation
 from rled_control.scenario.registry import (
@@ -82,11 +83,12 @@ from rled_control.scenario.values import (
 )
 
 if TYPE_CHECKING:
-    from rled_control.scenario.resolution import ResolutionContext
+    from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
 
 __all__ = [
     "ESTIMATE_SYMBOLS",
     "PER_PARAMETER_GAINS",
+    "PER_TASK_AXIS_GAINS",
     "SPID",
     "BoundsConfig",
     "EstimatesConfig",
@@ -95,6 +97,12 @@ __all__ = [
     "SPIDConfig",
     "SPIDSettings",
     "SaturationConfig",
+    "bounds_error",
+    "check_gains",
+    "resolve_gains",
+    "resolve_limit_avoidance",
+    "resolve_saturation",
+    "spid_parts",
 ]
 
 #: YAML key of ``estimates`` → the estimate's one spelling in the code (SPIDEstimates, state,
@@ -107,17 +115,22 @@ ESTIMATE_SYMBOLS: dict[str, str] = {
     "R_hat": "theta_R",
     "K_E_hat": "theta_KE",
 }
-#: The gains with one value per kinematic parameter (the others: one per joint, or a scalar).
+#: The gains with one value per kinematic parameter (the others: one per joint, or a scalar,
+#: or one per task axis).
 PER_PARAMETER_GAINS = ("L_1",)
+#: The gains with one value per task axis.
+PER_TASK_AXIS_GAINS = ("Gamma",)
 
 
 class GainsConfig(ConfigSection):
     r"""SP-ID gains: the fields of :class:`~rled_control.controllers.spid.SPIDGains`.
 
-    Each vector gain is a number (every joint, or every parameter for ``L_1``) or one value
-    per joint (per parameter). The paper's values for its robot are in
-    ``configs/paper_case1.yaml``; :func:`rled_control.defaults.default_gains` scales gains
-    for any arm (there are no defaults here: a gain has no arm-independent value).
+    Each vector gain is a number (every joint, every parameter for ``L_1``, every task axis
+    for ``Gamma``) or one value per joint (per parameter, per task axis). The paper's values
+    for its robot are in ``configs/paper_case1.yaml``;
+    :func:`rled_control.defaults.default_gains` scales gains for any arm (there are no
+    defaults here, but for ``Gamma``: a gain has no arm-independent value; ``Gamma = 0``
+    switches the extension off).
 
     Attributes:
         k_p: :math:`K_p = k_p I` (eq. 9).
@@ -134,6 +147,10 @@ class GainsConfig(ConfigSection):
         L_N: :math:`L_N` (eq. 40).
         allow_zero_integral: permit K_I = 0 (the integrator off; e.g. to show the gravity
             offset it removes); off by default, as the paper's proof needs K_I > 0.
+        Gamma: :math:`\Gamma \succeq 0`, the weight of the composite kinematic term, an
+            **extension of the paper's law** (:class:`~rled_control.controllers.spid.SPIDGains`,
+            DESIGN.md section 5): a number for every task axis or one value ≥ 0 per task
+            axis. 0 (the default, and the paper configs') is law (12) exactly.
     """
 
     k_p: PositiveReal
@@ -149,16 +166,11 @@ class GainsConfig(ConfigSection):
     L_E: PositiveVector
     L_N: PositiveVector
     allow_zero_integral: bool = False
+    Gamma: NonNegativeVector = 0.0
 
     @model_validator(mode="after")
     def _valid_gains(self) -> GainsConfig:
-        try:
-            self.to_gains()
-        except InvalidParameterError as error:
-            message = error.requirement
-            if error.name == "K_I" and not self.allow_zero_integral:
-                message += " (K_I = 0 switches the integrator off: allow_zero_integral: true)"
-            raise config_value_error("gains", message, key_path(error.name)) from None
+        check_gains(self.to_gains, self.allow_zero_integral)
         return self
 
     def to_gains(self) -> SPIDGains:
@@ -174,6 +186,17 @@ class GainsConfig(ConfigSection):
         """The section that gives ``gains`` (every field of SPIDGains, as numbers or lists)."""
         data = gains.to_dict()
         return cls(**{name: _yaml_value(value) for name, value in data.items()})
+
+
+def check_gains(build: Callable[[], object], allow_zero_integral: bool) -> None:
+    """Build a gains section's gains; a rule they break becomes an error at ``gains.<name>``."""
+    try:
+        build()
+    except InvalidParameterError as error:
+        message = error.requirement
+        if error.name == "K_I" and not allow_zero_integral:
+            message += " (K_I = 0 switches the integrator off: allow_zero_integral: true)"
+        raise config_value_error("gains", message, key_path(error.name)) from None
 
 
 class EstimatesConfig(ConfigSection):
@@ -353,9 +376,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             saturation function; the path is the section's (``gains.K_v``,
             ``bounds.theta_J_max['tip_joint.x']``, ...).
     """
-    names = tuple(context.regressor.names)
     est, bounds_cfg = section.estimates, section.bounds
-    per_parameter = f"one per kinematic parameter {list(names)}"
     estimates_fields = {
         symbol: context.joint_vector(f"estimates.{key}", getattr(est, key))
         for key, symbol in ESTIMATE_SYMBOLS.items()
@@ -371,37 +392,9 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
     )
     lower = context.parameters("bounds.theta_J_min", bounds_cfg.theta_J_min)
     upper = context.parameters("bounds.theta_J_max", bounds_cfg.theta_J_max)
-    sized: dict[str, Any] = {}
-    for name, field in GainsConfig.model_fields.items():
-        value = getattr(section.gains, name)
-        if field.annotation in (float, bool):  # k_p, alpha, allow_zero_integral
-            sized[name] = value
-        elif name in PER_PARAMETER_GAINS:
-            sized[name] = context.vector(f"gains.{name}", value, len(names), per_parameter)
-        else:
-            sized[name] = context.joint_vector(f"gains.{name}", value)
-    try:
-        saturation = get_saturation(section.saturation.name, **section.saturation.params)
-    except KeyError as error:
-        raise context.fail("saturation.name", str(error).strip("\"'")) from None
-    except (TypeError, ValueError) as error:
-        raise context.fail("saturation.params", str(error)) from None
-    barrier = None
-    if section.limit_avoidance is not None:
-        width = context.joint_vector("limit_avoidance.width", section.limit_avoidance.width)
-        strength = context.joint_vector(
-            "limit_avoidance.strength", section.limit_avoidance.strength
-        )
-        joint_lower, joint_upper = context.arm.lower_limits, context.arm.upper_limits
-        span = joint_upper - joint_lower
-        # joints without finite limits: their zones are never entered, any width will do
-        width = np.where(np.isfinite(span), width, np.minimum(width, 1.0))
-        try:
-            barrier = LimitAvoidance(
-                lower=joint_lower, upper=joint_upper, width=width, strength=strength
-            )
-        except InvalidParameterError as error:
-            raise context.fail(f"limit_avoidance.{error.name}", error.requirement) from None
+    sized = resolve_gains(section.gains, context)
+    saturation = resolve_saturation(section.saturation, context)
+    barrier = resolve_limit_avoidance(section.limit_avoidance, context)
     try:
         settings = SPIDSettings(
             gains=SPIDGains(**sized),
@@ -413,16 +406,88 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:
-        raise _bounds_error(error, section, context) from None
+        raise bounds_error(error, section, context) from None
     except InvalidParameterError as error:  # a rule of the law this module does not map
         raise context.fail("", str(error)) from None
     return settings
 
 
-def _bounds_error(
-    error: OutsideBoundsError, section: SPIDConfig, context: ResolutionContext
-) -> Exception:
-    """The ConfigError naming the key of the entry an :class:`OutsideBoundsError` is about."""
+def spid_parts(resolved: ResolvedScenario) -> tuple[SPIDConfig, SPIDSettings]:
+    """The SP-ID section and settings of a resolved scenario (the baselines' rules read them).
+
+    Raises:
+        ConfigError: the scenario's controller is not SP-ID.
+    """
+    section = resolved.scenario.controller
+    settings = resolved.controller_settings
+    if not isinstance(section, SPIDConfig) or not isinstance(settings, SPIDSettings):
+        raise ConfigError(
+            "controller.type",
+            f"the baselines' gains are derived from an SP-ID scenario (type: spid); this one "
+            f"names {section.type!r}",
+        )
+    return section, settings
+
+
+def resolve_gains(gains: ConfigSection, context: ResolutionContext) -> dict[str, Any]:
+    """A gains section's values sized: a number or one per joint, ``L_1`` one per parameter.
+
+    Scalars of the law (``k_p``, ``alpha``) and flags stay as they are; ``Gamma`` is one per
+    task axis; the path of a wrong length is ``gains.<name>``.
+    """
+    names = tuple(context.regressor.names)
+    per_parameter = f"one per kinematic parameter {list(names)}"
+    sized: dict[str, Any] = {}
+    for name, field in type(gains).model_fields.items():
+        value = getattr(gains, name)
+        if field.annotation in (float, bool):  # k_p, alpha, allow_zero_integral
+            sized[name] = value
+        elif name in PER_PARAMETER_GAINS:
+            sized[name] = context.vector(f"gains.{name}", value, len(names), per_parameter)
+        elif name in PER_TASK_AXIS_GAINS:
+            axes = context.arm.task_axes
+            sized[name] = context.vector(
+                f"gains.{name}", value, len(axes), f"one per task axis {list(axes)}"
+            )
+        else:
+            sized[name] = context.joint_vector(f"gains.{name}", value)
+    return sized
+
+
+def resolve_saturation(section: SaturationConfig, context: ResolutionContext) -> SaturationFunction:
+    """The saturated function a ``saturation`` section names (errors at its path)."""
+    try:
+        return get_saturation(section.name, **section.params)
+    except KeyError as error:
+        raise context.fail("saturation.name", str(error).strip("\"'")) from None
+    except (TypeError, ValueError) as error:
+        raise context.fail("saturation.params", str(error)) from None
+
+
+def resolve_limit_avoidance(
+    section: LimitAvoidanceConfig | None, context: ResolutionContext
+) -> LimitAvoidance | None:
+    """The joint-limit barrier a ``limit_avoidance`` section describes, or ``None``."""
+    if section is None:
+        return None
+    width = context.joint_vector("limit_avoidance.width", section.width)
+    strength = context.joint_vector("limit_avoidance.strength", section.strength)
+    joint_lower, joint_upper = context.arm.lower_limits, context.arm.upper_limits
+    span = joint_upper - joint_lower
+    # joints without finite limits: their zones are never entered, any width will do
+    width = np.where(np.isfinite(span), width, np.minimum(width, 1.0))
+    try:
+        return LimitAvoidance(lower=joint_lower, upper=joint_upper, width=width, strength=strength)
+    except InvalidParameterError as error:
+        raise context.fail(f"limit_avoidance.{error.name}", error.requirement) from None
+
+
+def bounds_error(error: OutsideBoundsError, section: Any, context: ResolutionContext) -> Exception:
+    """The ConfigError naming the key of the entry an :class:`OutsideBoundsError` is about.
+
+    ``section`` is a controller section with ``estimates`` (``theta_J``, ``K_N_hat``) and
+    ``bounds`` (:class:`BoundsConfig`), as SP-ID's and the adaptive cascade's are.
+    """
     names = tuple(context.regressor.names)
     i = error.index
     est, bounds = section.estimates, section.bounds
@@ -458,5 +523,6 @@ SPID: ControllerType[SPIDConfig, SPIDSettings] = register(
         section=SPIDConfig,
         resolve=resolve_spid,
         build=build_spid,
+        from_spid=lambda resolved: spid_parts(resolved)[0],
     )
 )
