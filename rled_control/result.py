@@ -414,7 +414,10 @@ class SimulationResult:
             law bounds, ``<name>_in_bounds`` (:meth:`in_bounds`), and for every estimate it
             needs positive, ``<name>_positive`` (for SP-ID: ``theta_J_in_bounds``,
             ``theta_K_in_bounds``, ``theta_K_positive``); ``horizon`` (the requested
-            horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``truncated``,
+            horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``backend`` and
+            ``backend_reason`` (which code computed the run, ``"compiled"`` or ``"python"``,
+            and why: :class:`~rled_control.record.BackendRecord`; None for a record written
+            before there was a choice), ``truncated``,
             ``interrupted`` (``{"time": t}`` [s], the time an interrupted run had reached,
             else None), ``joint_limit_violations`` (see :meth:`joint_limit_violations`);
             ``reached``,
@@ -458,11 +461,14 @@ class SimulationResult:
                 summary[f"{info.name}_in_bounds"] = self.in_bounds(info.name)
             if info.positive:
                 summary[f"{info.name}_positive"] = bool(np.all(self.estimates[info.name] > 0.0))
+        backend = self.record.backend  # which code computed the run, and why
         summary.update(
             {
                 "horizon": self.record.horizon,
                 "simulated_time": None if empty else float(self.t[-1]),
                 "wall_time": self.wall_time,
+                "backend": None if backend is None else backend.name,
+                "backend_reason": None if backend is None else backend.reason,
                 "truncated": self.truncated,
                 "interrupted": (
                     {"time": self.divergence.time}

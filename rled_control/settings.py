@@ -178,9 +178,7 @@ class SimulationSettings:
         if self.mode not in MODES:
             raise InvalidParameterError("mode", self.mode, f"must be one of {list(MODES)}")
         if self.backend not in BACKENDS:
-            raise InvalidParameterError(
-                "backend", self.backend, f"must be one of {list(BACKENDS)}"
-            )
+            raise InvalidParameterError("backend", self.backend, f"must be one of {list(BACKENDS)}")
         if self.mode == "continuous" and self.method not in SOLVERS:
             raise InvalidParameterError("method", self.method, f"must be one of {list(SOLVERS)}")
         for name in (

@@ -396,7 +396,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     started = time.perf_counter()
     screen = min(max_state, max_joint_velocity) ** 2
 
-    def rhs(t: float, x: np.ndarray) -> np.ndarray:
+    def python_rhs(t: float, x: np.ndarray) -> np.ndarray:
         evaluations[0] += 1
         xp = x[:split]
         out = step(measure(xp), x[split:])
@@ -407,6 +407,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
             raise _Diverged(t, x.copy(), "non-finite state derivative")
         return dx
 
+    rhs: Callable[[float, np.ndarray], np.ndarray] = python_rhs
     if loop.kernel is not None:  # the compiled right-hand side, the same checks
         rhs = solver_rhs(loop.kernel, evaluations)
     states = np.empty((times.size, size))
@@ -462,9 +463,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
         recorder = loop.recorder
         start = recorder.count
         try:
-            _record_states(
-                plant, controller, times[:index], states[:index], recorder, loop.kernel
-            )
+            _record_states(plant, controller, times[:index], states[:index], recorder, loop.kernel)
         except KeyboardInterrupt as late:
             # while recording: the record ends with the batches done
             interrupt = interrupt if interrupt is not None else late

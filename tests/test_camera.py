@@ -35,8 +35,17 @@ def paper_case() -> ResolvedScenario:
 
 
 def sampled(camera: Camera | None = None, **changes: Any) -> SimulationSettings:
-    """Paper case 1's settings in sampled mode at 1 kHz, recorded at every sample."""
-    values: dict[str, Any] = {"mode": "sampled", "output_rate": 1000.0, **changes}
+    """Paper case 1's settings in sampled mode at 1 kHz, recorded at every sample.
+
+    On the Python path: the compiled loop has no camera, and the camera-less runs these are
+    compared with bit for bit must be computed by the same code.
+    """
+    values: dict[str, Any] = {
+        "mode": "sampled",
+        "output_rate": 1000.0,
+        "backend": "python",
+        **changes,
+    }
     return dataclasses.replace(paper_case().simulation, camera=camera, **values)
 
 

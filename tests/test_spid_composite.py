@@ -80,6 +80,8 @@ def test_zero_gamma_reproduces_the_paper_trajectories_exactly(mode: str) -> None
     """Paper case 1, 1.5 s: Γ = 0 given explicitly equals the paper-law controller, bit for bit.
 
     The reference controller has a regressor without h and Y_h (so it runs law (12) only).
+    Both run on the Python path (the reference's wrapped regressor has no compiled
+    functions; the compiled path's equality is tests/test_compiled.py's).
     """
     resolved = paper_case()
     spid = resolved.controller_settings
@@ -92,7 +94,9 @@ def test_zero_gamma_reproduces_the_paper_trajectories_exactly(mode: str) -> None
         saturation=spid.saturation,
     )
     zero = composite_controller(resolved, 0.0)
-    settings = dataclasses.replace(resolved.simulation, mode=mode, output_rate=200.0)
+    settings = dataclasses.replace(
+        resolved.simulation, mode=mode, output_rate=200.0, backend="python"
+    )
     runs = [
         run_closed_loop(resolved.plant(), c, resolved.q0, 1.5, settings) for c in (reference, zero)
     ]

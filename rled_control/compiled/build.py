@@ -272,7 +272,9 @@ def _compile(tools: Toolchain, source: str, library: Path) -> float:
         try:
             result = subprocess.run(command, capture_output=True, text=True, check=False)
         except OSError as error:
-            raise CompiledBackendUnavailableError(f"the C++ compiler could not start: {error}") from None
+            raise CompiledBackendUnavailableError(
+                f"the C++ compiler could not start: {error}"
+            ) from None
         seconds = time.perf_counter() - started
         if result.returncode != 0:
             output = (result.stdout + result.stderr)[-3000:]
@@ -292,7 +294,9 @@ def _load(library: Path) -> ModuleType:
     try:
         loader.exec_module(module)
     except ImportError as error:
-        raise CompiledBackendUnavailableError(f"the kernel {library} does not load: {error}") from None
+        raise CompiledBackendUnavailableError(
+            f"the kernel {library} does not load: {error}"
+        ) from None
     return module
 
 
@@ -366,5 +370,7 @@ def load_kernel(cache_dir: Path | None = None) -> tuple[ModuleType, KernelBuild]
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise CompiledBackendUnavailableError(f"the kernel cache {directory} is not writable: {error}")
+        raise CompiledBackendUnavailableError(
+            f"the kernel cache {directory} is not writable: {error}"
+        ) from None
     return _cached(directory)

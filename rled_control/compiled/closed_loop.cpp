@@ -43,6 +43,7 @@ namespace rled {
 
 typedef Eigen::Ref<const Eigen::VectorXd> ConstRef;
 /* the regressor's generated functions (rled_control/kinematics/codegen.py) */
+typedef void (*OneArgument)(const double *, double *);
 typedef void (*TwoArgument)(const double *, const double *, double *);
 typedef void (*FourArgument)(const double *, const double *, const double *, const double *,
                              double *);
@@ -304,7 +305,9 @@ struct SPID : ControllerKernel {
   int n, m, l;
   TwoArgument jacobian_function, regressor_function, position_function;
   FourArgument jacobian_dot_function;
+  OneArgument position_regressor_function;
   bool adapt;
+  bool composite;  // the composite kinematic term −L₁ Y_hᵀ Γ ε of (12) (Γ > 0 somewhere)
   int saturation;
   double gamma, knee;
   double k_p, alpha;
@@ -312,32 +315,36 @@ struct SPID : ControllerKernel {
   std::vector<double> theta_J_min, theta_J_max;
   double theta_K_min;
   std::vector<double> target;
+  std::vector<double> Gamma;
   bool barrier;
   std::vector<double> upper_edge, lower_edge, inverse_width, strength;
   /* layout of the state (SPIDState) */
   int at_v, at_z, at_J, at_K, at_L, at_R, at_E, at_N;
   /* scratch */
   std::vector<double> theta_J, theta_K, e, s, s_prime, J, JTs, Y, J_dot, w, w_dot, minus_inverse_K,
-      curvature, Jqd, gradient;
+      curvature, Jqd, gradient, believed, Y_h, weighted_error;
 
-  /* ints: n, m, l, adapt, saturation code, barrier flag; pointers: position, jacobian,
-   * regressor, jacobian_dot. floats: gamma, knee (linear saturation; 0 for tanh), k_p, alpha,
-   * K_v, K_I, Lambda, K_D (n), L_1 (l), L_2, L_L, L_R, L_E, L_N (n), θ_J,min, θ_J,max (l),
-   * θ_K,min, X_d (m); with the barrier: upper edge, lower edge, 1/width, strength (n each). */
+  /* ints: n, m, l, adapt, saturation code, barrier flag, composite flag; pointers: position,
+   * jacobian, regressor, jacobian_dot, position_regressor. floats: gamma, knee (linear
+   * saturation; 0 for tanh), k_p, alpha, K_v, K_I, Lambda, K_D (n), L_1 (l), L_2, L_L, L_R,
+   * L_E, L_N (n), θ_J,min, θ_J,max (l), θ_K,min, X_d (m), Γ (m); with the barrier: upper
+   * edge, lower edge, 1/width, strength (n each). */
   SPID(const long long *ints, Py_ssize_t int_count, const long long *pointers, Reader &r) {
-    if (int_count != 6) throw std::runtime_error("SP-ID description: 6 integers expected");
+    if (int_count != 7) throw std::runtime_error("SP-ID description: 7 integers expected");
     n = (int)ints[0];
     m = (int)ints[1];
     l = (int)ints[2];
     adapt = ints[3] != 0;
     saturation = (int)ints[4];
     barrier = ints[5] != 0;
+    composite = ints[6] != 0;
     if (saturation != TANH && saturation != LINEAR_SATURATION)
       throw std::runtime_error("SP-ID description: unknown saturation code");
     position_function = (TwoArgument)(uintptr_t)pointers[0];
     jacobian_function = (TwoArgument)(uintptr_t)pointers[1];
     regressor_function = (TwoArgument)(uintptr_t)pointers[2];
     jacobian_dot_function = (FourArgument)(uintptr_t)pointers[3];
+    position_regressor_function = (OneArgument)(uintptr_t)pointers[4];
     gamma = r.take();
     knee = r.take();
     k_p = r.take();
@@ -356,6 +363,7 @@ struct SPID : ControllerKernel {
     theta_J_max = r.vector(l);
     theta_K_min = r.take();
     target = r.vector(m);
+    Gamma = r.vector(m);
     if (barrier) {
       upper_edge = r.vector(n);
       lower_edge = r.vector(n);
@@ -386,6 +394,9 @@ struct SPID : ControllerKernel {
     curvature.resize(n);
     Jqd.resize(m);
     gradient.resize(n);
+    believed.resize(m);
+    Y_h.resize(m * l);
+    weighted_error.resize(m);
   }
 
   /* s(e) and s'(e) (rled_control.saturation) */
@@ -463,9 +474,19 @@ struct SPID : ControllerKernel {
     double *theta_K_dot = derivative + at_K;
     if (adapt) {
       regressor_function(q, qd, Y.data());  // Y_J (m, l)
-      for (int k = 0; k < l; ++k) {  // L₁ Y_Jᵀ s(e) (12)
+      if (composite) {  // Γ ε, ε = h(q, θ̂_J) − X, and Y_h(q) of the composite term
+        position_function(q, theta_J.data(), believed.data());
+        for (int i = 0; i < m; ++i) weighted_error[i] = Gamma[i] * (believed[i] - X[i]);
+        position_regressor_function(q, Y_h.data());
+      }
+      for (int k = 0; k < l; ++k) {  // L₁ [Y_Jᵀ s(e) − Y_hᵀ Γ ε] (12 + composite)
         double sum = 0.0;
         for (int i = 0; i < m; ++i) sum += s[i] * Y[i * l + k];
+        if (composite) {
+          double correction = 0.0;
+          for (int i = 0; i < m; ++i) correction += weighted_error[i] * Y_h[i * l + k];
+          sum -= correction;
+        }
         theta_J_dot[k] = L_1[k] * sum;
       }
       for (int i = 0; i < n; ++i) theta_K_dot[i] = (-L_2[i] * qd[i]) * JTs[i];  // (13)
@@ -742,7 +763,7 @@ PyObject *new_loop(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
   }
   long code = PyLong_AsLong(args[3]);
   PyObject *result = NULL;
-  if (!(code == -1 && PyErr_Occurred()) && pointers.len == 4 * 8 &&
+  if (!(code == -1 && PyErr_Occurred()) && pointers.len == 5 * 8 &&
       get_buffer(args[1], arm_floats, -1, false, "arm_floats") == 0 &&
       get_buffer(args[2], plant_floats, -1, false, "plant_floats") == 0 &&
       get_buffer(args[6], controller_floats, -1, false, "controller_floats") == 0) {
@@ -760,7 +781,7 @@ PyObject *new_loop(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
       PyErr_SetString(PyExc_ValueError, error.what());
     }
   } else if (!PyErr_Occurred()) {
-    PyErr_SetString(PyExc_ValueError, "pointers: expected 4 function addresses");
+    PyErr_SetString(PyExc_ValueError, "pointers: expected 5 function addresses");
   }
   PyBuffer_Release(&arm_ints);
   PyBuffer_Release(&controller_ints);

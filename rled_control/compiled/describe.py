@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rled_control.controllers.base import Controller
-from rled_control.controllers.spid import SPIDController, SPIDGains
+from rled_control.controllers.spid import SPIDController
 from rled_control.errors import RLEDControlError
 from rled_control.joint_stops import JointStops
 from rled_control.limit_avoidance import LimitAvoidance
@@ -73,7 +73,26 @@ SPID_CODE = 0
 SPID_SETTINGS = frozenset(
     {"gains", "initial_estimates", "bounds", "saturation", "adapt", "limit_avoidance"}
 )
-SPID_GAINS = frozenset(f.name for f in fields(SPIDGains))
+#: Written out, not read from SPIDGains: a gain added to SP-ID later is refused until the
+#: kernel implements it.
+SPID_GAINS = frozenset(
+    {
+        "k_p",
+        "K_v",
+        "K_I",
+        "Lambda",
+        "alpha",
+        "K_D",
+        "L_1",
+        "L_2",
+        "L_L",
+        "L_R",
+        "L_E",
+        "L_N",
+        "allow_zero_integral",
+        "Gamma",
+    }
+)
 #: Methods whose replacement on an instance the kernel could not follow.
 PLANT_METHODS = ("derivative", "measure")
 CONTROLLER_METHODS = ("step", "advance", "evaluate_many", "estimates_many", "initial_state")
@@ -224,14 +243,22 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
     n, m, l = controller.n, controller.m, controller.l  # noqa: E741
     if controller.state_size != 7 * n + l:
         raise NotCompiledError(f"the SP-ID state has {controller.state_size} entries, not 7n + l")
+    law = controller.desired_current_law
+    composite = law.composite  # adapting with some Γ entry > 0 (DesiredCurrentLaw)
+    if composite and "position_regressor" not in addresses:
+        raise NotCompiledError("the regressor has no compiled Y_h (the composite term needs it)")
 
     def per(value: Any, size: int) -> np.ndarray:
         return np.broadcast_to(np.asarray(value, dtype=float), (size,))
 
-    linear = isinstance(saturation, LinearSaturation)
+    shape = (
+        [saturation.gamma, saturation.knee]
+        if isinstance(saturation, LinearSaturation)
+        else [0.0, 0.0]
+    )
     bounds = controller.bounds
     values: list[Any] = [
-        [saturation.gamma if linear else 0.0, saturation.knee if linear else 0.0],
+        shape,
         [gains.k_p, gains.alpha],
         *(per(getattr(gains, name), n) for name in ("K_v", "K_I", "Lambda", "K_D")),
         per(gains.L_1, l),
@@ -240,6 +267,7 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
         bounds.theta_J_max,
         [bounds.theta_K_min],
         controller.target,
+        per(law.gains().Gamma, m),
     ]
     if barrier is not None:
         values += [
@@ -249,8 +277,10 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
             barrier.strength,
         ]
     integers = [n, m, l, int(controller.adapt), SATURATION_CODES[type(saturation)]]
-    integers.append(int(barrier is not None))
-    pointers = [addresses[name] for name in ("position", "jacobian", "regressor", "jacobian_dot")]
+    integers += [int(barrier is not None), int(composite)]
+    names = ("position", "jacobian", "regressor", "jacobian_dot")
+    pointers = [addresses[name] for name in names]
+    pointers.append(addresses.get("position_regressor", 0) if composite else 0)
     return ControllerDescription(
         code=SPID_CODE,
         integers=_integers(integers),

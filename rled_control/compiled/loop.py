@@ -97,7 +97,7 @@ class CompiledLoop:
 
     # ------------------------------------------------------------------ the parts
     def measure(self, q: np.ndarray) -> np.ndarray:
-        """X = h(q) on the task axes (Pinocchio's forward kinematics of the true arm). [m]"""
+        """X = h(q) [m] on the task axes (Pinocchio's forward kinematics of the true arm)."""
         out = np.empty(self.m)
         self._module.measure(self._handle, np.ascontiguousarray(q, dtype=float), out)
         return out
@@ -141,9 +141,7 @@ class CompiledLoop:
         finite: bool = self._module.rhs(self._handle, t, x, out)
         return finite
 
-    def outputs(
-        self, states: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def outputs(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """X, I_d and the applied u of each closed-loop state (N, size) (N rows each)."""
         rows = states.shape[0]
         X = np.empty((rows, self.m))  # noqa: N806 (paper symbol)
@@ -288,7 +286,9 @@ def _probe_states(
                     pick = pick + np.where(pick == low, -1e-3, 1e-3)
                 xc[where] = pick
         error = rng.normal(0.0, (0.005, 0.03, 0.3, 0.02)[case], target.size)
-        probes.append((np.concatenate((q, qd, current)), xc, rng.normal(0.0, 5.0, n), target + error))
+        probes.append(
+            (np.concatenate((q, qd, current)), xc, rng.normal(0.0, 5.0, n), target + error)
+        )
     return probes
 
 

@@ -99,7 +99,7 @@ def choose_backend(
     origin = (
         f"loaded from {build.library.parent}"
         if build.from_cache
-        else f"compiled now in {build.compile_seconds:.1f} s into {build.library.parent}"
+        else f"compiled on first use in {build.compile_seconds:.1f} s into {build.library.parent}"
     )
     reason = f"kernel {origin}; self-test agreement {agreement:.1e} (relative)"
     return BackendChoice(BackendRecord("compiled", reason), loop)
