@@ -36,6 +36,12 @@ carrying the time, the state and the partial :class:`SimulationResult`. An inter
 its result's :attr:`~SimulationResult.divergence` has a reason that starts with
 ``"interrupted"``.
 
+Which code computes the loop is ``settings.backend``
+(:func:`rled_control.compiled.selection.choose_backend`): by default the compiled kernel of
+:mod:`rled_control.compiled` when it implements the run (it is then SciPy's right-hand side,
+or the whole sampled loop, with the same checks at the same points), else the code of this
+module; the record's :class:`~rled_control.record.BackendRecord` says which and why.
+
 Before anything is allocated, the record's size (:func:`record_size`) is checked against the
 memory available (:func:`rled_control.record_size.check_record_size`).
 """

@@ -226,11 +226,16 @@ def test_without_any_compiler_the_regressor_is_python_and_so_is_the_loop(
     assert "the regressor evaluates in Python" in result.summary()["backend_reason"]
 
 
-def test_auto_takes_the_compiled_loop_and_says_so() -> None:
-    """With a compiler, ``auto`` (the default) computes the run in the kernel."""
+def test_auto_takes_the_compiled_loop_and_says_so(tmp_path: Path) -> None:
+    """With a compiler, ``auto`` (the default) computes the run in the kernel.
+
+    The record says so, and keeps saying so once saved and loaded.
+    """
     result = run(paper(1), "auto", 0.5)
     assert result.summary()["backend"] == "compiled"
     assert "self-test agreement" in result.summary()["backend_reason"]
+    loaded = SimulationResult.load(result.save(tmp_path / "run.npz"))
+    assert loaded.record.backend == result.record.backend
 
 
 def _replaced_step(resolved: ResolvedScenario) -> Any:

@@ -10,9 +10,10 @@ Whatever the kernel does not implement is refused with the reason, by
   not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF chain
   (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
-  :class:`~rled_control.controllers.spid.SPIDController` with the settings, gains,
-  saturations and barrier it knows), its methods not replaced on the instance, and a
-  regressor with the C backend (whose compiled functions the kernel calls).
+  :class:`~rled_control.controllers.spid.SPIDController` with the settings, gains (the
+  composite term's Γ among them), saturations and barrier it knows), its methods not
+  replaced on the instance, and a regressor with the C backend (whose compiled functions the
+  kernel calls).
 
 A new controller joins by a ``ControllerKernel`` subclass in the C++ source, a code, and a
 describer here; a new feature of SP-ID (a new gain, setting or saturation) is refused until
@@ -215,8 +216,8 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
     """An SP-ID controller as the kernel reads it (``SPID`` in ``closed_loop.cpp``).
 
     Raises:
-        NotCompiledError: settings or gains the kernel does not know (a composite adaptation
-            term, say), a saturation or barrier of another kind, or a regressor without the
+        NotCompiledError: settings or gains the kernel does not know (one added to SP-ID after
+            the kernel, say), a saturation or barrier of another kind, or a regressor without the
             C backend.
     """
     unknown = sorted(set(controller.settings()) - SPID_SETTINGS)

@@ -13,8 +13,9 @@ with the first reason that failed in the run's :class:`~rled_control.record.Back
    seeded probe states (:meth:`CompiledLoop.check_against`).
 
 The integrators are the same in both paths (SciPy's solvers in continuous mode, the same
-RK4 and Euler updates in sampled mode), so the paths give the same trajectories to
-round-off.
+RK4 and Euler updates in sampled mode), so the paths give the same trajectories: to
+round-off in sampled mode, and in continuous mode within the adaptive solver's own
+amplification of round-off (docs/DESIGN.md section 10).
 """
 
 from __future__ import annotations
