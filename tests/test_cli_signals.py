@@ -25,10 +25,16 @@ LONG_HORIZON = 20_000.0  # [s]
 
 
 def _long_case(folder: Path) -> Path:
-    """configs/paper_case1.yaml recorded at 10 Hz (its URDF path made absolute), in ``folder``."""
+    """configs/paper_case1.yaml recorded at 10 Hz, solved by RK45, in ``folder``.
+
+    Its URDF path is made absolute. RK45 (explicit) keeps steps of about a millisecond at rest
+    (the current loop's stiffness), where LSODA's grow to seconds: a continuous run at rest
+    stays as slow per simulated second as a sampled one.
+    """
     text = CASE1.read_text()
     text = text.replace("../robots/urdf/", f"{REPO / 'robots' / 'urdf'}/")
     text = text.replace("output_rate: 1000.0", "output_rate: 10.0")
+    text = text.replace("method: LSODA", "method: RK45")
     path = folder / "paper_case1_long.yaml"
     path.write_text(text)
     return path
@@ -37,9 +43,9 @@ def _long_case(folder: Path) -> Path:
 def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
     """``rled-control run`` of the paper's case 1 for 20,000 s at 10 Hz output, as a child.
 
-    20,000 s take 100 s or more of wall time in either mode even on the compiled path (and
-    some 15 min on the Python path), with a record of 2·10⁵ samples: the interrupt, 2 s after
-    the run has written scenario.yaml, always comes while simulating.
+    20,000 s take about 85 s (continuous, RK45) and 50 s (sampled) of wall time on the
+    compiled path, ten times that on the Python path, with a record of 2·10⁵ samples: the
+    interrupt, 2 s after the run has written scenario.yaml, always comes while simulating.
     """
     return subprocess.Popen(
         [

@@ -47,10 +47,6 @@ REPO = Path(__file__).resolve().parent.parent
 SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "theta_J", "theta_K", "theta_L", "theta_KE")
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}  # continuous-mode comparisons (module docstring)
 
-pytestmark = pytest.mark.skipif(
-    os.environ.get("RLED_CONTROL_TEST_COMPILED") == "0",
-    reason="RLED_CONTROL_TEST_COMPILED=0: the compiled path's tests are switched off",
-)
 
 
 def paper(case: int) -> ResolvedScenario:
@@ -103,15 +99,24 @@ def largest_difference(a: SimulationResult, b: SimulationResult) -> float:
     return worst
 
 
-@pytest.fixture(scope="module", autouse=True)
+@pytest.fixture(scope="module")
 def kernel() -> None:
-    """The kernel must build on the test machine (the suite's compilers are known)."""
+    """The kernel, built or loaded; the test is skipped on a machine without a C++ toolchain.
+
+    Only a missing toolchain skips (its reason is shown): where there is one, a kernel that
+    does not build fails the tests that need it.
+    """
+    try:
+        build.toolchain()
+    except CompiledBackendUnavailableError as error:
+        pytest.skip(f"no toolchain for the compiled kernel: {error.reason}")
     build.load_kernel()
 
 
 # ----------------------------------------------------------------------------- equality
 
 
+@pytest.mark.usefixtures("kernel")
 @pytest.mark.parametrize("case", [1, 2])
 @pytest.mark.parametrize("mode", ["continuous", "sampled"])
 def test_paper_cases_give_the_same_trajectories(case: int, mode: str) -> None:
@@ -131,6 +136,7 @@ def test_paper_cases_give_the_same_trajectories(case: int, mode: str) -> None:
     assert largest_difference(python, compiled) <= (1e-9 if mode == "continuous" else 1e-12)
 
 
+@pytest.mark.usefixtures("kernel")
 @pytest.mark.parametrize("mode", ["continuous", "sampled"])
 def test_panda_with_composite_term_barrier_and_stops_gives_the_same_trajectories(
     mode: str,
@@ -150,6 +156,7 @@ def test_panda_with_composite_term_barrier_and_stops_gives_the_same_trajectories
     assert largest_difference(python, compiled) <= (1e-9 if mode == "continuous" else 1e-12)
 
 
+@pytest.mark.usefixtures("kernel")
 def test_noise_and_an_active_voltage_limit_give_the_same_sampled_run() -> None:
     """Sampled paper case 1 with measurement noise and a voltage limit that clips: equal.
 
@@ -226,6 +233,7 @@ def test_without_any_compiler_the_regressor_is_python_and_so_is_the_loop(
     assert "the regressor evaluates in Python" in result.summary()["backend_reason"]
 
 
+@pytest.mark.usefixtures("kernel")
 def test_auto_takes_the_compiled_loop_and_says_so(tmp_path: Path) -> None:
     """With a compiler, ``auto`` (the default) computes the run in the kernel.
 
@@ -278,6 +286,7 @@ def test_a_baseline_controller_runs_on_the_python_path() -> None:
 # ----------------------------------------------------------------------------- safety
 
 
+@pytest.mark.usefixtures("kernel")
 @pytest.mark.parametrize("mode", ["continuous", "sampled"])
 def test_divergence_stops_both_paths_at_the_same_point_with_the_partial_record(
     mode: str,
@@ -314,6 +323,7 @@ def test_divergence_stops_both_paths_at_the_same_point_with_the_partial_record(
             assert float(np.max(np.abs(first - second))) <= 1e-9 * scale, name
 
 
+@pytest.mark.usefixtures("kernel")
 @pytest.mark.parametrize("mode", ["continuous", "sampled"])
 def test_the_wall_time_budget_stops_the_compiled_run_with_its_record(mode: str) -> None:
     """Past ``max_wall_time`` the compiled run stops as stalled, its record kept."""
@@ -325,6 +335,7 @@ def test_the_wall_time_budget_stops_the_compiled_run_with_its_record(mode: str) 
     assert stalled.result.record.backend.name == "compiled"
 
 
+@pytest.mark.usefixtures("kernel")
 def test_the_evaluation_budget_stops_the_compiled_run_like_the_python_one(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -346,6 +357,7 @@ def test_the_evaluation_budget_stops_the_compiled_run_like_the_python_one(
     assert compiled.time == pytest.approx(python.time, rel=0.02)
 
 
+@pytest.mark.usefixtures("kernel")
 @pytest.mark.parametrize(("mode", "method"), [("continuous", "rhs"), ("sampled", "sampled")])
 def test_an_interrupt_keeps_the_start_of_the_run(
     mode: str, method: str, monkeypatch: pytest.MonkeyPatch
@@ -377,6 +389,7 @@ def test_an_interrupt_keeps_the_start_of_the_run(
         np.testing.assert_array_equal(getattr(partial, name), getattr(full, name)[:count])
 
 
+@pytest.mark.usefixtures("kernel")
 def test_sigterm_during_a_compiled_run_keeps_the_partial_record() -> None:
     """SIGTERM mid-run (sampled), turned into an interrupt as ``rled-control run`` does.
 
