@@ -39,14 +39,13 @@ from rled_control.errors import (
 )
 from rled_control.model import ArmModel
 from rled_control.result import SimulationResult
-from rled_control.scenario import ResolvedScenario, load_scenario, scenario_for
+from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
 from rled_control.settings import MeasurementNoise
 from rled_control.simulation import run_closed_loop
 
 REPO = Path(__file__).resolve().parent.parent
 SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "theta_J", "theta_K", "theta_L", "theta_KE")
 TIGHT = {"rtol": 1e-11, "atol": 1e-13}  # continuous-mode comparisons (module docstring)
-
 
 
 def paper(case: int) -> ResolvedScenario:
@@ -173,6 +172,40 @@ def test_noise_and_an_active_voltage_limit_give_the_same_sampled_run() -> None:
     compiled = run(limited, "compiled", 2.0, mode="sampled", noise=noise)
     assert compiled.record.backend is not None and compiled.record.backend.name == "compiled"
     assert np.max(np.abs(python.u)) == pytest.approx(limit)  # the clip acted
+    assert largest_difference(python, compiled) <= 1e-12
+
+
+def with_tight_kinematic_bounds(resolved: ResolvedScenario) -> ResolvedScenario:
+    """Paper case 1 with θ̂_J(0) = θ_J in a box of ±12 % around it (``uncertainty``'s rule).
+
+    θ̂_J reaches the box's lower bound on tip_joint.x at about 0.9 s and slides along it.
+    """
+    data = resolved.scenario.model_dump()
+    names = list(resolved.regressor.names)
+    truth = np.array([0.4318, 0.6050050807568877, 0.1])  # the URDF's θ_J [m]
+    controller = dict(data["controller"])
+    estimates, bounds = dict(controller["estimates"]), dict(controller["bounds"])
+    estimates["theta_J"] = dict(zip(names, truth.tolist(), strict=True))
+    bounds["theta_J_min"] = dict(zip(names, (0.88 * truth).tolist(), strict=True))
+    bounds["theta_J_max"] = dict(zip(names, (1.12 * truth).tolist(), strict=True))
+    data["controller"] = {**controller, "estimates": estimates, "bounds": bounds}
+    return Scenario.from_dict(data).resolve()
+
+
+@pytest.mark.usefixtures("kernel")
+def test_the_projections_act_alike_in_a_sampled_run() -> None:
+    """θ̂_J held on a bound by Φ₁ (14) and the discrete projection: the sampled runs agree.
+
+    The record shows θ̂_J on its lower bound for half a second or more (the projection
+    acts), and the compiled and Python records agree to 1e-12.
+    """
+    resolved = with_tight_kinematic_bounds(paper(1))
+    python = run(resolved, "python", 2.0, mode="sampled")
+    compiled = run(resolved, "compiled", 2.0, mode="sampled")
+    lower = resolved.controller().bounds.theta_J_min
+    on_bound = np.isclose(python.estimates["theta_J"], lower, rtol=0.0, atol=1e-12)
+    assert np.count_nonzero(on_bound.any(axis=1)) >= 500  # samples on the bound
+    assert compiled.record.backend is not None and compiled.record.backend.name == "compiled"
     assert largest_difference(python, compiled) <= 1e-12
 
 
