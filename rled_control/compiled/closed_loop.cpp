@@ -841,6 +841,23 @@ PyObject *controller_step(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+/* controller_advance(loop, state, state_derivative, dt): the digital controller's update
+ * ξ ← Π(ξ + Δt ξ̇) (Controller.advance), in place on state */
+PyObject *controller_advance(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
+  if (!arguments(nargs, 4, "controller_advance")) return NULL;
+  Loop *loop = get_loop(args[0]);
+  if (!loop) return NULL;
+  int c = loop->controller->size;
+  Buffer xc, xc_dot;
+  if (get_buffer(args[1], xc, c, true, "state") ||
+      get_buffer(args[2], xc_dot, c, false, "state_derivative"))
+    return NULL;
+  double dt = PyFloat_AsDouble(args[3]);
+  if (dt == -1.0 && PyErr_Occurred()) return NULL;
+  loop->controller->advance(xc.data, xc_dot.data, dt);
+  Py_RETURN_NONE;
+}
+
 /* time_step(loop, X, q, qd, I, xc, count) -> seconds per controller step, timed in here */
 PyObject *time_step(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
   if (!arguments(nargs, 7, "time_step")) return NULL;
@@ -1006,6 +1023,8 @@ PyMethodDef methods[] = {
     {"measure", (PyCFunction)(void (*)(void))measure, METH_FASTCALL, NULL},
     {"plant_derivative", (PyCFunction)(void (*)(void))plant_derivative, METH_FASTCALL, NULL},
     {"controller_step", (PyCFunction)(void (*)(void))controller_step, METH_FASTCALL, NULL},
+    {"controller_advance", (PyCFunction)(void (*)(void))controller_advance, METH_FASTCALL,
+     NULL},
     {"time_step", (PyCFunction)(void (*)(void))time_step, METH_FASTCALL, NULL},
     {"rhs", (PyCFunction)(void (*)(void))rhs, METH_FASTCALL, NULL},
     {"outputs", (PyCFunction)(void (*)(void))outputs, METH_FASTCALL, NULL},

@@ -6,8 +6,9 @@ measurement, the plant's derivative, the controller's step, the closed-loop righ
 the recorded outputs of a batch of states, and a stretch of samples of the sampled-data
 loop. Before a run uses it, :meth:`CompiledLoop.check_against` evaluates the compiled and
 the Python functions on seeded states chosen to reach every branch (inside and past the
-stops, inside the barrier zones, estimates on their bounds, saturated errors) and refuses the
-kernel when they differ: whatever the description missed shows up there.
+stops, inside the barrier zones, estimates on their bounds, saturated errors), and the
+controller's sampled-data update from them, and refuses the kernel when they differ:
+whatever the description missed shows up there.
 
 A loop is not thread-safe (its Pinocchio data and scratch buffers are its own): one per run.
 """
@@ -29,6 +30,10 @@ __all__ = ["CompiledLoop", "CompiledStep", "SELF_TEST_TOLERANCE"]
 #: self-test, relative to the larger of 1 and the Python value's largest magnitude: round-off
 #: (summation order, libm against NumPy) is about 1e-15 there.
 SELF_TEST_TOLERANCE = 1e-10
+#: Periods of the self-test's controller updates [s]: none (the discrete projection alone, of
+#: the probes' estimates on and past their bounds), a 1 kHz sample, and one long enough to
+#: carry interior estimates past their bounds.
+ADVANCE_STEPS = (0.0, 1e-3, 10.0)
 
 
 class CompiledStep(NamedTuple):
@@ -125,6 +130,14 @@ class CompiledLoop:
         )
         return out
 
+    def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
+        """The digital controller's update Π(ξ + Δt ξ̇) (a new array; ``Controller.advance``)."""
+        out = np.array(state, dtype=float)
+        self._module.controller_advance(
+            self._handle, out, np.ascontiguousarray(state_derivative, dtype=float), float(dt)
+        )
+        return out
+
     def step_seconds(self, measurement: Measurement, state: np.ndarray, count: int) -> float:
         """The time [s] of one controller step, timed inside the kernel over ``count`` steps."""
         seconds: float = self._module.time_step(
@@ -202,7 +215,8 @@ class CompiledLoop:
         """Compare the compiled measurement, plant and controller with the Python ones.
 
         On seeded states: inside the joint ranges, past the stops, in the barrier zones, with
-        the estimates on their bounds and the error saturated.
+        the estimates on their bounds and the error saturated; and the sampled-data update
+        (``Controller.advance``, with its discrete projection) from each.
 
         Returns:
             The largest relative difference found (:data:`SELF_TEST_TOLERANCE` at most).
@@ -229,6 +243,14 @@ class CompiledLoop:
             for name in ("voltage", "state_derivative", "desired_current"):
                 worst = _compare(
                     f"controller {name}", case, getattr(got, name), getattr(expected, name), worst
+                )
+            for dt in ADVANCE_STEPS:  # the sampled update, past the bounds for the long step
+                worst = _compare(
+                    f"controller update (dt = {dt:g} s)",
+                    case,
+                    self.advance(xc, expected.state_derivative, dt),
+                    controller.advance(xc, expected.state_derivative, dt),
+                    worst,
                 )
         return worst
 

@@ -9,7 +9,7 @@ with the first reason that failed in the run's :class:`~rled_control.record.Back
    :class:`~rled_control.settings.SimulationSettings` later is refused until they do);
 2. the kernel describes the plant and the controller (:mod:`rled_control.compiled.describe`);
 3. the kernel builds or loads (:mod:`rled_control.compiled.build`);
-4. its measurement, plant derivative and controller step agree with the Python ones on
+4. its measurement, plant derivative, controller step and update agree with the Python ones on
    seeded probe states (:meth:`CompiledLoop.check_against`).
 
 The integrators are the same in both paths (SciPy's solvers in continuous mode, the same
