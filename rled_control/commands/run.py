@@ -192,6 +192,15 @@ def _format(value: Any) -> str:
     return str(value)
 
 
+def _backend(summary: dict[str, Any]) -> str:
+    """Which code computed the run, and why (``backend``, ``backend_reason``)."""
+    name = summary.get("backend")
+    if name is None:
+        return "unknown (a record from before the choice)"
+    path = "the compiled kernel" if name == "compiled" else "the Python path"
+    return f"{path} ({summary.get('backend_reason')})"
+
+
 def format_summary(summary: dict[str, Any]) -> str:
     """A two-column text table of :func:`run_summary`'s figures, units included.
 
@@ -206,6 +215,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{_format(summary.get('simulated_time'))} s of {_format(summary.get('horizon'))} s"
             f" (wall time {_format(summary.get('wall_time'))} s)",
         ),
+        ("computed by", _backend(summary)),
         (
             "final |e|",
             f"{_format(summary.get('final_error_norm'))} m  "

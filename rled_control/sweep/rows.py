@@ -225,6 +225,14 @@ OUTCOME_COLUMNS: tuple[OutcomeColumn, ...] = (
     OutcomeColumn("horizon", "horizon", _number, "float", "requested horizon [s]"),
     OutcomeColumn("simulated_time", "simulated_time", _number, "float", "time simulated [s]"),
     OutcomeColumn("wall_time", "wall_time", _number, "float", "wall time of the simulation [s]"),
+    OutcomeColumn(
+        "backend",
+        "backend",
+        _text,
+        "str",
+        "the code that computed the run: compiled (the kernel) or python (the summary's "
+        "backend_reason says why)",
+    ),
 )
 
 
