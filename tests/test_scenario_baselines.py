@@ -246,3 +246,17 @@ def test_from_arm_builds_any_controller_on_the_same_start_and_estimates() -> Non
     assert cascade.initial_state == spid.initial_state and cascade.actuators == spid.actuators
     assert cascade.controller.estimates.theta_J == spid.controller.estimates.theta_J
     assert cascade.controller.estimates.L_hat == spid.controller.estimates.L_hat
+
+
+def test_adaptive_cascade_takes_spid_composite_term() -> None:
+    """With the composite term on (the any-arm default), the adaptive cascade gets SP-ID's Γ."""
+    arm = case1().resolve().arm
+    target = [0.5, 0.55]
+    spid = Scenario.from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=3)
+    gamma = spid.resolve().controller_settings.gains.Gamma
+    assert np.all(np.asarray(gamma) > 0)
+    cascade = scenario_for(spid, "adaptive_jacobian_cascade").resolve()
+    np.testing.assert_allclose(cascade.controller_settings.gains.Gamma, gamma)
+    assert cascade.controller().desired_current_law.composite
+    frozen = scenario_for(spid, "approximate_jacobian").resolve().controller_settings
+    assert not np.any(np.asarray(frozen.gains.Gamma) > 0)

@@ -18,7 +18,7 @@ paper's step 1 with its adaptation, (9)-(15), then a PI current loop):
       limit_avoidance: null
 
 **Rule from an SP-ID scenario** (:func:`from_spid`, what ``rled-control compare`` runs): the
-same step 1 (SP-ID's k_p, K_v, K_I, Λ, α, L_1, L_2, saturation, barrier, bounds and initial
+same step 1 (SP-ID's k_p, K_v, K_I, Λ, α, L_1, L_2, Γ, saturation, barrier, bounds and initial
 θ̂_J, θ̂_K), so the two differ only in the voltage law; the PI loop at SP-ID's current-loop
 bandwidth ω_c = (R̂ + K_D)/L̂ on the same initial L̂, R̂, K̂_E
 (:func:`rled_control.scenario.current_loop.current_loop_from_spid`).
@@ -121,15 +121,19 @@ class StepOneGainsConfig(ConfigSection):
 
 
 class AdaptiveStepOneGainsConfig(StepOneGainsConfig):
-    """The step-1 gains with the adaptation gains of (12)-(13).
+    r"""The step-1 gains with the adaptation gains of (12)-(13).
 
     Attributes:
         L_1: :math:`L_1`, one value per kinematic parameter (eq. 12).
         L_2: :math:`L_2` (eq. 13).
+        Gamma: :math:`\Gamma \succeq 0`, the composite kinematic term (an extension,
+            DESIGN.md section 5), a number or one value per task axis; 0 (the default) is
+            law (12) exactly.
     """
 
     L_1: PositiveVector
     L_2: PositiveVector
+    Gamma: NonNegativeVector = 0.0
 
 
 class CascadeEstimatesConfig(ActuatorEstimatesConfig):
@@ -265,6 +269,7 @@ def step_one_gains_from_spid(settings: SPIDSettings, adaptive: bool) -> dict[str
     if adaptive:
         values["L_1"] = joint_values(np.asarray(gains.L_1))
         values["L_2"] = joint_values(np.asarray(gains.L_2))
+        values["Gamma"] = joint_values(np.asarray(gains.Gamma))
     return values
 
 
