@@ -17,6 +17,7 @@ when :meth:`Scenario.from_arm <rled_control.scenario.Scenario.from_arm>` is call
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -33,7 +34,7 @@ from rled_control.defaults import (
     default_damping,
     default_gains,
 )
-from rled_control.errors import InvalidParameterError
+from rled_control.errors import InvalidParameterError, StartCollisionWarning
 from rled_control.model import ArmModel
 from rled_control.saturation import LinearSaturation
 from rled_control.scenario import (
@@ -56,6 +57,8 @@ from rled_control.uncertainty import draw_estimates
 
 #: Number of seeded configurations :func:`start_configuration` chooses from.
 START_SAMPLE_COUNT = 256
+#: Colliding pairs a :class:`StartCollisionWarning` names, most frequent first.
+START_COLLISION_PAIRS_SHOWN = 4
 #: Least distance of the default start from each joint limit, per unit of the range [-].
 START_LIMIT_MARGIN = 0.2
 #: The default start is the first of this many best-conditioned candidates whose believed
@@ -116,24 +119,56 @@ def start_candidates(arm: ArmModel, seed: int = 0) -> np.ndarray:
     :func:`rled_control.defaults.default_limit_avoidance`); configurations where two
     non-adjacent links collide are left out (:mod:`rled_control.collision`, when the URDF
     has collision geometry; pairs whose geometry overlaps almost everywhere do not count).
+    When none of the sample is free, all of it is kept and a :class:`StartCollisionWarning`
+    names the pairs that collide most often.
     The rest are sorted by their smallest singular value σ_min(J), the distance to the nearest
     singularity, largest first.
     """
-    from rled_control.collision import CollisionCheckUnavailableError, collision_free
+    from rled_control.collision import CollisionCheckUnavailableError, SelfCollisionChecker
 
     lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
     upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
     margin = START_LIMIT_MARGIN * (upper - lower)
     rng = np.random.default_rng(seed)
     sample = rng.uniform(lower + margin, upper - margin, size=(START_SAMPLE_COUNT, arm.n))
+    checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
     try:
-        free = collision_free(arm, sample, ignore_always_colliding=True)
+        free = checker.collision_free(sample)
     except CollisionCheckUnavailableError:
         free = np.ones(len(sample), dtype=bool)
     if np.any(free):
         sample = sample[free]
+    else:
+        _warn_start_collision(checker, sample, given=False)
     scores = np.array([np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1] for q in sample])
     return np.asarray(sample[np.argsort(-scores, kind="stable")])
+
+
+def _warn_start_collision(checker: Any, configurations: np.ndarray, given: bool) -> None:
+    """Warn (:class:`StartCollisionWarning`) with the pairs colliding most often."""
+    counts: dict[tuple[str, str], int] = {}
+    for q in configurations:
+        for pair in checker.in_collision(q):
+            counts[pair] = counts.get(pair, 0) + 1
+    if not counts:
+        return
+    common = sorted(counts.items(), key=lambda item: -item[1])[:START_COLLISION_PAIRS_SHOWN]
+    pairs = [(pair, count / len(configurations)) for pair, count in common]
+    warnings.warn(
+        StartCollisionWarning(given, configurations[0], pairs, len(configurations)),
+        stacklevel=3,
+    )
+
+
+def _check_given_start(arm: ArmModel, q0: np.ndarray) -> None:
+    """Warn when the user's start is in self-collision (it is simulated as given)."""
+    from rled_control.collision import CollisionCheckUnavailableError, SelfCollisionChecker
+
+    checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
+    try:
+        _warn_start_collision(checker, q0[np.newaxis, :], given=True)
+    except CollisionCheckUnavailableError:
+        return
 
 
 def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
@@ -242,6 +277,7 @@ def scenario_from_arm(
 
     if q0 is not None:
         start = np.asarray(q0, dtype=float)
+        _check_given_start(arm, start)
         gains = rules(start)
     else:
         # the home pose, unless the believed flow from it is held short of the target

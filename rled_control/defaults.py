@@ -115,20 +115,20 @@ for a generated prismatic chain) and the forward-Euler update needs :math:`h\kap
 1 kHz, :math:`\kappa = 15`-30 1/s is far from it). :math:`c_\Gamma` was chosen under the
 earlier gain rules on 7 arms (paper, ur3, ur10, panda, xarm7, z1, kinova). Re-checked under
 these rules (``benchmarks/bench_composite.py --part rule``: the builder's scenarios with and
-without the term, ±20 % kinematic and ±30 % actuator errors, seeds 0-2, the builder's
-horizon, continuous time) on those 7 arms, on 4 held out then (UR5, the builder tests'
-4-DOF chain, a 5-joint chain with rotated origins, a 6-joint chain with a prismatic joint) and
-on 4 nobody had looked at (so101, finger_edu, baxter, asr_twodof; the double pendulum has no
-target 0.3-0.45 m from its start), 45 runs: every one of the 40 runs that settles with
-Γ = 0 settles with the rule (settling time changed by −26.5 to +0.56 s; the −26.5 s is the
-prismatic chain, 53.9 → 27.4 s), the final ‖e‖ is below 0.04 mm either way but for the prismatic chain (0.63 → 0.03 mm), and the final
-‖ε‖ goes from 11-200 mm to at most 2.4 mm (below 0.01 mm on 28 of the 40; the slow directions
-of the Panda, z1 and the generated chains leave 0.1-2.4 mm). Of the 5 runs that do not
-settle within the horizon with Γ = 0, the prismatic chain's two settle with the rule (31.5 s
-and 25.1 s) and finger_edu's three do not settle either way (final ‖e‖ 7.5-9.8 mm, changed by
-−19 % to +11 %; ‖ε‖ below 0.0001 mm). With a camera, the rule needs the camera's forward prediction (with a
-held frame the motion :math:`J\dot q\tau` looks like a kinematic error; see
-:mod:`rled_control.camera` for where the loop breaks).
+without the term, ±20 % kinematic and ±30 % actuator errors, seeds 0-2, the builder's horizon,
+continuous time) on those 7 arms, on 4 held out then (UR5, the builder tests' 4-DOF chain, a
+5-joint chain with rotated origins, a 6-joint chain with a prismatic joint) and on 4 nobody had
+looked at (so101, finger_edu, baxter, asr_twodof; the double pendulum has no target 0.3-0.45 m
+from its start), 45 runs: every one of the 40 runs that settles with Γ = 0 settles with the
+rule (settling time changed by −26.5 to +0.56 s; the −26.5 s is the prismatic chain, 53.9 →
+27.4 s), the final ‖e‖ is below 0.04 mm either way but for the prismatic chain (0.63 → 0.03
+mm), and the final ‖ε‖ goes from 11-200 mm to at most 2.4 mm (below 0.01 mm on 28 of the 40;
+the slow directions of the Panda, z1 and the generated chains leave 0.1-2.4 mm). Of the 5 runs
+that do not settle within the horizon with Γ = 0, the prismatic chain's two settle with the
+rule (31.5 s and 25.1 s) and finger_edu's three do not settle either way (final ‖e‖ 7.5-9.8 mm,
+changed by −19 % to +11 %; ‖ε‖ below 0.0001 mm). With a camera, the rule needs the camera's
+forward prediction (with a held frame the motion :math:`J\dot q\tau` looks like a kinematic
+error; see :mod:`rled_control.camera` for where the loop breaks).
 """
 
 from __future__ import annotations

@@ -235,6 +235,47 @@ class SimulationStalledError(SimulationDivergedError):
         self.args = (f"simulation stalled at t = {time:.6g} s: {reason}",)
 
 
+class StartCollisionWarning(RLEDControlWarning, UserWarning):
+    """A run starts with two non-adjacent links in collision; it is simulated as asked.
+
+    Issued by :func:`rled_control.builder.scenario_from_arm` when the start the user gave is in
+    self-collision, or when no configuration of the default start's sample is collision-free
+    (the URDF's collision geometry overlaps almost everywhere; pass such pairs as
+    ``ignored_pairs`` to :class:`~rled_control.collision.SelfCollisionChecker`, as MoveIt's
+    SRDFs list them under ``disable_collisions``).
+
+    Attributes:
+        given: whether the start was the user's (``q0``) or the default rule's.
+        q0: the start [rad or m].
+        pairs: the colliding link pairs with the fraction of the sample each collides in
+            (1.0 for a given start's own pairs).
+        sample_size: configurations examined (1 for a given start).
+    """
+
+    def __init__(
+        self,
+        given: bool,
+        q0: Sequence[float],
+        pairs: Sequence[tuple[tuple[str, str], float]],
+        sample_size: int,
+    ) -> None:
+        self.given = given
+        self.q0 = tuple(float(v) for v in q0)
+        self.pairs = tuple((tuple(pair), float(fraction)) for pair, fraction in pairs)
+        self.sample_size = sample_size
+        listed = ", ".join(
+            f"{a}-{b}" + ("" if given else f" ({fraction:.0%})") for (a, b), fraction in self.pairs
+        )
+        if given:
+            text = f"the given start q0 is in self-collision: {listed}"
+        else:
+            text = (
+                f"no collision-free default start among {sample_size} configurations; the "
+                f"pairs that collide most often in them: {listed}; starting in collision"
+            )
+        super().__init__(text)
+
+
 class InertiaWarning(RLEDControlWarning, UserWarning):
     """A link's ``<inertial>`` tensor is not that of a rigid body; the URDF is used as written.
 
