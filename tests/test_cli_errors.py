@@ -66,6 +66,27 @@ def test_out_naming_an_existing_file_is_refused_before_simulating(tmp_path: Path
     assert target.read_text() == "mine"
 
 
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["compare", CASE1, "--horizon", "0.01", "--controllers", "spid"],
+        ["sweep", CASE1, "--kinematic-error", "0.1", "--seeds", "1", "--workers", "1"],
+    ],
+    ids=["compare", "sweep"],
+)
+def test_compare_and_sweep_check_out_before_running(command: list[object], tmp_path: Path) -> None:
+    """`compare` and `sweep` refuse --out FILE as `run` does, before any run; the file is kept."""
+    target = tmp_path / "taken"
+    target.write_text("mine")
+    started = time.perf_counter()
+    line = one_line_error(*run_cli(*command, "--out", target)[::2], str(command[0]))
+    assert (
+        f"cannot write the output folder (--out) '{target}': it exists and is not a folder" in line
+    )
+    assert target.read_text() == "mine"
+    assert time.perf_counter() - started < 30
+
+
 def test_out_under_a_file_is_refused(tmp_path: Path) -> None:
     """--out FILE/sub: names the file that is in the way."""
     (tmp_path / "file").write_text("")

@@ -61,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     Returns:
         0 once the comparison is written.
     """
+    from rled_control.commands.paths import output_folder
     from rled_control.commands.run import SUMMARY_FILE, run_summary
     from rled_control.comparison import compare
 
@@ -68,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if args.horizon is not None:
         scenario = scenario.model_copy(update={"horizon": float(args.horizon)})
     out_dir: Path = args.out if args.out is not None else Path("out") / f"{default_name}_comparison"
+    output_folder(out_dir)  # before the runs, so that a bad --out loses nothing computed
     comparison = compare(
         scenario, tuple(args.controllers), progress=False if args.no_progress else None
     )

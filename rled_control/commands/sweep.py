@@ -184,6 +184,7 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, run and report the sweep; 0 when every run has a row, 130 when interrupted."""
+    from rled_control.commands.paths import output_folder
     from rled_control.sweep.engine import SCHEDULER_TIMEOUT, connect, run_sweep
     from rled_control.sweep.report import headline_tables, markdown_table
     from rled_control.sweep.rows import INTERRUPTED, STATUSES
@@ -192,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise SweepUsageError(f"--workers must be >= 1, got {args.workers}")
     spec = spec_from_arguments(args)
-    folder = spec.out_dir
+    folder = output_folder(spec.out_dir)
     client = None
     if args.scheduler is not None:
         client = connect(args.scheduler, args.scheduler_timeout or SCHEDULER_TIMEOUT)
