@@ -33,11 +33,13 @@ from rled_control.compiled import build
 from rled_control.compiled.loop import CompiledLoop
 from rled_control.errors import (
     CompiledBackendUnavailableError,
+    ConfigError,
     SimulationDivergedError,
     SimulationInterruptedError,
     SimulationStalledError,
 )
 from rled_control.model import ArmModel
+from rled_control.record import BackendRecord
 from rled_control.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
 from rled_control.settings import MeasurementNoise
@@ -277,6 +279,26 @@ def test_auto_takes_the_compiled_loop_and_says_so(tmp_path: Path) -> None:
     assert "self-test agreement" in result.summary()["backend_reason"]
     loaded = SimulationResult.load(result.save(tmp_path / "run.npz"))
     assert loaded.record.backend == result.record.backend
+
+
+def test_a_scenario_names_its_backend_and_a_wrong_one_is_refused() -> None:
+    """``simulation.backend: python`` in a scenario runs the Python path, and says it was asked.
+
+    An unknown value is a ConfigError naming ``simulation.backend`` and the valid values.
+    """
+    data = paper(1).scenario.model_dump()
+    data["simulation"] = {**data["simulation"], "backend": "python", "mode": "sampled"}
+    resolved = Scenario.from_dict(data).resolve()
+    result = run_closed_loop(
+        resolved.plant(), resolved.controller(), resolved.q0, 0.1, resolved.simulation,
+        progress=False,
+    )  # fmt: skip
+    assert result.record.backend == BackendRecord("python", "requested (backend: python)")
+    data["simulation"]["backend"] = "fortran"
+    with pytest.raises(ConfigError) as caught:
+        Scenario.from_dict(data)
+    assert caught.value.path == "simulation.backend"
+    assert "compiled" in caught.value.message and "python" in caught.value.message
 
 
 def _replaced_step(resolved: ResolvedScenario) -> Any:
