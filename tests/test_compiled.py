@@ -44,6 +44,7 @@ from rled_control.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
 from rled_control.settings import MeasurementNoise
 from rled_control.simulation import run_closed_loop
+from tests.browser import in_ci
 
 REPO = Path(__file__).resolve().parent.parent
 SERIES = ("t", "q", "qd", "I", "I_d", "u", "X", "theta_J", "theta_K", "theta_L", "theta_KE")
@@ -104,12 +105,16 @@ def largest_difference(a: SimulationResult, b: SimulationResult) -> float:
 def kernel() -> None:
     """The kernel, built or loaded; the test is skipped on a machine without a C++ toolchain.
 
-    Only a missing toolchain skips (its reason is shown): where there is one, a kernel that
-    does not build fails the tests that need it.
+    Only a missing toolchain skips (its reason is shown), and under CI (``$CI`` set) it fails
+    instead, as the browser tests do: CI installs ``g++`` and the Eigen headers come with the
+    package (``cmeel-eigen``). Where there is a toolchain, a kernel that does not build fails
+    the tests that need it.
     """
     try:
         build.toolchain()
     except CompiledBackendUnavailableError as error:
+        if in_ci():
+            pytest.fail(f"the compiled kernel must be tested under CI: {error.reason}")
         pytest.skip(f"no toolchain for the compiled kernel: {error.reason}")
     build.load_kernel()
 
