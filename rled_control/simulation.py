@@ -376,6 +376,43 @@ def run_closed_loop(
     return finish()
 
 
+def _restart_on_a_bound(
+    solver: Any,
+    controller: Controller,
+    split: int,
+    rhs: Callable[[float, np.ndarray], np.ndarray],
+    horizon: float,
+    settings: SimulationSettings,
+) -> Any:
+    """The solver, or a new one from the projected state if a step left an estimate's bounds.
+
+    The projections (14)-(15) switch an estimate's rate off where it reaches a bound while
+    its raw rate pushes outward: the right-hand side has a kink there. A step that crosses it
+    ends slightly outside; from there the projected law holds the estimate where it is, but a
+    multistep method (LSODA, BDF) carries the history of the rate it had before, and near
+    the kink its steps can collapse to nanoseconds (observed: a stall at 0.88 s of the
+    paper's case 1 with θ̂_J redrawn at zero error). Moving the estimate onto the bound,
+    which is where the exact solution of the projected law is, and restarting the solver
+    without that history (one new initial step) removes the kink from the step's past. A
+    run whose estimates never reach a bound is not touched.
+    """
+    head = solver.y[split:]
+    projected = controller.project_state(head)
+    if projected is head or np.array_equal(projected, head):
+        return solver
+    state = np.array(solver.y, dtype=float)
+    state[split:] = projected
+    return SOLVERS[settings.method](
+        rhs,
+        solver.t,
+        state,
+        horizon,
+        rtol=settings.rtol,
+        atol=settings.atol,
+        max_step=settings.max_step,
+    )
+
+
 def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     """Integrate the closed loop as one ODE; record states at ``times`` from dense output.
 
@@ -461,6 +498,8 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
             if solver.t - shown >= 0.01 * horizon or solver.status != "running":
                 bar.update(solver.t - shown)
                 shown = solver.t
+            if solver.status == "running":
+                solver = _restart_on_a_bound(solver, controller, split, rhs, horizon, loop.settings)
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
     except KeyboardInterrupt as caught:

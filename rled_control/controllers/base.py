@@ -202,6 +202,24 @@ class Controller(ABC):
         """
         return self.unpack_state_many(states)
 
+    def project_state(self, state: np.ndarray) -> np.ndarray:
+        """The state with every bounded estimate moved onto its bounds (default: as it is).
+
+        An ODE solver steps the state of a projected adaptation law (14)-(15) past a bound by
+        up to its tolerance; the continuous-time loop calls this after each solver step and
+        restarts the solver from the projected state when it differs (see
+        :func:`rled_control.simulation.run_closed_loop`). Controllers without bounds keep
+        this default.
+
+        Args:
+            state: the controller's state (state_size,).
+
+        Returns:
+            The projected state: a new array, or ``state`` itself when every estimate is
+            inside its bounds (or nothing is bounded).
+        """
+        return state
+
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         r"""Advance the state by one sample period of a digital controller (forward Euler).
 

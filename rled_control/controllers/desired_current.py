@@ -712,6 +712,21 @@ class DesiredCurrentLaw:
             np.maximum(theta_K, self._theta_K_min),
         )
 
+    def project_state(self, state: np.ndarray) -> np.ndarray:
+        """``state`` itself when θ̂_J and θ̂_K are inside their bounds, else a projected copy."""
+        sl = self._slices
+        theta_J = state[sl.theta_J]
+        inside = (
+            np.all(theta_J >= self._theta_J_min)
+            and np.all(theta_J <= self._theta_J_max)
+            and np.all(state[sl.theta_K] >= self._theta_K_min)
+        )
+        if inside:
+            return state
+        projected = np.array(state, dtype=float)
+        self.project_in_place(projected)
+        return projected
+
     def project_in_place(self, state: np.ndarray) -> None:
         """Clip θ̂_J into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min in a state vector.
 

@@ -805,6 +805,10 @@ class SPIDController(Controller):
         believed = np.array([position(q[i], theta[i]) for i in range(len(theta))])
         return believed.reshape(X.shape) - X
 
+    def project_state(self, state: np.ndarray) -> np.ndarray:
+        """θ̂_J clipped into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min (14)-(15), if outside."""
+        return self._desired.project_state(state)
+
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         r"""One forward-Euler step of the digital controller, with discrete projection.
 
