@@ -376,6 +376,12 @@ def run_closed_loop(
     return finish()
 
 
+#: A continuous-time step shorter than this fraction of the horizon is the sign of a crawl;
+#: the loop then checks whether an estimate has left its projection bounds
+#: (:func:`_restart_on_a_bound`).
+CRAWL_STEP_FRACTION = 1e-6
+
+
 def _restart_on_a_bound(
     solver: Any,
     controller: Controller,
@@ -393,8 +399,12 @@ def _restart_on_a_bound(
     the kink its steps can collapse to nanoseconds (observed: a stall at 0.88 s of the
     paper's case 1 with θ̂_J redrawn at zero error). Moving the estimate onto the bound,
     which is where the exact solution of the projected law is, and restarting the solver
-    without that history (one new initial step) removes the kink from the step's past. A
-    run whose estimates never reach a bound is not touched.
+    without that history (one new initial step) removes the kink from the step's past. The
+    loop asks only after a step shorter than :data:`CRAWL_STEP_FRACTION` of the horizon (a
+    check after every step cost a quarter of a compiled paper-case run), so an estimate may
+    sit outside a bound by the solver's tolerance until then, as before (the law uses it
+    projected). A run whose steps never collapse, or whose estimates stay inside, is not
+    touched.
     """
     head = solver.y[split:]
     projected = controller.project_state(head)
@@ -438,6 +448,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     wall_limit = loop.settings.max_wall_time
     started = time.perf_counter()
     screen = min(max_state, max_joint_velocity) ** 2
+    crawl_step = CRAWL_STEP_FRACTION * horizon
 
     def python_rhs(t: float, x: np.ndarray) -> np.ndarray:
         evaluations[0] += 1
@@ -498,7 +509,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
             if solver.t - shown >= 0.01 * horizon or solver.status != "running":
                 bar.update(solver.t - shown)
                 shown = solver.t
-            if solver.status == "running":
+            if solver.status == "running" and solver.step_size < crawl_step:
                 solver = _restart_on_a_bound(solver, controller, split, rhs, horizon, loop.settings)
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
