@@ -386,9 +386,7 @@ def _restart_on_a_bound(
     solver: Any,
     controller: Controller,
     split: int,
-    rhs: Callable[[float, np.ndarray], np.ndarray],
-    horizon: float,
-    settings: SimulationSettings,
+    start: Callable[[float, np.ndarray], Any],
 ) -> Any:
     """The solver, or a new one from the projected state if a step left an estimate's bounds.
 
@@ -412,15 +410,7 @@ def _restart_on_a_bound(
         return solver
     state = np.array(solver.y, dtype=float)
     state[split:] = projected
-    return SOLVERS[settings.method](
-        rhs,
-        solver.t,
-        state,
-        horizon,
-        rtol=settings.rtol,
-        atol=settings.atol,
-        max_step=settings.max_step,
-    )
+    return start(solver.t, state)
 
 
 def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
@@ -464,6 +454,11 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     rhs: Callable[[float, np.ndarray], np.ndarray] = python_rhs
     if loop.kernel is not None:  # the compiled right-hand side, the same checks
         rhs = solver_rhs(loop.kernel, evaluations)
+
+    def start_solver(t0: float, y0: np.ndarray) -> Any:
+        """The run's solver from (t0, y0) to the horizon (also a restart's, see above)."""
+        return SOLVERS[method](rhs, t0, y0, horizon, rtol=rtol, atol=atol, max_step=max_step)
+
     states = np.empty((times.size, size))
     x0 = np.concatenate((plant_state0, controller_state0))
     states[0] = x0
@@ -472,7 +467,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     interrupt: KeyboardInterrupt | None = None
     try:
         _check(0.0, x0, n, max_state, max_joint_velocity)
-        solver = SOLVERS[method](rhs, 0.0, x0, horizon, rtol=rtol, atol=atol, max_step=max_step)
+        solver = start_solver(0.0, x0)
         shown = 0.0
         while solver.status == "running":
             message = solver.step()
@@ -510,7 +505,7 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
                 bar.update(solver.t - shown)
                 shown = solver.t
             if solver.status == "running" and solver.step_size < crawl_step:
-                solver = _restart_on_a_bound(solver, controller, split, rhs, horizon, loop.settings)
+                solver = _restart_on_a_bound(solver, controller, split, start_solver)
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
     except KeyboardInterrupt as caught:

@@ -17,9 +17,8 @@ from .arms import load_arm
 def _colliding_and_free(checker: SelfCollisionChecker, n: int) -> tuple[np.ndarray, np.ndarray]:
     """A colliding and a collision-free configuration from a seeded sample, by the checker."""
     sample = np.random.default_rng(7).uniform(-np.pi, np.pi, size=(400, n))
-    hits = [q for q in sample if checker.in_collision(q)]
-    free = [q for q in sample if not checker.in_collision(q)]
-    return hits[0], free[0]
+    colliding = np.array([bool(checker.in_collision(q)) for q in sample])
+    return sample[colliding][0], sample[~colliding][0]
 
 
 def test_a_given_start_in_collision_warns_with_its_pairs() -> None:
