@@ -9,9 +9,9 @@ Prints, as medians of ``--repeat`` runs on this machine:
 * one SP-ID controller update [µs] for the paper's robot, UR5 and Panda;
 * the wall time of a 10 s regulation and its real-time factor, continuous time (LSODA) and
   1 kHz sampled-data, for the same three (UR5 and Panda by the default rules of
-  :mod:`rled_control.builder`, with ±20 % kinematic and ±30 % actuator errors);
+  :mod:`rled_control.design.from_arm`, with ±20 % kinematic and ±30 % actuator errors);
 * the regressor's cold build and one ``Y`` / ``jacobian`` evaluation for Panda;
-* on generated chains (:func:`rled_control.synthetic.serial_arm_urdf`) of 2 to 20 joints: the
+* on generated chains (:func:`rled_control.arm.synthetic.serial_arm_urdf`) of 2 to 20 joints: the
   regressor build, one controller update, and the continuous-time closed loop's wall time per
   simulated second (2 s regulations over 0.1 m), with the growth exponent from 7 to 20 joints
   (log-log slope; 2 means quadratic). Ratios are measured in the same run.
@@ -32,11 +32,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rled_control.builder import scenario_from_arm, start_configuration  # noqa: E402
+from rled_control.arm.model import ArmModel  # noqa: E402
+from rled_control.arm.synthetic import serial_arm_urdf  # noqa: E402
+from rled_control.design.from_arm import scenario_from_arm, start_configuration  # noqa: E402
 from rled_control.kinematics import KinematicRegressor  # noqa: E402
-from rled_control.model import ArmModel  # noqa: E402
 from rled_control.scenario import ResolvedScenario, load_scenario, simulate  # noqa: E402
-from rled_control.synthetic import serial_arm_urdf  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 HORIZON = 10.0  # [s]
@@ -54,7 +54,7 @@ def median_time(function: Callable[[], object], repeat: int) -> float:
 
 def step_time(resolved: ResolvedScenario, steps: int = 2000) -> float:
     """Median time [µs] of one controller update at the scenario's start, over 5 batches."""
-    from rled_control.plant import RLEDPlant
+    from rled_control.plant.rled_plant import RLEDPlant
 
     plant: RLEDPlant = resolved.plant()
     controller = resolved.controller()

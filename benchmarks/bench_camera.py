@@ -6,7 +6,7 @@ Usage::
         [--latencies 0 10 30 60 100 300 500 700 1000] [--gamma 0] [--hold] [--jitter-seeds 5]
 
 The paper's case 1 (``configs/paper_case1.yaml``) in sampled-data mode at 1 kHz, X from a
-:class:`~rled_control.camera.Camera` of the given rate [Hz] and latency [ms], jitter 0. Each
+:class:`~rled_control.plant.camera.Camera` of the given rate [Hz] and latency [ms], jitter 0. Each
 cell is ``settling time [s] / final ‖e‖ [mm]``: the settling time is the first time after
 which ‖e‖ stays within 1 mm until the horizon (``—`` if it never does), ``div`` marks a run
 that diverged. ``--gamma`` adds the composite kinematic term (Γ, DESIGN.md section 5) and a
@@ -28,10 +28,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rled_control.camera import Camera  # noqa: E402
 from rled_control.errors import SimulationDivergedError  # noqa: E402
+from rled_control.plant.camera import Camera  # noqa: E402
 from rled_control.scenario import ResolvedScenario, load_scenario  # noqa: E402
-from rled_control.simulation import run_closed_loop  # noqa: E402
+from rled_control.simulation.run import run_closed_loop  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 TOLERANCE = 1e-3  # [m] settling band

@@ -1,4 +1,4 @@
-"""Cost of the self-collision check (rled_control.collision) on UR5, Panda and other arms.
+"""Cost of the self-collision check (rled_control.arm.collision) on UR5, Panda and other arms.
 
 Usage::
 
@@ -30,9 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench_any_arm import median_time  # noqa: E402
 
-from rled_control.builder import start_configuration  # noqa: E402
-from rled_control.collision import SelfCollisionChecker  # noqa: E402
-from rled_control.model import ArmModel  # noqa: E402
+from rled_control.arm.collision import SelfCollisionChecker  # noqa: E402
+from rled_control.arm.model import ArmModel  # noqa: E402
+from rled_control.design.from_arm import start_configuration  # noqa: E402
 
 TIPS = {"ur5": "tool0", "panda": "panda_hand_tcp", "kinova": "j2s6s200_end_effector"}
 TIPS |= {"xarm7": "link_eef", "z1": "gripperStator", "ur10": "tool0"}
@@ -43,8 +43,8 @@ COLD = """
 import time, warnings
 warnings.simplefilter("ignore")
 start = time.perf_counter()
-from rled_control.model import ArmModel
-from rled_control.collision import SelfCollisionChecker
+from rled_control.arm.model import ArmModel
+from rled_control.arm.collision import SelfCollisionChecker
 imported = time.perf_counter()
 arm = ArmModel.from_example_robot_data({name!r}, tip={tip!r})
 loaded = time.perf_counter()

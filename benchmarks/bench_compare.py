@@ -4,7 +4,7 @@ Usage::
 
     .venv/bin/python benchmarks/bench_compare.py [--seeds 0 1] [--arms ur3 ur5 ...]
 
-For each arm and seed, the default rules of ``rled_control.builder`` build an SP-ID scenario
+For each arm and seed, the default rules of ``rled_control.design.from_arm`` build an SP-ID scenario
 (±20 % kinematic, ±30 % actuator errors, a target 0.3-0.45 m from the start as in
 ``tests/test_builder.py``), and ``rled_control.compare`` runs the four controllers on it,
 each baseline with the gains its rule derives (the PI loop at SP-ID's current-loop bandwidth,
@@ -25,8 +25,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rled_control.builder import scenario_from_arm, start_configuration  # noqa: E402
-from rled_control.comparison import CONTROLLERS, compare  # noqa: E402
+from rled_control.analysis.comparison import CONTROLLERS, compare  # noqa: E402
+from rled_control.design.from_arm import scenario_from_arm, start_configuration  # noqa: E402
 from tests.arms import load_arm  # noqa: E402
 from tests.test_builder import reachable_target  # noqa: E402
 

@@ -4,7 +4,7 @@ Usage::
 
     nice .venv/bin/python benchmarks/bench_compiled_agreement.py [--seeds 0 1] [--horizon 2]
 
-Each arm of the sample, with the default rules of ``rled_control.builder`` (±20 % kinematic
+Each arm of the sample, with the default rules of ``rled_control.design.from_arm`` (±20 % kinematic
 and ±30 % actuator errors, the composite term, the joint-limit barrier and the stops as the
 rules set them), runs ``--horizon`` seconds on both paths, sampled-data at 1 kHz and in
 continuous time (at the scenario's tolerances and at rtol 1e-11, atol 1e-13). The table gives
@@ -15,7 +15,7 @@ round-off difference (the solver's step decisions, contacts with the stops, proj
 a lightly damped loop). The last line counts the compiled runs beyond both 1e-12 and 10 ×
 that sensitivity. The sample
 holds the example-robot-data arms of ``bench_compare.py`` and generated chains with prismatic
-joints and rotated joint origins (``rled_control.synthetic.serial_arm_urdf``), none of which
+joints and rotated joint origins (``rled_control.arm.synthetic.serial_arm_urdf``), none of which
 the kernel was written against.
 """
 
@@ -32,11 +32,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rled_control.builder import scenario_from_arm, start_configuration  # noqa: E402
+from rled_control.arm.model import ArmModel  # noqa: E402
+from rled_control.arm.synthetic import serial_arm_urdf  # noqa: E402
+from rled_control.design.from_arm import scenario_from_arm, start_configuration  # noqa: E402
 from rled_control.errors import SimulationDivergedError  # noqa: E402
-from rled_control.model import ArmModel  # noqa: E402
-from rled_control.simulation import run_closed_loop  # noqa: E402
-from rled_control.synthetic import serial_arm_urdf  # noqa: E402
+from rled_control.simulation.run import run_closed_loop  # noqa: E402
 from tests.arms import load_arm  # noqa: E402
 from tests.test_builder import reachable_target  # noqa: E402
 

@@ -5,15 +5,15 @@ Usage::
     .venv/bin/python benchmarks/bench_composite.py [--part paper rule excitation]
         [--seeds 0 1 2] [--arms NAME ...] [--camera RATE LATENCY_MS] [--hold]
 
-Three tables (DESIGN.md section 5, :func:`rled_control.defaults.composite_gain`):
+Three tables (DESIGN.md section 5, :func:`rled_control.design.defaults.composite_gain`):
 
 ``paper``
     ``configs/paper_case1.yaml`` and ``paper_case2.yaml`` (continuous, 10 s) for Γ = 0, 1, 3,
     the rule's Γ and 50:
     settling time (1 mm), final ‖e‖, ‖ε‖ = ‖h(q, θ̂_J) − X‖ at 1 s, 3 s and the end, peak current.
 ``rule``
-    Every arm regulated by the default rules of :mod:`rled_control.builder` (±20 % kinematic,
-    ±30 % actuator errors, seeds ``--seeds``, a target 0.3-0.45 m away, the builder's own
+    Every arm regulated by the default rules of :mod:`rled_control.design.from_arm` (±20 %
+    kinematic, ±30 % actuator errors, seeds ``--seeds``, a target 0.3-0.45 m away, the builder's own
     horizon), built with ``composite=False`` (Γ = 0) and with the default (the rule's Γ):
     settling time, final ‖e‖, final ‖ε‖ and wall time. The arms are split into the ones looked
     at while the rule's constant was chosen and held-out ones (UR5, the builder tests' 4-DOF
@@ -21,7 +21,7 @@ Three tables (DESIGN.md section 5, :func:`rled_control.defaults.composite_gain`)
     at 1 kHz with a 30 Hz camera 100 ms late (forward prediction; ``--hold`` for the hold).
 ``excitation``
     The paper's robot through a sequence of set-points (each run continuing the last, as
-    :func:`rled_control.setpoints.run_setpoints` does) with Γ = 0, the rule's Γ, and the
+    :func:`rled_control.simulation.setpoints.run_setpoints` does) with Γ = 0, the rule's Γ, and the
     rule's Γ plus an experimental memory of past rest frames (:class:`RestMemory`, not part of
     the package): ‖θ̂_J − θ_J‖ and ‖ε‖ at the end of each set-point.
 """
@@ -41,15 +41,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rled_control.builder import scenario_from_arm, start_configuration  # noqa: E402
-from rled_control.camera import Camera  # noqa: E402
-from rled_control.controllers.spid import SPIDController  # noqa: E402
-from rled_control.defaults import composite_gain  # noqa: E402
+from rled_control.arm.model import ArmModel  # noqa: E402
+from rled_control.arm.synthetic import serial_arm_urdf  # noqa: E402
+from rled_control.controllers.spid.law import SPIDController  # noqa: E402
+from rled_control.design.defaults import composite_gain  # noqa: E402
+from rled_control.design.from_arm import scenario_from_arm, start_configuration  # noqa: E402
 from rled_control.errors import SimulationDivergedError  # noqa: E402
-from rled_control.model import ArmModel  # noqa: E402
+from rled_control.plant.camera import Camera  # noqa: E402
 from rled_control.scenario import ResolvedScenario, load_scenario  # noqa: E402
-from rled_control.simulation import run_closed_loop  # noqa: E402
-from rled_control.synthetic import serial_arm_urdf  # noqa: E402
+from rled_control.simulation.run import run_closed_loop  # noqa: E402
 from tests.arms import load_arm  # noqa: E402
 from tests.test_builder import generated_urdf, reachable_target  # noqa: E402
 from tests.wrapped import WrappedController  # noqa: E402

@@ -6,7 +6,7 @@ Usage::
         [--urdf PATH:TIP[:AXES] ...] [--json FILE]
 
 For every fixed-base arm that example-robot-data's loader gives (:data:`ROBOTS`), generated
-serial chains (:func:`rled_control.synthetic.serial_arm_urdf`, seeds the tests never use) and
+serial chains (:func:`rled_control.arm.synthetic.serial_arm_urdf`, seeds the tests never use) and
 any ``--urdf`` given, it draws targets as the tip of random configurations in the middle half
 of each joint range (25-75 %; ±π where a joint has no limit), and runs each from the default
 start and from a random given start (also in the middle half), with three seeds of ±20 %
@@ -91,7 +91,7 @@ def _alarm(signum: int, frame: Any) -> None:
 
 
 def _load(spec: dict[str, Any]) -> Any:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
     if spec["kind"] == "robot":
         return ArmModel.from_example_robot_data(
@@ -110,7 +110,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
     """One run: the default rules on ``task``'s arm, target, start and seed."""
     warnings.simplefilter("ignore")
     signal.signal(signal.SIGALRM, _alarm)
-    from rled_control.builder import scenario_from_arm
+    from rled_control.design.from_arm import scenario_from_arm
     from rled_control.errors import RLEDControlError, SimulationDivergedError
     from rled_control.scenario import simulate
 
@@ -164,7 +164,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
         row["current"] = (
             float(np.max(np.abs(result.I) / np.asarray(rating))) if rating is not None else None
         )
-        from rled_control.collision import CollisionCheckUnavailableError, SelfCollisionChecker
+        from rled_control.arm.collision import CollisionCheckUnavailableError, SelfCollisionChecker
 
         try:
             checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
@@ -180,7 +180,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
 
 def tasks(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
     """Every (arm, target, start, seed) of the study."""
-    from rled_control.synthetic import serial_arm_urdf
+    from rled_control.arm.synthetic import serial_arm_urdf
 
     specs: dict[str, dict[str, Any]] = {}
     for name, (tip, axes) in ROBOTS.items():

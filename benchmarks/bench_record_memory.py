@@ -1,4 +1,4 @@
-"""Peak memory of a run's record against the rule of :mod:`rled_control.record_size`.
+"""Peak memory of a run's record against the rule of :mod:`rled_control.results.record_size`.
 
 Usage::
 
@@ -12,7 +12,7 @@ above the noted one. From the two lengths the table gives the growth per output 
 slope) and the part that does not grow (the intercept), against the rule's bytes per sample
 and its fixed allowance, and the ratio of the rule's total to the measured peak at each
 length. The rule was set on the paper's arm, UR5 and Panda (the configs); the generated
-chains (:func:`rled_control.synthetic.serial_arm_urdf`, 2 to 14 joints, one with a prismatic
+chains (:func:`rled_control.arm.synthetic.serial_arm_urdf`, 2 to 14 joints, one with a prismatic
 joint and one with a single task axis) were not used to set it.
 """
 
@@ -53,10 +53,10 @@ def _resident_bytes() -> int:
 
 
 def _scenario(case: str, folder: Path):  # type: ignore[no-untyped-def]
-    from rled_control.builder import scenario_from_arm, start_configuration
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
+    from rled_control.arm.synthetic import serial_arm_urdf
+    from rled_control.design.from_arm import scenario_from_arm, start_configuration
     from rled_control.scenario import load_scenario
-    from rled_control.synthetic import serial_arm_urdf
 
     if case in ("paper", "ur5", "panda"):
         name = "paper_case1" if case == "paper" else case
@@ -80,7 +80,7 @@ def measure(case: str, mode: str, samples: int) -> dict[str, object]:
     from rled_control.commands.run import write_outputs
     from rled_control.errors import SimulationDivergedError
     from rled_control.scenario import simulate
-    from rled_control.simulation import record_size
+    from rled_control.simulation.run import record_size
 
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
@@ -128,7 +128,7 @@ def _child(case: str, mode: str, samples: int) -> dict[str, object] | str:
 
 def main() -> int:
     """Print the table (one child process per case, mode and record length)."""
-    from rled_control.record_size import FIXED_BYTES
+    from rled_control.results.record_size import FIXED_BYTES
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, nargs="+", default=[50000, 150000])

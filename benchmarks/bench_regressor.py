@@ -114,8 +114,8 @@ def bench_panda(repeats: int, builds: int) -> None:
     """Section 1: the Panda arm."""
     import pinocchio as pin
 
+    from rled_control.arm.model import ArmModel, example_robot_data_urdf
     from rled_control.kinematics import KinematicRegressor
-    from rled_control.model import ArmModel, example_robot_data_urdf
 
     urdf, _ = example_robot_data_urdf("panda")
     tip = "panda_hand_tcp"

@@ -11,7 +11,7 @@ made under the same load. Rows:
 
 * the paper's case 1 (``configs/paper_case1.yaml``), 10 s, continuous time (LSODA, rtol 1e-8)
   and sampled-data at 1 kHz;
-* UR5 and Panda, 10 s, the default rules of ``rled_control.builder`` (as
+* UR5 and Panda, 10 s, the default rules of ``rled_control.design.from_arm`` (as
   ``bench_any_arm.py``: ±20 % kinematic and ±30 % actuator errors, seed 0; the composite
   term, the joint-limit barrier and the hard stops on), both modes;
 * one SP-ID update on the Panda, timed in a tight loop (Python ``SPIDController.step``, and
@@ -46,12 +46,12 @@ import paper_reference  # noqa: E402
 from bench_any_arm import arm_scenario, paper_scenario  # noqa: E402
 
 from rled_control import simulation  # noqa: E402
+from rled_control.arm.model import ArmModel  # noqa: E402
 from rled_control.compiled.build import load_kernel  # noqa: E402
 from rled_control.compiled.describe import describe_loop  # noqa: E402
 from rled_control.compiled.loop import CompiledLoop  # noqa: E402
-from rled_control.model import ArmModel  # noqa: E402
 from rled_control.scenario import ResolvedScenario  # noqa: E402
-from rled_control.simulation import run_closed_loop  # noqa: E402
+from rled_control.simulation.run import run_closed_loop  # noqa: E402
 
 HORIZON = 10.0  # [s]
 GOALS = {  # × real time, or µs, or × faster than the reference

@@ -1,9 +1,9 @@
 # Worked example: regulate the Franka Panda (example-robot-data), tip panda_hand_tcp, fingers locked at 0
 # from q0 to a target 0.33 m away, with the kinematics and the motors uncertain:
 # initial link-length estimates off by 10-20 % and motor-constant estimates off by 15-30 %
-# (drawn by rled_control.uncertainty, seed 7; bounds enclose truth and estimate).
+# (drawn by rled_control.design.uncertainty, seed 7; bounds enclose truth and estimate).
 # Motor data are stated below (the Panda's motors are not in its URDF); they, the damping and the gains were chosen
-# by the documented rules of rled_control.defaults and rounded to 4 digits:
+# by the documented rules of rled_control.design.defaults and rounded to 4 digits:
 #   rled-control run --robot panda --tip panda_hand_tcp --target -0.1566 0.1783 0.3766 --q0 1.5631 -1.3692 1.0116 -1.8146 -0.0046 0.9592 1.9911 \
 #     --kinematic-error 0.2 --actuator-error 0.3 --seed 7
 # builds the same scenario unrounded. Run this one with:  rled-control run configs/panda.yaml
@@ -61,7 +61,7 @@ bounds:  # projection (eq. 14): they contain both the truth and the initial esti
     panda_joint8.z: 0.1541
     panda_hand_tcp_joint.z: 0.1476
   theta_K_min: 8.411e-05  # [N m/A]
-# Gains by the rules of rled_control.defaults (scaled from the inertias and the start's Jacobian).
+# Gains by the rules of rled_control.design.defaults (scaled from the inertias and the start's Jacobian).
 gains:
   k_p: 9.114
   K_v: [50870.0, 50350.0, 20900.0, 14470.0, 794.7, 772.6, 93.34]
@@ -79,7 +79,7 @@ saturation:  # linear up to knee*gamma, saturated beyond gamma [m]
   name: linear_saturation
   params: {gamma: 0.03381, knee: 0.5}
 initial_state:
-  q0: [1.5631, -1.3692, 1.0116, -1.8146, -0.0046, 0.9592, 1.9911]  # [rad] the most manipulable of a seeded sample (rled_control.builder)
+  q0: [1.5631, -1.3692, 1.0116, -1.8146, -0.0046, 0.9592, 1.9911]  # [rad] the most manipulable of a seeded sample (rled_control.design.from_arm)
 target: [-0.1566, 0.1783, 0.3766]  # [m] X_d, the tip of a reachable configuration
 horizon: 10.0  # [s]
 simulation:

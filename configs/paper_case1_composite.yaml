@@ -86,7 +86,7 @@ gains:
   L_R: 3.0
   L_E: 3.0
   L_N: 3.0
-  # The extension: Gamma by the rule of rled_control.defaults.composite_gain on the paper's
+  # The extension: Gamma by the rule of rled_control.design.defaults.composite_gain on the paper's
   # gains, c_Gamma r / (L_1 sigma_h^2) = 10 x 3.12 / 2 = 15.6 (r = K_I Lambda / K_v =
   # 3.12 1/s, sigma_h^2 = max lambda_max(Y_h Y_h^T) = 2 for this arm): the believed tip's
   # fastest identification rate L_1 Gamma sigma_h^2 is 10 times the slow closed-loop rate.

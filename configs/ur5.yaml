@@ -1,9 +1,9 @@
 # Worked example: regulate the UR5 (example-robot-data), tip tool0
 # from q0 to a target 0.45 m away, with the kinematics and the motors uncertain:
 # initial link-length estimates off by 10-20 % and motor-constant estimates off by 15-30 %
-# (drawn by rled_control.uncertainty, seed 7; bounds enclose truth and estimate).
+# (drawn by rled_control.design.uncertainty, seed 7; bounds enclose truth and estimate).
 # Motor data are stated below (the UR5's motors are not in its URDF); they, the damping and the gains were chosen
-# by the documented rules of rled_control.defaults and rounded to 4 digits:
+# by the documented rules of rled_control.design.defaults and rounded to 4 digits:
 #   rled-control run --robot ur5 --tip tool0 --target 0.8037 -0.1838 0.219 --q0 -0.7667 0.8676 -1.8966 4.3607 1.8503 3.255 \
 #     --kinematic-error 0.2 --actuator-error 0.3 --seed 7
 # builds the same scenario unrounded. Run this one with:  rled-control run configs/ur5.yaml
@@ -60,7 +60,7 @@ bounds:  # projection (eq. 14): they contain both the truth and the initial esti
     wrist_3_joint.z: 0.1375
     wrist_3_link-tool0_fixed_joint.y: 0.1195
   theta_K_min: 0.0001164  # [N m/A]
-# Gains by the rules of rled_control.defaults (scaled from the inertias and the start's Jacobian).
+# Gains by the rules of rled_control.design.defaults (scaled from the inertias and the start's Jacobian).
 gains:
   k_p: 20.98
   K_v: [47560.0, 46170.0, 9949.0, 2946.0, 2925.0, 197.9]
@@ -78,7 +78,7 @@ saturation:  # linear up to knee*gamma, saturated beyond gamma [m]
   name: linear_saturation
   params: {gamma: 0.02948, knee: 0.5}
 initial_state:
-  q0: [-0.7667, 0.8676, -1.8966, 4.3607, 1.8503, 3.255]  # [rad] the most manipulable of a seeded sample (rled_control.builder)
+  q0: [-0.7667, 0.8676, -1.8966, 4.3607, 1.8503, 3.255]  # [rad] the most manipulable of a seeded sample (rled_control.design.from_arm)
 target: [0.8037, -0.1838, 0.219]  # [m] X_d, the tip of a reachable configuration
 horizon: 10.0  # [s]
 simulation:

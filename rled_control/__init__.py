@@ -16,23 +16,24 @@ baselines are in :mod:`rled_control.controllers`), :func:`run_closed_loop` with 
 :mod:`rled_control.viz` (meshcat playback, imported on demand).
 """
 
-from rled_control.actuators import Actuators
-from rled_control.camera import Camera
-from rled_control.collision import SelfCollisionChecker
-from rled_control.comparison import Comparison, compare
+from rled_control import _moved
+from rled_control.analysis.comparison import Comparison, compare
+from rled_control.analysis.stability import StabilityReport, check_stability
+from rled_control.arm.collision import SelfCollisionChecker
+from rled_control.arm.model import ArmModel
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
+from rled_control.controllers.parts.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.errors import RLEDControlError, RLEDControlWarning
 from rled_control.kinematics import KinematicRegressor
-from rled_control.model import ArmModel
-from rled_control.plant import Measurement, RLEDPlant
-from rled_control.record import RunRecord
-from rled_control.result import SimulationResult
-from rled_control.saturation import LinearSaturation, Tanh, get_saturation
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.camera import Camera
+from rled_control.plant.rled_plant import Measurement, RLEDPlant
+from rled_control.results.record import RunRecord
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import Scenario, load_scenario, simulate
-from rled_control.setpoints import run_setpoints
-from rled_control.settings import SimulationSettings
-from rled_control.simulation import MeasurementNoise, run_closed_loop
-from rled_control.stability import StabilityReport, check_stability
+from rled_control.simulation.run import MeasurementNoise, run_closed_loop
+from rled_control.simulation.setpoints import run_setpoints
+from rled_control.simulation.settings import SimulationSettings
 
 __all__ = [
     "Actuators",
@@ -66,3 +67,5 @@ __all__ = [
     "simulate",
 ]
 __version__ = "0.1.0"
+
+_moved.install()

@@ -238,11 +238,11 @@ class SimulationStalledError(SimulationDivergedError):
 class StartCollisionWarning(RLEDControlWarning, UserWarning):
     """A run starts with two non-adjacent links in collision; it is simulated as asked.
 
-    Issued by :func:`rled_control.builder.scenario_from_arm` when the start the user gave is in
-    self-collision, or when no configuration of the default start's sample is collision-free
-    (the URDF's collision geometry overlaps almost everywhere; pass such pairs as
-    ``ignored_pairs`` to :class:`~rled_control.collision.SelfCollisionChecker`, as MoveIt's
-    SRDFs list them under ``disable_collisions``).
+    Issued by :func:`rled_control.design.from_arm.scenario_from_arm` when the start the user gave is
+    in self-collision, or when no configuration of the default start's sample is collision-free (the
+    URDF's collision geometry overlaps almost everywhere; pass such pairs as ``ignored_pairs`` to
+    :class:`~rled_control.arm.collision.SelfCollisionChecker`, as MoveIt's SRDFs list them under
+    ``disable_collisions``).
 
     Attributes:
         given: whether the start was the user's (``q0``) or the default rule's.
@@ -279,7 +279,7 @@ class StartCollisionWarning(RLEDControlWarning, UserWarning):
 class InertiaWarning(RLEDControlWarning, UserWarning):
     """A link's ``<inertial>`` tensor is not that of a rigid body; the URDF is used as written.
 
-    Issued once per offending link when an arm is loaded (see :mod:`rled_control.inertia`).
+    Issued once per offending link when an arm is loaded (see :mod:`rled_control.arm.inertia`).
 
     Attributes:
         source: the URDF file.

@@ -24,8 +24,8 @@ from urllib.parse import urlsplit
 import numpy as np
 import pytest
 
-from rled_control.model import ArmModel
-from rled_control.result import SimulationResult
+from rled_control.arm.model import ArmModel
+from rled_control.results.result import SimulationResult
 
 CHROMIUM_ARGS = [
     "--headless",
@@ -254,7 +254,7 @@ def synthetic_result(
     other series are zeros. The record describes the arm as ``run_closed_loop`` does, so the
     viewer rebuilds the arm from it.
     """
-    from rled_control.controllers.spid import SPIDBounds, spid_estimate_info
+    from rled_control.controllers.spid.law import SPIDBounds, spid_estimate_info
     from rled_control.kinematics import KinematicRegressor
     from tests.records import run_record
 

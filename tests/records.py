@@ -1,6 +1,6 @@
 """Run records for hand-made results (results the tests build without simulating).
 
-A :class:`~rled_control.result.SimulationResult` carries the :class:`RunRecord` of its run;
+A :class:`~rled_control.results.result.SimulationResult` carries the :class:`RunRecord` of its run;
 :func:`run_record` writes one for an arm the way :func:`rled_control.run_closed_loop` would,
 with the estimates a test chooses to describe.
 """
@@ -11,11 +11,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from rled_control.actuators import Actuators
+from rled_control.arm.model import ArmModel
 from rled_control.controllers.base import EstimateInfo
-from rled_control.model import ArmModel
-from rled_control.record import ArmRecord, ControllerRecord, RunRecord, ScenarioRecord
-from rled_control.settings import SimulationSettings
+from rled_control.plant.actuators import Actuators
+from rled_control.results.record import ArmRecord, ControllerRecord, RunRecord, ScenarioRecord
+from rled_control.simulation.settings import SimulationSettings
 
 
 def run_record(

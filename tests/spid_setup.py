@@ -12,11 +12,11 @@ from functools import cache
 
 import numpy as np
 
-from rled_control.actuators import Actuators
-from rled_control.controllers.spid import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
+from rled_control.arm.model import ArmModel
+from rled_control.controllers.spid.law import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
 from rled_control.kinematics import KinematicRegressor
-from rled_control.model import ArmModel
-from rled_control.plant import RLEDPlant
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.rled_plant import RLEDPlant
 from tests.arms import load_arm
 
 X0 = np.array([0.8, 0.32])  # [m] initial tip position
@@ -153,10 +153,10 @@ def initial_joints(model: ArmModel | None = None) -> np.ndarray:
 def record_overflowing_horizon(factor: float = 10.0) -> float:
     """A horizon [s] whose case-1 record (1 kHz output) needs ``factor`` x the memory available.
 
-    By the rule of :mod:`rled_control.record_size`, on this machine's available memory.
+    By the rule of :mod:`rled_control.results.record_size`, on this machine's available memory.
     """
-    from rled_control.record_size import available_memory
-    from rled_control.simulation import record_size
+    from rled_control.results.record_size import available_memory
+    from rled_control.simulation.run import record_size
 
     available = available_memory()
     if available is None:

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from rled_control.actuators import Actuators
 from rled_control.errors import InvalidParameterError, RLEDControlError
+from rled_control.plant.actuators import Actuators
 
 # The paper's motors (section IV).
 PAPER = {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rled_control.adaptation import project_kinematic, project_positive
+from rled_control.controllers.parts.projection import project_kinematic, project_positive
 
 LOWER = np.array([0.1, 0.1, -0.5])
 UPPER = np.array([1.0, 1.2, 0.5])

@@ -17,6 +17,7 @@ from functools import cache
 import numpy as np
 import pytest
 
+from rled_control.arm.model import ArmModel
 from rled_control.controllers import (
     AdaptiveJacobianCascade,
     ApproximateJacobianController,
@@ -26,11 +27,10 @@ from rled_control.controllers import (
     TakegakiArimotoGains,
     TakegakiArimotoPD,
 )
-from rled_control.controllers.current_loop import CurrentLoopCascade
+from rled_control.controllers.parts.current_loop import CurrentLoopCascade
+from rled_control.controllers.parts.saturation import Tanh
 from rled_control.errors import InvalidParameterError
-from rled_control.model import ArmModel
-from rled_control.plant import Measurement
-from rled_control.saturation import Tanh
+from rled_control.measurement import Measurement
 from tests.test_spid import FORBIDDEN, RIGS, Rig, _reachable, rig
 
 SEEDS = (0, 1, 2)

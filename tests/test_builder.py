@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from rled_control import ArmModel
-from rled_control.builder import DEFAULT_HORIZON, scenario_from_arm, start_configuration
+from rled_control.design.from_arm import DEFAULT_HORIZON, scenario_from_arm, start_configuration
 from rled_control.scenario import Scenario, simulate
 from tests.arms import load_arm
 
@@ -157,7 +157,7 @@ def test_default_rules_reach_the_target_within_a_millimetre(
     is at least 0.3 m from the target.
     """
     from rled_control.cli import main
-    from rled_control.result import SimulationResult
+    from rled_control.results.result import SimulationResult
 
     assert main(_cli_arguments(name, seed, generated_arm, tmp_path)) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -176,7 +176,7 @@ def test_default_rules_reach_the_target_within_a_millimetre(
 def test_cli_run_matches_the_python_api(generated_arm: ArmModel, tmp_path: Path) -> None:
     """The command line builds the same scenario as scenario_from_arm (same trajectory)."""
     from rled_control.cli import main
-    from rled_control.result import SimulationResult
+    from rled_control.results.result import SimulationResult
 
     assert main(_cli_arguments("paper", 1, generated_arm, tmp_path)) == 0
     from_cli = SimulationResult.load(tmp_path / "result.npz")

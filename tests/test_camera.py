@@ -1,4 +1,4 @@
-"""The camera (rled_control.camera) and its use by the sampled-data loop.
+"""The camera (rled_control.plant.camera) and its use by the sampled-data loop.
 
 The schedule is checked against schedules worked out by hand; the loop against a recording
 controller that sees exactly what the SP-ID controller sees.
@@ -14,14 +14,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.camera import Camera
-from rled_control.controllers.spid import SPIDController
+from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import InvalidParameterError
-from rled_control.plant import Measurement
-from rled_control.result import SimulationResult
+from rled_control.measurement import Measurement
+from rled_control.plant.camera import Camera
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, load_scenario
-from rled_control.settings import MeasurementNoise, SimulationSettings
-from rled_control.simulation import run_closed_loop
+from rled_control.simulation.run import run_closed_loop
+from rled_control.simulation.settings import MeasurementNoise, SimulationSettings
 from tests.arms import REPO
 from tests.wrapped import WrappedController
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from rled_control.arm.model import example_robot_data_urdf
 from rled_control.cli import build_parser
 from rled_control.commands.scenario_options import scenario_from_arguments
-from rled_control.model import example_robot_data_urdf
 
 from .arms import PAPER_URDF
 from .test_cli_run import run_cli

@@ -18,8 +18,8 @@ import pytest
 import yaml
 
 from rled_control.commands.run import NOT_REACHED
-from rled_control.result import SimulationResult
-from rled_control.simulation import run_closed_loop
+from rled_control.results.result import SimulationResult
+from rled_control.simulation.run import run_closed_loop
 from tests import spid_setup as paper
 from tests.test_cli_run import run_cli as run_cli_text
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from rled_control.arm.model import describe_frames
 from rled_control.cli import main
-from rled_control.model import describe_frames
 
 from .arms import PAPER_URDF, load_arm
 

@@ -18,8 +18,8 @@ import pytest
 from rled_control.cli import main
 from rled_control.commands.run import NOT_REACHED
 from rled_control.errors import SimulationDivergedError
-from rled_control.plots import FIGURES
-from rled_control.result import SimulationResult
+from rled_control.results.figures import FIGURES
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parent.parent

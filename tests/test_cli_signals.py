@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"

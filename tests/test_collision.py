@@ -10,15 +10,15 @@ import pytest
 from example_robot_data import robots_loader
 
 from rled_control import ArmModel
-from rled_control.collision import (
+from rled_control.arm.collision import (
     CollisionCheckUnavailableError,
     SelfCollision,
     SelfCollisionChecker,
     collision_free,
     first_collision,
 )
+from rled_control.arm.model import example_robot_data_urdf
 from rled_control.errors import UnknownFrameError
-from rled_control.model import example_robot_data_urdf
 
 from .arms import load_arm
 
@@ -248,7 +248,7 @@ def test_always_colliding_pairs_are_the_overlaps_of_the_urdf() -> None:
 
     With ``ignore_always_colliding`` those pairs are never reported, the others still are.
     """
-    from rled_control.collision import always_colliding_pairs
+    from rled_control.arm.collision import always_colliding_pairs
     from tests.arms import load_arm
 
     baxter = load_arm("baxter")

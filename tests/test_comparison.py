@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 import rled_control
-from rled_control.comparison import CONTROLLERS, Comparison
-from rled_control.comparison_figures import plot_current_errors, plot_error_norms
+from rled_control.analysis.comparison import CONTROLLERS, Comparison
+from rled_control.analysis.comparison_figures import plot_current_errors, plot_error_norms
 from rled_control.errors import InvalidParameterError
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import Scenario, load_scenario
 from rled_control.scenario.registry import UnknownControllerError
 from tests.test_cli_run import run_cli

@@ -26,11 +26,11 @@ import numpy as np
 import pytest
 
 from rled_control import simulation
-from rled_control.builder import scenario_from_arm, start_configuration
-from rled_control.camera import Camera
+from rled_control.arm.model import ArmModel
 from rled_control.commands.signals import stop_on_sigterm
 from rled_control.compiled import build
 from rled_control.compiled.loop import CompiledLoop
+from rled_control.design.from_arm import scenario_from_arm, start_configuration
 from rled_control.errors import (
     CompiledBackendUnavailableError,
     ConfigError,
@@ -38,12 +38,12 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
-from rled_control.model import ArmModel
-from rled_control.record import BackendRecord
-from rled_control.result import SimulationResult
+from rled_control.plant.camera import Camera
+from rled_control.results.record import BackendRecord
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
-from rled_control.settings import MeasurementNoise
-from rled_control.simulation import run_closed_loop
+from rled_control.simulation.run import run_closed_loop
+from rled_control.simulation.settings import MeasurementNoise
 from tests.browser import in_ci
 
 REPO = Path(__file__).resolve().parent.parent

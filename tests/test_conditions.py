@@ -14,15 +14,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rled_control.conditions import (
+from rled_control.analysis.conditions import (
     dissipation_terms,
     saturation_constant,
     sufficient_conditions,
 )
+from rled_control.arm.model import ArmModel
 from rled_control.controllers import SPIDBounds, SPIDController
-from rled_control.model import ArmModel
-from rled_control.plant import RLEDPlant
-from rled_control.saturation import LinearSaturation, Tanh
+from rled_control.controllers.parts.saturation import LinearSaturation, Tanh
+from rled_control.plant.rled_plant import RLEDPlant
 from tests import spid_setup as paper
 
 #: Joint 2's range of the gravity-free arm, away from the straight (singular) arm [rad].

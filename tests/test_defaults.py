@@ -14,9 +14,7 @@ import numpy as np
 import pytest
 
 from rled_control import ArmModel
-from rled_control.actuators import Actuators
-from rled_control.builder import scenario_from_arm, start_configuration
-from rled_control.defaults import (
+from rled_control.design.defaults import (
     BARRIER_STRENGTH_RATIO,
     BARRIER_WIDTH_MAX,
     BARRIER_WIDTH_RATIO,
@@ -46,9 +44,11 @@ from rled_control.defaults import (
     scalar_loop_roots,
     workspace_sample,
 )
+from rled_control.design.from_arm import scenario_from_arm, start_configuration
+from rled_control.design.uncertainty import draw_estimates
 from rled_control.errors import InvalidParameterError, StationaryTipError
 from rled_control.kinematics import KinematicRegressor
-from rled_control.uncertainty import draw_estimates
+from rled_control.plant.actuators import Actuators
 from tests.arms import PAPER_URDF
 
 PAPER: dict[str, Any] = {"tip": "tip", "task_axes": "xy", "gravity": (0.0, -9.81, 0.0)}
@@ -244,7 +244,7 @@ def test_sampled_data_rates_respect_the_sample_period(arms: tuple[ArmModel, ArmM
 
 def test_default_horizon_rule() -> None:
     """The horizon is 2.5 × the predicted settling time, at least 10 s and at most 60 s."""
-    from rled_control.builder import HORIZON_MARGIN, default_horizon
+    from rled_control.design.from_arm import HORIZON_MARGIN, default_horizon
 
     assert default_horizon(2.0) == 10.0
     assert default_horizon(10.0) == pytest.approx(10.0 * HORIZON_MARGIN)
@@ -258,7 +258,7 @@ def test_default_start_is_collision_free_and_away_from_the_limits(case: str) -> 
 
     No two non-adjacent links collide there, and every joint is outside the barrier's zones.
     """
-    from rled_control.collision import SelfCollisionChecker
+    from rled_control.arm.collision import SelfCollisionChecker
     from tests.arms import load_arm
 
     arm = load_arm(case)
@@ -402,7 +402,7 @@ def test_scenario_from_arm_is_reproducible(arms: tuple[ArmModel, ArmModel]) -> N
 
 def test_scenario_from_arm_is_the_builder(arms: tuple[ArmModel, ArmModel]) -> None:
     """Scenario.from_arm gives the same scenario as builder.scenario_from_arm."""
-    from rled_control.builder import scenario_from_arm
+    from rled_control.design.from_arm import scenario_from_arm
     from rled_control.scenario import Scenario
 
     arm = arms[0]
@@ -421,8 +421,8 @@ def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(
     """
     import dataclasses
 
-    from rled_control.builder import scenario_from_arm
-    from rled_control.controllers.spid import SPIDGains
+    from rled_control.controllers.spid.law import SPIDGains
+    from rled_control.design.from_arm import scenario_from_arm
     from rled_control.kinematics import KinematicRegressor
     from rled_control.scenario import Scenario
 

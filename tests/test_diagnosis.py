@@ -13,17 +13,17 @@ from functools import cache
 import numpy as np
 import pytest
 
-import rled_control.simulation as simulation
+import rled_control.simulation.run as simulation
 from rled_control import ArmModel
-from rled_control.actuators import Actuators
 from rled_control.controllers import SPIDController
-from rled_control.diagnosis import REASONS, SINGULAR_RATIO, check_run, diagnose
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.errors import SimulationDivergedError, SimulationStalledError
-from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.plant import RLEDPlant
-from rled_control.result import SimulationResult
-from rled_control.settings import SimulationSettings
-from rled_control.simulation import run_closed_loop
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.rled_plant import RLEDPlant
+from rled_control.results.diagnosis import REASONS, SINGULAR_RATIO, check_run, diagnose
+from rled_control.results.result import SimulationResult
+from rled_control.simulation.run import run_closed_loop
+from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 from tests.arms import PAPER_URDF
 
@@ -195,7 +195,7 @@ def test_run_checks_find_a_self_collision_and_the_rating() -> None:
     The collision comes with its time and pair; the rated-current check follows the
     record's rating.
     """
-    from rled_control.builder import scenario_from_arm
+    from rled_control.design.from_arm import scenario_from_arm
     from rled_control.scenario import simulate
 
     arm = ArmModel.from_example_robot_data("ur5", tip="tool0")

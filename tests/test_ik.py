@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rled_control.ik import inverse_kinematics
+from rled_control.arm.ik import inverse_kinematics
 
 from .arms import load_arm
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from rled_control import ArmModel
+from rled_control.arm.inertia import TRIANGLE_TOLERANCE, inertia_problems
+from rled_control.arm.urdf import parse_urdf
 from rled_control.errors import InertiaWarning, RLEDControlWarning
-from rled_control.inertia import TRIANGLE_TOLERANCE, inertia_problems
-from rled_control.urdf import parse_urdf
 
 from .arms import ARM_CASES, PAPER_URDF
 

@@ -17,11 +17,11 @@ import pytest
 
 from rled_control import simulation
 from rled_control.controllers import SPIDController
-from rled_control.diagnosis import diagnose
 from rled_control.errors import RLEDControlError, SimulationInterruptedError
-from rled_control.result import Divergence, SimulationResult
-from rled_control.settings import SimulationSettings
-from rled_control.simulation import run_closed_loop
+from rled_control.results.diagnosis import diagnose
+from rled_control.results.result import Divergence, SimulationResult
+from rled_control.simulation.run import run_closed_loop
+from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 
 HORIZON = 0.3  # [s]

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rled_control.actuators import Actuators
+from rled_control.arm.model import ArmModel
 from rled_control.errors import InvalidParameterError
-from rled_control.joint_stops import STOP_FREQUENCY, JointStops
-from rled_control.model import ArmModel
-from rled_control.plant import RLEDPlant
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.joint_stops import STOP_FREQUENCY, JointStops
+from rled_control.plant.rled_plant import RLEDPlant
 from tests.arms import load_arm
 
 PAPER_ACTUATORS = Actuators(
@@ -220,7 +220,7 @@ def test_scenarios_switch_the_stops_and_the_record_keeps_them() -> None:
 
     The run's record stores the stops (JSON round trip).
     """
-    from rled_control.record import RunRecord
+    from rled_control.results.record import RunRecord
     from rled_control.scenario import load_scenario, simulate
     from tests.arms import REPO
 

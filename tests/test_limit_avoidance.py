@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from rled_control.controllers import SPIDController
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.errors import InvalidParameterError
-from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.simulation import run_closed_loop
+from rled_control.simulation.run import run_closed_loop
 from tests import spid_setup as paper
 from tests.test_spid import RIGS, Rig, numeric_desired_current_rate, random_samples, rig
 

@@ -2,7 +2,7 @@
 
 The generic linearisation (finite differences of the simulation's right-hand side at the rest
 Gauss-Newton finds) is checked against: the design model
-:func:`rled_control.defaults.mechanical_loop_modes` in the ideal-current limit (exact
+:func:`rled_control.design.defaults.mechanical_loop_modes` in the ideal-current limit (exact
 estimates, K_D → large); a hand-written linear model of the oracle ``ta_pd`` with its PI
 current loop; and the closed-form rest of SP-ID. The paper's α raised to 20 (which
 ``rled_control/defaults.py`` reports unstable) must be flagged, the paper's own α not.
@@ -15,19 +15,19 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from rled_control.actuators import Actuators
-from rled_control.controllers import PICurrentLoop, SPIDController
-from rled_control.controllers.ta_pd import TakegakiArimotoGains, TakegakiArimotoPD
-from rled_control.defaults import mechanical_loop_modes
-from rled_control.ik import inverse_kinematics
-from rled_control.linearization import (
+from rled_control.analysis.linearization import (
     EquilibriumNotFoundError,
     closed_loop_equilibrium,
     dynamic_states,
     linearise_closed_loop,
 )
-from rled_control.plant import RLEDPlant
-from rled_control.saturation import Tanh
+from rled_control.arm.ik import inverse_kinematics
+from rled_control.controllers import PICurrentLoop, SPIDController
+from rled_control.controllers.parts.saturation import Tanh
+from rled_control.controllers.ta_pd.law import TakegakiArimotoGains, TakegakiArimotoPD
+from rled_control.design.defaults import mechanical_loop_modes
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.rled_plant import RLEDPlant
 from tests import spid_setup as paper
 from tests.test_spid import rig
 

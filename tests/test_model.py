@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 from rled_control import ArmModel
+from rled_control.arm.model import UnknownRobotError, example_robot_data_urdf, find_frame_id
 from rled_control.errors import (
     InvalidTaskAxesError,
     MeshNotFoundError,
@@ -17,7 +18,6 @@ from rled_control.errors import (
     UrdfNotFoundError,
     UrdfParseError,
 )
-from rled_control.model import UnknownRobotError, example_robot_data_urdf, find_frame_id
 
 from .arms import ARM_CASES, load_arm
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import Scenario, load_scenario, simulate
 
 REPO = Path(__file__).resolve().parent.parent

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from rled_control.model import ArmModel
+from rled_control.arm.model import ArmModel
 
 URDF = Path(__file__).resolve().parents[1] / "robots" / "urdf" / "liu_poignet_2link.urdf"
 

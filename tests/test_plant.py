@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rled_control.actuators import Actuators
+from rled_control.arm.model import ArmModel
 from rled_control.errors import InvalidParameterError
-from rled_control.model import ArmModel
-from rled_control.plant import Measurement, PlantState, RLEDPlant
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.rled_plant import Measurement, PlantState, RLEDPlant
 from tests.arms import load_arm
 
 # The paper's motors (section IV) and damping (A5).
@@ -256,5 +256,7 @@ def test_actuators_must_match_the_arm() -> None:
     """Actuators for a different joint count, or not an Actuators, are rejected with the counts."""
     with pytest.raises(InvalidParameterError, match="has 3 joints but the arm has n = 2"):
         RLEDPlant(load_arm("paper"), Actuators.uniform(3, 1.0, 1.0, 1.0, 1.0), [1.0, 1.0])
-    with pytest.raises(InvalidParameterError, match="must be an rled_control.actuators.Actuators"):
+    with pytest.raises(
+        InvalidParameterError, match="must be an rled_control.plant.actuators.Actuators"
+    ):
         RLEDPlant(load_arm("paper"), {"inductance": 1.0}, [1.0, 1.0])  # type: ignore[arg-type]

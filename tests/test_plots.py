@@ -1,4 +1,4 @@
-"""The figures of :mod:`rled_control.plots` draw the result's own data, with units and bounds.
+"""The figures of rled_control.results.figures draw the result's own data, units and bounds.
 
 The results here are synthetic (seeded random walks), so these tests need no simulation.
 """
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from rled_control.plots import (
+from rled_control.results.figures import (
     FIGURES,
     plot_actuator_estimates,
     plot_believed_tip_error,
@@ -22,7 +22,7 @@ from rled_control.plots import (
     plot_position_errors,
     save_figures,
 )
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -36,8 +36,8 @@ def synthetic_result(*, described: bool = True, truncated: bool = False) -> Simu
     """
     import dataclasses
 
-    from rled_control.actuators import Actuators
-    from rled_control.controllers.spid import SPIDBounds, spid_estimate_info
+    from rled_control.controllers.spid.law import SPIDBounds, spid_estimate_info
+    from rled_control.plant.actuators import Actuators
     from tests.arms import load_arm
     from tests.records import run_record
 
@@ -232,12 +232,12 @@ def test_save_figures_writes_one_png_per_figure(tmp_path: Path) -> None:
 
 
 def test_plots_need_no_pyplot_or_display() -> None:
-    """Importing and using rled_control.plots loads no pyplot (no GUI backend, no DISPLAY)."""
+    """Importing and using rled_control.results.figures loads no pyplot (no GUI, no DISPLAY)."""
     code = (
         "import sys, tempfile\n"
         "sys.path.insert(0, 'tests')\n"
         "from test_plots import synthetic_result\n"
-        "from rled_control.plots import save_figures\n"
+        "from rled_control.results.figures import save_figures\n"
         "save_figures(synthetic_result(), tempfile.mkdtemp(), dpi=20, names=['currents'])\n"
         "print('matplotlib.pyplot' in sys.modules)\n"
     )

@@ -10,12 +10,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.controllers.spid import SPIDBounds, spid_estimate_info
+from rled_control.controllers.spid.law import SPIDBounds, spid_estimate_info
 from rled_control.errors import SimulationDivergedError
-from rled_control.record import RunRecord
-from rled_control.result import ResultFileError, ResultNotFoundError, SimulationResult
-from rled_control.settings import SimulationSettings
-from rled_control.simulation import run_closed_loop
+from rled_control.results.record import RunRecord
+from rled_control.results.result import ResultFileError, ResultNotFoundError, SimulationResult
+from rled_control.simulation.run import run_closed_loop
+from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 from tests.records import run_record
 
@@ -122,8 +122,8 @@ def test_run_record_round_trips_through_json(short_run: SimulationResult) -> Non
     Checked on a real run's record, and again with a scenario part and a sampled-mode noise
     setting so that every optional part is exercised; a changed field gives an unequal one.
     """
-    from rled_control.record import ScenarioRecord
-    from rled_control.settings import MeasurementNoise
+    from rled_control.results.record import ScenarioRecord
+    from rled_control.simulation.settings import MeasurementNoise
 
     record = short_run.record
     noisy = dataclasses.replace(

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rled_control.errors import InvalidParameterError
-from rled_control.saturation import (
+from rled_control.controllers.parts.saturation import (
     SATURATIONS,
     LinearSaturation,
     SaturationFunction,
@@ -14,6 +13,7 @@ from rled_control.saturation import (
     UnknownSaturationError,
     get_saturation,
 )
+from rled_control.errors import InvalidParameterError
 
 FUNCTIONS: dict[str, SaturationFunction] = {
     "tanh": Tanh(),

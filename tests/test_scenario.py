@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 import yaml
 
+from rled_control.arm.model import ArmModel
 from rled_control.errors import ConfigError
-from rled_control.model import ArmModel
 from rled_control.scenario import Scenario, load_scenario
 
 REPO = Path(__file__).resolve().parent.parent
@@ -554,7 +554,7 @@ def test_zero_integral_gain_needs_its_flag(tmp_path: Path, base_config: dict) ->
 def test_noise_rule_is_the_simulation_settings(tmp_path: Path, base_config: dict) -> None:
     """The scenario's noise-needs-sampling error is SimulationSettings' own message."""
     from rled_control.errors import InvalidParameterError
-    from rled_control.settings import MeasurementNoise, SimulationSettings
+    from rled_control.simulation.settings import MeasurementNoise, SimulationSettings
 
     error = config_error(
         tmp_path, base_config, _set("simulation", "noise", value={"position_std": 1e-4})
@@ -653,8 +653,8 @@ def test_a_camera_needs_sampled_mode(tmp_path: Path, base_config: dict) -> None:
 
 def test_camera_reaches_the_settings_and_the_record(tmp_path: Path, base_config: dict) -> None:
     """simulation.camera becomes SimulationSettings.camera (the record's) and round-trips."""
-    from rled_control.camera import Camera
-    from rled_control.record import RunRecord
+    from rled_control.plant.camera import Camera
+    from rled_control.results.record import RunRecord
 
     def edit(data: dict[str, Any]) -> None:
         data["simulation"].update(

@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 import yaml
 
+from rled_control.arm.ik import inverse_kinematics
 from rled_control.controllers import (
     AdaptiveJacobianCascade,
     ApproximateJacobianController,
     TakegakiArimotoPD,
 )
 from rled_control.errors import ConfigError
-from rled_control.ik import inverse_kinematics
 from rled_control.scenario import (
     Scenario,
     controller_type,

@@ -62,4 +62,4 @@ def test_a_stage_imports_only_earlier_stages(module: str) -> None:
     }
     later = set(ORDER[ORDER.index(module) :])
     assert not stages & later, f"{module} imports {sorted(stages & later)}"
-    assert "rled_control.builder" not in imports
+    assert "rled_control.design.from_arm" not in imports

@@ -17,7 +17,7 @@ import yaml
 
 from rled_control.controllers.base import Controller
 from rled_control.errors import ConfigError
-from rled_control.plant import Measurement
+from rled_control.measurement import Measurement
 from rled_control.scenario import registry, simulate
 from rled_control.scenario.loading import load_scenario
 from rled_control.scenario.registry import (

@@ -12,8 +12,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rled_control.controllers.spid import SPIDBounds, SPIDEstimates, SPIDGains
-from rled_control.saturation import LinearSaturation, get_saturation
+from rled_control.controllers.parts.saturation import LinearSaturation, get_saturation
+from rled_control.controllers.spid.law import SPIDBounds, SPIDEstimates, SPIDGains
 from rled_control.scenario.schema import ACTUATOR_FIELDS, ActuatorsConfig
 from rled_control.scenario.spid import (
     ESTIMATE_SYMBOLS,

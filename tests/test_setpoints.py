@@ -1,4 +1,4 @@
-"""Set-point sequences (rled_control.setpoints) and the continuation of a run it rests on."""
+"""Set-point sequences (rled_control.simulation.setpoints) and the continuation they rest on."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.controllers.spid import SPIDController
+from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import InvalidParameterError
 from rled_control.scenario import ResolvedScenario, load_scenario
-from rled_control.setpoints import run_setpoints
-from rled_control.settings import SimulationSettings
-from rled_control.simulation import run_closed_loop
+from rled_control.simulation.run import run_closed_loop
+from rled_control.simulation.setpoints import run_setpoints
+from rled_control.simulation.settings import SimulationSettings
 from tests.arms import REPO
 
 SERIES = ("q", "qd", "I", "I_d", "u", "X", "e", "theta_J", "theta_K", "theta_L", "theta_KE")

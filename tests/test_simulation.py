@@ -11,15 +11,15 @@ from typing import Any, NamedTuple
 import numpy as np
 import pytest
 
-from rled_control.actuators import Actuators
+from rled_control.arm.model import ArmModel
 from rled_control.controllers import SPIDController, SPIDOutput
 from rled_control.controllers.base import Controller, EstimateInfo
 from rled_control.errors import InvalidParameterError, SimulationDivergedError
-from rled_control.model import ArmModel
-from rled_control.plant import Measurement, RLEDPlant
-from rled_control.result import SimulationResult
-from rled_control.settings import MIN_HORIZON, SimulationSettings
-from rled_control.simulation import MeasurementNoise, run_closed_loop
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.rled_plant import Measurement, RLEDPlant
+from rled_control.results.result import SimulationResult
+from rled_control.simulation.run import MeasurementNoise, run_closed_loop
+from rled_control.simulation.settings import MIN_HORIZON, SimulationSettings
 from tests import spid_setup as paper
 from tests.arms import PAPER_URDF
 
@@ -487,7 +487,7 @@ def test_the_record_follows_the_estimates_the_controller_describes(mode: str) ->
     the summary reports ``xi_positive`` and no θ figure, the figures skip the kinematic one.
     """
     from rled_control.commands.run import run_summary
-    from rled_control.plots import (
+    from rled_control.results.figures import (
         available_figures,
         plot_actuator_estimates,
         plot_kinematic_estimates,

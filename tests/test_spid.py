@@ -22,18 +22,18 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from rled_control.actuators import Actuators
+from rled_control.arm.model import ArmModel
 from rled_control.controllers import (
     SPIDBounds,
     SPIDController,
     SPIDEstimates,
     SPIDGains,
 )
+from rled_control.controllers.parts.saturation import LinearSaturation
 from rled_control.errors import InvalidParameterError
 from rled_control.kinematics import KinematicRegressor
-from rled_control.model import ArmModel
-from rled_control.plant import Measurement, RLEDPlant
-from rled_control.saturation import LinearSaturation
+from rled_control.plant.actuators import Actuators
+from rled_control.plant.rled_plant import Measurement, RLEDPlant
 from tests import spid_setup as paper
 from tests.arms import load_arm
 

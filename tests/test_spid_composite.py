@@ -17,9 +17,9 @@ import pytest
 
 from rled_control.controllers import SPIDController, SPIDGains
 from rled_control.errors import InvalidParameterError
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, load_scenario
-from rled_control.simulation import run_closed_loop
+from rled_control.simulation.run import run_closed_loop
 from tests import spid_setup as paper
 from tests.arms import REPO
 from tests.test_spid import RIGS, Rig, numeric_desired_current_rate, random_samples, rig
@@ -341,8 +341,8 @@ def test_any_arm_defaults_add_the_rule_gamma_which_pins_the_believed_tip() -> No
     believed tip ends within 0.1 mm of the tip with the composite term, and more than 1 cm
     away without it.
     """
-    from rled_control.builder import scenario_from_arm, start_configuration
-    from rled_control.defaults import composite_gain
+    from rled_control.design.defaults import composite_gain
+    from rled_control.design.from_arm import scenario_from_arm, start_configuration
     from tests.arms import load_arm
     from tests.test_builder import reachable_target
 

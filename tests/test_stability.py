@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from rled_control.analysis.stability import check_stability
 from rled_control.scenario import Scenario, load_scenario, scenario_for
-from rled_control.stability import check_stability
 from tests.test_cli_run import run_cli
 
 REPO = Path(__file__).resolve().parent.parent

@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from rled_control.builder import scenario_from_arm, start_candidates
-from rled_control.collision import SelfCollisionChecker
+from rled_control.arm.collision import SelfCollisionChecker
+from rled_control.design.from_arm import scenario_from_arm, start_candidates
 from rled_control.errors import StartCollisionWarning
 
 from .arms import load_arm

@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rled_control.builder import scenario_from_arm
-from rled_control.ik import inverse_kinematics
-from rled_control.model import ArmModel
+from rled_control.arm.ik import inverse_kinematics
+from rled_control.arm.model import ArmModel
+from rled_control.design.from_arm import scenario_from_arm
+from rled_control.design.uncertainty import draw_estimates
 from rled_control.scenario import load_scenario
 from rled_control.sweep import SweepSpec, plan_sweep
 from rled_control.sweep.recipe import scenario_for_run
 from rled_control.sweep.targets import LIMIT_MARGIN, TARGET_MIN_DISTANCE, draw_targets
-from rled_control.uncertainty import draw_estimates
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 CASE1 = CONFIGS / "paper_case1.yaml"

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from rled_control.arm.model import ArmModel, describe_frames
+from rled_control.arm.urdf import parse_urdf, read_urdf_file
 from rled_control.errors import UrdfNotFoundError, UrdfParseError
 from rled_control.kinematics import KinematicRegressor
-from rled_control.model import ArmModel, describe_frames
-from rled_control.urdf import parse_urdf, read_urdf_file
 
 from .arms import PAPER_URDF, load_arm
 

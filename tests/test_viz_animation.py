@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from rled_control.errors import InvalidParameterError, UrdfNotFoundError
 from rled_control.kinematics import KinematicRegressor
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 from rled_control.viz.animation import (
     arm_from_result,
     believed_kinematics,

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 from rled_control.viz import to_html
 from rled_control.viz.viewer_patch import bundled_viewer_js, patched_viewer_js
 from tests.arms import PAPER_URDF, load_arm
@@ -204,7 +204,7 @@ def test_the_believed_tip_marker_lands_on_the_true_tip_with_the_composite_term(
     for the paper's law (configs/paper_case1.yaml) they are as far apart as the result's
     final ‖h(q, θ̂_J) − X‖ says (29 mm), to 0.1 mm (the viewer's float32 tracks).
     """
-    from rled_control.believed import believed_tip_error
+    from rled_control.results.believed import believed_tip_error
     from rled_control.scenario import load_scenario, simulate
 
     composite = simulate(load_scenario(CASE1_COMPOSITE), progress=False)

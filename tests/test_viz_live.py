@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.result import SimulationResult
+from rled_control.results.result import SimulationResult
 from rled_control.viz import LiveViewer, PortInUseError, play
 from rled_control.viz.server import DEFAULT_WEB_PORT, port_is_free
 from tests.arms import load_arm

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from rled_control.controllers.base import Controller, EstimateInfo
-from rled_control.controllers.spid import SPIDController
-from rled_control.plant import Measurement
+from rled_control.controllers.spid.law import SPIDController
+from rled_control.measurement import Measurement
 
 
 class WrappedController(Controller):

@@ -31,8 +31,8 @@ def positive_number(text: str) -> float:
 
 
 def horizon_seconds(text: str) -> float:
-    """A simulated duration [s]: finite and at least :data:`~rled_control.settings.MIN_HORIZON`."""
-    from rled_control.settings import MIN_HORIZON
+    """A simulated duration [s]: finite, at least :data:`~.simulation.settings.MIN_HORIZON`."""
+    from rled_control.simulation.settings import MIN_HORIZON
 
     value = finite_number(text)
     if not value >= MIN_HORIZON:

@@ -4,7 +4,7 @@ One vocabulary: ``--urdf PATH`` or ``--robot NAME`` (an example-robot-data robot
 exclusive; ``info``, ``frames`` and ``regressor`` also take the URDF as a positional argument,
 an alias of ``--urdf``. Then ``--tip``, ``--task-axes``, ``--gravity``, ``--package-dir`` and
 ``--lock JOINT=VALUE`` where the command uses them. :func:`add_arm_arguments` declares them
-and :func:`arm_from_arguments` loads the :class:`~rled_control.model.ArmModel` they name.
+and :func:`arm_from_arguments` loads the :class:`~rled_control.arm.model.ArmModel` they name.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from rled_control.commands.argument_types import finite_number
 from rled_control.errors import RLEDControlError
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
 #: Default of ``--gravity`` [m/s²].
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
@@ -127,7 +127,7 @@ def urdf_from_arguments(args: argparse.Namespace) -> Path | None:
     """
     robot = getattr(args, "robot", None)
     if robot is not None:
-        from rled_control.model import example_robot_data_urdf
+        from rled_control.arm.model import example_robot_data_urdf
 
         return example_robot_data_urdf(robot)[0]
     path: Path | None = getattr(args, "urdf", None) or getattr(args, "urdf_file", None)
@@ -141,9 +141,9 @@ def arm_from_arguments(args: argparse.Namespace) -> ArmModel:
         ArmOptionsError: no arm named, no ``--tip``, or ``--package-dir`` with ``--robot``
             (an example-robot-data robot brings its own meshes).
         UnknownRobotError, UrdfNotFoundError, UnknownFrameError, ...: see
-            :class:`~rled_control.model.ArmModel`.
+            :class:`~rled_control.arm.model.ArmModel`.
     """
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
     if getattr(args, "tip", None) is None:
         raise ArmOptionsError("give the tip frame with --tip FRAME (see `rled-control frames`)")

@@ -1,11 +1,11 @@
 """``rled-control check``: the paper's stability conditions and the exact local test for a scenario.
 
 ``rled-control check CONFIG`` (or the any-arm options of ``run``, and ``--controller NAME``)
-prints :meth:`rled_control.stability.StabilityReport.format`: the sufficient conditions (20),
-(33), (34) for the scenario's gains, each with its margin, as sampled estimates over the
-stated sample (``--samples``, ``--seed``, ``--speed-bound``; the speed bound defaults to the
-URDF's velocity limits), then the eigenvalues of the closed loop linearised at its rest at
-the target with the verdict line ``stable`` or ``unstable``.
+prints :meth:`rled_control.analysis.stability.StabilityReport.format`: the sufficient conditions
+(20), (33), (34) for the scenario's gains, each with its margin, as sampled estimates over the
+stated sample (``--samples``, ``--seed``, ``--speed-bound``; the speed bound defaults to the URDF's
+velocity limits), then the eigenvalues of the closed loop linearised at its rest at the target with
+the verdict line ``stable`` or ``unstable``.
 
 Exit status: 0 when the local test says stable, 1 when it says unstable, 2 on bad input. The
 sufficient conditions do not set the status: they are conservative, and failing them proves
@@ -57,8 +57,8 @@ def run(args: argparse.Namespace) -> int:
     Returns:
         0 (locally stable) or :data:`UNSTABLE`.
     """
-    from rled_control.conditions import SAMPLE_COUNT
-    from rled_control.stability import check_stability
+    from rled_control.analysis.conditions import SAMPLE_COUNT
+    from rled_control.analysis.stability import check_stability
 
     scenario, _ = scenario_from_arguments(args)
     report = check_stability(

@@ -9,7 +9,7 @@ each baseline's gains by its rule from the scenario's SP-ID ones) and writes, un
   error, overshoot, peak current and voltage, ∫Σ|u_j I_j| dt, voltage-saturated fraction (the
   oracle ``ta_pd`` marked as reading the true model);
 * ``error_norm.png``, ``current_error.png``, ``voltage.png`` — the overlays of
-  :mod:`rled_control.comparison_figures`;
+  :mod:`rled_control.analysis.comparison_figures`;
 * ``<controller>/scenario.yaml``, ``result.npz``, ``summary.json`` — each run, repeatable
   with ``rled-control run``.
 
@@ -33,7 +33,7 @@ from rled_control.commands.scenario_options import (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    from rled_control.comparison import CONTROLLERS
+    from rled_control.analysis.comparison import CONTROLLERS
 
     add_scenario_arguments(parser)
     parser.add_argument(
@@ -61,9 +61,9 @@ def run(args: argparse.Namespace) -> int:
     Returns:
         0 once the comparison is written.
     """
+    from rled_control.analysis.comparison import compare
     from rled_control.commands.paths import output_folder
     from rled_control.commands.run import SUMMARY_FILE, run_summary
-    from rled_control.comparison import compare
 
     scenario, default_name = scenario_from_arguments(args)
     if args.horizon is not None:

@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the result, write the HTML, print its path and size."""
-    from rled_control.result import SimulationResult
+    from rled_control.results.result import SimulationResult
     from rled_control.viz import to_html
 
     result = SimulationResult.load(args.result)

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import argparse
 
+from rled_control.arm.model import describe_frames
 from rled_control.commands.arm_options import add_arm_arguments, urdf_from_arguments
-from rled_control.model import describe_frames
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

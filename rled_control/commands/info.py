@@ -37,7 +37,7 @@ def _table(rows: list[tuple[str, ...]], header: tuple[str, ...]) -> str:
 
 
 def describe(arm: Any) -> str:
-    """The text summary of an :class:`~rled_control.model.ArmModel` (and its regressor)."""
+    """The text summary of an :class:`~rled_control.arm.model.ArmModel` (and its regressor)."""
     model = arm.pinocchio_model
     moving_mass = float(sum(inertia.mass for inertia in model.inertias[1:]))
     lines = [

@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Serve the result; return 0 when done (Ctrl-C is handled by the CLI: exit 130)."""
-    from rled_control.result import SimulationResult
+    from rled_control.results.result import SimulationResult
     from rled_control.viz import play
 
     result = SimulationResult.load(args.result)

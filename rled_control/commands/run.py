@@ -5,8 +5,8 @@ Two ways to say what to run:
 * ``rled-control run CONFIG``: a scenario YAML file (see ``configs/``);
 * ``rled-control run --robot NAME | --urdf PATH --tip FRAME --target X [Y [Z]]``: any arm
   without a config file; motors, damping, gains and the start configuration follow the
-  documented rules of :mod:`rled_control.builder` and :mod:`rled_control.defaults`, and
-  ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates
+  documented rules of :mod:`rled_control.design.from_arm` and :mod:`rled_control.design.defaults`,
+  and ``--kinematic-error`` / ``--actuator-error`` draw seeded wrong initial estimates
   (:mod:`rled_control.commands.scenario_options`).
 
 ``--controller NAME`` runs another registered controller (``adaptive_jacobian_cascade``,
@@ -20,7 +20,7 @@ Writes, under ``--out`` (default ``out/<config stem>/`` or ``out/<robot>_<tip>/`
 * ``summary.json`` — the key figures of :func:`run_summary`,
 * ``result.npz`` — the trajectory (:meth:`SimulationResult.save`; read it back with
   :meth:`SimulationResult.load`),
-* the PNG figures of :func:`rled_control.plots.save_figures`.
+* the PNG figures of :func:`rled_control.results.figures.save_figures`.
 
 ``--html FILE`` also exports a self-contained HTML playback and ``--view`` plays the run in a
 live meshcat viewer (both from :mod:`rled_control.viz`). If the closed loop diverges (or
@@ -34,7 +34,7 @@ states its arm, estimates and bounds for its own tip and task axes
 (:mod:`rled_control.commands.scenario_options`).
 
 Before anything is written, the output folder, the ``--html`` file and the size of the
-record (:mod:`rled_control.record_size`) are checked: a problem is a one-line error, exit
+record (:mod:`rled_control.results.record_size`) are checked: a problem is a one-line error, exit
 status 2. Interrupted (Ctrl-C, or SIGTERM), the run writes the record computed so far
 (``result.npz``, ``summary.json`` with ``interrupted: {time, signal}``, then the figures),
 and exits 130 (SIGINT) or 143 (SIGTERM); see :mod:`rled_control.commands.signals`.
@@ -77,8 +77,8 @@ from rled_control.errors import (
 )
 
 if TYPE_CHECKING:
-    from rled_control.record_size import RecordSize
-    from rled_control.result import SimulationResult
+    from rled_control.results.record_size import RecordSize
+    from rled_control.results.result import SimulationResult
     from rled_control.scenario import ResolvedScenario
 
 #: Exit status of a run that ends without reaching its target (0: reached, 1: diverged or
@@ -304,7 +304,7 @@ def write_outputs(
     Raises:
         OutputPathError: a file cannot be written (the system's reason).
     """
-    from rled_control.plots import save_figures
+    from rled_control.results.figures import save_figures
 
     output_folder(out_dir)
     try:
@@ -338,10 +338,10 @@ def _size_of(resolved: ResolvedScenario) -> RecordSize:
     """The record size of the resolved scenario's run, checked against the memory available.
 
     Raises:
-        RecordTooLargeError: it would not fit (see :mod:`rled_control.record_size`).
+        RecordTooLargeError: it would not fit (see :mod:`rled_control.results.record_size`).
     """
-    from rled_control.record_size import available_memory, check_record_size
-    from rled_control.simulation import record_size
+    from rled_control.results.record_size import available_memory, check_record_size
+    from rled_control.simulation.run import record_size
 
     settings = resolved.scenario.simulation.settings()
     horizon = float(resolved.scenario.horizon)
@@ -435,7 +435,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"\nwrote {names} to {out_dir}/")
     status = 0
     if not summary.get("reached"):
-        from rled_control.diagnosis import REASONS
+        from rled_control.results.diagnosis import REASONS
 
         reason = REASONS.get(str(summary.get("reason")), str(summary.get("reason")))
         print(

@@ -10,7 +10,7 @@ Two ways:
 * any arm without a config file (``--robot NAME | --urdf PATH --tip FRAME --target X [Y
   [Z]]``, with ``--q0``, ``--kinematic-error``, ``--actuator-error``, ``--seed``, ``--mode``,
   ``--no-composite``), loaded through :mod:`rled_control.commands.arm_options`; the scenario
-  is built by the default rules of :mod:`rled_control.builder`.
+  is built by the default rules of :mod:`rled_control.design.from_arm`.
 
 With ``controller=True`` the command also takes ``--controller NAME``: another registered
 controller on the same scenario, its section by its rule from the SP-ID one
@@ -233,7 +233,7 @@ def _chosen_scenario(args: argparse.Namespace) -> tuple[Scenario, str]:
     ]
     if missing:
         raise UsageError(f"with --urdf/--robot, also give {' and '.join(missing)}")
-    from rled_control.builder import scenario_from_arm
+    from rled_control.design.from_arm import scenario_from_arm
 
     arm = arm_from_arguments(args)
     if args.q0 is not None and len(args.q0) != arm.n:

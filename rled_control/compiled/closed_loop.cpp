@@ -1,5 +1,5 @@
 /* The RLED closed loop in compiled code: the plant (4)-(5), the SP-ID law (9)-(15), (36)-(40),
- * the continuous-time right-hand side and the sampled-data loop of rled_control.simulation.
+ * the continuous-time right-hand side and the sampled-data loop of rled_control.simulation.run.
  *
  * Written by hand, compiled once per machine by rled_control.compiled.build (g++, against the
  * Pinocchio headers and library of the `pin` wheel) and loaded as the CPython extension
@@ -399,7 +399,7 @@ struct SPID : ControllerKernel {
     weighted_error.resize(m);
   }
 
-  /* s(e) and s'(e) (rled_control.saturation) */
+  /* s(e) and s'(e) (rled_control.controllers.parts.saturation) */
   void saturate() {
     if (saturation == TANH) {
       for (int i = 0; i < m; ++i) {

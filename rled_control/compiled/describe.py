@@ -6,11 +6,12 @@ Whatever the kernel does not implement is refused with the reason, by
 :class:`NotCompiledError`, so that the run falls back to the Python path and says why
 (:mod:`rled_control.compiled.selection`), never computing something else:
 
-* the plant must be an :class:`~rled_control.plant.RLEDPlant` (not a subclass), its methods
+* the plant must be an :class:`~rled_control.plant.rled_plant.RLEDPlant` (not a subclass), its
+methods
   not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF chain
   (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
-  :class:`~rled_control.controllers.spid.SPIDController` with the settings, gains (the
+  :class:`~rled_control.controllers.spid.law.SPIDController` with the settings, gains (the
   composite term's Γ among them), saturations and barrier it knows), its methods not
   replaced on the instance, and a regressor with the C backend (whose compiled functions the
   kernel calls).
@@ -29,15 +30,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rled_control.controllers.base import Controller
-from rled_control.controllers.spid import SPIDController
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import LinearSaturation, Tanh
+from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import RLEDControlError
-from rled_control.joint_stops import JointStops
-from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.plant import RLEDPlant
-from rled_control.saturation import LinearSaturation, Tanh
+from rled_control.plant.joint_stops import JointStops
+from rled_control.plant.rled_plant import RLEDPlant
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
 __all__ = [
     "CONTROLLERS",

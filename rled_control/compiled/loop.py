@@ -22,7 +22,7 @@ import numpy as np
 
 from rled_control.compiled.describe import LoopDescription, NotCompiledError
 from rled_control.controllers.base import Controller
-from rled_control.plant import Measurement, RLEDPlant
+from rled_control.plant.rled_plant import Measurement, RLEDPlant
 
 __all__ = ["CompiledLoop", "CompiledStep", "SELF_TEST_TOLERANCE"]
 

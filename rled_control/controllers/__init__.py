@@ -2,33 +2,33 @@
 
 * :mod:`~rled_control.controllers.base` — the :class:`Controller` protocol and
   :class:`EstimateInfo`; :mod:`~rled_control.controllers.protocols` — what the laws need of
-  the regressor, the bounds and the gains; :mod:`~rled_control.controllers.parameters` — the
+  the regressor, the bounds and the gains; :mod:`~rled_control.controllers.parts.parameters` — the
   checks of gains and vectors;
-* :mod:`~rled_control.controllers.desired_current` — the paper's step 1, (9)-(15);
-* :mod:`~rled_control.controllers.spid` — SP-ID, step 1 and the voltage (36)-(40);
-* :mod:`~rled_control.controllers.current_loop` — the PI current loop of the baselines;
-* :mod:`~rled_control.controllers.adaptive_jacobian_cascade` — step 1 with adaptation, then
+* :mod:`~rled_control.controllers.desired_current.law` — the paper's step 1, (9)-(15);
+* :mod:`~rled_control.controllers.spid.law` — SP-ID, step 1 and the voltage (36)-(40);
+* :mod:`~rled_control.controllers.parts.current_loop` — the PI current loop of the baselines;
+* :mod:`~rled_control.controllers.adaptive_jacobian_cascade.law` — step 1 with adaptation, then
   the PI loop;
-* :mod:`~rled_control.controllers.approximate_jacobian` — step 1 with frozen estimates, then
+* :mod:`~rled_control.controllers.approximate_jacobian.law` — step 1 with frozen estimates, then
   the PI loop;
-* :mod:`~rled_control.controllers.ta_pd` — the oracle: Takegaki & Arimoto's PD with the exact
+* :mod:`~rled_control.controllers.ta_pd.law` — the oracle: Takegaki & Arimoto's PD with the exact
   model (it reads the true plant), then the PI loop.
 """
 
-from rled_control.controllers.adaptive_jacobian_cascade import (
+from rled_control.controllers.adaptive_jacobian_cascade.law import (
     AdaptiveJacobianCascade,
     CascadeState,
 )
-from rled_control.controllers.approximate_jacobian import ApproximateJacobianController
+from rled_control.controllers.approximate_jacobian.law import ApproximateJacobianController
 from rled_control.controllers.base import Controller, ControllerOutput, EstimateInfo
-from rled_control.controllers.current_loop import (
+from rled_control.controllers.desired_current.law import DesiredCurrentGains, DesiredCurrentLaw
+from rled_control.controllers.parts.current_loop import (
     CascadeOutput,
     CurrentLoopCascade,
     PICurrentLoop,
     spid_equivalent_bandwidth,
 )
-from rled_control.controllers.desired_current import DesiredCurrentGains, DesiredCurrentLaw
-from rled_control.controllers.spid import (
+from rled_control.controllers.spid.law import (
     SPIDBounds,
     SPIDController,
     SPIDEstimates,
@@ -36,7 +36,7 @@ from rled_control.controllers.spid import (
     SPIDOutput,
     SPIDState,
 )
-from rled_control.controllers.ta_pd import (
+from rled_control.controllers.ta_pd.law import (
     TakegakiArimotoGains,
     TakegakiArimotoPD,
     TakegakiArimotoState,

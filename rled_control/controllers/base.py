@@ -2,7 +2,8 @@ r"""The controller protocol every closed-loop controller of rled-control follows
 
 A controller is an immutable description (gains, target, estimates' bounds) plus a state
 vector that the simulation owns and integrates. At each evaluation the controller sees only a
-:class:`~rled_control.plant.Measurement` and its own state, and returns the armature voltage
+:class:`~rled_control.plant.rled_plant.Measurement` and its own state, and returns the armature
+voltage
 together with the time derivative of its state:
 
 .. math::
@@ -28,12 +29,12 @@ from typing import Any, ClassVar, Literal, Protocol
 
 import numpy as np
 
-from rled_control.plant import Measurement
+from rled_control.measurement import Measurement
 
 #: What an estimate has one entry per: a joint, or a kinematic parameter of θ_J.
 EstimateEntries = Literal["joint", "kinematic_parameter"]
 #: The true plant quantities an estimate may estimate: the θ_J of the arm's URDF, or a field
-#: of :class:`rled_control.actuators.Actuators`.
+#: of :class:`rled_control.plant.actuators.Actuators`.
 TrueQuantity = Literal[
     "kinematic_parameters", "inductance", "resistance", "back_emf", "torque_constant"
 ]
@@ -140,7 +141,7 @@ class Controller(ABC):
     def frozen(self) -> Controller:
         """The same law with every adaptive estimate held at its initial value.
 
-        The local stability test (:mod:`rled_control.linearization`) linearises this law. A
+        The local stability test (:mod:`rled_control.analysis.linearization`) linearises this law. A
         controller without estimates is its own frozen law (the default); one with estimates
         must say how to freeze them.
 
@@ -208,7 +209,7 @@ class Controller(ABC):
         An ODE solver steps the state of a projected adaptation law (14)-(15) past a bound by
         up to its tolerance; the continuous-time loop calls this after each solver step and
         restarts the solver from the projected state when it differs (see
-        :func:`rled_control.simulation.run_closed_loop`). Controllers without bounds keep
+        :func:`rled_control.simulation.run.run_closed_loop`). Controllers without bounds keep
         this default.
 
         Args:

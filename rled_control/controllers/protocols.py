@@ -2,9 +2,10 @@
 
 :class:`KinematicRegressorLike` is what a law needs of the kinematic regressor (the chain's
 structure, never the true parameters); :class:`ProjectionBounds` what step 1 needs of the
-bounds of (14)-(15) (:class:`~rled_control.controllers.spid.SPIDBounds`);
-:class:`StepOneGainsLike` the step-1 gains both :class:`~rled_control.controllers.spid.SPIDGains`
-and :class:`~rled_control.controllers.desired_current.DesiredCurrentGains` have.
+bounds of (14)-(15) (:class:`~rled_control.controllers.spid.law.SPIDBounds`);
+:class:`StepOneGainsLike` the step-1 gains both
+:class:`~rled_control.controllers.spid.law.SPIDGains` and
+:class:`~rled_control.controllers.desired_current.law.DesiredCurrentGains` have.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ class KinematicRegressorLike(Protocol):
 
 
 class ProjectionBounds(Protocol):
-    """The projection bounds of (14)-(15) (:class:`~rled_control.controllers.spid.SPIDBounds`)."""
+    """The projection bounds of (14)-(15) (:class:`~.controllers.spid.law.SPIDBounds`)."""
 
     @property
     def theta_J_min(self) -> np.ndarray:

@@ -22,6 +22,7 @@ from typing import Literal
 
 import numpy as np
 
+from rled_control.arm.urdf import UrdfJoint, parse_urdf
 from rled_control.errors import (
     InvalidParameterError,
     InvalidTaskAxesError,
@@ -29,7 +30,6 @@ from rled_control.errors import (
     UnknownJointError,
     UnsupportedChainError,
 )
-from rled_control.urdf import UrdfJoint, parse_urdf
 
 #: Task axis letter -> component of the base-frame position.
 AXIS_INDEX: Mapping[str, int] = {"x": 0, "y": 1, "z": 2}

@@ -10,12 +10,12 @@ joints and the tip's own offset included; :math:`Y_0` is the part free of them (
 with prismatic joints, or when some translations are declared known). The position itself is
 affine in the same θ: :math:`Y_h = \partial h/\partial\theta` (the *position regressor*, free
 of θ, with :math:`\dot Y_h = Y_J`) and :math:`h_0 = h(q, 0)`; the composite adaptation of
-:mod:`rled_control.controllers.spid` uses them. The regressor is derived
+:mod:`rled_control.controllers.spid.law` uses them. The regressor is derived
 symbolically once per chain (:mod:`rled_control.kinematics.symbolic`), turned into numeric
 code and cached on disk (:mod:`rled_control.kinematics.codegen`).
 
 A :class:`KinematicRegressor` keeps only the chain it parsed and the generated code: no
-reference to the :class:`~rled_control.model.ArmModel` nor to any Pinocchio object, so a
+reference to the :class:`~rled_control.arm.model.ArmModel` nor to any Pinocchio object, so a
 controller that holds one cannot read the true kinematics or dynamics.
 """
 
@@ -35,10 +35,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from rled_control.arm.urdf import read_urdf_file
 from rled_control.errors import InvalidParameterError
 from rled_control.kinematics import codegen
 from rled_control.kinematics.chain import SerialChain, parse_chain
-from rled_control.urdf import read_urdf_file
 
 Array = np.ndarray
 

@@ -1,7 +1,7 @@
 r"""The adaptive-Jacobian cascade in a scenario: its section, resolution, rule and registration.
 
 ``controller: {type: adaptive_jacobian_cascade, ...}``
-(:class:`~rled_control.controllers.adaptive_jacobian_cascade.AdaptiveJacobianCascade`: the
+(:class:`~rled_control.controllers.adaptive_jacobian_cascade.law.AdaptiveJacobianCascade`: the
 paper's step 1 with its adaptation, (9)-(15), then a PI current loop):
 
 .. code-block:: yaml
@@ -32,13 +32,13 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from rled_control.controllers.adaptive_jacobian_cascade import AdaptiveJacobianCascade
-from rled_control.controllers.current_loop import PICurrentLoop
-from rled_control.controllers.desired_current import DesiredCurrentGains
-from rled_control.controllers.spid import SPIDBounds
+from rled_control.controllers.adaptive_jacobian_cascade.law import AdaptiveJacobianCascade
+from rled_control.controllers.desired_current.law import DesiredCurrentGains
+from rled_control.controllers.parts.current_loop import PICurrentLoop
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.spid.law import SPIDBounds
 from rled_control.errors import InvalidParameterError, OutsideBoundsError
-from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.saturation import SaturationFunction
 from rled_control.scenario.current_loop import (
     ActuatorEstimatesConfig,
     CurrentLoopConfig,

@@ -1,7 +1,7 @@
 r"""The approximate-Jacobian cascade in a scenario: its section, resolution, rule, registration.
 
 ``controller: {type: approximate_jacobian, ...}``
-(:class:`~rled_control.controllers.approximate_jacobian.ApproximateJacobianController`: the
+(:class:`~rled_control.controllers.approximate_jacobian.law.ApproximateJacobianController`: the
 paper's step 1 with θ̂_J, θ̂_K frozen at their initial values, then a PI current loop):
 
 .. code-block:: yaml
@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field
 
-from rled_control.controllers.approximate_jacobian import ApproximateJacobianController
+from rled_control.controllers.approximate_jacobian.law import ApproximateJacobianController
 from rled_control.errors import InvalidParameterError
 from rled_control.scenario.adaptive_jacobian_cascade import (
     CascadeEstimatesConfig,

@@ -2,7 +2,7 @@ r"""The PI current loop of the baselines in a scenario: its section and its actu
 
 Every baseline (``adaptive_jacobian_cascade``, ``approximate_jacobian``, ``ta_pd``) turns its
 desired current into a voltage with the PI loop of
-:mod:`rled_control.controllers.current_loop`, tuned from the initial actuator estimates:
+:mod:`rled_control.controllers.parts.current_loop`, tuned from the initial actuator estimates:
 
 .. code-block:: yaml
 
@@ -12,14 +12,14 @@ desired current into a voltage with the PI loop of
 The estimates keep the YAML keys of SP-ID's (``L_hat``, ``R_hat``, ``K_E_hat``, the symbols
 ``theta_L``, ``theta_R``, ``theta_KE`` in the code). :func:`current_loop_from_spid` is the
 rule the comparison uses: ω_c = (R̂ + K_D)/L̂, SP-ID's own current-loop bandwidth on the same
-estimates (:func:`~rled_control.controllers.current_loop.spid_equivalent_bandwidth`).
+estimates (:func:`~rled_control.controllers.parts.current_loop.spid_equivalent_bandwidth`).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from rled_control.controllers.current_loop import PICurrentLoop, spid_equivalent_bandwidth
+from rled_control.controllers.parts.current_loop import PICurrentLoop, spid_equivalent_bandwidth
 from rled_control.errors import InvalidParameterError
 from rled_control.scenario.spid import SPIDSettings
 from rled_control.scenario.values import ConfigSection, PositiveVector

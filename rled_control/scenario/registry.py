@@ -42,7 +42,7 @@ from rled_control.scenario.values import ConfigSection
 if TYPE_CHECKING:
     from rled_control.controllers.base import Controller
     from rled_control.kinematics import KinematicRegressor
-    from rled_control.plant import RLEDPlant
+    from rled_control.plant.rled_plant import RLEDPlant
     from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
 
 __all__ = [

@@ -5,8 +5,8 @@ that depends on them: vector lengths (``controller.gains.K_v: expected 2 values 
 joint), got 3``), parameter names, bounds that contain the initial estimates, the damping
 matrix, and that the initial position and the target are reachable (inverse kinematics on
 the *true* model). Every failure is a :class:`~rled_control.errors.ConfigError` naming its
-config path. The domain objects own their rules (:class:`~rled_control.plant.RLEDPlant` the
-damping's, the controller its bounds'); this module maps their errors onto paths.
+config path. The domain objects own their rules (:class:`~rled_control.plant.rled_plant.RLEDPlant`
+the damping's, the controller its bounds'); this module maps their errors onto paths.
 
 The controller's section is resolved by its registered type
 (:mod:`rled_control.scenario.registry`), with a :class:`ResolutionContext` that names paths
@@ -21,10 +21,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rled_control.arm.ik import inverse_kinematics
 from rled_control.errors import ConfigError, InvalidParameterError, RLEDControlError
-from rled_control.ik import inverse_kinematics
-from rled_control.joint_stops import JointStops
-from rled_control.record import ScenarioRecord
+from rled_control.plant.joint_stops import JointStops
+from rled_control.results.record import ScenarioRecord
 from rled_control.scenario.registry import ControllerInputs, ControllerType, controller_type
 from rled_control.scenario.schema import (
     ACTUATOR_FIELDS,
@@ -35,12 +35,12 @@ from rled_control.scenario.schema import (
 from rled_control.scenario.values import key_path
 
 if TYPE_CHECKING:
-    from rled_control.actuators import Actuators
+    from rled_control.arm.model import ArmModel
     from rled_control.controllers.base import Controller
     from rled_control.kinematics import KinematicRegressor
-    from rled_control.model import ArmModel
-    from rled_control.plant import RLEDPlant
-    from rled_control.settings import SimulationSettings
+    from rled_control.plant.actuators import Actuators
+    from rled_control.plant.rled_plant import RLEDPlant
+    from rled_control.simulation.settings import SimulationSettings
 
 __all__ = ["ResolutionContext", "ResolvedScenario", "resolve_scenario"]
 
@@ -97,7 +97,7 @@ class ResolvedScenario:
 
     def plant(self) -> RLEDPlant:
         """The true RLED plant (arm, motors, damping, hard stops)."""
-        from rled_control.plant import RLEDPlant
+        from rled_control.plant.rled_plant import RLEDPlant
 
         return RLEDPlant(self.arm, self.actuators, self.damping, stops=self.stops)
 
@@ -224,9 +224,9 @@ class ResolutionContext:
 
 def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedScenario:
     """Resolve ``scenario`` against its arm (see :meth:`Scenario.resolve`)."""
-    from rled_control.actuators import Actuators
     from rled_control.kinematics import KinematicRegressor
-    from rled_control.plant import RLEDPlant
+    from rled_control.plant.actuators import Actuators
+    from rled_control.plant.rled_plant import RLEDPlant
 
     arm = _load_arm(scenario.robot, source)
     try:
@@ -295,7 +295,7 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
 
 
 def _load_arm(robot: RobotConfig, source: str | None) -> ArmModel:
-    from rled_control.model import MissingInertiaError
+    from rled_control.arm.model import MissingInertiaError
 
     arm = _load_arm_model(robot, source)
     try:
@@ -306,13 +306,13 @@ def _load_arm(robot: RobotConfig, source: str | None) -> ArmModel:
 
 
 def _load_arm_model(robot: RobotConfig, source: str | None) -> ArmModel:
+    from rled_control.arm.model import ArmModel
     from rled_control.errors import (
         InvalidTaskAxesError,
         UnknownFrameError,
         UnknownJointError,
         UrdfParseError,
     )
-    from rled_control.model import ArmModel
 
     gravity = tuple(robot.gravity)
     try:

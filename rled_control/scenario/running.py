@@ -8,7 +8,7 @@ from rled_control.scenario.resolution import ResolvedScenario
 from rled_control.scenario.schema import Scenario
 
 if TYPE_CHECKING:
-    from rled_control.result import SimulationResult
+    from rled_control.results.result import SimulationResult
 
 __all__ = ["simulate"]
 
@@ -23,7 +23,7 @@ def simulate(
         progress: show a progress bar (``None``: the simulator's default).
 
     Returns:
-        The trajectory, with its :class:`~rled_control.record.RunRecord` (whose
+        The trajectory, with its :class:`~rled_control.results.record.RunRecord` (whose
         ``scenario`` holds the scenario's name, its complete YAML and the true θ_J).
 
     Raises:
@@ -31,7 +31,7 @@ def simulate(
         SimulationDivergedError: the closed loop diverged (its ``result`` is the partial
             trajectory).
     """
-    from rled_control.simulation import run_closed_loop
+    from rled_control.simulation.run import run_closed_loop
 
     resolved = scenario.resolve() if isinstance(scenario, Scenario) else scenario
     return run_closed_loop(

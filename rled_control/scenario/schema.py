@@ -10,8 +10,8 @@ depends on the arm is checked by :mod:`rled_control.scenario.resolution`.
 The entry points :meth:`Scenario.from_yaml_text`, :meth:`Scenario.from_dict`,
 :meth:`Scenario.resolve` and :meth:`Scenario.from_arm` are the public face of the later stages
 (:mod:`~rled_control.scenario.loading`, :mod:`~rled_control.scenario.resolution`,
-:mod:`rled_control.builder`); each imports its stage when called, so this module imports none
-of them and the package's modules import one way.
+:mod:`rled_control.design.from_arm`); each imports its stage when called, so this module imports
+none of them and the package's modules import one way.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ from pydantic import (
     model_validator,
 )
 
-from rled_control.camera import Camera
 from rled_control.errors import InvalidParameterError
+from rled_control.plant.camera import Camera
 from rled_control.scenario.registry import (
     DEFAULT_CONTROLLER,
     ControllerConfig,
@@ -54,11 +54,11 @@ from rled_control.scenario.values import (
     key_path,
     show,
 )
-from rled_control.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
+from rled_control.simulation.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
 
 if TYPE_CHECKING:
-    from rled_control.actuators import Actuators
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
+    from rled_control.plant.actuators import Actuators
     from rled_control.scenario.resolution import ResolvedScenario
 
 __all__ = [
@@ -123,7 +123,7 @@ class RobotConfig(ConfigSection):
         return self
 
 
-#: YAML key of ``actuators`` → the field of :class:`~rled_control.actuators.Actuators`: the
+#: YAML key of ``actuators`` → the field of :class:`~rled_control.plant.actuators.Actuators`: the
 #: true motor constants have the paper's symbols in YAML and whole words in the code.
 ACTUATOR_FIELDS: dict[str, str] = {
     "L": "inductance",
@@ -159,12 +159,12 @@ class JointLimitsConfig(ConfigSection):
     """What the plant does at the URDF's joint position limits.
 
     Attributes:
-        stops: hard stops at the limits (:mod:`rled_control.joint_stops`), on by default
+        stops: hard stops at the limits (:mod:`rled_control.plant.joint_stops`), on by default
             wherever the URDF gives limits; ``false`` is the paper's unlimited model (the
             paper configs say so).
         stop_frequency: the stops' largest natural frequency, at each joint's lightest
             effective inertia (:meth:`JointStops.from_arm
-            <rled_control.joint_stops.JointStops.from_arm>`).  # [rad/s]
+            <rled_control.plant.joint_stops.JointStops.from_arm>`).  # [rad/s]
     """
 
     stops: bool = True
@@ -241,7 +241,7 @@ class CameraConfig(ConfigSection):
 
     Frames are exposed at ``rate`` and reach the controller ``latency`` plus a seeded jitter
     later; the controller holds the newest frame, predicted forward with its believed
-    kinematics by default (:mod:`rled_control.camera` says why). Off unless given (the paper
+    kinematics by default (:mod:`rled_control.plant.camera` says why). Off unless given (the paper
     configs give none).
 
     Attributes:
@@ -267,12 +267,12 @@ class SimulationConfig(ConfigSection):
     The defaults are the paper reproduction's (``configs/paper_case1.yaml`` states them):
     LSODA at ``rtol = 1e-8``, ``atol = 1e-10`` is tight enough that the reproduced figures
     do not move with the tolerance, and that is why a hand-written config gets it. It is not
-    the fastest: :func:`rled_control.builder.scenario_from_arm` writes ``rtol = atol = 1e-6``
-    (:data:`rled_control.builder.SOLVER_RTOL` gives the measurements), and a slow run of
-    your own may want the same. The rates: 1 kHz, a usual servo rate, at which the paper's
-    current loop is stable in sampled mode (K_D Δt / L = 0.3 < 2), and which resolves its
-    figures. See :class:`rled_control.settings.SimulationSettings`, which owns the rules
-    (noise only in sampled mode, ...) and whose errors name the key here.
+    the fastest: :func:`rled_control.design.from_arm.scenario_from_arm` writes ``rtol = atol =
+    1e-6`` (:data:`rled_control.design.from_arm.SOLVER_RTOL` gives the measurements), and a slow run
+    of your own may want the same. The rates: 1 kHz, a usual servo rate, at which the paper's
+    current loop is stable in sampled mode (K_D Δt / L = 0.3 < 2), and which resolves its figures.
+    See :class:`rled_control.simulation.settings.SimulationSettings`, which owns the rules (noise
+    only in sampled mode, ...) and whose errors name the key here.
 
     Attributes:
         mode: ``continuous`` (controller inside the ODE) or ``sampled`` (zero-order hold).
@@ -286,7 +286,7 @@ class SimulationConfig(ConfigSection):
             paper's exact, instantaneous X).
         max_evaluations_per_second: the solver's stall budget (continuous mode): a run
             stops, keeping its record, past 20,000 + this × the simulated time right-hand
-            sides (:class:`~rled_control.settings.SimulationSettings` says why 50,000).
+            sides (:class:`~rled_control.simulation.settings.SimulationSettings` says why 50,000).
         max_wall_time: a wall-clock stall budget, or ``None`` (none).  # [s]
         backend: ``auto`` (the compiled closed loop when available, else Python),
             ``compiled`` (required) or ``python``; the record says which ran and why.
@@ -305,7 +305,7 @@ class SimulationConfig(ConfigSection):
     backend: Literal["auto", "compiled", "python"] = "auto"
 
     def settings(self) -> SimulationSettings:
-        """The :class:`~rled_control.settings.SimulationSettings` this section describes."""
+        """The :class:`~.simulation.settings.SimulationSettings` this section describes."""
         noise = None if self.noise is None else MeasurementNoise(**self.noise.model_dump())
         camera = None if self.camera is None else Camera(**self.camera.model_dump())
         return SimulationSettings(
@@ -393,7 +393,7 @@ class Scenario(ConfigSection):
         initial_state: q(0) or X(0).
         target: the task-space set point X_d.  # [m]
         horizon: simulated duration, at least
-            :data:`~rled_control.settings.MIN_HORIZON`.  # [s]
+            :data:`~rled_control.simulation.settings.MIN_HORIZON`.  # [s]
         simulation: integration settings.
     """
 
@@ -440,13 +440,13 @@ class Scenario(ConfigSection):
     ) -> Scenario:
         """A complete scenario for ``arm`` without a config file, by the default rules.
 
-        The same as :func:`rled_control.builder.scenario_from_arm`, which documents the
+        The same as :func:`rled_control.design.from_arm.scenario_from_arm`, which documents the
         arguments (``horizon=None``: the builder's rule,
-        :func:`rled_control.builder.default_horizon`; ``controller``: a registered type, its
+        :func:`rled_control.design.from_arm.default_horizon`; ``controller``: a registered type, its
         section by its rule from the SP-ID one the defaults give); ``scenario.to_yaml()``
         writes the result out so the run can be repeated exactly.
         """
-        from rled_control.builder import scenario_from_arm
+        from rled_control.design.from_arm import scenario_from_arm
 
         return scenario_from_arm(
             arm,

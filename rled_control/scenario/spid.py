@@ -1,7 +1,7 @@
 r"""The SP-ID controller in a scenario: its section, its resolution, its registration.
 
 ``controller: {type: spid, ...}`` holds the sections of the paper's law
-(:class:`~rled_control.controllers.spid.SPIDController`, eqs. 9-15 and 36-40):
+(:class:`~rled_control.controllers.spid.law.SPIDController`, eqs. 9-15 and 36-40):
 
 .. code-block:: yaml
 
@@ -38,12 +38,12 @@ YAML key           code / state        quantity                                 
 =================  ==================  ========================================  ==========
 
 The true motor constants are ``actuators: {L, R, K_E, K_N}`` in YAML and
-:class:`~rled_control.actuators.Actuators`' ``inductance``, ``resistance``, ``back_emf``,
+:class:`~rled_control.plant.actuators.Actuators`' ``inductance``, ``resistance``, ``back_emf``,
 ``torque_constant`` in the code (:data:`rled_control.scenario.schema.ACTUATOR_FIELDS`).
 
 The domain objects own their rules and this module maps their errors to paths:
-:class:`~rled_control.controllers.spid.SPIDGains` (signs, K_I = 0 only with
-``allow_zero_integral``), :class:`~rled_control.controllers.spid.SPIDBounds` (each lower bound
+:class:`~rled_control.controllers.spid.law.SPIDGains` (signs, K_I = 0 only with
+``allow_zero_integral``), :class:`~rled_control.controllers.spid.law.SPIDBounds` (each lower bound
 below its upper one) and the controller itself (initial estimates inside their bounds).
 """
 
@@ -56,15 +56,15 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from rled_control.controllers.spid import (
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import SaturationFunction, get_saturation
+from rled_control.controllers.spid.law import (
     SPIDBounds,
     SPIDController,
     SPIDEstimates,
     SPIDGains,
 )
 from rled_control.errors import ConfigError, InvalidParameterError, OutsideBoundsError
-from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.saturation import SaturationFunction, get_saturation
 from rled_control.scenario.registry import (
     ControllerConfig,
     ControllerInputs,
@@ -123,12 +123,12 @@ PER_TASK_AXIS_GAINS = ("Gamma",)
 
 
 class GainsConfig(ConfigSection):
-    r"""SP-ID gains: the fields of :class:`~rled_control.controllers.spid.SPIDGains`.
+    r"""SP-ID gains: the fields of :class:`~rled_control.controllers.spid.law.SPIDGains`.
 
     Each vector gain is a number (every joint, every parameter for ``L_1``, every task axis
     for ``Gamma``) or one value per joint (per parameter, per task axis). The paper's values
     for its robot are in ``configs/paper_case1.yaml``;
-    :func:`rled_control.defaults.default_gains` scales gains for any arm (there are no
+    :func:`rled_control.design.defaults.default_gains` scales gains for any arm (there are no
     defaults here, but for ``Gamma``: a gain has no arm-independent value; ``Gamma = 0``
     switches the extension off).
 
@@ -148,7 +148,7 @@ class GainsConfig(ConfigSection):
         allow_zero_integral: permit K_I = 0 (the integrator off; e.g. to show the gravity
             offset it removes); off by default, as the paper's proof needs K_I > 0.
         Gamma: :math:`\Gamma \succeq 0`, the weight of the composite kinematic term, an
-            **extension of the paper's law** (:class:`~rled_control.controllers.spid.SPIDGains`,
+            **extension of the paper's law** (:class:`~rled_control.controllers.spid.law.SPIDGains`,
             DESIGN.md section 5): a number for every task axis or one value ≥ 0 per task
             axis. 0 (the default, and the paper configs') is law (12) exactly.
     """
@@ -260,10 +260,10 @@ class BoundsConfig(ConfigSection):
 
 
 class SaturationConfig(ConfigSection):
-    """The saturated function s(e) of eqs. 9-13 (see :mod:`rled_control.saturation`).
+    """The saturated function s(e) of eqs. 9-13 (:mod:`~.controllers.parts.saturation`).
 
     The default, ``tanh``, is the paper reproduction's (DESIGN A6). It does not limit the
-    joint-velocity reference: :mod:`rled_control.defaults` explains why an arm built from
+    joint-velocity reference: :mod:`rled_control.design.defaults` explains why an arm built from
     defaults uses ``linear_saturation`` instead (with tanh a 0.35 m error asked for
     8 rad/s, tens of A and kV).
 
@@ -286,8 +286,9 @@ class SaturationConfig(ConfigSection):
 class LimitAvoidanceConfig(ConfigSection):
     r"""Joint-limit avoidance, an **extension of the paper's law** (off unless given).
 
-    The barrier :math:`\mathcal B(q)` of :mod:`rled_control.limit_avoidance` acts in a zone of
-    width :math:`\rho_j` inside each of the URDF's finite joint limits; its gradient joins
+    The barrier :math:`\mathcal B(q)` of :mod:`rled_control.controllers.parts.limit_avoidance` acts
+    in a zone of width :math:`\rho_j` inside each of the URDF's finite joint limits; its gradient
+    joins
     :math:`\hat J^T s(e)` in (9)-(11) and (13). Joints without limits are unaffected (their
     entries are ignored).
 

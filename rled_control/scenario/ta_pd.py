@@ -1,7 +1,7 @@
 r"""The oracle ``ta_pd`` in a scenario: its section, resolution, rule and registration.
 
 ``controller: {type: ta_pd, ...}``
-(:class:`~rled_control.controllers.ta_pd.TakegakiArimotoPD`: Takegaki & Arimoto's
+(:class:`~rled_control.controllers.ta_pd.law.TakegakiArimotoPD`: Takegaki & Arimoto's
 transposed-Jacobian PD with gravity compensation [18], with the **exact** J, g and K_N, then a
 PI current loop). It is the one registered type that **reads the true model**
 (``reads_true_model``): :class:`~rled_control.scenario.registry.ControllerInputs` gives it
@@ -47,12 +47,12 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from rled_control.controllers.current_loop import PICurrentLoop
-from rled_control.controllers.ta_pd import TakegakiArimotoGains, TakegakiArimotoPD
+from rled_control.arm.ik import inverse_kinematics
+from rled_control.controllers.parts.current_loop import PICurrentLoop
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.ta_pd.law import TakegakiArimotoGains, TakegakiArimotoPD
 from rled_control.errors import ConfigError, InvalidParameterError
-from rled_control.ik import inverse_kinematics
-from rled_control.limit_avoidance import LimitAvoidance
-from rled_control.saturation import SaturationFunction
 from rled_control.scenario.current_loop import (
     ActuatorEstimatesConfig,
     CurrentLoopConfig,

@@ -2,8 +2,8 @@
 
 A base is a scenario file (:class:`ConfigBase`), a scenario given inline or as a ``Scenario``
 object (:class:`ScenarioBase`), or an arm completed by the rules of
-:func:`rled_control.builder.scenario_from_arm` (:class:`ArmBase`). In YAML the keys say which:
-``config``, ``scenario``, or ``robot``/``urdf``. Each base's ``label`` is its value in the
+:func:`rled_control.design.from_arm.scenario_from_arm` (:class:`ArmBase`). In YAML the keys say
+which: ``config``, ``scenario``, or ``robot``/``urdf``. Each base's ``label`` is its value in the
 table's ``base`` column.
 """
 
@@ -75,7 +75,7 @@ class ScenarioBase(SpecSection):
 
 
 class ArmBase(SpecSection):
-    """A base scenario for any arm, by the rules of :func:`rled_control.builder.scenario_from_arm`.
+    """A base scenario for any arm, by the rules of :func:`~.design.from_arm.scenario_from_arm`.
 
     Attributes:
         robot: an ``example-robot-data`` robot (or ``urdf``).

@@ -44,7 +44,7 @@ from rled_control.sweep.spec import ArmBase, ConfigBase, SweepSpec, SweepSpecErr
 from rled_control.sweep.targets import TargetDrawError, draw_targets
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
     from rled_control.scenario import Scenario
 
 #: Length of a run id (hex digits of a SHA-256).
@@ -170,7 +170,7 @@ def _load_base(index: int, base: Any, spec: SweepSpec) -> _LoadedBase:
 
 
 def _load_arm_base(where: str, base: ArmBase, spec: SweepSpec) -> _LoadedBase:
-    from rled_control.builder import start_configuration
+    from rled_control.design.from_arm import start_configuration
     from rled_control.scenario import Scenario
 
     recipe = ArmRecipe(

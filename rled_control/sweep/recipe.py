@@ -7,7 +7,7 @@ rebuild its scenario without the client's files (only the URDF, or the
 
 * a :data:`BaseRecipe`: a :class:`ScenarioRecipe` (a scenario's data, from a config file or
   given inline) or an :class:`ArmRecipe` (an arm and the rules of
-  :func:`rled_control.builder.scenario_from_arm`);
+  :func:`rled_control.design.from_arm.scenario_from_arm`);
 * :class:`RunInputs`, the named inputs ``seed``, ``kinematic_error``, ``actuator_error``,
   ``target``, ``mode``;
 * the path values ``(path, value)`` of the spec's ``overrides``, ``grid`` and ``random``.
@@ -21,7 +21,7 @@ is that gain, the rest as derived).
 **Scenario base.** The path values are applied first, then the named inputs:
 ``target`` sets ``target``, ``mode`` sets ``simulation.mode``, and the error levels redraw
 the initial estimates around the scenario's *true* values by the rule of the arm path
-(:func:`rled_control.uncertainty.draw_estimates`, seeded by ``seed``, 0 without a seed
+(:func:`rled_control.design.uncertainty.draw_estimates`, seeded by ``seed``, 0 without a seed
 axis):
 
 * ``kinematic_error`` σ_J redraws :math:`\hat\theta_J(0)` around the URDF's
@@ -51,8 +51,8 @@ from rled_control.errors import RLEDControlError
 from rled_control.sweep.paths import ScenarioPath, set_path
 
 if TYPE_CHECKING:
-    from rled_control.actuators import Actuators
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
+    from rled_control.plant.actuators import Actuators
     from rled_control.scenario import Scenario
 
 #: The scenario fields each named input sets (on a scenario base; on an arm base, the
@@ -183,7 +183,7 @@ def _arm(
     package_dirs: tuple[str, ...],
 ) -> ArmModel:
     """The arm of an arm recipe, loaded once per process (as ``rled-control run`` loads it)."""
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
     options: dict[str, Any] = {
         "tip": tip,
@@ -235,7 +235,7 @@ def _redraw_estimates(data: dict[str, Any], inputs: RunInputs, truth: _Truth) ->
     Raises:
         RedrawError: the scenario's controller is not one of :data:`REDRAWN_CONTROLLERS`.
     """
-    from rled_control.uncertainty import draw_estimates
+    from rled_control.design.uncertainty import draw_estimates
 
     controller = dict(data["controller"])
     kind = str(controller.get("type", "spid"))
@@ -290,7 +290,7 @@ def scenario_data(
             true values cannot be resolved (a redraw of its estimates).
     """
     if isinstance(recipe, ArmRecipe):
-        from rled_control.builder import scenario_from_arm
+        from rled_control.design.from_arm import scenario_from_arm
 
         target = inputs.target if inputs.target is not None else recipe.target
         built = scenario_from_arm(

@@ -10,7 +10,7 @@ the sweep.
 A run cannot crawl for ever: the scenario's stall budgets stop it
 (``simulation.max_evaluations_per_second``, deterministic and on by default, and
 ``simulation.max_wall_time`` when set, e.g. by ``rled-control sweep --time-limit``;
-:class:`~rled_control.settings.SimulationSettings`), and it is a ``stalled`` row with the
+:class:`~rled_control.simulation.settings.SimulationSettings`), and it is a ``stalled`` row with the
 record up to then.
 
 A row holds the run's input columns (:class:`~rled_control.sweep.plan.PlannedRun`), its
@@ -22,8 +22,8 @@ spent on it (building and resolving included; ``wall_time`` is the simulation's)
 summary figure is one entry in :data:`OUTCOME_COLUMNS`.
 
 ``reason`` is a short key to group by: for a run with a record (``ok``, ``diverged``,
-``stalled``) the verdict of :func:`rled_control.diagnosis.diagnose` (a key of
-:data:`rled_control.diagnosis.REASONS`: ``reached``, ``still_converging``, ``joint_limit``,
+``stalled``) the verdict of :func:`rled_control.results.diagnosis.diagnose` (a key of
+:data:`rled_control.results.diagnosis.REASONS`: ``reached``, ``still_converging``, ``joint_limit``,
 ``diverged``, ...); for an ``error`` row the error's type (``ConfigError``, ...); for an
 ``interrupted`` row ``interrupted``. ``reason_detail`` is the sentence with the numbers.
 """

@@ -17,13 +17,13 @@ import numpy as np
 from rled_control.errors import RLEDControlError
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
 #: Smallest distance of a drawn target from the tip's start position [m]: 50 times the 1 mm
 #: band a run is judged on, so that every target asks for a move.
 TARGET_MIN_DISTANCE = 0.05
 #: Fraction of each joint's range kept clear of its limits in a drawn configuration (the
-#: margin of :func:`rled_control.builder.start_configuration`).
+#: margin of :func:`rled_control.design.from_arm.start_configuration`).
 LIMIT_MARGIN = 0.1
 #: Configurations drawn per requested target before giving up.
 DRAWS_PER_TARGET = 1000

@@ -1,7 +1,7 @@
 """Browser playback of a simulation: live meshcat viewer, self-contained HTML, notebooks.
 
 Visualisation stays out of the model, plant and controller: everything here reads a finished
-:class:`~rled_control.result.SimulationResult` (and rebuilds the arm and its believed
+:class:`~rled_control.results.result.SimulationResult` (and rebuilds the arm and its believed
 kinematics from the result's record unless they are given).
 
 - :func:`to_html` (alias :func:`export_html`) writes one HTML file that plays the animation
@@ -41,7 +41,7 @@ from rled_control.viz.meshcat import SceneRecording, html_document, record_scene
 from rled_control.viz.viewer_patch import ViewerPatchError
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
 __all__ = [
     "BrowserTimeoutError",

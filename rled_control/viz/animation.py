@@ -33,14 +33,14 @@ from numpy.typing import NDArray
 from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
-    from rled_control.record import RunRecord
+    from rled_control.arm.model import ArmModel
+    from rled_control.results.record import RunRecord
 
 Array = NDArray[np.float64]
 
 
 class ResultLike(Protocol):
-    """The fields of a :class:`rled_control.result.SimulationResult` a playback reads."""
+    """The fields of a :class:`rled_control.results.result.SimulationResult` a playback reads."""
 
     @property
     def t(self) -> Array:

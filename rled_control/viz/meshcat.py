@@ -50,7 +50,7 @@ from rled_control.viz.animation import Playback
 from rled_control.viz.viewer_patch import patched_viewer_js
 
 if TYPE_CHECKING:
-    from rled_control.model import ArmModel
+    from rled_control.arm.model import ArmModel
 
 Array = NDArray[np.float64]
 

@@ -1,0 +1,751 @@
+r"""The paper's step 1: the desired armature current of Liu & Poignet (eqs. 9-15).
+
+Backstepping step 1 designs the current :math:`I_d` the motors should carry, with
+:math:`e = X - X_d`:
+
+.. math::
+
+    I_d &= -\hat K_N^{-1}\left(\hat J^T(q) K_p s(e) + K_v v + K_I z\right), \quad
+        \dot z = y \qquad (9) \\
+    \dot v &= -\Lambda v + \dot q + \alpha \hat J^T(q) s(e) \qquad (10) \\
+    y &= \dot q + \alpha \hat J^T(q) s(e) \qquad (11) \\
+    \dot{\hat\theta}_J &= \Phi_1 L_1 \left[Y_J^T(q, \dot q) s(e)
+        - Y_h^T(q)\,\Gamma\,\varepsilon\right], \quad
+        \varepsilon = h(q, \hat\theta_J) - X \qquad (12 + \text{composite}) \\
+    \dot{\hat\theta}_K &= -\Phi_2 L_2 \operatorname{diag}(\dot q) \hat J^T(q) s(e) \qquad (13)
+
+with the projections Φ₁ (14) and Φ₂ (15) of :mod:`rled_control.controllers.parts.projection`. Its
+rate
+:math:`\dot I_d`, which the SP-ID voltage (36) feeds forward, is computed analytically from
+what the controller has (no :math:`\ddot q`, no true Jacobian): with
+:math:`w = \hat J^T k_p s(e) + K_v v + K_I z`, so that :math:`I_d = -w / \hat\theta_K`
+elementwise,
+
+.. math::
+
+    \dot I_d &= -\dot w / \hat\theta_K + w\, \dot{\hat\theta}_K / \hat\theta_K^2 \\
+    \dot w &= \dot{\hat J}^T k_p s(e) + \hat J^T k_p \left(s'(e) \odot \hat J(q)\dot q\right)
+        + K_v \dot v + K_I y,
+
+:math:`\dot{\hat J}` the total derivative of :math:`\hat J(q, \hat\theta_J)` along
+:math:`(\dot q, \dot{\hat\theta}_J)` (``regressor.jacobian_dot``).
+
+Γ = 0 (the default) is the paper's law (12) bit for bit (the composite term is skipped); Γ ⪰ 0,
+one entry per task axis, adds the composite kinematic term, an extension
+(:mod:`rled_control.controllers.spid.law` and DESIGN.md section 5).
+
+The optional joint-limit barrier (:mod:`rled_control.controllers.parts.limit_avoidance`, an
+extension) replaces
+:math:`\hat J^T s(e)` by :math:`\hat J^T s(e) + \nabla\mathcal B(q)` in (9)-(11) and (13).
+
+:class:`DesiredCurrentLaw` is this step alone, shared by the controllers that use it: the
+SP-ID law (:mod:`rled_control.controllers.spid.law`, which adds the voltage (36)-(40)) and the
+cascades that track :math:`I_d` with a PI current loop instead
+(:mod:`rled_control.controllers.adaptive_jacobian_cascade.law`,
+:mod:`rled_control.controllers.approximate_jacobian.law`). It works on the head of its
+controller's state vector, ``[v, z, θ̂_J, θ̂_K, ...]`` (:class:`StepOneSlices`), and writes the
+rates of those blocks into the controller's derivative buffer. It is built from the kinematic
+regressor's structure, the target and its own gains and estimates; it has no access to the
+plant or the true arm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from rled_control.controllers.base import EstimateInfo
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.parameters import (
+    diagonal_gain,
+    jsonable,
+    scalar_gain,
+    sized,
+    vector,
+)
+from rled_control.controllers.parts.projection import project_kinematic, project_positive
+from rled_control.controllers.parts.saturation import SaturationFunction, Tanh
+from rled_control.controllers.protocols import (
+    KinematicRegressorLike,
+    ProjectionBounds,
+    StepOneGainsLike,
+)
+from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.measurement import Measurement
+
+__all__ = [
+    "DesiredCurrent",
+    "DesiredCurrentBatch",
+    "DesiredCurrentGains",
+    "DesiredCurrentLaw",
+    "StepOneSlices",
+    "step_one_estimate_info",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class DesiredCurrentGains:
+    """The gains of step 1, (9)-(13) (all diagonal), for the controllers that use it alone.
+
+    Every gain except ``k_p`` and ``alpha`` is a positive diagonal matrix given as a scalar,
+    its diagonal or a diagonal matrix (read-only arrays after construction; 0-d for a
+    scalar). ``L_1`` and ``L_2`` may be ``None`` for a law without adaptation.
+
+    Attributes:
+        k_p: proportional gain, K_p = k_p I (eq. 9).
+        K_v: gain on the filtered velocity v (eq. 9), (n,).
+        K_I: integral gain (eq. 9), (n,); zero only with ``allow_zero_integral``.
+        Lambda: filter pole Λ of v (eq. 10), (n,). [1/s]
+        alpha: the positive constant α of eqs. (10)-(11).
+        L_1: kinematic adaptation gain (eq. 12), (l,), or ``None`` (no adaptation).
+        L_2: torque-constant adaptation gain (eq. 13), (n,), or ``None`` (no adaptation).
+        allow_zero_integral: permit K_I = 0 (integrator off).
+        Gamma: Γ ⪰ 0 of the composite kinematic term, one entry per task axis (m,) or a
+            scalar; default 0, the paper's law (12) (an extension; read only with L_1).
+
+    Raises:
+        InvalidParameterError: a gain is not positive, finite, scalar/1-D or diagonal (the
+            message names the gain).
+    """
+
+    k_p: float
+    K_v: np.ndarray
+    K_I: np.ndarray
+    Lambda: np.ndarray
+    alpha: float
+    L_1: np.ndarray | None = None
+    L_2: np.ndarray | None = None
+    allow_zero_integral: bool = False
+    Gamma: np.ndarray = field(default_factory=lambda: np.array(0.0))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "k_p", scalar_gain("k_p", self.k_p))
+        object.__setattr__(self, "alpha", scalar_gain("alpha", self.alpha))
+        for name in ("K_v", "K_I", "Lambda", "L_1", "L_2", "Gamma"):
+            value = getattr(self, name)
+            if value is None and name in ("L_1", "L_2"):
+                continue
+            allow_zero = name == "Gamma" or (name == "K_I" and bool(self.allow_zero_integral))
+            object.__setattr__(self, name, diagonal_gain(name, value, allow_zero))
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether both adaptation gains are given."""
+        return self.L_1 is not None and self.L_2 is not None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary of the gains (``L_1``, ``L_2`` only when given)."""
+        return {
+            f.name: jsonable(getattr(self, f.name))
+            for f in fields(self)
+            if getattr(self, f.name) is not None
+        }
+
+
+class DesiredCurrent(NamedTuple):
+    """One evaluation of step 1 (its state rates are in the caller's derivative buffer).
+
+    Attributes:
+        desired_current: I_d of eq. (9) (n,). [A]
+        desired_current_rate: İ_d (n,) (module docstring), or ``None`` when not asked for.
+            [A/s]
+        y: the signal y of eq. (11) (n,), a view of the derivative buffer (ż = y).
+        error: e = X − X_d (m,). [m]
+    """
+
+    desired_current: np.ndarray
+    desired_current_rate: np.ndarray | None
+    y: np.ndarray
+    error: np.ndarray
+
+
+class DesiredCurrentBatch(NamedTuple):
+    """Step 1 on a batch of N samples (each field gains a leading batch axis).
+
+    Attributes:
+        error: e (N, m). [m]
+        desired_current: I_d (N, n). [A]
+        desired_current_rate: İ_d (N, n), or ``None`` when not asked for. [A/s]
+        y: y of (11) (N, n).
+        v_dot: v̇ of (10) (N, n).
+        theta_J_dot: θ̂̇_J of (12), (14) (N, l). [m/s]
+        theta_K_dot: θ̂̇_K of (13), (15) (N, n). [N·m/(A·s)]
+    """
+
+    error: np.ndarray
+    desired_current: np.ndarray
+    desired_current_rate: np.ndarray | None
+    y: np.ndarray
+    v_dot: np.ndarray
+    theta_J_dot: np.ndarray
+    theta_K_dot: np.ndarray
+
+
+@dataclass(frozen=True)
+class StepOneSlices:
+    """Where step 1's blocks lie at the head of the controller state.
+
+    Attributes:
+        v: filtered velocity of (10).
+        z: integral of (9).
+        theta_J: kinematic estimate θ̂_J.
+        theta_K: diagonal of K̂_N.
+        size: 3n + l, the length of the head.
+    """
+
+    v: slice
+    z: slice
+    theta_J: slice
+    theta_K: slice
+    size: int
+
+
+def step_one_estimate_info(
+    n: int,
+    l: int,  # noqa: E741
+    bounds: ProjectionBounds,
+    *,
+    adaptive: bool = True,
+) -> tuple[EstimateInfo, EstimateInfo]:
+    """θ̂_J and θ̂_K as the record describes them (adapted by (12)-(13), or frozen).
+
+    Args:
+        n: number of joints.
+        l: number of kinematic parameters.
+        bounds: the projection bounds (14)-(15).
+        adaptive: whether (12)-(13) adapt them; otherwise they keep their initial values,
+            no equation is named and no bounds are described (nothing projects them).
+    """
+    kinematic = EstimateInfo(
+        "theta_J",
+        r"\hat\theta_J",
+        "kinematic parameters" if adaptive else "kinematic parameters (frozen)",
+        "m",
+        "kinematic_parameter",
+        l,
+        lower=tuple(bounds.theta_J_min.tolist()) if adaptive else None,
+        upper=tuple(bounds.theta_J_max.tolist()) if adaptive else None,
+        truth="kinematic_parameters",
+        equation="12" if adaptive else "",
+    )
+    torque = EstimateInfo(
+        "theta_K",
+        r"\hat\theta_K",
+        "diagonal of K̂_N in I_d" if adaptive else "diagonal of K̂_N in I_d (frozen)",
+        "N·m/A",
+        "joint",
+        n,
+        lower=(bounds.theta_K_min,) * n if adaptive else None,
+        upper=(math.inf,) * n if adaptive else None,
+        positive=True,
+        truth="torque_constant",
+        equation="13" if adaptive else "",
+    )
+    return kinematic, torque
+
+
+class DesiredCurrentLaw:
+    """Step 1 of the paper, eqs. (9)-(15): I_d, its rate, and the rates of v, z, θ̂_J, θ̂_K.
+
+    Args:
+        regressor: the kinematic regressor (Ĵ, Y_J, dĴ/dt); the chain's structure only.
+        target: the desired task position X_d (m,). [m]
+        k_p: K_p = k_p I (eq. 9).
+        K_v: (eq. 9), a scalar or (n,).
+        K_I: (eq. 9), a scalar or (n,).
+        Lambda: Λ (eq. 10), a scalar or (n,). [1/s]
+        alpha: α (eqs. 10-11).
+        L_1: (eq. 12), a scalar or (l,); only read when ``adapt``.
+        L_2: (eq. 13), a scalar or (n,); only read when ``adapt``.
+        theta_J: θ̂_J(0) (l,), inside ``bounds``. [m]
+        theta_K: θ̂_K(0), a scalar or (n,), ≥ ``bounds.theta_K_min``. [N·m/A]
+        bounds: the projection bounds (14)-(15).
+        saturation: s(e) (default tanh).
+        adapt: whether (12)-(13) adapt θ̂_J, θ̂_K (False: their rates are zero).
+        limit_avoidance: the joint-limit barrier (an extension), or ``None``.
+        Gamma: Γ ⪰ 0 of the composite kinematic term (an extension), a scalar or (m,);
+            ``None`` or 0: the paper's law (12), the term skipped.
+
+    Raises:
+        InvalidParameterError: wrong target shape, a gain of the wrong size or a negative Γ,
+            an adaptation
+            gain missing with ``adapt``, or sizes that do not match the regressor.
+        OutsideBoundsError: θ̂_J(0) outside its bounds, θ̂_K(0) below theta_K_min.
+    """
+
+    def __init__(
+        self,
+        regressor: KinematicRegressorLike,
+        target: Any,
+        *,
+        k_p: float,
+        K_v: np.ndarray,
+        K_I: np.ndarray,
+        Lambda: np.ndarray,
+        alpha: float,
+        L_1: np.ndarray | None,
+        L_2: np.ndarray | None,
+        theta_J: np.ndarray,
+        theta_K: np.ndarray,
+        bounds: ProjectionBounds,
+        saturation: SaturationFunction | None = None,
+        adapt: bool = True,
+        limit_avoidance: LimitAvoidance | None = None,
+        Gamma: Any = None,
+    ) -> None:
+        n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
+        if limit_avoidance is not None and (
+            not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
+        ):
+            raise InvalidParameterError(
+                "limit_avoidance",
+                limit_avoidance,
+                "must be a rled_control.controllers.parts.limit_avoidance.LimitAvoidance"
+                f" for n = {n} joints",
+            )
+        self._barrier = limit_avoidance
+        saturation = Tanh() if saturation is None else saturation
+        if not isinstance(saturation, SaturationFunction):
+            raise InvalidParameterError(
+                "saturation",
+                saturation,
+                "must be a rled_control.controllers.parts.saturation.SaturationFunction",
+            )
+        target_array = vector("target", target)
+        if target_array.shape != (m,):
+            raise InvalidParameterError(
+                "target", target, f"must have shape ({m},) (task axes of the regressor)"
+            )
+        self._regressor = regressor
+        self._target = target_array
+        self._saturation = saturation
+        self._adapt = bool(adapt)
+        self._n, self._m, self._l = n, m, l
+        self._parameter_names = tuple(regressor.names)
+
+        joints = f"n = {n} joints"
+        params = f"l = {l} kinematic parameters {self._parameter_names}"
+        self._k_p = float(k_p)
+        self._alpha = float(alpha)
+        self._K_v = sized("K_v", np.asarray(K_v, dtype=float), n, joints)
+        self._K_I = sized("K_I", np.asarray(K_I, dtype=float), n, joints)
+        self._Lambda = sized("Lambda", np.asarray(Lambda, dtype=float), n, joints)
+        if self._adapt and (L_1 is None or L_2 is None):
+            raise InvalidParameterError(
+                "L_1/L_2", (L_1, L_2), "the adaptation gains are needed when adapt is true"
+            )
+        self._L_1 = np.zeros(l) if L_1 is None else sized("L_1", np.asarray(L_1), l, params)
+        self._L_2 = np.zeros(n) if L_2 is None else sized("L_2", np.asarray(L_2), n, joints)
+        gamma = diagonal_gain("Gamma", 0.0 if Gamma is None else Gamma, allow_zero=True)
+        self._Gamma = sized("Gamma", gamma, m, f"m = {m} task axes")
+        self._composite = self._adapt and bool(np.any(self._Gamma > 0.0))
+
+        if bounds.theta_J_min.shape != (l,):
+            raise InvalidParameterError(
+                "theta_J_min/theta_J_max",
+                bounds.theta_J_min.tolist(),
+                f"must have {l} entries ({params})",
+            )
+        self._bounds = bounds
+        self._theta_J_min = bounds.theta_J_min
+        self._theta_J_max = bounds.theta_J_max
+        self._theta_K_min = bounds.theta_K_min
+
+        theta_J0 = vector("theta_J", theta_J)
+        if theta_J0.shape != (l,):
+            raise InvalidParameterError(
+                "theta_J", theta_J0.tolist(), f"must have {l} entries ({params})"
+            )
+        outside = (theta_J0 < bounds.theta_J_min) | (theta_J0 > bounds.theta_J_max)
+        if np.any(outside):
+            names = [p for p, o in zip(self._parameter_names, outside, strict=True) if o]
+            index = int(np.flatnonzero(outside)[0])
+            below = bool(theta_J0[index] < bounds.theta_J_min[index])
+            raise OutsideBoundsError(
+                "theta_J",
+                theta_J0.tolist(),
+                f"initial estimate outside its projection bounds for {names}: "
+                f"[{bounds.theta_J_min.tolist()}, {bounds.theta_J_max.tolist()}]",
+                index=index,
+                entry=self._parameter_names[index],
+                entry_value=float(theta_J0[index]),
+                bound_name="theta_J_min" if below else "theta_J_max",
+                bound=float((bounds.theta_J_min if below else bounds.theta_J_max)[index]),
+            )
+        theta_K0 = sized("theta_K", np.asarray(theta_K, dtype=float), n, joints)
+        if np.any(theta_K0 < bounds.theta_K_min):
+            index = int(np.flatnonzero(theta_K0 < bounds.theta_K_min)[0])
+            raise OutsideBoundsError(
+                "theta_K",
+                theta_K0.tolist(),
+                f"must be >= theta_K_min = {bounds.theta_K_min}",
+                index=index,
+                entry=None,
+                entry_value=float(theta_K0[index]),
+                bound_name="theta_K_min",
+                bound=float(bounds.theta_K_min),
+            )
+        self._initial_head = np.concatenate((np.zeros(2 * n), theta_J0, theta_K0))
+        self._initial_head.setflags(write=False)
+        self._slices = StepOneSlices(
+            v=slice(0, n),
+            z=slice(n, 2 * n),
+            theta_J=slice(2 * n, 2 * n + l),
+            theta_K=slice(2 * n + l, 3 * n + l),
+            size=3 * n + l,
+        )
+        # Hot-path shortcuts (bound methods of the regressor and the saturation).
+        self._jacobian = regressor.jacobian
+        self._Y = regressor.Y
+        self._jacobian_dot = regressor.jacobian_dot
+        if self._composite:  # the composite term's h(q, θ̂_J) and Y_h(q)
+            self._position = regressor.position
+            self._Y_h = regressor.Y_h
+        self._s_and_prime = saturation.s_and_prime
+        self._KvKI = np.hstack((np.diag(self._K_v), np.diag(self._K_I)))  # (n, 2n)
+        self._neg_L_2 = -self._L_2
+        # Hot-path test "θ̂_J and θ̂_K strictly inside their bounds" as |θ̂ − mid| < half on the
+        # contiguous block [θ̂_J, θ̂_K], conservative (it may send an interior estimate
+        # through the exact projections, never the reverse): infinite bounds are replaced by
+        # finite surrogates 1e6 beyond the other bound (θ̂_K: [θ_K,min, θ_K,min + 2e6]).
+        lower = np.concatenate((self._theta_J_min, np.full(n, self._theta_K_min)))
+        upper = np.concatenate((self._theta_J_max, np.full(n, np.inf)))
+        other = np.where(np.isfinite(upper), upper, np.where(np.isfinite(lower), lower, 0.0))
+        lower_s = np.where(np.isfinite(lower), lower, other - 1e6)
+        other = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper, 0.0))
+        upper_s = np.where(np.isfinite(upper), upper, other + 2e6)
+        self._JK = slice(self._slices.theta_J.start, self._slices.theta_K.stop)
+        self._JK_mid = 0.5 * (lower_s + upper_s)
+        self._JK_half = 0.5 * (upper_s - lower_s) * (1.0 - 1e-12)
+        self._zero_l = np.zeros(l)
+        self._zero_l.setflags(write=False)
+        self._zero_n = np.zeros(n)
+        self._zero_n.setflags(write=False)
+
+    @classmethod
+    def from_gains(
+        cls,
+        regressor: KinematicRegressorLike,
+        target: Any,
+        gains: StepOneGainsLike,
+        *,
+        theta_J: Any,
+        theta_K: Any,
+        bounds: ProjectionBounds,
+        saturation: SaturationFunction | None = None,
+        adapt: bool = True,
+        limit_avoidance: LimitAvoidance | None = None,
+    ) -> DesiredCurrentLaw:
+        """The law with the step-1 gains of ``gains`` (an SPIDGains or a DesiredCurrentGains).
+
+        Γ comes from the gains too (0 by default: the paper's law (12)).
+        """
+        return cls(
+            regressor,
+            target,
+            k_p=gains.k_p,
+            K_v=gains.K_v,
+            K_I=gains.K_I,
+            Lambda=gains.Lambda,
+            alpha=gains.alpha,
+            L_1=gains.L_1,
+            L_2=gains.L_2,
+            theta_J=np.asarray(theta_J, dtype=float),
+            theta_K=np.asarray(theta_K, dtype=float),
+            bounds=bounds,
+            saturation=saturation,
+            adapt=adapt,
+            limit_avoidance=limit_avoidance,
+            Gamma=gains.Gamma,
+        )
+
+    # ---------------------------------------------------------------------------- values
+
+    @property
+    def regressor(self) -> KinematicRegressorLike:
+        """The kinematic regressor (structure only; no true parameters)."""
+        return self._regressor
+
+    @property
+    def target(self) -> np.ndarray:
+        """X_d (m,), read-only [m]."""
+        return self._target
+
+    @property
+    def saturation(self) -> SaturationFunction:
+        """The saturated function s(e)."""
+        return self._saturation
+
+    @property
+    def bounds(self) -> ProjectionBounds:
+        """The projection bounds (14)-(15)."""
+        return self._bounds
+
+    @property
+    def adapt(self) -> bool:
+        """Whether θ̂_J and θ̂_K adapt."""
+        return self._adapt
+
+    @property
+    def limit_avoidance(self) -> LimitAvoidance | None:
+        """The joint-limit barrier, or ``None``."""
+        return self._barrier
+
+    @property
+    def slices(self) -> StepOneSlices:
+        """Where v, z, θ̂_J, θ̂_K lie at the head of the state."""
+        return self._slices
+
+    @property
+    def initial_head(self) -> np.ndarray:
+        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0)]`` (3n + l,), read-only."""
+        return self._initial_head
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the kinematic parameters θ_J (the regressor's)."""
+        return self._parameter_names
+
+    def gains(self) -> DesiredCurrentGains:
+        """The gains, sized (n,) and (l,) (``L_1``, ``L_2`` ``None`` without adaptation)."""
+        return DesiredCurrentGains(
+            k_p=self._k_p,
+            K_v=self._K_v,
+            K_I=self._K_I,
+            Lambda=self._Lambda,
+            alpha=self._alpha,
+            L_1=self._L_1 if self._adapt else None,
+            L_2=self._L_2 if self._adapt else None,
+            allow_zero_integral=bool(np.any(self._K_I == 0.0)),
+            Gamma=self._Gamma,
+        )
+
+    @property
+    def composite(self) -> bool:
+        """Whether the composite kinematic term is on (adapting, some Γ entry > 0)."""
+        return self._composite
+
+    def estimate_info(self) -> tuple[EstimateInfo, EstimateInfo]:
+        """θ̂_J and θ̂_K (:func:`step_one_estimate_info`)."""
+        return step_one_estimate_info(self._n, self._l, self._bounds, adaptive=self._adapt)
+
+    # --------------------------------------------------------------------------- the law
+
+    def evaluate(
+        self,
+        measurement: Measurement,
+        x: np.ndarray,
+        derivative: np.ndarray,
+        rate: bool = True,
+    ) -> DesiredCurrent:
+        """Evaluate (9)-(15) at a measurement; write the head's rates into ``derivative``.
+
+        The hot path of a simulation (few NumPy calls, no validation). Without adaptation
+        every entry of ``derivative`` from θ̂_J's on is set to zero: the caller writes its own
+        blocks after this call.
+
+        Args:
+            measurement: X (m,), q, q̇, I (n,).
+            x: the controller state, whose head is ``[v, z, θ̂_J, θ̂_K]``.
+            derivative: the controller's state-derivative buffer (same length as ``x``).
+            rate: also compute İ_d (which needs dĴ/dt).
+
+        Returns:
+            :class:`DesiredCurrent`.
+        """
+        n = self._n
+        n2 = 2 * n
+        sl = self._slices
+        q = measurement.q
+        qd = measurement.qd
+        theta_J = x[sl.theta_J]
+        theta_K = x[sl.theta_K]
+        # Near a bound (hot-path test), the estimate is the projection of the integrator's
+        # state onto the box: an ODE solver's step may cross a bound by its tolerance.
+        near_bound = bool(np.count_nonzero(np.abs(x[self._JK] - self._JK_mid) >= self._JK_half))
+        if near_bound:
+            theta_J = np.clip(theta_J, self._theta_J_min, self._theta_J_max)
+            theta_K = np.maximum(theta_K, self._theta_K_min)
+
+        error = measurement.X - self._target
+        s, s_prime = self._s_and_prime(error)  # s(e), s'(e)
+        J = self._jacobian(q, theta_J)  # Ĵ (m, n)
+        JTs = s.dot(J)  # Ĵᵀ s(e)   (s.dot(J) == J.T @ s)
+        barrier_curvature = None
+        if self._barrier is not None and self._barrier.inside_zone(q):
+            # extension: p = Ĵᵀ s(e) + ∇𝓑(q) replaces Ĵᵀ s(e) in (9)-(11), (13)
+            barrier = self._barrier.terms(q)
+            JTs = JTs + barrier.gradient
+            barrier_curvature = barrier.curvature
+
+        y = derivative[n:n2]  # ż = y  (9)
+        np.multiply(JTs, self._alpha, out=y)
+        y += qd  # y = q̇ + α Ĵᵀ s(e)  (11)
+        v_dot = derivative[:n]
+        np.multiply(self._Lambda, x[:n], out=v_dot)
+        np.subtract(y, v_dot, out=v_dot)  # v̇ = −Λ v + y  (10)
+
+        if self._adapt:
+            theta_J_dot = derivative[sl.theta_J]  # L₁ Y_Jᵀ s(e)  (12)
+            rate_J = s.dot(self._Y(q, qd))
+            if self._composite:  # − L₁ Y_hᵀ Γ ε,  ε = h(q, θ̂_J) − X
+                epsilon = self._position(q, theta_J) - measurement.X
+                rate_J -= (self._Gamma * epsilon).dot(self._Y_h(q))
+            np.multiply(self._L_1, rate_J, out=theta_J_dot)
+            theta_K_dot = derivative[sl.theta_K]  # −L₂ diag(q̇) Ĵᵀ s(e)  (13)
+            np.multiply(self._neg_L_2, qd, out=theta_K_dot)
+            theta_K_dot *= JTs
+            # Φ₁ (14), Φ₂ (15): only needed when θ̂_J or θ̂_K touches a bound
+            if near_bound:
+                derivative[sl.theta_J] = project_kinematic(
+                    theta_J, theta_J_dot, self._theta_J_min, self._theta_J_max
+                )
+                derivative[sl.theta_K] = project_positive(theta_K, theta_K_dot, self._theta_K_min)
+        else:
+            theta_J_dot = self._zero_l
+            theta_K_dot = self._zero_n
+            derivative[sl.theta_J.start :] = 0.0
+
+        # w = Ĵᵀ k_p s(e) + K_v v + K_I z,  I_d = −w / θ̂_K  (9)
+        w = self._KvKI.dot(x[:n2])
+        w += self._k_p * JTs
+        minus_inverse_K = np.divide(-1.0, theta_K)
+        I_d = np.multiply(w, minus_inverse_K)  # [A]
+        if not rate:
+            return DesiredCurrent(I_d, None, y, error)
+
+        # ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ Ĵ q̇) + K_v v̇ + K_I y,  with (v̇, y) = derivative[:2n]
+        J_dot = self._jacobian_dot(q, qd, theta_J, theta_J_dot)
+        w_dot = s.dot(J_dot)
+        w_dot += (s_prime * J.dot(qd)).dot(J)
+        if barrier_curvature is not None:  # d/dt ∇𝓑 = diag(∇²𝓑) q̇
+            w_dot += barrier_curvature * qd
+        w_dot *= self._k_p
+        w_dot += self._KvKI.dot(derivative[:n2])
+        # İ_d = −ẇ/θ̂_K + w θ̂̇_K/θ̂_K² = −(ẇ + I_d θ̂̇_K)/θ̂_K  [A/s]
+        if self._adapt:
+            I_d_dot = np.multiply(I_d, theta_K_dot)
+            I_d_dot += w_dot
+            I_d_dot *= minus_inverse_K
+        else:
+            I_d_dot = np.multiply(w_dot, minus_inverse_K)
+        return DesiredCurrent(I_d, I_d_dot, y, error)
+
+    def evaluate_many(
+        self,
+        X: np.ndarray,  # noqa: N803 (paper symbol)
+        q: np.ndarray,
+        qd: np.ndarray,
+        v: np.ndarray,
+        z: np.ndarray,
+        theta_J: np.ndarray,
+        theta_K: np.ndarray,
+        rate: bool = True,
+    ) -> DesiredCurrentBatch:
+        """The law of :meth:`evaluate` on a batch of N samples, written plainly.
+
+        Args:
+            X: task positions (N, m). [m]
+            q: joint positions (N, n).
+            qd: joint velocities (N, n).
+            v: filter states (N, n).
+            z: integrals (N, n).
+            theta_J: θ̂_J (N, l), already projected onto its bounds. [m]
+            theta_K: θ̂_K (N, n), already projected. [N·m/A]
+            rate: also compute İ_d.
+        """
+        count = q.shape[0]
+        e = X - self._target
+        s = self._saturation.s(e)
+        s_prime = self._saturation.s_prime(e)
+        J = np.array([self._jacobian(q[i], theta_J[i]) for i in range(count)])
+        J = J.reshape(count, self._m, self._n)
+        JTs = np.einsum("kmn,km->kn", J, s)  # Ĵᵀ s(e)
+        barrier_rate = np.zeros_like(qd)
+        if self._barrier is not None:  # extension: p = Ĵᵀ s(e) + ∇𝓑(q)
+            barrier = self._barrier.terms(q)
+            JTs = JTs + barrier.gradient
+            barrier_rate = barrier.curvature * qd
+        y = qd + self._alpha * JTs  # (11)
+        v_dot = -self._Lambda * v + y  # (10)
+        if self._adapt:
+            Y = np.array([self._Y(q[i], qd[i]) for i in range(count)])
+            Y = Y.reshape(count, self._m, self._l)
+            raw_J = np.einsum("kml,km->kl", Y, s)  # Y_Jᵀ s(e)
+            if self._composite:  # − Y_hᵀ Γ ε, ε = h(q, θ̂_J) − X
+                believed = np.array([self._position(q[i], theta_J[i]) for i in range(count)])
+                epsilon = believed.reshape(X.shape) - X
+                Y_h = np.array([self._Y_h(q[i]) for i in range(count)])
+                Y_h = Y_h.reshape(count, self._m, self._l)
+                raw_J = raw_J - np.einsum("kml,km->kl", Y_h, self._Gamma * epsilon)
+            theta_J_dot = project_kinematic(  # (12), (14)
+                theta_J, self._L_1 * raw_J, self._theta_J_min, self._theta_J_max
+            )
+            theta_K_dot = project_positive(  # (13), (15)
+                theta_K, -self._L_2 * qd * JTs, self._theta_K_min
+            )
+        else:
+            theta_J_dot = np.zeros((count, self._l))
+            theta_K_dot = np.zeros((count, self._n))
+        w = self._k_p * JTs + self._K_v * v + self._K_I * z
+        I_d = -w / theta_K  # (9)
+        if not rate:
+            return DesiredCurrentBatch(e, I_d, None, y, v_dot, theta_J_dot, theta_K_dot)
+        J_dot = np.array(
+            [self._jacobian_dot(q[i], qd[i], theta_J[i], theta_J_dot[i]) for i in range(count)]
+        ).reshape(count, self._m, self._n)
+        e_dot_hat = np.einsum("kmn,kn->km", J, qd)  # Ĵ q̇
+        w_dot = (
+            self._k_p * np.einsum("kmn,km->kn", J_dot, s)
+            + self._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)
+            + self._k_p * barrier_rate
+            + self._K_v * v_dot
+            + self._K_I * y
+        )
+        I_d_dot = -w_dot / theta_K + w * theta_K_dot / theta_K**2
+        return DesiredCurrentBatch(e, I_d, I_d_dot, y, v_dot, theta_J_dot, theta_K_dot)
+
+    def projected(
+        self,
+        theta_J: np.ndarray,
+        theta_K: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """θ̂_J and θ̂_K (any leading axes) projected onto their bounds, as the law uses them.
+
+        An ODE solver may step the integrator's state past a bound by its tolerance; the
+        law then uses the projection.
+        """
+        return (
+            np.clip(theta_J, self._theta_J_min, self._theta_J_max),
+            np.maximum(theta_K, self._theta_K_min),
+        )
+
+    def project_state(self, state: np.ndarray) -> np.ndarray:
+        """``state`` itself when θ̂_J and θ̂_K are inside their bounds, else a projected copy."""
+        sl = self._slices
+        theta_J = state[sl.theta_J]
+        inside = (
+            np.all(theta_J >= self._theta_J_min)
+            and np.all(theta_J <= self._theta_J_max)
+            and np.all(state[sl.theta_K] >= self._theta_K_min)
+        )
+        if inside:
+            return state
+        projected = np.array(state, dtype=float)
+        self.project_in_place(projected)
+        return projected
+
+    def project_in_place(self, state: np.ndarray) -> None:
+        """Clip θ̂_J into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min in a state vector.
+
+        The discrete counterpart of (14)-(15) after a forward-Euler step.
+        """
+        sl = self._slices
+        theta_J = state[sl.theta_J]
+        np.minimum(theta_J, self._theta_J_max, out=theta_J)
+        np.maximum(theta_J, self._theta_J_min, out=theta_J)
+        theta_K = state[sl.theta_K]
+        np.maximum(theta_K, self._theta_K_min, out=theta_K)

@@ -1,0 +1,832 @@
+r"""The task-space SP-ID controller of Liu & Poignet for RLED arms (eqs. 9-15 and 36-40).
+
+Desired current (backstepping step 1), with :math:`e = X - X_d`:
+
+.. math::
+
+    I_d &= -\hat K_N^{-1}\left(\hat J^T(q) K_p s(e) + K_v v + K_I z\right), \quad
+        \dot z = y \qquad (9) \\
+    \dot v &= -\Lambda v + \dot q + \alpha \hat J^T(q) s(e) \qquad (10) \\
+    y &= \dot q + \alpha \hat J^T(q) s(e) \qquad (11) \\
+    \dot{\hat\theta}_J &= \Phi_1 L_1 \left[Y_J^T(q, \dot q) s(e)
+        - Y_h^T(q)\,\Gamma\,\varepsilon\right], \quad
+        \varepsilon = h(q, \hat\theta_J) - X \qquad (12 + \text{composite}) \\
+    \dot{\hat\theta}_K &= -\Phi_2 L_2 \operatorname{diag}(\dot q) \hat J^T(q) s(e) \qquad (13)
+
+Voltage (step 2), with :math:`\tilde I = I - I_d`:
+
+.. math::
+
+    u &= \hat L \dot I_d + \hat R I_d + \hat K_E \dot q - K_D \tilde I
+        - \operatorname{diag}(y)\hat\theta_{K'_N} \qquad (36) \\
+    \dot{\hat\theta}_L &= -L_L \operatorname{diag}(\dot I_d)\tilde I, \quad
+    \dot{\hat\theta}_R = -L_R \operatorname{diag}(I_d)\tilde I, \quad
+    \dot{\hat\theta}_{K_E} = -L_E \operatorname{diag}(\dot q)\tilde I, \quad
+    \dot{\hat\theta}_{K'_N} = L_N \operatorname{diag}(y)\tilde I \qquad (37-40)
+
+:math:`\dot I_d` is computed analytically from what the controller has, without
+:math:`\ddot q` and without the true Jacobian. Writing :math:`w = \hat J^T k_p s(e) + K_v v +
+K_I z` so that :math:`I_d = -w / \hat\theta_K` (elementwise; :math:`\hat K_N` is diagonal),
+
+.. math::
+
+    \dot I_d &= -\dot w / \hat\theta_K + w\, \dot{\hat\theta}_K / \hat\theta_K^2 \\
+    \dot w &= \dot{\hat J}^T k_p s(e) + \hat J^T k_p \left(s'(e) \odot \hat{\dot e}\right)
+        + K_v \dot v + K_I y, \qquad \hat{\dot e} = \hat J(q)\dot q,
+
+where :math:`\dot{\hat J}` is the total derivative of :math:`\hat J(q, \hat\theta_J)` along
+:math:`(\dot q, \dot{\hat\theta}_J)` with the projected rate (``regressor.jacobian_dot``).
+The only approximation is :math:`\hat{\dot e}`: the true :math:`\dot e = J(q)\dot q` needs the
+unknown kinematics (DESIGN notes); it is exact when :math:`\hat\theta_J = \theta_J`.
+
+Law (12) is the paper's when Γ = 0 (the default; the composite term is then skipped, so the
+law is the paper's bit for bit). With Γ ⪰ 0 (diagonal, one entry per task axis) the
+*composite* term adds the prediction error of the believed tip: for link-length parameters
+:math:`h(q, \theta) = Y_h(q)\theta + h_0(q)`, so :math:`\varepsilon = Y_h(q)(\hat\theta_J -
+\theta_J) = -Y_h \Delta\theta_J` is available from the measured X without knowing
+:math:`\theta_J`, and the term adds :math:`-k_p \varepsilon^T \Gamma \varepsilon \le 0` to
+:math:`\dot V_1` of (18) (DESIGN.md section 5, with the projection and the one new cross term
+it brings). Φ₁ (14) acts on the composite rate.
+
+Step 1, (9)-(15) with İ_d, is
+:class:`~rled_control.controllers.desired_current.law.DesiredCurrentLaw`, which the baselines
+that track I_d with a PI current loop share; this module adds step 2, (36)-(40).
+
+The controller is built from a kinematic regressor, a target and its own gains and estimates:
+it has no access to the plant or the true arm model (it cannot read M, C, g, B, L, R, K_E,
+K_N or θ_J), and :meth:`SPIDController.step` sees only a
+:class:`~rled_control.plant.rled_plant.Measurement` and the controller state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from rled_control.controllers.base import Controller, EstimateInfo, TrueQuantity
+from rled_control.controllers.desired_current.law import DesiredCurrentLaw, step_one_estimate_info
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.parameters import diagonal_gain as _gain
+from rled_control.controllers.parts.parameters import jsonable as _jsonable
+from rled_control.controllers.parts.parameters import scalar_gain as _scalar_gain
+from rled_control.controllers.parts.parameters import sized as _sized
+from rled_control.controllers.parts.parameters import vector as _vector
+from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.protocols import KinematicRegressorLike
+from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.measurement import Measurement
+
+__all__ = [
+    "KinematicRegressorLike",
+    "SPIDBounds",
+    "SPIDController",
+    "SPIDEstimates",
+    "SPIDGains",
+    "SPIDOutput",
+    "SPIDState",
+    "spid_estimate_info",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Values
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDGains:
+    """Feedback and adaptation gains of the SP-ID law (all diagonal, paper Section III).
+
+    Every gain except ``k_p``, ``alpha`` and ``Gamma`` is a positive diagonal matrix, given as
+    a scalar (times the identity), its diagonal, or a diagonal matrix; after construction it
+    is a read-only array (0-d for a scalar). ``Gamma`` is the same but ⪰ 0 (entries ≥ 0).
+    Sizes are checked by :class:`SPIDController`.
+
+    Attributes:
+        k_p: proportional gain, K_p = k_p I (eq. 9).
+        K_v: gain on the filtered velocity v (eq. 9), (n,).
+        K_I: integral gain (eq. 9), (n,); zero only with ``allow_zero_integral``.
+        Lambda: filter pole Λ of v (eq. 10), (n,). [1/s]
+        alpha: the positive constant α of eqs. (10)-(11).
+        K_D: current-error gain (eq. 36), (n,). [V/A]
+        L_1: kinematic adaptation gain (eq. 12), (l,).
+        L_2: torque-constant adaptation gain in I_d (eq. 13), (n,).
+        L_L: inductance adaptation gain (eq. 37), (n,).
+        L_R: resistance adaptation gain (eq. 38), (n,).
+        L_E: back-EMF adaptation gain (eq. 39), (n,).
+        L_N: K'_N adaptation gain (eq. 40), (n,).
+        allow_zero_integral: permit K_I = 0 (integrator off; e.g. to show the gravity offset
+            the integrator removes).
+        Gamma: weight Γ ⪰ 0 of the composite term of the kinematic law,
+            −L₁ Y_hᵀ(q) Γ (h(q, θ̂_J) − X), one entry per task axis (m,) [1/s per m² of
+            L₁]; default 0, the paper's law (12) exactly (the term is then skipped).
+
+    Raises:
+        InvalidParameterError: a gain is not positive, finite, scalar/1-D or diagonal (the
+            message names the gain).
+    """
+
+    k_p: float
+    K_v: np.ndarray
+    K_I: np.ndarray
+    Lambda: np.ndarray
+    alpha: float
+    K_D: np.ndarray
+    L_1: np.ndarray
+    L_2: np.ndarray
+    L_L: np.ndarray
+    L_R: np.ndarray
+    L_E: np.ndarray
+    L_N: np.ndarray
+    allow_zero_integral: bool = False
+    Gamma: np.ndarray = field(default_factory=lambda: np.array(0.0))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "k_p", _scalar_gain("k_p", self.k_p))
+        object.__setattr__(self, "alpha", _scalar_gain("alpha", self.alpha))
+        for f in fields(self):
+            if f.name in ("k_p", "alpha", "allow_zero_integral"):
+                continue
+            allow_zero = f.name == "Gamma" or (f.name == "K_I" and bool(self.allow_zero_integral))
+            object.__setattr__(self, f.name, _gain(f.name, getattr(self, f.name), allow_zero))
+
+    @property
+    def composite(self) -> bool:
+        """Whether the composite kinematic term is on (some Γ entry > 0)."""
+        return bool(np.any(self.Gamma > 0.0))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary of the gains."""
+        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDEstimates:
+    """Initial estimates of the uncertain parameters (the adaptive states at t = 0).
+
+    The field names are the state's (:class:`SPIDState`) and the record's: one spelling per
+    estimate (the scenario YAML's ``K_N_hat``, ``L_hat``, ... map onto them).
+
+    Attributes:
+        theta_J: kinematic parameters θ̂_J (l,) in the regressor's order. [m]
+        theta_K: diagonal of K̂_N used in I_d (eq. 9), > 0, (n,). [N·m/A]
+        theta_L: diagonal of L̂ (eq. 36), > 0, (n,). [H]
+        theta_R: diagonal of R̂, > 0, (n,). [Ω]
+        theta_KE: diagonal of K̂_E, > 0, (n,). [V·s/rad]
+        theta_KN_prime: diagonal of K̂'_N used in u (eq. 36), > 0, (n,). [N·m/A]
+
+    The n-sized fields may be scalars (broadcast by the controller).
+
+    Raises:
+        InvalidParameterError: a value is not finite, not 1-D, or (actuator estimates) not
+            positive.
+    """
+
+    theta_J: np.ndarray
+    theta_K: np.ndarray
+    theta_L: np.ndarray
+    theta_R: np.ndarray
+    theta_KE: np.ndarray
+    theta_KN_prime: np.ndarray
+
+    def __post_init__(self) -> None:
+        theta_J = _vector("theta_J", self.theta_J)
+        if theta_J.ndim != 1:
+            raise InvalidParameterError("theta_J", self.theta_J, "must be a 1-D sequence (l,)")
+        object.__setattr__(self, "theta_J", theta_J)
+        for name in ("theta_K", "theta_L", "theta_R", "theta_KE", "theta_KN_prime"):
+            value = _vector(name, getattr(self, name))
+            if not np.all(value > 0.0):
+                raise InvalidParameterError(
+                    name, getattr(self, name), "every entry must be positive (> 0)"
+                )
+            object.__setattr__(self, name, value)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary of the estimates."""
+        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True, eq=False)
+class SPIDBounds:
+    """Projection bounds: θ̂_J ∈ [theta_J_min, theta_J_max] (eq. 14), θ̂_K ≥ theta_K_min (15).
+
+    Attributes:
+        theta_J_min: lower bounds (l,) (``-inf`` allowed). [m]
+        theta_J_max: upper bounds (l,) (``+inf`` allowed), > theta_J_min. [m]
+        theta_K_min: lower bound of every θ̂_K entry, > 0 so that K̂_N stays invertible.
+
+    Raises:
+        InvalidParameterError: NaN, mismatched lengths, min ≥ max, or theta_K_min ≤ 0.
+    """
+
+    theta_J_min: np.ndarray
+    theta_J_max: np.ndarray
+    theta_K_min: float = 1e-3  # [N·m/A]
+
+    def __post_init__(self) -> None:
+        lower = _vector("theta_J_min", self.theta_J_min, finite=False)
+        upper = _vector("theta_J_max", self.theta_J_max, finite=False)
+        if lower.ndim != 1 or upper.ndim != 1 or lower.shape != upper.shape:
+            raise InvalidParameterError(
+                "theta_J_min/theta_J_max",
+                (self.theta_J_min, self.theta_J_max),
+                "must be 1-D sequences of the same length (l,)",
+            )
+        if not np.all(lower < upper):
+            index = int(np.flatnonzero(~(lower < upper))[0])
+            raise OutsideBoundsError(
+                "theta_J_min/theta_J_max",
+                (lower.tolist(), upper.tolist()),
+                "every lower bound must be < its upper bound",
+                index=index,
+                entry=None,
+                entry_value=float(lower[index]),
+                bound_name="theta_J_max",
+                bound=float(upper[index]),
+            )
+        theta_K_min = float(self.theta_K_min)
+        if not (math.isfinite(theta_K_min) and theta_K_min > 0.0):
+            raise InvalidParameterError("theta_K_min", self.theta_K_min, "must be > 0, finite")
+        object.__setattr__(self, "theta_J_min", lower)
+        object.__setattr__(self, "theta_J_max", upper)
+        object.__setattr__(self, "theta_K_min", theta_K_min)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dictionary (``±inf`` become ``±Infinity`` floats)."""
+        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+
+
+class SPIDState(NamedTuple):
+    """The controller state split into its blocks (views into the state vector).
+
+    Attributes:
+        v: filtered velocity of eq. (10) (n,).
+        z: integral ∫y of eq. (9) (n,).
+        theta_J: kinematic estimate θ̂_J (l,). [m]
+        theta_K: diagonal of K̂_N (n,). [N·m/A]
+        theta_L: diagonal of L̂ (n,). [H]
+        theta_R: diagonal of R̂ (n,). [Ω]
+        theta_KE: diagonal of K̂_E (n,). [V·s/rad]
+        theta_KN_prime: diagonal of K̂'_N (n,). [N·m/A]
+    """
+
+    v: np.ndarray
+    z: np.ndarray
+    theta_J: np.ndarray
+    theta_K: np.ndarray
+    theta_L: np.ndarray
+    theta_R: np.ndarray
+    theta_KE: np.ndarray
+    theta_KN_prime: np.ndarray
+
+
+class SPIDOutput(NamedTuple):
+    """One evaluation of the SP-ID law.
+
+    Attributes:
+        voltage: armature voltages u of eq. (36) (n,), before any voltage limit. [V]
+        state_derivative: time derivative of the controller state (state_size,).
+        desired_current: I_d of eq. (9) (n,). [A]
+        desired_current_rate: İ_d (n,), analytic (module docstring). [A/s]
+        error: e = X − X_d (m,). [m]
+        y: the signal y of eq. (11) (n,).
+    """
+
+    voltage: np.ndarray
+    state_derivative: np.ndarray
+    desired_current: np.ndarray
+    desired_current_rate: np.ndarray
+    error: np.ndarray
+    y: np.ndarray
+
+
+def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo, ...]:  # noqa: E741
+    """The SP-ID controller's adaptive estimates, in the order its figures show them.
+
+    θ̂_J and θ̂_K are kept within ``bounds`` by the projections (14)-(15), and θ̂_K > 0
+    because :math:`I_d` divides by it; the actuator estimates of (37)-(40) are not projected.
+
+    Args:
+        n: number of joints.
+        l: number of kinematic parameters.
+        bounds: the projection bounds.
+    """
+
+    def per_joint(
+        name: str, symbol: str, meaning: str, unit: str, truth: TrueQuantity, equation: str
+    ) -> EstimateInfo:
+        return EstimateInfo(name, symbol, meaning, unit, "joint", n, truth=truth, equation=equation)
+
+    kinematic, torque = step_one_estimate_info(n, l, bounds)  # (12)-(15)
+    return (
+        kinematic,
+        torque,
+        per_joint(
+            "theta_KN_prime",
+            r"\hat K'_N",
+            "diagonal of K̂'_N in u",
+            "N·m/A",
+            "torque_constant",
+            "40",
+        ),
+        per_joint("theta_L", r"\hat L", "diagonal of L̂", "H", "inductance", "37"),
+        per_joint("theta_R", r"\hat R", "diagonal of R̂", "Ω", "resistance", "38"),
+        per_joint("theta_KE", r"\hat K_E", "diagonal of K̂_E", "V·s/rad", "back_emf", "39"),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# The controller
+
+
+@dataclass(frozen=True)
+class _Slices:
+    """Where each block of :class:`SPIDState` lies in the state vector."""
+
+    v: slice
+    z: slice
+    theta_J: slice
+    theta_K: slice
+    theta_L: slice
+    theta_R: slice
+    theta_KE: slice
+    theta_KN_prime: slice
+    size: int
+
+
+class SPIDController(Controller):
+    """Task-space SP-ID regulation of an RLED arm with uncertain kinematics and actuators.
+
+    State layout (length 7n + l): ``[v, z, theta_J, theta_K, theta_L, theta_R, theta_KE,
+    theta_KN_prime]`` (see :class:`SPIDState`).
+
+    Args:
+        regressor: the kinematic regressor of the arm (Ĵ, Y_J, dĴ/dt); it carries the chain
+            structure only, never the true parameters or dynamics.
+        target: the desired task position X_d (m,). [m]
+        gains: :class:`SPIDGains`; sizes must match n (joints) and l (parameters).
+        initial_estimates: :class:`SPIDEstimates` at t = 0.
+        bounds: :class:`SPIDBounds` of the projections (14)-(15).
+        saturation: the saturated function s(e) (default tanh).
+        adapt: when False every adaptation rate is zero (estimates frozen at their initial
+            values): the non-adaptive law, e.g. for an exact-estimates sanity check.
+        limit_avoidance: an **extension of the paper's law**: the joint-limit barrier of
+            :mod:`rled_control.controllers.parts.limit_avoidance`, whose gradient joins Ĵᵀ s(e) in
+            (9)-(11) and (13); ``None`` (default) is the paper's law exactly.
+
+    Raises:
+        InvalidParameterError: wrong target shape or non-finite target, wrong gain sizes
+            (the message names the gain), initial θ̂_J outside its bounds, θ̂_K below
+            theta_K_min, or sizes that do not match the regressor.
+    """
+
+    def __init__(
+        self,
+        regressor: KinematicRegressorLike,
+        target: ArrayLike,
+        gains: SPIDGains,
+        initial_estimates: SPIDEstimates,
+        bounds: SPIDBounds,
+        saturation: SaturationFunction | None = None,
+        adapt: bool = True,
+        limit_avoidance: LimitAvoidance | None = None,
+    ) -> None:
+        n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
+        if not isinstance(gains, SPIDGains):
+            raise InvalidParameterError("gains", gains, "must be an SPIDGains")
+        if not isinstance(initial_estimates, SPIDEstimates):
+            raise InvalidParameterError(
+                "initial_estimates", initial_estimates, "must be an SPIDEstimates"
+            )
+        if not isinstance(bounds, SPIDBounds):
+            raise InvalidParameterError("bounds", bounds, "must be an SPIDBounds")
+        est = initial_estimates
+        # step 1, (9)-(15): target, saturation, barrier, its gains and θ̂_J(0), θ̂_K(0) checked
+        self._desired = DesiredCurrentLaw.from_gains(
+            regressor,
+            target,
+            gains,
+            theta_J=est.theta_J,
+            theta_K=est.theta_K,
+            bounds=bounds,
+            saturation=saturation,
+            adapt=adapt,
+            limit_avoidance=limit_avoidance,
+        )
+        self._barrier = limit_avoidance
+        self._regressor = regressor
+        self._target = self._desired.target
+        self._saturation = self._desired.saturation
+        self._adapt = bool(adapt)
+        self._n, self._m, self._l = n, m, l
+        self._parameter_names = tuple(regressor.names)
+
+        joints = f"n = {n} joints"
+        self._K_D = _sized("K_D", gains.K_D, n, joints)
+        self._L_L = _sized("L_L", gains.L_L, n, joints)
+        self._L_R = _sized("L_R", gains.L_R, n, joints)
+        self._L_E = _sized("L_E", gains.L_E, n, joints)
+        self._L_N = _sized("L_N", gains.L_N, n, joints)
+        self._gains = gains
+        self._bounds = bounds
+        self._theta_J_min = bounds.theta_J_min
+        self._theta_J_max = bounds.theta_J_max
+        self._theta_K_min = bounds.theta_K_min
+        self._initial_estimates = est
+        blocks = (
+            self._desired.initial_head,  # v = 0, z = 0, θ̂_J(0), θ̂_K(0)
+            _sized("theta_L", est.theta_L, n, joints),
+            _sized("theta_R", est.theta_R, n, joints),
+            _sized("theta_KE", est.theta_KE, n, joints),
+            _sized("theta_KN_prime", est.theta_KN_prime, n, joints),
+        )
+        self._initial_state = np.concatenate(blocks)
+        self._initial_state.setflags(write=False)
+        head = self._desired.slices
+        edges = np.cumsum([head.size] + [b.size for b in blocks[1:]]).tolist()
+        actuator = {
+            name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields[4:])
+        }
+        self._slices = _Slices(
+            v=head.v,
+            z=head.z,
+            theta_J=head.theta_J,
+            theta_K=head.theta_K,
+            size=edges[-1],
+            **actuator,
+        )
+        self._jacobian = regressor.jacobian
+        self._state_shape = (self._slices.size,)
+        self._signs_4 = np.array([1.0, 1.0, 1.0, -1.0])  # u = L̂İ_d + R̂I_d + K̂_E q̇ − K̂'_N y
+        self._actuator_start = self._slices.theta_L.start
+        self._actuator_gains = np.vstack((-self._L_L, -self._L_R, -self._L_E, self._L_N))
+
+    # ---------------------------------------------------------------------------------- API
+
+    name = "spid"
+
+    @property
+    def estimate_info(self) -> tuple[EstimateInfo, ...]:
+        """θ̂_J, θ̂_K, K̂'_N, L̂, R̂, K̂_E (see :func:`spid_estimate_info`)."""
+        return spid_estimate_info(self._n, self._l, self._bounds)
+
+    def settings(self) -> dict[str, Any]:
+        """Gains, initial estimates, bounds, saturation, ``adapt`` and the barrier, JSON-able."""
+        return {
+            "gains": self._gains.to_dict(),
+            "initial_estimates": self._initial_estimates.to_dict(),
+            "bounds": self._bounds.to_dict(),
+            "saturation": self._saturation.to_dict(),
+            "adapt": self._adapt,
+            "limit_avoidance": None if self._barrier is None else self._barrier.to_dict(),
+        }
+
+    def frozen(self) -> SPIDController:
+        """The same law with every adaptation rate zero (``adapt=False``)."""
+        return SPIDController(
+            self._regressor,
+            self._target,
+            self._gains,
+            self._initial_estimates,
+            self._bounds,
+            saturation=self._saturation,
+            adapt=False,
+            limit_avoidance=self._barrier,
+        )
+
+    @property
+    def desired_current_law(self) -> DesiredCurrentLaw:
+        """Step 1, (9)-(15) (its gains, initial θ̂_J, θ̂_K, bounds, saturation)."""
+        return self._desired
+
+    @property
+    def regressor(self) -> KinematicRegressorLike:
+        """The kinematic regressor (structure only; no true parameters)."""
+        return self._regressor
+
+    @property
+    def target(self) -> np.ndarray:
+        """The desired task position X_d (m,), read-only [m]."""
+        return self._target
+
+    @property
+    def gains(self) -> SPIDGains:
+        """The gains as given."""
+        return self._gains
+
+    @property
+    def bounds(self) -> SPIDBounds:
+        """The projection bounds."""
+        return self._bounds
+
+    @property
+    def initial_estimates(self) -> SPIDEstimates:
+        """The estimates at t = 0 as given."""
+        return self._initial_estimates
+
+    @property
+    def saturation(self) -> SaturationFunction:
+        """The saturated function s(e)."""
+        return self._saturation
+
+    @property
+    def limit_avoidance(self) -> LimitAvoidance | None:
+        """The joint-limit barrier (an extension of the paper's law), or ``None``."""
+        return self._barrier
+
+    @property
+    def adapt(self) -> bool:
+        """Whether the estimates adapt (False: all adaptation rates are zero)."""
+        return self._adapt
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self._n
+
+    @property
+    def m(self) -> int:
+        """Task-space dimension."""
+        return self._m
+
+    @property
+    def l(self) -> int:  # noqa: E743
+        """Number of kinematic parameters."""
+        return self._l
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the kinematic parameters θ_J (the regressor's)."""
+        return self._parameter_names
+
+    @property
+    def state_size(self) -> int:
+        """7n + l."""
+        return self._slices.size
+
+    def retargeted(self, target: ArrayLike) -> SPIDController:
+        """This controller for another target X_d (same regressor, gains, estimates, bounds).
+
+        The saturation, ``adapt`` and the joint-limit barrier are kept too. With
+        ``run_closed_loop(..., controller_state0=...)`` a run continues from where the last
+        ended towards a new set-point (:func:`rled_control.simulation.setpoints.run_setpoints`).
+
+        Raises:
+            InvalidParameterError: a target of the wrong shape or not finite.
+        """
+        return self._rebuilt(target, self._gains)
+
+    def with_gains(self, gains: SPIDGains) -> SPIDController:
+        """This controller with other gains (e.g. ``dataclasses.replace(c.gains, Gamma=...)``).
+
+        Raises:
+            InvalidParameterError: gains of the wrong sizes (see the constructor).
+        """
+        return self._rebuilt(self._target, gains)
+
+    def _rebuilt(self, target: ArrayLike, gains: SPIDGains) -> SPIDController:
+        return SPIDController(
+            self._regressor,
+            target,
+            gains,
+            self._initial_estimates,
+            self._bounds,
+            saturation=self._saturation,
+            adapt=self._adapt,
+            limit_avoidance=self._barrier,
+        )
+
+    def initial_state(self) -> np.ndarray:
+        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0), L̂(0), R̂(0), K̂_E(0), K̂'_N(0)]`` (DESIGN A9)."""
+        return self._initial_state.copy()
+
+    def unpack_state(self, state: np.ndarray) -> SPIDState:
+        """Split a controller state (state_size,) into views of its blocks.
+
+        Raises:
+            InvalidParameterError: wrong shape.
+        """
+        x = np.asarray(state, dtype=float)
+        if x.shape != (self._slices.size,):
+            raise InvalidParameterError(
+                "state", state, f"controller state must have shape ({self._slices.size},)"
+            )
+        sl = self._slices
+        return SPIDState(
+            x[sl.v],
+            x[sl.z],
+            x[sl.theta_J],
+            x[sl.theta_K],
+            x[sl.theta_L],
+            x[sl.theta_R],
+            x[sl.theta_KE],
+            x[sl.theta_KN_prime],
+        )
+
+    def step(self, measurement: Measurement, state: np.ndarray) -> SPIDOutput:
+        """Evaluate eqs. (9)-(15) and (36)-(40) on a measurement and the controller state.
+
+        This is the hot path of every simulation (optimised: few NumPy calls, no per-call
+        validation beyond the state shape). :meth:`evaluate_many` is the same law written
+        plainly over a batch; the tests check that the two agree.
+
+        Args:
+            measurement: X (m,), q, q̇, I (n,): everything the controller may see.
+            state: the controller state (state_size,).
+
+        Returns:
+            :class:`SPIDOutput` of arrays allocated by this call (``y`` is a view of
+            ``state_derivative``; ``desired_current`` and ``desired_current_rate`` share one
+            buffer); the inputs are not modified.
+
+        Raises:
+            InvalidParameterError: ``state`` has the wrong shape.
+        """
+        x = state
+        if x.shape != self._state_shape:
+            raise InvalidParameterError(
+                "state", state, f"controller state must have shape {self._state_shape}"
+            )
+        n = self._n
+        # step 1, (9)-(15): I_d, İ_d, y and the rates of v, z, θ̂_J, θ̂_K (into derivative)
+        derivative = np.empty(self._slices.size)
+        step_one = self._desired.evaluate(measurement, x, derivative)
+        signals = np.empty((4, n))  # rows İ_d, I_d, q̇, y: the regressors of (36)-(40)
+        signals[0] = step_one.desired_current_rate
+        signals[1] = step_one.desired_current
+        signals[2] = measurement.qd
+        signals[3] = step_one.y
+        I_d = signals[1]
+
+        I_tilde = measurement.I - I_d  # Ĩ [A]
+        # u = L̂ İ_d + R̂ I_d + K̂_E q̇ − diag(y) θ̂_K'N − K_D Ĩ  (36) [V]
+        u = self._signs_4.dot(x[self._actuator_start :].reshape(4, n) * signals)
+        u -= self._K_D * I_tilde
+        if self._adapt:
+            # (37)-(40): rates = (−L_L, −L_R, −L_E, +L_N) ⊙ (İ_d, I_d, q̇, y) ⊙ Ĩ
+            rates = derivative[self._actuator_start :].reshape(4, n)
+            np.multiply(signals, I_tilde, out=rates)
+            rates *= self._actuator_gains
+        return SPIDOutput(u, derivative, I_d, signals[0], step_one.error, step_one.y)
+
+    def evaluate_many(
+        self,
+        X: ArrayLike,  # noqa: N803 (paper symbol)
+        q: ArrayLike,
+        qd: ArrayLike,
+        I: ArrayLike,  # noqa: E741, N803
+        states: ArrayLike,
+    ) -> SPIDOutput:
+        """The law of :meth:`step` on a batch of N samples, written plainly (reference form).
+
+        Used to record outputs after a continuous-time run (one pass instead of one
+        :meth:`step` per output sample) and as an independent check of :meth:`step`.
+
+        Args:
+            X: task positions (N, m). [m]
+            q: joint positions (N, n).
+            qd: joint velocities (N, n).
+            I: currents (N, n). [A]
+            states: controller states (N, state_size).
+
+        Returns:
+            :class:`SPIDOutput` with a leading batch axis on every field.
+        """
+        X = np.asarray(X, dtype=float)
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        current = np.asarray(I, dtype=float)
+        x = np.asarray(states, dtype=float)
+        if x.ndim != 2 or x.shape[1] != self.state_size:
+            raise InvalidParameterError(
+                "states", x.shape, f"must have shape (N, {self.state_size})"
+            )
+        blocks = self.estimates_many(x)
+        batch = self._desired.evaluate_many(  # step 1, (9)-(15)
+            X, q, qd, blocks.v, blocks.z, blocks.theta_J, blocks.theta_K
+        )
+        e, I_d, I_d_dot, y = batch.error, batch.desired_current, batch.desired_current_rate, batch.y
+        if I_d_dot is None:  # rate=True (the default) always gives it
+            raise RuntimeError("the desired-current step returned no rate")
+        count = x.shape[0]
+        I_tilde = current - I_d
+        u = (  # (36)
+            blocks.theta_L * I_d_dot
+            + blocks.theta_R * I_d
+            + blocks.theta_KE * qd
+            - self._K_D * I_tilde
+            - y * blocks.theta_KN_prime
+        )
+        if self._adapt:
+            rates = [
+                -self._L_L * I_d_dot * I_tilde,  # (37)
+                -self._L_R * I_d * I_tilde,  # (38)
+                -self._L_E * qd * I_tilde,  # (39)
+                self._L_N * y * I_tilde,  # (40)
+            ]
+        else:
+            rates = [np.zeros((count, self._n))] * 4
+        derivative = np.concatenate(
+            (batch.v_dot, y, batch.theta_J_dot, batch.theta_K_dot, *rates), axis=1
+        )
+        return SPIDOutput(u, derivative, I_d, I_d_dot, e, y)
+
+    def unpack_state_many(self, states: np.ndarray) -> SPIDState:
+        """Split a batch of states (N, state_size) into (N, ·) views of the blocks."""
+        sl = self._slices
+        x = np.asarray(states, dtype=float)
+        return SPIDState(
+            x[:, sl.v],
+            x[:, sl.z],
+            x[:, sl.theta_J],
+            x[:, sl.theta_K],
+            x[:, sl.theta_L],
+            x[:, sl.theta_R],
+            x[:, sl.theta_KE],
+            x[:, sl.theta_KN_prime],
+        )
+
+    def estimates_many(self, states: np.ndarray) -> SPIDState:
+        """The estimates the controller uses, for a batch of states (N, state_size).
+
+        Like :meth:`unpack_state_many`, with θ̂_J and θ̂_K projected onto their bounds: an ODE
+        solver may step the integrator's state past a bound by its tolerance, and the
+        controller (:meth:`step`) then uses the projection.
+        """
+        blocks = self.unpack_state_many(states)
+        theta_J, theta_K = self._desired.projected(blocks.theta_J, blocks.theta_K)
+        return blocks._replace(theta_J=theta_J, theta_K=theta_K)
+
+    def believed_velocity(self, q: ArrayLike, qd: ArrayLike, state: np.ndarray) -> np.ndarray:
+        r"""The task velocity the controller believes, :math:`\hat J(q, \hat\theta_J)\dot q` [m/s].
+
+        θ̂_J is the state's, projected onto its bounds. A camera that predicts its frames
+        forward (:class:`~rled_control.plant.camera.Camera` with ``predict=True``) uses it.
+
+        Args:
+            q: joint positions (n,).
+            qd: joint velocities (n,).
+            state: the controller state (state_size,).
+        """
+        theta_J = np.clip(state[self._slices.theta_J], self._theta_J_min, self._theta_J_max)
+        velocity: np.ndarray = self._jacobian(np.asarray(q, dtype=float), theta_J).dot(qd)
+        return velocity
+
+    def prediction_error_many(
+        self,
+        X: ArrayLike,  # noqa: N803 (paper symbol)
+        q: ArrayLike,
+        theta_J: ArrayLike,
+    ) -> np.ndarray:
+        r"""The believed tip's error :math:`\varepsilon = h(q, \hat\theta_J) - X`, for a batch.
+
+        The composite term's signal and, against the true X, how far the believed tip (the
+        playback's magenta marker) is from the true one. θ̂_J is projected onto its bounds
+        first, as the controller does (:meth:`estimates_many`), so the estimates of a state
+        vector or of a :class:`~rled_control.results.result.SimulationResult` can be passed as they
+        are.
+
+        Args:
+            X: task positions (N, m). [m]
+            q: joint positions (N, n).
+            theta_J: kinematic estimates θ̂_J (N, l). [m]
+
+        Returns:
+            ε (N, m). [m]
+        """
+        X = np.asarray(X, dtype=float)
+        q = np.asarray(q, dtype=float)
+        theta = np.clip(np.asarray(theta_J, dtype=float), self._theta_J_min, self._theta_J_max)
+        position = self._regressor.position
+        believed = np.array([position(q[i], theta[i]) for i in range(len(theta))])
+        return believed.reshape(X.shape) - X
+
+    def project_state(self, state: np.ndarray) -> np.ndarray:
+        """θ̂_J clipped into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min (14)-(15), if outside."""
+        return self._desired.project_state(state)
+
+    def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
+        r"""One forward-Euler step of the digital controller, with discrete projection.
+
+        Forward Euler can step an estimate past a projection bound within one period
+        (Φ₁, Φ₂ act on the rate, which is only sampled); the discrete counterpart of (14)-(15)
+        clips θ̂_J back into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min.
+
+        .. math::
+
+            \xi_{k+1} = \Pi\left(\xi_k + \Delta t\, \dot\xi_k\right)
+        """
+        new = state + dt * state_derivative
+        self._desired.project_in_place(new)
+        return new
+
+    def __repr__(self) -> str:
+        return (
+            f"SPIDController(n={self._n}, m={self._m}, l={self._l}, "
+            f"target={self._target.tolist()}, saturation={self._saturation!r}, "
+            f"adapt={self._adapt}, limit_avoidance={self._barrier!r})"
+        )

@@ -1,0 +1,41 @@
+"""The closed loop in time: settings, the run, early stops and set-point sequences.
+
+Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`),
+:mod:`~rled_control.simulation.settings`, :mod:`~rled_control.simulation.early_stop`,
+:mod:`~rled_control.simulation.setpoints`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rled_control.simulation.run import (
+        MODES,
+        SOLVERS,
+        MeasurementNoise,
+        SimulationSettings,
+        record_size,
+        run_closed_loop,
+    )
+
+__all__ = [
+    "MODES",
+    "MeasurementNoise",
+    "SOLVERS",
+    "SimulationSettings",
+    "record_size",
+    "run_closed_loop",
+]
+
+
+def __getattr__(name: str) -> Any:
+    """Import :mod:`rled_control.simulation.run` on first use of one of its names.
+
+    The package is imported by modules below :mod:`rled_control.simulation.run` (for their own
+    submodules), so an eager import here would be circular.
+    """
+    if name in __all__:
+        return getattr(importlib.import_module("rled_control.simulation.run"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
