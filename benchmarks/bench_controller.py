@@ -24,10 +24,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates  # noqa: E402
+from rled_control.integration.settings import SimulationSettings  # noqa: E402
 from rled_control.kinematics import KinematicRegressor  # noqa: E402
 from rled_control.plant.rled_plant import Measurement  # noqa: E402
 from rled_control.simulation.run import run_closed_loop  # noqa: E402
-from rled_control.simulation.settings import SimulationSettings  # noqa: E402
 from tests import spid_setup as paper  # noqa: E402
 from tests.arms import load_arm  # noqa: E402
 

@@ -112,6 +112,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
     signal.signal(signal.SIGALRM, _alarm)
     from rled_control.design.from_arm import scenario_from_arm
     from rled_control.errors import RLEDControlError, SimulationDivergedError
+    from rled_control.results.summary import summarize
     from rled_control.scenario import simulate
 
     row: dict[str, Any] = {key: task[key] for key in ("arm", "target", "start", "seed")}
@@ -144,7 +145,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
         finally:
             signal.alarm(0)
         row["wall"] = time.perf_counter() - clock
-        summary = result.summary(TOLERANCE, collisions=True)
+        summary = summarize(result, TOLERANCE, collisions=True).to_dict()
         settling = summary["settling_time"]
         row.update(
             settle=settling,

@@ -45,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import paper_reference  # noqa: E402
 from bench_any_arm import arm_scenario, paper_scenario  # noqa: E402
 
-from rled_control import simulation  # noqa: E402
+from rled_control.simulation import run as simulation  # noqa: E402
 from rled_control.arm.model import ArmModel  # noqa: E402
 from rled_control.compiled.build import load_kernel  # noqa: E402
 from rled_control.compiled.describe import describe_loop  # noqa: E402

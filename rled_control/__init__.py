@@ -24,16 +24,17 @@ from rled_control.arm.model import ArmModel
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
 from rled_control.controllers.parts.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.errors import RLEDControlError, RLEDControlWarning
+from rled_control.integration.settings import SimulationSettings
 from rled_control.kinematics import KinematicRegressor
 from rled_control.plant.actuators import Actuators
 from rled_control.plant.camera import Camera
 from rled_control.plant.rled_plant import Measurement, RLEDPlant
 from rled_control.results.record import RunRecord
 from rled_control.results.result import SimulationResult
+from rled_control.results.summary import RunSummary, summarize
 from rled_control.scenario import Scenario, load_scenario, simulate
 from rled_control.simulation.run import MeasurementNoise, run_closed_loop
 from rled_control.simulation.setpoints import run_setpoints
-from rled_control.simulation.settings import SimulationSettings
 
 __all__ = [
     "Actuators",
@@ -48,6 +49,7 @@ __all__ = [
     "RLEDControlWarning",
     "RLEDPlant",
     "RunRecord",
+    "RunSummary",
     "SPIDBounds",
     "SPIDController",
     "SPIDEstimates",
@@ -65,6 +67,7 @@ __all__ = [
     "run_closed_loop",
     "run_setpoints",
     "simulate",
+    "summarize",
 ]
 __version__ = "0.1.0"
 

@@ -13,9 +13,9 @@ import numpy as np
 
 from rled_control.arm.model import ArmModel
 from rled_control.controllers.base import EstimateInfo
+from rled_control.integration.settings import SimulationSettings
 from rled_control.plant.actuators import Actuators
 from rled_control.results.record import ArmRecord, ControllerRecord, RunRecord, ScenarioRecord
-from rled_control.simulation.settings import SimulationSettings
 
 
 def run_record(

@@ -16,12 +16,12 @@ import pytest
 
 from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import InvalidParameterError
+from rled_control.integration.settings import MeasurementNoise, SimulationSettings
 from rled_control.measurement import Measurement
 from rled_control.plant.camera import Camera
 from rled_control.results.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, load_scenario
 from rled_control.simulation.run import run_closed_loop
-from rled_control.simulation.settings import MeasurementNoise, SimulationSettings
 from tests.arms import REPO
 from tests.wrapped import WrappedController
 

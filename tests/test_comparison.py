@@ -19,6 +19,7 @@ from rled_control.analysis.comparison import CONTROLLERS, Comparison
 from rled_control.analysis.comparison_figures import plot_current_errors, plot_error_norms
 from rled_control.errors import InvalidParameterError
 from rled_control.results.result import SimulationResult
+from rled_control.results.summary import summarize
 from rled_control.scenario import Scenario, load_scenario
 from rled_control.scenario.registry import UnknownControllerError
 from tests.test_cli_run import run_cli
@@ -86,7 +87,7 @@ def test_metrics_match_independent_computations(controller: str) -> None:
     assert metrics.peak_voltage == pytest.approx(expected["peak_voltage"])
     assert metrics.final_error == pytest.approx(expected["final_error"])
     assert metrics.settling_time == entry.result.settling_time(1e-3)
-    summary = entry.result.summary()
+    summary = summarize(entry.result).to_dict()
     assert (metrics.reached, metrics.reason) == (summary["reached"], summary["reason"])
 
 

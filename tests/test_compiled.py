@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control import simulation
+from rled_control.simulation import run as simulation
 from rled_control.arm.model import ArmModel
 from rled_control.commands.signals import stop_on_sigterm
 from rled_control.compiled import build
@@ -38,12 +38,13 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
+from rled_control.integration.settings import MeasurementNoise
 from rled_control.plant.camera import Camera
 from rled_control.results.record import BackendRecord
 from rled_control.results.result import SimulationResult
+from rled_control.results.summary import summarize
 from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
 from rled_control.simulation.run import run_closed_loop
-from rled_control.simulation.settings import MeasurementNoise
 from tests.browser import in_ci
 
 REPO = Path(__file__).resolve().parent.parent
@@ -250,7 +251,7 @@ def test_without_a_cxx_compiler_the_python_path_runs_and_the_summary_says_why(
     """
     resolved = case1
     result = run(resolved, "auto", 1.0, mode="sampled")
-    summary = result.summary()
+    summary = summarize(result).to_dict()
     assert summary["backend"] == "python"
     assert "no C++ compiler" in summary["backend_reason"]
     with pytest.raises(CompiledBackendUnavailableError, match="no C\\+\\+ compiler"):
@@ -269,8 +270,8 @@ def test_without_any_compiler_the_regressor_is_python_and_so_is_the_loop(
     with pytest.warns(UserWarning, match="Python backend"):
         resolved = paper(1)
     result = run(resolved, "auto", 0.2, mode="sampled")
-    assert result.summary()["backend"] == "python"
-    assert "the regressor evaluates in Python" in result.summary()["backend_reason"]
+    assert summarize(result).to_dict()["backend"] == "python"
+    assert "the regressor evaluates in Python" in summarize(result).to_dict()["backend_reason"]
 
 
 @pytest.mark.usefixtures("kernel")
@@ -280,8 +281,8 @@ def test_auto_takes_the_compiled_loop_and_says_so(tmp_path: Path) -> None:
     The record says so, and keeps saying so once saved and loaded.
     """
     result = run(paper(1), "auto", 0.5)
-    assert result.summary()["backend"] == "compiled"
-    assert "self-test agreement" in result.summary()["backend_reason"]
+    assert summarize(result).to_dict()["backend"] == "compiled"
+    assert "self-test agreement" in summarize(result).to_dict()["backend_reason"]
     loaded = SimulationResult.load(result.save(tmp_path / "run.npz"))
     assert loaded.record.backend == result.record.backend
 
@@ -443,7 +444,7 @@ def test_an_interrupt_keeps_the_start_of_the_run(
         run(resolved, "compiled", 2.0, mode=mode)
     partial = caught.value.result
     assert partial.truncated and partial.interrupted and 0 < partial.t.size < full.t.size
-    assert partial.summary()["backend"] == "compiled"
+    assert summarize(partial).to_dict()["backend"] == "compiled"
     count = partial.t.size
     for name in SERIES:
         np.testing.assert_array_equal(getattr(partial, name), getattr(full, name)[:count])

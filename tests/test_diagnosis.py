@@ -18,12 +18,12 @@ from rled_control import ArmModel
 from rled_control.controllers import SPIDController
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.errors import SimulationDivergedError, SimulationStalledError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.plant.actuators import Actuators
 from rled_control.plant.rled_plant import RLEDPlant
 from rled_control.results.diagnosis import REASONS, SINGULAR_RATIO, check_run, diagnose
 from rled_control.results.result import SimulationResult
 from rled_control.simulation.run import run_closed_loop
-from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 from tests.arms import PAPER_URDF
 

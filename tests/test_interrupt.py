@@ -15,13 +15,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control import simulation
+from rled_control.simulation import run as simulation
 from rled_control.controllers import SPIDController
 from rled_control.errors import RLEDControlError, SimulationInterruptedError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.results.diagnosis import diagnose
 from rled_control.results.result import Divergence, SimulationResult
+from rled_control.results.summary import summarize
 from rled_control.simulation.run import run_closed_loop
-from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 
 HORIZON = 0.3  # [s]
@@ -88,7 +89,7 @@ def test_interrupted_record_is_the_start_of_the_uninterrupted_one(
     assert partial.t.size < full.t.size
     assert partial.divergence == Divergence(error.time, "interrupted (KeyboardInterrupt)")
     assert partial.divergence.kind == "interrupted" and partial.interrupted
-    summary = partial.summary()
+    summary = summarize(partial).to_dict()
     assert summary["interrupted"] == {"time": error.time}
     assert summary["reason"] == "interrupted" and summary["reached"] is False
     assert diagnose(partial).reason == "interrupted"
@@ -112,7 +113,7 @@ def test_interrupted_record_round_trips_through_a_file(tmp_path: Path) -> None:
     loaded = SimulationResult.load(caught.value.result.save(tmp_path / "partial.npz"))
     assert loaded.truncated and loaded.interrupted
     assert loaded.divergence == caught.value.result.divergence
-    assert loaded.summary()["interrupted"] == {"time": pytest.approx(caught.value.time)}
+    assert summarize(loaded).to_dict()["interrupted"] == {"time": pytest.approx(caught.value.time)}
     np.testing.assert_array_equal(loaded.t, caught.value.result.t)
 
 
@@ -125,7 +126,7 @@ def test_interrupt_before_the_first_step_gives_the_initial_sample() -> None:
         run("sampled", interrupting(paper.controller(1), 1))
     assert caught.value.time == 0.0
     assert caught.value.result.t.size == 0
-    summary = caught.value.result.summary()
+    summary = summarize(caught.value.result).to_dict()
     assert summary["interrupted"] == {"time": 0.0} and summary["reason"] == "interrupted"
     assert "the record is empty" in summary["reason_detail"]
 

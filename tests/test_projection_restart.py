@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rled_control.results.summary import summarize
 from rled_control.scenario import Scenario, simulate
 from rled_control.sweep import ConfigBase, SweepSpec
 from rled_control.sweep.plan import plan_sweep
@@ -49,7 +50,7 @@ def test_an_estimate_reaching_its_bound_settles_instead_of_stalling(
     scenario = zero_error_case1(shift_ulps, backend)
     result = simulate(scenario)
     assert result.divergence is None
-    summary = result.summary()
+    summary = summarize(result).to_dict()
     assert summary["reached"], summary["reason_detail"]
     bounds = scenario.resolve().controller_settings.bounds
     theta = np.asarray(result.estimates["theta_J"])

@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 from rled_control.errors import RecordTooLargeError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.results.record_size import (
     FIXED_BYTES,
     estimate_record_size,
     output_sample_count,
 )
 from rled_control.simulation.run import _output_times, record_size, run_closed_loop
-from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 
 

@@ -12,10 +12,11 @@ import pytest
 
 from rled_control.controllers.spid.law import SPIDBounds, spid_estimate_info
 from rled_control.errors import SimulationDivergedError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.results.record import RunRecord
 from rled_control.results.result import ResultFileError, ResultNotFoundError, SimulationResult
+from rled_control.results.summary import summarize
 from rled_control.simulation.run import run_closed_loop
-from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 from tests.records import run_record
 
@@ -113,7 +114,7 @@ def test_save_and_load_round_trip_every_field(short_run: SimulationResult, tmp_p
     assert loaded.metadata["scenario_yaml"] == "horizon: 0.3\n"
     assert loaded.truncated is False
     assert loaded.wall_time == short_run.wall_time and loaded.divergence is None
-    assert loaded.summary() == short_run.summary()
+    assert summarize(loaded).to_dict() == summarize(short_run).to_dict()
 
 
 def test_run_record_round_trips_through_json(short_run: SimulationResult) -> None:
@@ -122,8 +123,8 @@ def test_run_record_round_trips_through_json(short_run: SimulationResult) -> Non
     Checked on a real run's record, and again with a scenario part and a sampled-mode noise
     setting so that every optional part is exercised; a changed field gives an unequal one.
     """
+    from rled_control.integration.settings import MeasurementNoise
     from rled_control.results.record import ScenarioRecord
-    from rled_control.simulation.settings import MeasurementNoise
 
     record = short_run.record
     noisy = dataclasses.replace(
@@ -303,10 +304,10 @@ def test_settling_time_is_the_first_time_after_which_the_error_stays_in_the_band
         result = _synthetic(e)
         inside = magnitude <= 1e-3
         expected = next((result.t[k] for k in range(30) if np.all(inside[k:])), None)
-        assert result.summary()["settling_time"] == expected
-    assert _synthetic(np.zeros((5, 2))).summary()["settling_time"] == 0.0
-    assert _synthetic(np.full((5, 2), 1.0)).summary()["settling_time"] is None
-    tolerant = _synthetic(np.full((5, 2), 1.0)).summary(tolerance=2.0)
+        assert summarize(result).to_dict()["settling_time"] == expected
+    assert summarize(_synthetic(np.zeros((5, 2)))).to_dict()["settling_time"] == 0.0
+    assert summarize(_synthetic(np.full((5, 2), 1.0))).to_dict()["settling_time"] is None
+    tolerant = summarize(_synthetic(np.full((5, 2), 1.0)), tolerance=2.0).to_dict()
     assert tolerant["settling_time"] == 0.0 and tolerant["tolerance"] == 2.0
 
 
@@ -319,7 +320,7 @@ def test_summary_figures_match_their_definitions() -> None:
     e = rng.normal(size=(12, 2)) * 1e-3
     unit_box = SPIDBounds([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
     result = _synthetic(e, bounds=unit_box, horizon=1.1, wall_time=0.25)
-    summary = result.summary()
+    summary = summarize(result).to_dict()
     assert summary["final_error_norm"] == pytest.approx(float(np.hypot(*e[-1])))
     assert summary["peak_current"] == pytest.approx(float(np.max(np.abs(result.I))))
     assert summary["peak_voltage"] == pytest.approx(float(np.max(np.abs(result.u))))
@@ -332,10 +333,12 @@ def test_summary_figures_match_their_definitions() -> None:
     assert summary["theta_K_in_bounds"] is True
     outside = np.full((12, 3), 0.5)
     outside[4, 1] = 1.01
-    assert _synthetic(e, outside, bounds=unit_box).summary()["theta_J_in_bounds"] is False
+    assert (
+        summarize(_synthetic(e, outside, bounds=unit_box)).to_dict()["theta_J_in_bounds"] is False
+    )
     unbounded = _synthetic(e)  # the record describes θ̂_J without bounds
     assert unbounded.in_bounds("theta_J") is None
-    assert "theta_J_in_bounds" not in unbounded.summary()
+    assert "theta_J_in_bounds" not in summarize(unbounded).to_dict()
     # estimates the law neither bounds nor needs positive get no such figure
     assert not any(key.startswith(("theta_L_", "theta_R_")) for key in summary)
     # the believed tip at q = 0: h = (θ₁ + θ₂, θ₃) = (1.0, 0.5) for the paper's arm (A4)

@@ -554,7 +554,7 @@ def test_zero_integral_gain_needs_its_flag(tmp_path: Path, base_config: dict) ->
 def test_noise_rule_is_the_simulation_settings(tmp_path: Path, base_config: dict) -> None:
     """The scenario's noise-needs-sampling error is SimulationSettings' own message."""
     from rled_control.errors import InvalidParameterError
-    from rled_control.simulation.settings import MeasurementNoise, SimulationSettings
+    from rled_control.integration.settings import MeasurementNoise, SimulationSettings
 
     error = config_error(
         tmp_path, base_config, _set("simulation", "noise", value={"position_std": 1e-4})

@@ -11,10 +11,10 @@ import pytest
 
 from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import InvalidParameterError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.scenario import ResolvedScenario, load_scenario
 from rled_control.simulation.run import run_closed_loop
 from rled_control.simulation.setpoints import run_setpoints
-from rled_control.simulation.settings import SimulationSettings
 from tests.arms import REPO
 
 SERIES = ("q", "qd", "I", "I_d", "u", "X", "e", "theta_J", "theta_K", "theta_L", "theta_KE")

@@ -15,11 +15,12 @@ from rled_control.arm.model import ArmModel
 from rled_control.controllers import SPIDController, SPIDOutput
 from rled_control.controllers.base import Controller, EstimateInfo
 from rled_control.errors import InvalidParameterError, SimulationDivergedError
+from rled_control.integration.settings import MIN_HORIZON, SimulationSettings
 from rled_control.plant.actuators import Actuators
 from rled_control.plant.rled_plant import Measurement, RLEDPlant
 from rled_control.results.result import SimulationResult
+from rled_control.results.summary import summarize
 from rled_control.simulation.run import MeasurementNoise, run_closed_loop
-from rled_control.simulation.settings import MIN_HORIZON, SimulationSettings
 from tests import spid_setup as paper
 from tests.arms import PAPER_URDF
 
@@ -71,7 +72,7 @@ def test_paper_case_regulates_within_the_paper_tolerances(
     assert np.all(result.theta_J >= paper.BOUNDS.theta_J_min)
     assert np.all(result.theta_J <= paper.BOUNDS.theta_J_max)
     assert np.all(result.theta_K > 0.0)
-    summary = result.summary()
+    summary = summarize(result).to_dict()
     assert summary["settling_time"] is not None and summary["settling_time"] <= 5.0
     assert summary["theta_J_in_bounds"] is True and summary["theta_K_positive"] is True
     assert summary["final_error_norm"] == pytest.approx(norm[-1])
@@ -353,7 +354,7 @@ def test_digital_current_loop_too_slow_for_its_gain_diverges_with_a_partial_resu
     assert 0 < partial.t.size and partial.t[-1] <= error.time
     assert partial.divergence is not None
     assert (partial.divergence.time, partial.divergence.reason) == (error.time, error.reason)
-    assert partial.summary()["truncated"] is True
+    assert summarize(partial).to_dict()["truncated"] is True
     assert isinstance(error, RuntimeError)
 
 
@@ -423,7 +424,7 @@ def test_estimates_stay_inside_tight_bounds_with_a_loose_solver() -> None:
     assert on_bound.any(), "the projection must be active for this test to mean anything"
     assert np.all(result.theta_J >= tight.theta_J_min)
     assert np.all(result.theta_J <= tight.theta_J_max)
-    assert result.summary()["theta_J_in_bounds"] is True
+    assert summarize(result).to_dict()["theta_J_in_bounds"] is True
 
 
 class _IntegralVoltage(Controller):

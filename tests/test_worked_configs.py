@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rled_control.results.summary import summarize
 from rled_control.scenario import load_scenario, simulate
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
@@ -30,7 +31,7 @@ def test_worked_config_converges_with_estimates_in_bounds(name: str) -> None:
     )
     assert np.all((motors >= 0.15 - 1e-3) & (motors <= 0.3 + 1e-3))
     result = simulate(resolved, progress=False)
-    summary = result.summary()
+    summary = summarize(result).to_dict()
     assert np.linalg.norm(result.X[0] - result.X_d) >= 0.3
     assert summary["final_error_norm"] <= 1e-3
     assert summary["settling_time"] is not None and summary["settling_time"] < scenario.horizon

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rled_control.errors import InvalidParameterError, SimulationDivergedError
+from rled_control.results.summary import summarize
 
 if TYPE_CHECKING:
     from rled_control.results.result import SimulationResult
@@ -116,7 +117,7 @@ class RunMetrics:
     @classmethod
     def of(cls, result: SimulationResult, tolerance: float = TOLERANCE) -> RunMetrics:
         """The metrics of a (possibly partial) run."""
-        summary = result.summary(tolerance)
+        summary = summarize(result, tolerance).to_dict()
         return cls(
             reached=bool(summary["reached"]),
             reason=str(summary["reason"]),

@@ -32,7 +32,7 @@ def positive_number(text: str) -> float:
 
 def horizon_seconds(text: str) -> float:
     """A simulated duration [s]: finite, at least :data:`~.simulation.settings.MIN_HORIZON`."""
-    from rled_control.simulation.settings import MIN_HORIZON
+    from rled_control.integration.settings import MIN_HORIZON
 
     value = finite_number(text)
     if not value >= MIN_HORIZON:

@@ -75,8 +75,10 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
+from rled_control.results.summary import summarize
 
 if TYPE_CHECKING:
+    from rled_control.arm.model import ArmModel
     from rled_control.results.record_size import RecordSize
     from rled_control.results.result import SimulationResult
     from rled_control.scenario import ResolvedScenario
@@ -131,51 +133,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_summary(
-    result: SimulationResult, tolerance: float = TOLERANCE, *, collisions: bool = True
+    result: SimulationResult,
+    tolerance: float = TOLERANCE,
+    *,
+    collisions: bool = True,
+    arm: ArmModel | None = None,
 ) -> dict[str, Any]:
-    """The key figures of a run: :meth:`SimulationResult.summary` plus the final values.
+    """The key figures of a run, as ``summary.json`` holds them.
 
-    ``collisions`` (on, as ``rled-control run`` writes it) includes ``self_collision``, which
-    loads the URDF's collision meshes.
-
-    Adds ``scenario`` (its name), ``controller`` (its type), ``final_error`` (e at the end,
-    per task axis) [m], ``final_current_error_vector`` (Ĩ at the end) [A],
-    ``max_error_norm_after_settling`` [m], and for every estimate the controller describes
-    its final value under its name (``theta_J`` as {parameter: value} [m], per-joint ones as
-    lists: ``theta_K``, ``theta_L``, ... for SP-ID), ``<name>_true`` when the record knows
-    the true values, and ``estimate_units`` {name: unit}.
+    The JSON form of :func:`rled_control.results.summary.summarize` (see
+    :class:`~rled_control.results.summary.RunSummary` for every key). ``collisions`` (on, as
+    ``rled-control run`` writes it) includes ``self_collision``, which loads the URDF's
+    collision meshes; ``arm`` (the resolved scenario's) spares reloading the URDF.
     """
-    summary: dict[str, Any] = {
-        "scenario": result.record.name,
-        "controller": result.record.controller.type,
-    }
-    summary.update(result.summary(tolerance, collisions=collisions))
-    if result.t.size == 0:
-        return summary
-    settling = summary.get("settling_time")
-    after = result.error_norm[result.t >= settling] if settling is not None else None
-    summary.update(
-        {
-            "final_error": result.e[-1].tolist(),
-            "final_current_error_vector": result.current_error[-1].tolist(),
-            "max_error_norm_after_settling": None if after is None else float(np.max(after)),
-        }
-    )
-    for info in result.estimate_info:
-        final = result.estimates[info.name][-1].tolist()
-        truth = result.record.true_values(info)
-        if info.entries == "kinematic_parameter":
-            summary[info.name] = dict(zip(result.parameter_names, final, strict=True))
-            if truth is not None:
-                summary[f"{info.name}_true"] = dict(
-                    zip(result.parameter_names, truth.tolist(), strict=True)
-                )
-        else:
-            summary[info.name] = final
-            if truth is not None:
-                summary[f"{info.name}_true"] = truth.tolist()
-    summary["estimate_units"] = {info.name: info.unit for info in result.estimate_info}
-    return summary
+    return summarize(result, tolerance, collisions=collisions, arm=arm).to_dict()
 
 
 def _format(value: Any) -> str:
@@ -294,12 +265,14 @@ def write_outputs(
     out_dir: Path,
     figures: bool = True,
     extra: dict[str, dict[str, Any]] | None = None,
+    arm: ArmModel | None = None,
 ) -> tuple[dict[str, Any], list[Path]]:
     """Write ``result.npz``, ``summary.json`` and the PNG figures (unless ``figures`` is false).
 
     The figures come last, and ``summary.json`` is written again with their names: an
     interrupt while plotting costs only figures. ``extra`` entries are merged into the
-    summary's entries of the same name (the command's ``interrupted.signal``, say).
+    summary's entries of the same name (the command's ``interrupted.signal``, say). ``arm``
+    (the resolved scenario's) spares the summary reloading the URDF.
 
     Raises:
         OutputPathError: a file cannot be written (the system's reason).
@@ -313,7 +286,7 @@ def write_outputs(
         raise OutputPathError(
             out_dir / RESULT_FILE, "result file", error.strerror or str(error)
         ) from None
-    summary = run_summary(result)
+    summary = run_summary(result, arm=arm)
     for key, entries in (extra or {}).items():
         summary[key] = {**(summary.get(key) or {}), **entries}
     summary_path = out_dir / SUMMARY_FILE
@@ -425,11 +398,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
             print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
             print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
-            summary, files = write_outputs(partial, out_dir, not args.no_figures)
+            summary, files = write_outputs(partial, out_dir, not args.no_figures, arm=resolved.arm)
             print(format_summary(summary))
             print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
         return 1
-    summary, files = write_outputs(result, out_dir, not args.no_figures)
+    summary, files = write_outputs(result, out_dir, not args.no_figures, arm=resolved.arm)
     print(format_summary(summary))
     names = ", ".join([scenario_path.name] + [path.name for path in files])
     print(f"\nwrote {names} to {out_dir}/")

@@ -1,7 +1,7 @@
 """The simulation's two modes driven through a :class:`~rled_control.compiled.loop.CompiledLoop`.
 
 The compiled counterparts of the pieces of :mod:`rled_control.simulation.run` that evaluate the
-closed loop, with the same stops (:mod:`rled_control.simulation.early_stop`) at the same points:
+closed loop, with the same stops (:mod:`rled_control.integration.early_stop`) at the same points:
 
 * :func:`solver_rhs` — the continuous mode's right-hand side for SciPy's solver, counting its
   evaluations (the stall budget) and raising ``Diverged`` on a non-finite derivative;
@@ -27,9 +27,9 @@ import numpy as np
 
 from rled_control.compiled.loop import DIVERGED, FINISHED, CompiledLoop
 from rled_control.controllers.base import Controller
+from rled_control.integration.early_stop import Diverged, Interrupted, Stalled, check_state
+from rled_control.integration.settings import SimulationSettings
 from rled_control.measurement import Measurement
-from rled_control.simulation.early_stop import Diverged, Interrupted, Stalled, check_state
-from rled_control.simulation.settings import SimulationSettings
 
 __all__ = ["MAX_STRETCH", "record_states", "run_sampled", "solver_rhs", "store_sampled_records"]
 

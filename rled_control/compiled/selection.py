@@ -2,12 +2,12 @@
 
 :func:`choose_backend` is what :func:`rled_control.simulation.run.run_closed_loop` asks before a
 run. With :attr:`SimulationSettings.backend
-<rled_control.simulation.settings.SimulationSettings.backend>` ``"auto"`` it takes the compiled loop
-when all of these hold, and otherwise the Python path,
+<rled_control.integration.settings.SimulationSettings.backend>` ``"auto"`` it takes the compiled
+loop when all of these hold, and otherwise the Python path,
 with the first reason that failed in the run's :class:`~rled_control.results.record.BackendRecord`:
 
 1. every simulation setting is one the compiled loops implement (a setting added to
-   :class:`~rled_control.simulation.settings.SimulationSettings` later is refused until they do);
+   :class:`~rled_control.integration.settings.SimulationSettings` later is refused until they do);
 2. the kernel describes the plant and the controller (:mod:`rled_control.compiled.describe`);
 3. the kernel builds or loads (:mod:`rled_control.compiled.build`);
 4. its measurement, plant derivative, controller step and update agree with the Python ones on
@@ -28,9 +28,9 @@ from rled_control.compiled.describe import NotCompiledError, describe_loop
 from rled_control.compiled.loop import CompiledLoop
 from rled_control.controllers.base import Controller
 from rled_control.errors import CompiledBackendUnavailableError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.plant.rled_plant import RLEDPlant
 from rled_control.results.record import BackendRecord
-from rled_control.simulation.settings import SimulationSettings
 
 __all__ = ["COMPILED_SETTINGS", "BackendChoice", "choose_backend"]
 

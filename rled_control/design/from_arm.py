@@ -37,6 +37,7 @@ from rled_control.design.defaults import (
 )
 from rled_control.design.uncertainty import draw_estimates
 from rled_control.errors import InvalidParameterError, StartCollisionWarning
+from rled_control.integration.settings import MODES
 from rled_control.plant.actuators import Actuators
 from rled_control.scenario import (
     ActuatorsConfig,
@@ -53,7 +54,6 @@ from rled_control.scenario import (
     controller_type,
     scenario_for,
 )
-from rled_control.simulation.settings import MODES
 
 #: Number of seeded configurations :func:`start_configuration` chooses from.
 START_SAMPLE_COUNT = 256

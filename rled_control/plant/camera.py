@@ -44,7 +44,7 @@ run settles within 10 s from 300 ms, while with the prediction both settle up to
 The whole schedule depends only on the settings, the control rate and the horizon, so it is
 computed once (:meth:`Camera.schedule`) and the simulation loop only looks it up: the
 camera is a model (:class:`Camera`, part of the run's
-:class:`~rled_control.simulation.settings.SimulationSettings`), and one run's frames are its data
+:class:`~rled_control.integration.settings.SimulationSettings`), and one run's frames are its data
 (:class:`CameraFeed`, which the loop asks for what the controller sees, and which leaves the
 :class:`CameraFrames` it delivered in the result).
 """

@@ -10,7 +10,7 @@ it by attribute. It holds:
 * the true motors (:class:`~rled_control.plant.actuators.Actuators`) and damping B;
 * :class:`ControllerRecord` — the controller's type, settings and its estimates'
   descriptions (:class:`~rled_control.controllers.base.EstimateInfo`);
-* the :class:`~rled_control.simulation.settings.SimulationSettings` (with the camera, if any), the
+* the :class:`~rled_control.integration.settings.SimulationSettings` (with the camera, if any), the
   target, q(0), the controller's initial state when it was not its own, and the horizon;
 * :class:`ScenarioRecord` — when the run came from a scenario: its name, its complete YAML
   (``rled-control run`` on it repeats the run), the example-robot-data name and the true
@@ -31,9 +31,9 @@ from numpy.typing import ArrayLike
 
 from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.plant.actuators import Actuators
 from rled_control.plant.joint_stops import JointStops
-from rled_control.simulation.settings import SimulationSettings
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel

@@ -401,101 +401,23 @@ class SimulationResult:
         return bool(np.all(values >= lo - slack) and np.all(values <= hi + slack))
 
     def summary(self, tolerance: float = 1e-3, *, collisions: bool = False) -> dict[str, Any]:
-        """Key figures of the run (JSON-able).
+        """Key figures of the run (JSON-able). Deprecated: use :func:`rled_control.summarize`.
 
-        Args:
-            tolerance: the error band for ``settling_time`` [m] (default 1 mm).
-            collisions: also report the first self-collision (``self_collision``; it loads
-                the URDF's collision meshes, so it is off by default).
-
-        Returns:
-            ``final_error_norm`` [m], ``settling_time`` [s] (time to reach and stay within
-            ``tolerance``; None if never), ``tolerance`` [m], ``peak_current`` max |I| [A],
-            ``peak_voltage`` max |u| [V], ``rms_current_error`` RMS over time of ‖I − I_d‖
-            [A], ``final_current_error`` ‖I − I_d‖ at the end [A]; for every estimate the
-            law bounds, ``<name>_in_bounds`` (:meth:`in_bounds`), and for every estimate it
-            needs positive, ``<name>_positive`` (for SP-ID: ``theta_J_in_bounds``,
-            ``theta_K_in_bounds``, ``theta_K_positive``); ``horizon`` (the requested
-            horizon) and ``simulated_time`` [s], ``wall_time`` [s], ``backend`` and
-            ``backend_reason`` (which code computed the run, ``"compiled"`` or ``"python"``,
-            and why: :class:`~rled_control.results.record.BackendRecord`; None for a record written
-            before there was a choice), ``truncated``,
-            ``interrupted`` (``{"time": t}`` [s], the time an interrupted run had reached,
-            else None), ``joint_limit_violations`` (see :meth:`joint_limit_violations`);
-            ``reached``,
-            ``reason`` (a key of :data:`rled_control.results.diagnosis.REASONS`), ``reason_detail``,
-            ``observed_rate`` [1/s] and ``remaining_time`` [s] of
-            :func:`rled_control.results.diagnosis.diagnose`; ``stop_contact``,
-            ``velocity_limit_exceeded``, ``rated_current_exceeded``,
-            ``voltage_saturated_fraction`` (and with ``collisions``, ``self_collision``) of
-            :func:`rled_control.results.diagnosis.check_run`; for a run whose controller has a
-            kinematic estimate θ̂_J, ``final_believed_tip_error`` ‖h(q, θ̂_J) − X‖ at the end
-            [m] (:func:`rled_control.results.believed.believed_tip_error`; None when the recorded
-            URDF is gone).
+        ``summarize(result, tolerance, collisions=collisions).to_dict()``
+        (:func:`rled_control.results.summary.summarize`) gives the same keys and more, as a
+        typed :class:`~rled_control.results.summary.RunSummary` first.
         """
-        from rled_control.errors import UrdfNotFoundError
-        from rled_control.results.believed import believed_tip_error
-        from rled_control.results.diagnosis import check_run, diagnose
+        import warnings
 
-        empty = self.t.size == 0
-        with np.errstate(over="ignore", invalid="ignore"):  # a diverged record may be huge
-            current_error = np.linalg.norm(self.current_error, axis=1)
-            rms_current_error = math.sqrt(float(np.mean(current_error**2))) if not empty else None
-        summary: dict[str, Any] = {
-            "final_error_norm": None if empty else float(self.error_norm[-1]),
-            "settling_time": None if empty else self.settling_time(tolerance),
-            "tolerance": float(tolerance),
-            "peak_current": None if empty else float(np.max(np.abs(self.I))),
-            "peak_voltage": None if empty else float(np.max(np.abs(self.u))),
-            "rms_current_error": rms_current_error,
-            "final_current_error": None if empty else float(current_error[-1]),
-        }
-        if "theta_J" in self.estimates:
-            try:
-                epsilon = None if empty else believed_tip_error(self, samples=slice(-1, None))
-            except UrdfNotFoundError:
-                epsilon = None
-            summary["final_believed_tip_error"] = (
-                None if epsilon is None else float(np.linalg.norm(epsilon[-1]))
-            )
-        for info in self.estimate_info:
-            if info.bounded:
-                summary[f"{info.name}_in_bounds"] = self.in_bounds(info.name)
-            if info.positive:
-                summary[f"{info.name}_positive"] = bool(np.all(self.estimates[info.name] > 0.0))
-        backend = self.record.backend  # which code computed the run, and why
-        summary.update(
-            {
-                "horizon": self.record.horizon,
-                "simulated_time": None if empty else float(self.t[-1]),
-                "wall_time": self.wall_time,
-                "backend": None if backend is None else backend.name,
-                "backend_reason": None if backend is None else backend.reason,
-                "truncated": self.truncated,
-                "interrupted": (
-                    {"time": self.divergence.time}
-                    if self.divergence is not None and self.interrupted
-                    else None
-                ),
-                "joint_limit_violations": self.joint_limit_violations(),
-            }
+        from rled_control.results.summary import summarize
+
+        warnings.warn(
+            "SimulationResult.summary() is deprecated: use rled_control.summarize(result)"
+            " (rled_control.results.summary), and .to_dict() for the JSON form",
+            DeprecationWarning,
+            stacklevel=2,
         )
-        verdict = diagnose(self, tolerance)
-        summary.update(
-            {
-                "reached": verdict.reached,
-                "reason": verdict.reason,
-                "reason_detail": verdict.detail,
-                "observed_rate": verdict.rate,
-                "remaining_time": verdict.remaining_time,
-            }
-        )
-        checks = check_run(self, collisions=collisions).to_dict()
-        checks.pop("limit_excursions")  # the same as joint_limit_violations
-        if not collisions:
-            checks.pop("self_collision")
-        summary.update(checks)
-        return summary
+        return summarize(self, tolerance, collisions=collisions).to_dict()
 
     def joint_limit_violations(self) -> dict[str, float]:
         """Joints that left their URDF limits during the run, with the largest excursion.

@@ -37,10 +37,10 @@ from rled_control.scenario.values import key_path
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
     from rled_control.controllers.base import Controller
+    from rled_control.integration.settings import SimulationSettings
     from rled_control.kinematics import KinematicRegressor
     from rled_control.plant.actuators import Actuators
     from rled_control.plant.rled_plant import RLEDPlant
-    from rled_control.simulation.settings import SimulationSettings
 
 __all__ = ["ResolutionContext", "ResolvedScenario", "resolve_scenario"]
 

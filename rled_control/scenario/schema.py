@@ -33,6 +33,7 @@ from pydantic import (
 )
 
 from rled_control.errors import InvalidParameterError
+from rled_control.integration.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
 from rled_control.plant.camera import Camera
 from rled_control.scenario.registry import (
     DEFAULT_CONTROLLER,
@@ -54,7 +55,6 @@ from rled_control.scenario.values import (
     key_path,
     show,
 )
-from rled_control.simulation.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -271,7 +271,7 @@ class SimulationConfig(ConfigSection):
     1e-6`` (:data:`rled_control.design.from_arm.SOLVER_RTOL` gives the measurements), and a slow run
     of your own may want the same. The rates: 1 kHz, a usual servo rate, at which the paper's
     current loop is stable in sampled mode (K_D Δt / L = 0.3 < 2), and which resolves its figures.
-    See :class:`rled_control.simulation.settings.SimulationSettings`, which owns the rules (noise
+    See :class:`rled_control.integration.settings.SimulationSettings`, which owns the rules (noise
     only in sampled mode, ...) and whose errors name the key here.
 
     Attributes:
@@ -286,7 +286,7 @@ class SimulationConfig(ConfigSection):
             paper's exact, instantaneous X).
         max_evaluations_per_second: the solver's stall budget (continuous mode): a run
             stops, keeping its record, past 20,000 + this × the simulated time right-hand
-            sides (:class:`~rled_control.simulation.settings.SimulationSettings` says why 50,000).
+            sides (:class:`~rled_control.integration.settings.SimulationSettings` says why 50,000).
         max_wall_time: a wall-clock stall budget, or ``None`` (none).  # [s]
         backend: ``auto`` (the compiled closed loop when available, else Python),
             ``compiled`` (required) or ``python``; the record says which ran and why.
@@ -393,7 +393,7 @@ class Scenario(ConfigSection):
         initial_state: q(0) or X(0).
         target: the task-space set point X_d.  # [m]
         horizon: simulated duration, at least
-            :data:`~rled_control.simulation.settings.MIN_HORIZON`.  # [s]
+            :data:`~rled_control.integration.settings.MIN_HORIZON`.  # [s]
         simulation: integration settings.
     """
 

@@ -1,8 +1,8 @@
-"""The closed loop in time: settings, the run, early stops and set-point sequences.
+"""The closed loop in time: the run and set-point sequences.
 
-Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`),
-:mod:`~rled_control.simulation.settings`, :mod:`~rled_control.simulation.early_stop`,
-:mod:`~rled_control.simulation.setpoints`.
+Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`) and
+:mod:`~rled_control.simulation.setpoints` (a sequence of targets). What a run is configured
+with and when it stops is :mod:`rled_control.integration`, below this package.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ Two modes:
     :class:`~rled_control.plant.camera.Camera` (``settings.camera``) with its own rate, latency and
     jitter: the controller holds, or predicts forward, the newest delivered frame.
 
-How to integrate is one value, :class:`~rled_control.simulation.settings.SimulationSettings`. The
+How to integrate is one value, :class:`~rled_control.integration.settings.SimulationSettings`. The
 run writes its :class:`~rled_control.results.record.RunRecord` (arm, motors, damping, controller,
 settings, initial state, horizon) into the result, and records exactly the estimates the controller
 describes (:attr:`Controller.estimate_info`).
@@ -69,6 +69,18 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
+from rled_control.integration.early_stop import Diverged as _Diverged
+from rled_control.integration.early_stop import Interrupted as _Interrupted
+from rled_control.integration.early_stop import Stalled as _Stalled
+from rled_control.integration.early_stop import check_state as _check
+from rled_control.integration.early_stop import interruption_reason
+from rled_control.integration.settings import (
+    MODES,
+    SOLVERS,
+    MeasurementNoise,
+    SimulationSettings,
+    require_horizon,
+)
 from rled_control.plant.camera import CameraFeed, CameraFrames
 from rled_control.plant.rled_plant import Measurement, RLEDPlant
 from rled_control.results.record import RunRecord, ScenarioRecord
@@ -79,18 +91,6 @@ from rled_control.results.record_size import (
     estimate_record_size,
 )
 from rled_control.results.result import Divergence, SimulationResult
-from rled_control.simulation.early_stop import Diverged as _Diverged
-from rled_control.simulation.early_stop import Interrupted as _Interrupted
-from rled_control.simulation.early_stop import Stalled as _Stalled
-from rled_control.simulation.early_stop import check_state as _check
-from rled_control.simulation.early_stop import interruption_reason
-from rled_control.simulation.settings import (
-    MODES,
-    SOLVERS,
-    MeasurementNoise,
-    SimulationSettings,
-    require_horizon,
-)
 
 __all__ = [
     "MODES",

@@ -31,12 +31,12 @@ from numpy.typing import ArrayLike
 
 from rled_control.controllers.base import Controller
 from rled_control.errors import InvalidParameterError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.plant.camera import CameraFrames
 from rled_control.plant.rled_plant import RLEDPlant
 from rled_control.results.record import ScenarioRecord
 from rled_control.results.result import SERIES, SimulationResult
 from rled_control.simulation.run import run_closed_loop
-from rled_control.simulation.settings import SimulationSettings
 
 __all__ = ["SetPoint", "SetPointRun", "run_setpoints"]
 

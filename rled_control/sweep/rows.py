@@ -10,13 +10,13 @@ the sweep.
 A run cannot crawl for ever: the scenario's stall budgets stop it
 (``simulation.max_evaluations_per_second``, deterministic and on by default, and
 ``simulation.max_wall_time`` when set, e.g. by ``rled-control sweep --time-limit``;
-:class:`~rled_control.simulation.settings.SimulationSettings`), and it is a ``stalled`` row with the
-record up to then.
+:class:`~rled_control.integration.settings.SimulationSettings`), and it is a ``stalled`` row with
+the record up to then.
 
 A row holds the run's input columns (:class:`~rled_control.sweep.plan.PlannedRun`), its
 ``run_id``, ``status`` (:data:`STATUSES`), ``reached``, ``reason`` and ``reason_detail``,
 the outcome columns of :data:`OUTCOME_COLUMNS` read from
-:func:`rled_control.commands.run.run_summary` (the summary ``rled-control run`` writes, with
+:func:`rled_control.results.summary.summarize` (the summary ``rled-control run`` writes, with
 the self-collision check unless the spec turns it off), and the ``task_time`` [s] the worker
 spent on it (building and resolving included; ``wall_time`` is the simulation's). A new
 summary figure is one entry in :data:`OUTCOME_COLUMNS`.
@@ -281,7 +281,7 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     ``KeyboardInterrupt`` and the other exceptions outside ``Exception`` pass through: an
     interrupted run has no row.
     """
-    from rled_control.commands.run import run_summary
+    from rled_control.results.summary import summarize
     from rled_control.scenario import simulate
     from rled_control.sweep.recipe import scenario_for_run
 
@@ -289,14 +289,14 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     try:
         scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
         result = simulate(scenario.resolve(), progress=False)
-        summary = run_summary(result, run.tolerance, collisions=run.collisions)
+        summary = summarize(result, run.tolerance, collisions=run.collisions).to_dict()
         row = _recorded_row(run, OK, summary, "")
     except SimulationDivergedError as error:
         status = STALLED if isinstance(error, SimulationStalledError) else DIVERGED
         partial = (
             {}
             if error.result is None
-            else run_summary(error.result, run.tolerance, collisions=run.collisions)
+            else summarize(error.result, run.tolerance, collisions=run.collisions).to_dict()
         )
         row = _recorded_row(run, status, partial, f"at t = {error.time:.4g} s: {error.reason}")
     except RLEDControlError as error:
