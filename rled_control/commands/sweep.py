@@ -36,6 +36,7 @@ from rled_control.commands.arm_options import (
     add_arm_arguments,
 )
 from rled_control.errors import RLEDControlError
+from rled_control.safe_yaml import YAMLAliasError, load_yaml
 
 #: The spec fields the axis options set.
 _AXIS_OPTIONS = ("seeds", "kinematic_error", "actuator_error", "targets", "targets_seed", "mode")
@@ -51,7 +52,10 @@ def _assignment(text: str) -> tuple[str, Any]:
         raise argparse.ArgumentTypeError(
             f"expected PATH=VALUE (e.g. controller.gains.k_p=150), got {text!r}"
         )
-    return path.strip(), yaml.safe_load(value)
+    try:
+        return path.strip(), load_yaml(value)
+    except yaml.YAMLError as error:
+        raise argparse.ArgumentTypeError(f"the value of {text!r} is not YAML: {error}") from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -114,7 +118,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _is_spec(path: Path) -> bool:
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = load_yaml(path.read_text(encoding="utf-8"))
+    except YAMLAliasError:
+        return True  # refused by the spec loader, with its message, before anything runs
     except (OSError, yaml.YAMLError):
         return False
     return isinstance(data, dict) and "bases" in data

@@ -26,6 +26,7 @@ import yaml
 from pydantic import ValidationError
 
 from rled_control.errors import ConfigError
+from rled_control.safe_yaml import BoundedLoader, YAMLAliasError
 from rled_control.scenario.registry import DEFAULT_CONTROLLER
 from rled_control.scenario.schema import Scenario, section_at
 from rled_control.scenario.values import key_path, show
@@ -39,8 +40,12 @@ __all__ = [
 ]
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """A YAML loader that rejects duplicate keys (PyYAML keeps the last one silently)."""
+class _StrictLoader(BoundedLoader):
+    """A YAML loader that rejects duplicate keys (PyYAML keeps the last one silently).
+
+    A :class:`~rled_control.safe_yaml.BoundedLoader`: aliases that expand the document
+    beyond its bound are refused too.
+    """
 
 
 class _DuplicateKeyError(yaml.YAMLError):
@@ -67,11 +72,17 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _c
 
 
 def parse_yaml(text: str, source: str | None = None) -> Any:
-    """Parse YAML text strictly (duplicate keys are errors); raise ConfigError naming the line."""
+    """Parse YAML text strictly; raise ConfigError naming the line.
+
+    Duplicate keys are errors, and so are aliases that expand the document beyond
+    :data:`~rled_control.safe_yaml.MAX_EXPANDED_NODES` nodes (a "billion laughs" file).
+    """
     try:
         return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
     except _DuplicateKeyError as error:
         raise ConfigError(f"line {error.line}", error.message, source) from None
+    except YAMLAliasError as error:
+        raise ConfigError("(yaml)", error.problem, source) from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "(yaml)"

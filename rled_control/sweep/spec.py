@@ -47,6 +47,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from rled_control.errors import ConfigError
+from rled_control.safe_yaml import load_yaml
 from rled_control.scenario.values import absolute_path
 from rled_control.sweep.bases import BASE_TAGS, ArmBase, Base, ConfigBase, ScenarioBase
 from rled_control.sweep.fields import (
@@ -338,7 +339,7 @@ def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
     if not file.is_file():
         raise SweepSpecError("(file)", f"sweep spec not found: '{file}'", str(path))
     try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
+        data = load_yaml(file.read_text(encoding="utf-8"))
     except yaml.YAMLError as error:
         raise SweepSpecError("(yaml)", f"malformed YAML: {error}", str(path)) from None
     return SweepSpec.from_dict(data, base_dir=file.resolve().parent, source=str(path))
