@@ -19,7 +19,7 @@ import pytest
 import yaml
 
 from rled_control.errors import ConfigError
-from rled_control.safe_yaml import MAX_EXPANDED_NODES, YAMLAliasError, load_yaml
+from rled_control.safe_yaml import MAX_EXPANDED_NODES, BoundedLoader, YAMLAliasError, load_yaml
 from rled_control.scenario.loading import parse_yaml
 from rled_control.sweep.spec import SweepSpecError, load_sweep_spec
 
@@ -74,15 +74,26 @@ def test_the_loader_refuses_a_billion_laughs_before_building_it() -> None:
     assert isinstance(raised.value, yaml.YAMLError)
 
 
+class _SmallBound(BoundedLoader):
+    """The loader with a bound of 1,000 nodes (the same rule, a document small to parse)."""
+
+    max_expanded_nodes = 1_000
+
+
 def test_aliases_within_the_bound_and_plain_large_documents_load() -> None:
     """Aliases that expand modestly load as the safe loader loads them; so does a large file.
 
-    A document without aliases is never refused, whatever its size (its size is the file's).
+    A document without aliases is never refused, whatever its size (its size is the file's);
+    with aliases, the same document expanded past the bound is.
     """
     text = "base: &b {k_p: 150.0, k_v: 30.0}\nfirst: *b\nsecond: {<<: *b, k_p: 200.0}\n"
     assert load_yaml(text) == yaml.safe_load(text)
-    large = "values: [" + ", ".join(["1.0"] * (2 * MAX_EXPANDED_NODES)) + "]\n"
-    assert len(load_yaml(large)["values"]) == 2 * MAX_EXPANDED_NODES
+    large = "values: [" + ", ".join(["1.0"] * 3000) + "]\n"
+    assert len(yaml.load(large, Loader=_SmallBound)["values"]) == 3000  # noqa: S506
+    aliased = "row: &r [" + ", ".join(["1.0"] * 100) + "]\nrows: [" + ", ".join(["*r"] * 20) + "]\n"
+    with pytest.raises(YAMLAliasError):
+        yaml.load(aliased, Loader=_SmallBound)  # noqa: S506
+    assert len(load_yaml(aliased)["rows"]) == 20
 
 
 def test_a_recursive_alias_and_deep_nesting_are_yaml_errors() -> None:
@@ -93,7 +104,7 @@ def test_a_recursive_alias_and_deep_nesting_are_yaml_errors() -> None:
     with pytest.raises(YAMLAliasError, match="recursive"):
         load_yaml("a: &a [1, *a]\n")
     with pytest.raises(yaml.YAMLError, match="nested too deeply"):
-        load_yaml("a: " + "[" * 5000 + "]" * 5000 + "\n")
+        load_yaml("a: " + "[" * 1500 + "]" * 1500 + "\n")
 
 
 def test_scenario_and_sweep_spec_loaders_refuse_the_bomb(tmp_path: Path) -> None:
