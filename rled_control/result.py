@@ -24,6 +24,12 @@ from typing import Any
 
 import numpy as np
 
+from rled_control.archive_sizes import (
+    ArchiveMemberError,
+    MemberHeader,
+    check_member_bounds,
+    read_member_headers,
+)
 from rled_control.camera import CameraFrames
 from rled_control.controllers.base import EstimateInfo
 from rled_control.errors import InvalidParameterError, RLEDControlError
@@ -154,8 +160,14 @@ class Divergence:
         return "diverged"
 
 
-def _read_fields(archive: Any, source: str) -> dict[str, Any]:
-    """The constructor arguments of a result from an open ``.npz`` archive."""
+def _read_fields(
+    archive: Any, source: str, headers: Mapping[str, MemberHeader] | None = None
+) -> dict[str, Any]:
+    """The constructor arguments of a result from an open ``.npz`` archive.
+
+    With ``headers`` (:func:`~rled_control.archive_sizes.read_member_headers`), the numeric
+    fields are checked against the bounds the run record gives before any is read.
+    """
     marker = str(_array(archive, "format", source)) if "format" in archive.files else None
     if marker in _OLD_FORMATS:
         raise ResultFileError(
@@ -176,6 +188,11 @@ def _read_fields(archive: Any, source: str) -> dict[str, Any]:
         if isinstance(exc, ResultFileError):
             raise
         raise ResultFileError(source, f"unreadable run record ({exc})") from None
+    if headers is not None:
+        try:
+            check_member_bounds(headers, record)
+        except ArchiveMemberError as error:
+            raise ResultFileError(source, str(error)) from None
     names = [info.name for info in record.controller.estimates]
     absent = [name for name in names if _ESTIMATE_PREFIX + name not in archive.files]
     if absent:
@@ -565,13 +582,16 @@ class SimulationResult:
         """Read a result written by :meth:`save`.
 
         Only plain numeric and text arrays are read: a file holding pickled Python objects
-        is refused, never unpickled.
+        is refused, never unpickled. Every member's size is checked before it is inflated
+        (:mod:`rled_control.archive_sizes`): against its own header, and against what the
+        run record says the run could have recorded, so a "zip bomb" is refused unread.
 
         Raises:
             ResultNotFoundError: no such file (a ``FileNotFoundError``).
             ResultFileError: the path is a folder, or the file is not a result file (not an
                 ``.npz`` archive, cut short, pickled objects, no format marker, a missing,
-                unreadable or inconsistent field), or it is of an older format (the message
+                unreadable or inconsistent field, a member larger than its header or than
+                its run could have recorded), or it is of an older format (the message
                 says how to rewrite it).
         """
         source = Path(path)
@@ -590,7 +610,11 @@ class SimulationResult:
             )
         try:
             with np.load(source, allow_pickle=False) as archive:
-                values = _read_fields(archive, name)
+                try:
+                    headers = read_member_headers(archive.zip)
+                except ArchiveMemberError as error:
+                    raise ResultFileError(name, str(error)) from None
+                values = _read_fields(archive, name, headers)
         except (OSError, EOFError, zipfile.BadZipFile) as error:
             raise ResultFileError(name, f"the archive is damaged ({error})") from None
         try:
