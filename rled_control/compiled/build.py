@@ -12,6 +12,15 @@ checksum. Concurrent builders (sweep workers) take a file lock: one compiles, th
 load its result. A failed build is remembered under the same key with the compiler's output,
 so that each process does not try again (delete the entry's ``.json`` to retry).
 
+The cache runs code, so it is used only when it is the user's alone
+(:mod:`rled_control.cache_trust`): the folder, the entry and the library must be owned by the
+current user and not writable by group or others. Otherwise, and when a cached library does
+not load (an ``ImportError``), the kernel is unavailable with that reason, and a
+:class:`~rled_control.errors.CacheWarning` says it too: the run takes the Python path. A
+read-only cache (a shared, prepared one) is used as it is when it holds the kernel (without
+the lock, which cannot be created there, and which no writer needs: nobody can write it);
+without the kernel it is a reason like the others.
+
 Nothing here decides whether a run uses the kernel: :mod:`rled_control.compiled.selection`
 does, and falls back to the Python path with the reason when :func:`load_kernel` raises
 :class:`CompiledBackendUnavailableError`.
@@ -32,12 +41,14 @@ import subprocess
 import sysconfig
 import tempfile
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from rled_control.errors import CompiledBackendUnavailableError
+from rled_control.cache_trust import check_trusted, private_mode
+from rled_control.errors import CacheWarning, CompiledBackendUnavailableError, UntrustedCacheError
 
 __all__ = [
     "KERNEL_SOURCE",
@@ -229,15 +240,39 @@ def cache_key(tools: Toolchain, source: str) -> str:
 
 
 @contextlib.contextmanager
-def _locked(path: Path) -> Iterator[None]:
-    """An exclusive lock on ``path`` (created) for the duration of the block."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as handle:
+def _locked(path: Path) -> Iterator[OSError | None]:
+    """An exclusive lock on ``path`` (created) for the duration of the block.
+
+    Yields ``None`` when locked, or the ``OSError`` that kept the lock file from being
+    opened (a read-only cache): the block then runs unlocked and must not write.
+    """
+    try:
+        handle = open(path, "a")  # noqa: SIM115 (closed below, after the block)
+    except OSError as error:
+        yield error
+        return
+    with handle:
         fcntl.flock(handle, fcntl.LOCK_EX)
         try:
-            yield
+            yield None
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _unavailable(reason: str) -> CompiledBackendUnavailableError:
+    """The error for a cache problem, said also as a :class:`CacheWarning` (module docstring)."""
+    warnings.warn(CacheWarning(f"{reason}; the Python path computes the run"), stacklevel=3)
+    return CompiledBackendUnavailableError(reason)
+
+
+def _check(path: Path) -> None:
+    """Refuse a cache folder or file that is not the user's alone (when it exists)."""
+    try:
+        check_trusted(path)
+    except FileNotFoundError:
+        return
+    except UntrustedCacheError as error:
+        raise _unavailable(str(error)) from None
 
 
 def _read_entry(path: Path, key: str) -> dict[str, object] | None:
@@ -281,6 +316,7 @@ def _compile(tools: Toolchain, source: str, library: Path) -> float:
             raise CompiledBackendUnavailableError(
                 f"compiling the kernel failed ({' '.join(command[:2])} ...):\n{output}"
             )
+        private_mode(target)
         os.replace(target, library)
     return seconds
 
@@ -290,12 +326,12 @@ def _load(library: Path) -> ModuleType:
     spec = importlib.util.spec_from_file_location(MODULE_NAME, str(library), loader=loader)
     if spec is None:  # pragma: no cover (a file path always has a spec)
         raise CompiledBackendUnavailableError(f"cannot load the kernel {library}")
-    module = importlib.util.module_from_spec(spec)
     try:
+        module = importlib.util.module_from_spec(spec)  # dlopen: a damaged file fails here
         loader.exec_module(module)
     except ImportError as error:
-        raise CompiledBackendUnavailableError(
-            f"the kernel {library} does not load: {error}"
+        raise _unavailable(
+            f"the kernel {library} does not load ({error}); delete it to rebuild it"
         ) from None
     return module
 
@@ -309,7 +345,9 @@ def _obtain(directory: Path) -> tuple[ModuleType, KernelBuild]:
     library = directory / f"{MODULE_NAME}-{key[:24]}.so"
     compile_seconds = 0.0
     from_cache = True
-    with _locked(directory / f"{key}.lock"):
+    with _locked(directory / f"{key}.lock") as unlocked:
+        _check(entry_path)
+        _check(library)
         entry = _read_entry(entry_path, key)
         if entry is not None and entry.get("failed"):
             raise CompiledBackendUnavailableError(
@@ -320,6 +358,12 @@ def _obtain(directory: Path) -> tuple[ModuleType, KernelBuild]:
             and library.is_file()
             and entry.get("library_sha256") == _sha256_file(library)
         )
+        if not usable and unlocked is not None:
+            raise _unavailable(
+                f"the kernel cache {directory} holds no kernel for this toolchain and cannot "
+                f"be written ({unlocked}); make it writable, or set RLED_CONTROL_CACHE to a "
+                "folder of your own"
+            )
         if not usable:
             from_cache = False
             try:
@@ -364,13 +408,18 @@ def load_kernel(cache_dir: Path | None = None) -> tuple[ModuleType, KernelBuild]
 
     Raises:
         CompiledBackendUnavailableError: no toolchain, a failed (or remembered failed) compilation,
-            or a library that does not load; the reason says which.
+            a library that does not load, a cache that is not the user's alone, or a
+            read-only cache without the kernel; the reason says which (the last three are
+            also a :class:`~rled_control.errors.CacheWarning`).
     """
     directory = (kernel_cache_dir() if cache_dir is None else Path(cache_dir)).resolve()
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise CompiledBackendUnavailableError(
-            f"the kernel cache {directory} is not writable: {error}"
-        ) from None
+    if not directory.is_dir():
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            private_mode(directory)
+        except OSError as error:
+            raise CompiledBackendUnavailableError(
+                f"the kernel cache {directory} is not writable: {error}"
+            ) from None
+    _check(directory)
     return _cached(directory)

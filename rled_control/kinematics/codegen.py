@@ -8,9 +8,10 @@ Two backends evaluate the same straight-line program:
   (buffer protocol only, no NumPy headers), used when a compiler and ``Python.h`` exist.
 
 Cache entries are JSON files named by a SHA-256 key of everything the code depends on. An
-entry is trusted only if its format version, key and payload checksum match, the compiled
-library's checksum matches, and the loaded code reproduces the reference values stored with
-it; anything else is rebuilt.
+entry is trusted only if its folder, file and library are the user's alone
+(:mod:`rled_control.cache_trust`, checked by :mod:`rled_control.kinematics.regressor`), its
+format version, key and payload checksum match, the compiled library's checksum matches, and
+the loaded code reproduces the reference values stored with it; anything else is rebuilt.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rled_control.cache_trust import private_mode
 from rled_control.errors import RLEDControlError
 
 if TYPE_CHECKING:
@@ -398,6 +400,7 @@ def compile_c(source: str, target: Path, compiler: str) -> None:
         result = subprocess.run(command, capture_output=True, text=True, check=False)
         if result.returncode != 0:
             raise CompilationError(command, result.stdout + result.stderr)
+        private_mode(library)
         os.replace(library, target)
 
 
@@ -468,8 +471,14 @@ def read_entry(directory: Path, key: str) -> dict[str, Any] | None:
 
 
 def write_entry(directory: Path, key: str, payload: Mapping[str, Any]) -> None:
-    """Write cache entry ``key`` atomically (concurrent writers are safe)."""
-    directory.mkdir(parents=True, exist_ok=True)
+    """Write cache entry ``key`` atomically (concurrent writers are safe).
+
+    A folder created here is made writable by its owner alone (the cache is read only when
+    it is, :mod:`rled_control.cache_trust`).
+    """
+    if not directory.is_dir():
+        directory.mkdir(parents=True, exist_ok=True)
+        private_mode(directory)
     record = {
         "format": FORMAT_VERSION,
         "key": key,

@@ -14,6 +14,13 @@ of θ, with :math:`\dot Y_h = Y_J`) and :math:`h_0 = h(q, 0)`; the composite ada
 symbolically once per chain (:mod:`rled_control.kinematics.symbolic`), turned into numeric
 code and cached on disk (:mod:`rled_control.kinematics.codegen`).
 
+The cache holds code that runs here, so it is used only when the folder, the entry and its
+compiled library are the user's alone (:mod:`rled_control.cache_trust`). Otherwise the
+regressor is generated again without the cache, as with ``cache_dir=False``, and a
+:class:`~rled_control.errors.CacheWarning` names the path: the run goes on (the regressor
+has no other path to fall back to, and generating it again takes seconds), and nothing is
+read from, run from or written to the untrusted cache.
+
 A :class:`KinematicRegressor` keeps only the chain it parsed and the generated code: no
 reference to the :class:`~rled_control.model.ArmModel` nor to any Pinocchio object, so a
 controller that holds one cannot read the true kinematics or dynamics.
@@ -35,7 +42,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rled_control.errors import InvalidParameterError
+from rled_control.cache_trust import check_trusted
+from rled_control.errors import CacheWarning, InvalidParameterError, UntrustedCacheError
 from rled_control.kinematics import codegen
 from rled_control.kinematics.chain import SerialChain, parse_chain
 from rled_control.urdf import read_urdf_file
@@ -117,7 +125,8 @@ class KinematicRegressor:
         parameters: translation components ``<joint>.x|y|z`` to treat as unknown; by default
             every nonzero one on the chain. The others are known constants.
         cache_dir: cache folder; default ``$RLED_CONTROL_CACHE`` or
-            ``~/.cache/rled-control/regressors``. ``False`` disables the cache.
+            ``~/.cache/rled-control/regressors``. ``False`` disables the cache; a cache
+            that is not the user's alone is not used (module docstring).
         backend: ``"auto"`` (compiled C when a compiler is available, else Python), ``"c"``
             (required) or ``"python"``.
 
@@ -255,6 +264,8 @@ class KinematicRegressor:
             directory = codegen.default_cache_dir()
         else:
             directory = Path(cache_dir).expanduser()
+        if directory is not None:
+            directory = _trusted_cache(directory, key)
 
         nominal = [chain.translation_value(name) for name in candidates]
         kernels, payload, from_cache = _obtain(chain, candidates, nominal, directory, key, backend)
@@ -504,6 +515,8 @@ def _load_kernels(
         module_name = str(payload["c_module"])
         library_dir = directory if directory is not None else _private_build_dir()
         library = library_dir / f"{module_name}.so"
+        if not library.is_file() and not os.access(library_dir, os.W_OK):
+            library = _private_build_dir() / f"{module_name}.so"  # a read-only cache
         recorded = payload.get("library_sha256")
         try:
             usable = (
@@ -571,6 +584,29 @@ def _obtain(
     if directory is not None:
         _write(directory, key, payload)
     return kernels, payload, False
+
+
+def _trusted_cache(directory: Path, key: str) -> Path | None:
+    """``directory``, or ``None`` when it, entry ``key`` or its library is not the user's alone.
+
+    ``None`` comes with a :class:`~rled_control.errors.CacheWarning` naming the path (the
+    module docstring says why the regressor is then generated again).
+    """
+    try:
+        for path in (directory, directory / f"{key}.json"):
+            if path.exists():
+                check_trusted(path)
+        entry = codegen.read_entry(directory, key)
+        module = entry.get("c_module") if entry is not None else None
+        if isinstance(module, str) and (directory / f"{module}.so").exists():
+            check_trusted(directory / f"{module}.so")
+    except UntrustedCacheError as error:
+        warnings.warn(
+            CacheWarning(f"{error}; the regressor is generated again without the cache"),
+            stacklevel=5,
+        )
+        return None
+    return directory
 
 
 def symbolic_error(message: str) -> Exception:
