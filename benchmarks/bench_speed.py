@@ -45,12 +45,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import paper_reference  # noqa: E402
 from bench_any_arm import arm_scenario, paper_scenario  # noqa: E402
 
-from rled_control.simulation import run as simulation  # noqa: E402
 from rled_control.arm.model import ArmModel  # noqa: E402
 from rled_control.compiled.build import load_kernel  # noqa: E402
 from rled_control.compiled.describe import describe_loop  # noqa: E402
 from rled_control.compiled.loop import CompiledLoop  # noqa: E402
 from rled_control.scenario import ResolvedScenario  # noqa: E402
+from rled_control.simulation import run as simulation  # noqa: E402
 from rled_control.simulation.run import run_closed_loop  # noqa: E402
 
 HORIZON = 10.0  # [s]

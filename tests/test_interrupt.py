@@ -15,13 +15,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.simulation import run as simulation
 from rled_control.controllers import SPIDController
 from rled_control.errors import RLEDControlError, SimulationInterruptedError
 from rled_control.integration.settings import SimulationSettings
 from rled_control.results.diagnosis import diagnose
 from rled_control.results.result import Divergence, SimulationResult
 from rled_control.results.summary import summarize
+from rled_control.simulation import run as simulation
 from rled_control.simulation.run import run_closed_loop
 from tests import spid_setup as paper
 
