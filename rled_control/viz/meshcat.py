@@ -271,17 +271,22 @@ def record_scene(
         playback: the sampled frames (:func:`rled_control.viz.animation.sample_playback`).
         title: a one-line description kept with the recording.
 
+    A DAE mesh's texture images are embedded only from the URDF's own folders, and only as
+    images; other references are dropped with a warning (see :mod:`.mesh_resources`).
+
     Raises:
         MeshNotFoundError: a visual mesh of the URDF cannot be resolved.
     """
-    from pinocchio.visualize import MeshcatVisualizer  # pin 4 does not import it by itself
+    from rled_control.viz.mesh_resources import FilteredMeshcatVisualizer, TextureFolders
 
     recorder = SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
     visual_model = arm.visual_model()
     if len(visual_model.geometryObjects) == 0:
         visual_model = skeleton_model(arm)
-    robot = MeshcatVisualizer(arm.pinocchio_model, None, visual_model)
+    robot = FilteredMeshcatVisualizer(
+        arm.pinocchio_model, None, visual_model, texture_folders=TextureFolders.of_arm(arm)
+    )
     robot.initViewer(viewer=vis)
     robot.loadViewerModel(rootNodeName=ROBOT_NODE)
     robot.display(arm.to_pinocchio(playback.q[0]))
