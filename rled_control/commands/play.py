@@ -24,6 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="web port (default: the first free one from 7000 on; a busy one is an error)",
     )
+    add_host_argument(parser)
     parser.add_argument("--open", action="store_true", help="open the page in a browser")
     parser.add_argument(
         "--once",
@@ -39,6 +40,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_host_argument(parser: argparse.ArgumentParser) -> None:
+    """The ``--host`` option of the commands that start a live viewer."""
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        metavar="ADDR",
+        help="address the viewer's web port listens on (default 127.0.0.1: this machine only; "
+        "0.0.0.0: every IPv4 interface, so other hosts can open the page)",
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     """Serve the result; return 0 when done (Ctrl-C is handled by the CLI: exit 130)."""
     from rled_control.result import SimulationResult
@@ -50,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         fps=args.fps,
         speed=args.speed,
         port=args.port,
+        host=args.host,
         open_browser=args.open,
         once=args.once,
         browser_timeout=args.browser_timeout,

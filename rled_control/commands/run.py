@@ -62,6 +62,7 @@ from rled_control.commands.paths import (
     output_folder,
     write_text,
 )
+from rled_control.commands.play import add_host_argument
 from rled_control.commands.scenario_options import (
     UsageError,
     add_scenario_arguments,
@@ -118,6 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--view", action="store_true", help="play the result in a live meshcat viewer"
     )
+    add_host_argument(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
         "--no-figures", action="store_true", help="write the summary and trajectory only"
@@ -458,5 +460,5 @@ def run(args: argparse.Namespace) -> int:
     if args.view:
         from rled_control.viz import play
 
-        play(result)
+        play(result, host=args.host)
     return status

@@ -36,7 +36,13 @@ from rled_control.viz.animation import (
     believed_kinematics,
     sample_playback,
 )
-from rled_control.viz.live import LiveViewer, PortInUseError, ServerStartError
+from rled_control.viz.live import (
+    HostUnavailableError,
+    LiveViewer,
+    PortInUseError,
+    ServerStartError,
+    check_host,
+)
 from rled_control.viz.meshcat import SceneRecording, html_document, record_scene
 from rled_control.viz.viewer_patch import ViewerPatchError
 
@@ -45,6 +51,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BrowserTimeoutError",
+    "HostUnavailableError",
     "LiveViewer",
     "Playback",
     "PortInUseError",
@@ -179,6 +186,7 @@ def play(
     fps: float = 30.0,
     speed: float = 1.0,
     port: int | None = None,
+    host: str = "127.0.0.1",
     open_browser: bool = False,
     once: bool = False,
     browser_timeout: float | None = None,
@@ -200,19 +208,23 @@ def play(
         tip_model: the believed kinematics; default the arm's kinematic regressor.
         port: the web port; ``None``: the first free one from 7000 on (skipped busy ports are
             reported). A busy requested port raises :class:`PortInUseError`.
+        host: the address the web port listens on: the loopback one by default (no other
+            machine sees the page); ``"0.0.0.0"`` for every IPv4 interface.
         open_browser: also open the page in the default browser.
         once: return after a browser has opened the page and the animation has played once.
         browser_timeout: with ``once``, how long to wait for a browser [s] (``None``: forever).
         out: where the URL is printed (default ``sys.stdout``).
 
     Raises:
+        HostUnavailableError: nothing can listen on ``host``.
         PortInUseError: ``port`` is taken.
         ServerStartError: the server process did not start.
         BrowserTimeoutError: with ``once``, no browser came within ``browser_timeout``.
     """
     stream = out if out is not None else sys.stdout
+    check_host(host)  # before the recording, which can take a while
     recording = record(result, fps=fps, speed=speed, arm=arm, tip_model=tip_model)
-    with LiveViewer(port=port, title=recording.title) as viewer:
+    with LiveViewer(port=port, host=host, title=recording.title) as viewer:
         if viewer.busy_ports:
             busy = ", ".join(str(p) for p in viewer.busy_ports)
             print(f"port(s) {busy} in use; serving on the next free one", file=stream)

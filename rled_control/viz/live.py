@@ -23,7 +23,7 @@ from typing import Any
 
 from rled_control.errors import RLEDControlError
 from rled_control.viz.meshcat import SceneRecording
-from rled_control.viz.server import EXIT_PORT_BUSY
+from rled_control.viz.server import EXIT_PORT_BUSY, host_error
 
 #: Seconds allowed for the server to print its URLs.
 STARTUP_TIMEOUT = 30.0
@@ -46,6 +46,31 @@ class PortInUseError(RLEDControlError, OSError):
         )
 
 
+class HostUnavailableError(RLEDControlError, ValueError):
+    """The web port cannot listen on the address asked for.
+
+    Attributes:
+        host: the address.
+        reason: the system's reason.
+    """
+
+    def __init__(self, host: str, reason: str) -> None:
+        self.host = host
+        self.reason = reason
+        super().__init__(
+            f"cannot serve the viewer on host {host!r}: {reason}. Use 127.0.0.1 (this machine "
+            "only, the default), 0.0.0.0 (every IPv4 interface: other hosts see the page) or "
+            "an address of one of this machine's interfaces"
+        )
+
+
+def check_host(host: str) -> None:
+    """Raise :class:`HostUnavailableError` if no server can listen on ``host``."""
+    reason = host_error(host)
+    if reason is not None:
+        raise HostUnavailableError(host, reason)
+
+
 class ServerStartError(RLEDControlError, RuntimeError):
     """The meshcat server process did not start; carries its exit code and log."""
 
@@ -66,7 +91,8 @@ class LiveViewer:
             ...
 
     Attributes:
-        url: the page to open (``http://127.0.0.1:PORT/static/``), the port really used.
+        url: the page to open (``http://HOST:PORT/static/``, the port really used; the
+            loopback address when the host is every interface).
         zmq_url: where scene commands are sent.
         pid: the server's process id.
         busy_ports: ports found in use and skipped before :attr:`url`'s.
@@ -75,7 +101,12 @@ class LiveViewer:
     def __init__(
         self, port: int | None = None, host: str = "127.0.0.1", title: str = "rled-control"
     ) -> None:
-        """Prepare a server on ``port`` (``None``: the first free one from 7000 on)."""
+        """Prepare a server on ``port`` (``None``: the first free one from 7000 on).
+
+        The web port listens on ``host`` only: by default the loopback address, so that no
+        other machine can load the page; ``"0.0.0.0"`` serves every IPv4 interface. The ZeroMQ
+        port scene commands are sent to listens on ``127.0.0.1`` whatever ``host`` is.
+        """
         self._port = port
         self._host = host
         self._title = title
@@ -92,9 +123,11 @@ class LiveViewer:
         """Start the server and wait for its URLs.
 
         Raises:
+            HostUnavailableError: nothing can listen on the host asked for.
             PortInUseError: the requested port is in use.
             ServerStartError: the server exited or stayed silent.
         """
+        check_host(self._host)
         descriptor, log_name = tempfile.mkstemp(prefix="rled-meshcat-", suffix=".log")
         os.close(descriptor)
         self._log = Path(log_name)

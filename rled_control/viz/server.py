@@ -7,6 +7,9 @@ It is meshcat-python's own ZeroMQ-to-WebSocket bridge with three changes:
 - a browser that connects receives the scene with the animation last, after the objects the
   animation moves (meshcat's tree walk sends the root's animation first, and the viewer binds
   an animation to the objects that exist when it arrives);
+- the web port listens on ``--host`` only (default ``127.0.0.1``: this machine alone; meshcat's
+  bridge listens on every interface), and the ZeroMQ port that takes scene commands always on
+  ``127.0.0.1``;
 - the web port is chosen here: ``--port P`` or, with ``--port 0``, the first free port from
   7000 on. A busy requested port exits with code :data:`EXIT_PORT_BUSY`; busy ports skipped are
   reported as ``busy_port=P`` lines. Then it prints ``zmq_url=...`` and ``web_url=...`` (the URL
@@ -31,15 +34,46 @@ DEFAULT_WEB_PORT = 7000
 PORT_ATTEMPTS = 100
 
 
+#: Where the ZeroMQ command port listens (whatever ``--host`` is: only this machine feeds it).
+ZMQ_HOST = "127.0.0.1"
+#: Addresses that mean "every interface"; the URL printed for them names the loopback one.
+WILDCARD_HOSTS = frozenset({"0.0.0.0", "::", ""})
+
+
+def _bind(host: str, port: int) -> None:
+    """Bind (and release) a TCP socket on ``host:port`` as tornado would; ``OSError`` if not."""
+    family, kind, proto, _, address = socket.getaddrinfo(
+        host or None, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+    )[0]
+    with socket.socket(family, kind, proto) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        probe.bind(address)
+
+
 def port_is_free(host: str, port: int) -> bool:
     """Whether a TCP server could listen on ``host:port`` now (as tornado would bind it)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            probe.bind((host, port))
-        except OSError:
-            return False
+    try:
+        _bind(host, port)
+    except OSError:
+        return False
     return True
+
+
+def host_error(host: str) -> str | None:
+    """Why a server cannot listen on ``host`` (any port), or ``None`` if it can."""
+    try:
+        _bind(host, 0)
+    except OSError as error:  # socket.gaierror included
+        return error.strerror or str(error)
+    return None
+
+
+def web_url(host: str, port: int) -> str:
+    """The page's URL for a server listening on ``host:port`` (loopback for a wildcard)."""
+    name = "127.0.0.1" if host in WILDCARD_HOSTS else host
+    if ":" in name:
+        name = f"[{name}]"
+    return f"http://{name}:{port}/static/"
 
 
 def _parent_alive(parent_pid: int) -> bool:
@@ -49,7 +83,7 @@ def _parent_alive(parent_pid: int) -> bool:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the server (see the module docstring); return the exit code."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--host", default="127.0.0.1", help="address the web port listens on")
     parser.add_argument("--port", type=int, default=0, help="web port; 0: first free from 7000")
     parser.add_argument("--parent-pid", type=int, default=None)
     parser.add_argument("--title", default="rled-control live playback")
@@ -83,9 +117,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             self.set_header("Cache-Control", "no-store")
             self.write(page)
 
+    web_host = args.host
+
+    class Application(tornado.web.Application):
+        """Listens on ``--host`` only (meshcat's bridge calls ``listen(port)``: every address)."""
+
+        def listen(self, port: int, address: str | None = None, **kwargs: Any) -> Any:
+            return super().listen(port, address=web_host, **kwargs)
+
     class Bridge(zmqserver.ZMQWebSocketBridge):
         def make_app(self) -> tornado.web.Application:
-            return tornado.web.Application(
+            return Application(
                 [
                     (r"/static/?", PageHandler),
                     (r"/static/index.html", PageHandler),
@@ -108,10 +150,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 websocket.write_message(animation, binary=True)
 
     try:
-        bridge = Bridge(host=args.host, port=port)
+        bridge = Bridge(host=ZMQ_HOST, port=port)
     except OSError:
         print(f"busy_port={port}", flush=True)
         return EXIT_PORT_BUSY
+    bridge.web_url = web_url(args.host, port)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     sys.stdout = sys.stderr  # nobody reads stdout from here on
