@@ -46,7 +46,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from rled_control.errors import MeshNotFoundError, RLEDControlError, UnknownFrameError
+from rled_control.errors import (
+    MeshFileError,
+    MeshNotFoundError,
+    RLEDControlError,
+    UnknownFrameError,
+)
 from rled_control.model import ArmModel
 
 #: Grid of :meth:`SelfCollisionChecker.first_collision` [samples per second]: a check costs
@@ -171,7 +176,7 @@ class SelfCollisionChecker:
             return None
         try:
             return arm.collision_model().copy()
-        except MeshNotFoundError as error:
+        except (MeshNotFoundError, MeshFileError) as error:
             self.reason = str(error)
             return None
 

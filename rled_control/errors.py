@@ -102,6 +102,35 @@ class MeshNotFoundError(RLEDControlError, FileNotFoundError):
         )
 
 
+class MeshFileError(RLEDControlError, ValueError):
+    """A URDF mesh file exists but is not a mesh (coal's assimp loader cannot read it).
+
+    Attributes:
+        link: the URDF link whose ``<visual>`` or ``<collision>`` names the mesh.
+        kind: ``"visual"`` or ``"collision"``.
+        mesh_uri: the ``filename`` as the URDF writes it.
+        path: the file it resolves to.
+        reason: the loader's message.
+    """
+
+    #: What a mesh file may be, for the message.
+    VALID = (
+        "a mesh file assimp reads, e.g. .stl, .dae (COLLADA), .obj, .ply; the viewer draws "
+        ".stl, .dae and .obj"
+    )
+
+    def __init__(self, link: str, kind: str, mesh_uri: str, path: str, reason: str) -> None:
+        self.link = link
+        self.kind = kind
+        self.mesh_uri = mesh_uri
+        self.path = path
+        self.reason = reason
+        super().__init__(
+            f"link '{link}': {kind} mesh '{mesh_uri}' ({path}) is not a mesh file the loader "
+            f"can read ({reason}); expected {self.VALID}"
+        )
+
+
 class InvalidParameterError(RLEDControlError, ValueError):
     """A physical parameter, gain or estimate has the wrong sign, shape or value."""
 

@@ -30,6 +30,7 @@ import pinocchio as pin
 from rled_control.errors import (
     InvalidParameterError,
     InvalidTaskAxesError,
+    MeshFileError,
     MeshNotFoundError,
     RLEDControlError,
     UnknownFrameError,
@@ -534,6 +535,7 @@ class ArmModel:
 
         Raises:
             MeshNotFoundError: a mesh URI cannot be resolved (names the folders searched).
+            MeshFileError: a mesh file is not a mesh (names the link and the valid types).
         """
         if self._visual_model is None:
             self._visual_model = self._reduced_geometry(
@@ -550,6 +552,7 @@ class ArmModel:
 
         Raises:
             MeshNotFoundError: a collision mesh URI cannot be resolved.
+            MeshFileError: a collision mesh file is not a mesh.
         """
         if self._collision_model is None:
             self._collision_model = self._reduced_geometry(
@@ -566,17 +569,54 @@ class ArmModel:
                 if not uri.startswith("package://"):
                     searched = [str(urdf_dir)]
                 raise MeshNotFoundError(uri, searched)
-        geometry = pin.buildGeomFromUrdfString(
-            self._full_model,
-            self.urdf_text,
-            kind,
-            package_dirs=[str(d) for d in self.package_dirs],
-        )
+        try:
+            geometry = pin.buildGeomFromUrdfString(
+                self._full_model,
+                self.urdf_text,
+                kind,
+                package_dirs=[str(d) for d in self.package_dirs],
+            )
+        except ValueError:  # coal's loader: a file it cannot read as a mesh
+            unreadable = self._unreadable_mesh(kind)
+            if unreadable is None:
+                raise
+            raise unreadable from None
         if self._lock_ids:
             _, (geometry,) = pin.buildReducedModel(
                 self._full_model, [geometry], list(self._lock_ids), self._q_reference
             )
         return geometry
+
+    def _unreadable_mesh(self, kind: Any) -> MeshFileError | None:
+        """The first mesh of ``kind`` coal cannot load, as an error naming its link."""
+        from xml.etree import ElementTree
+
+        import coal
+
+        tag = "collision" if kind == pin.GeometryType.COLLISION else "visual"
+        root = ElementTree.fromstring(self.urdf_text)
+        urdf_dir = self.urdf_path.parent
+        for link in root.findall("link"):
+            for mesh in link.findall(f"{tag}/geometry/mesh"):
+                uri = mesh.get("filename", "")
+                path = resolve_mesh_uri(uri, urdf_dir, self.package_dirs)
+                if path is None:
+                    continue
+                try:
+                    coal.MeshLoader().load(str(path))
+                except ValueError as error:
+                    message = _loader_message(str(error))
+                    return MeshFileError(link.get("name", ""), tag, uri, str(path), message)
+        return None
+
+
+def _loader_message(text: str) -> str:
+    """The substance of coal's loader error (it opens with the C++ source location)."""
+    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+    starts = [k for k, line in enumerate(lines) if line.startswith("message:")]
+    body = lines[starts[0] + 1 :] if starts else lines
+    kept = [line for line in body if not line.startswith("Hint:")]
+    return " ".join(kept or lines[-1:]).rstrip(".")
 
 
 def example_robot_data_urdf(name: str) -> tuple[Path, Path]:
