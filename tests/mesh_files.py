@@ -30,8 +30,12 @@ def png_bytes(width: int = 2, height: int = 2, rgb: tuple[int, int, int] = (200,
     )
 
 
-def textured_dae(texture_reference: str) -> str:
-    """A COLLADA 1.4.1 textured square whose image ``<init_from>`` is ``texture_reference``."""
+def textured_dae(texture_reference: str, x0: float = 0.0) -> str:
+    """A COLLADA 1.4.1 textured square whose image ``<init_from>`` is ``texture_reference``.
+
+    The square spans [x0, x0 + 0.1] × [0, 0.1] m in z = 0.
+    """
+    a, b = x0, x0 + 0.1
     return f"""<?xml version="1.0" encoding="utf-8"?>
 <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
   <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
@@ -57,7 +61,8 @@ def textured_dae(texture_reference: str) -> str:
     <geometry id="square" name="square">
       <mesh>
         <source id="positions">
-          <float_array id="positions-array" count="12">0 0 0 0.1 0 0 0.1 0.1 0 0 0.1 0</float_array>
+          <float_array id="positions-array" count="12">
+            {a} 0 0 {b} 0 0 {b} 0.1 0 {a} 0.1 0</float_array>
           <technique_common><accessor source="#positions-array" count="4" stride="3">
             <param name="X" type="float"/><param name="Y" type="float"/>
             <param name="Z" type="float"/>

@@ -14,6 +14,7 @@ import json
 import re
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -26,7 +27,7 @@ from rled_control.viz.mesh_resources import (
     MeshResourceWarning,
     image_mime_type,
 )
-from tests.browser import synthetic_result
+from tests.browser import browser, color_pixels, open_viewer, synthetic_result  # noqa: F401
 from tests.mesh_files import one_link_urdf, png_bytes, textured_dae, write
 
 ALLOWED_PNG = png_bytes(rgb=(10, 200, 30))
@@ -180,3 +181,23 @@ def test_package_folder_of_a_package_mesh_may_hold_textures(tmp_path: Path) -> N
 def test_image_types_are_told_by_their_first_bytes(data: bytes, mime: str | None) -> None:
     """PNG, JPEG, GIF, WebP and (consistent) BMP headers are images; text is not."""
     assert image_mime_type(data) == mime
+
+
+@pytest.mark.browser
+def test_in_the_browser_the_page_requests_no_file_and_draws_the_texture(
+    robot: Path,
+    browser: Any,  # noqa: F811
+) -> None:
+    """In Chromium the page requests no file and the mesh shows the allowed texture.
+
+    Refused references are blank images; references are matched verbatim (``./`` included).
+    """
+    write(robot / "robot" / "meshes" / "dotted.dae", textured_dae("./../textures/allowed.png"))
+    write(robot / "robot" / "meshes" / "evil.dae", textured_dae("/etc/passwd", x0=0.15))
+    _export(robot, ["meshes/dotted.dae", "meshes/evil.dae"])
+    viewer = open_viewer(browser, (robot / "page.html").as_uri())
+    viewer.seek(0.0)
+    assert viewer.outside() == [] and viewer.errors == []
+    textured = color_pixels(viewer.canvas(), 0x0AC81E, tolerance=60)
+    viewer.set_visible(["meshcat", "robot"], False)
+    assert textured > 50 and color_pixels(viewer.canvas(), 0x0AC81E, tolerance=60) < textured / 10
