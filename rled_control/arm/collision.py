@@ -47,7 +47,12 @@ import numpy as np
 import pinocchio as pin
 
 from rled_control.arm.model import ArmModel
-from rled_control.errors import MeshNotFoundError, RLEDControlError, UnknownFrameError
+from rled_control.errors import (
+    MeshFileError,
+    MeshNotFoundError,
+    RLEDControlError,
+    UnknownFrameError,
+)
 
 #: Grid of :meth:`SelfCollisionChecker.first_collision` [samples per second]: a check costs
 #: 20-200 µs (UR5, Panda), so 100 Hz keeps a 10 s record under 0.2 s.
@@ -171,7 +176,7 @@ class SelfCollisionChecker:
             return None
         try:
             return arm.collision_model().copy()
-        except MeshNotFoundError as error:
+        except (MeshNotFoundError, MeshFileError) as error:
             self.reason = str(error)
             return None
 
