@@ -7,6 +7,12 @@ stated sample (``--samples``, ``--seed``, ``--speed-bound``; the speed bound def
 URDF's velocity limits), then the eigenvalues of the closed loop linearised at its rest at
 the target with the verdict line ``stable`` or ``unstable``.
 
+``--along-run`` (SP-ID only) also simulates the scenario (the Python path's right-hand side,
+every state kept, ``--along-run-rate`` Hz) and checks the Lyapunov identities along it
+(:func:`rled_control.lyapunov.along_run`): dV₂/dt against −W₂ and the named terms the
+paper's (23) and (42) leave out, printing ``Lyapunov residual along the run: <number>`` and
+the intervals where W < 0.
+
 Exit status: 0 when the local test says stable, 1 when it says unstable, 2 on bad input. The
 sufficient conditions do not set the status: they are conservative, and failing them proves
 nothing.
@@ -49,6 +55,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--samples", type=_positive_int, default=None, help="sampled configurations (512)"
     )
     parser.add_argument("--sample-seed", type=int, default=0, help="seed of the samples")
+    parser.add_argument(
+        "--along-run",
+        action="store_true",
+        help="also simulate and check dV/dt = −W + the named terms along the run (SP-ID)",
+    )
+    parser.add_argument(
+        "--along-run-rate",
+        type=positive_number,
+        default=100.0,
+        metavar="HZ",
+        help="states per second checked by --along-run (default 100)",
+    )
+    parser.add_argument(
+        "--along-run-horizon",
+        type=positive_number,
+        default=None,
+        metavar="S",
+        help="simulated duration of --along-run [s] (default: the scenario's horizon)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,4 +93,39 @@ def run(args: argparse.Namespace) -> int:
         seed=args.sample_seed,
     )
     print(report.format())
+    if args.along_run:
+        print("")
+        print(_along_run(scenario, args.along_run_rate, args.along_run_horizon))
     return 0 if report.local.stable else UNSTABLE
+
+
+def _along_run(scenario: object, rate: float, horizon: float | None) -> str:
+    """Simulate the scenario and format :func:`rled_control.lyapunov.along_run`.
+
+    Raises:
+        InvalidParameterError: the scenario's controller is not SP-ID.
+    """
+    from rled_control.controllers.spid import SPIDController
+    from rled_control.errors import InvalidParameterError
+    from rled_control.lyapunov import along_run, closed_loop_states
+    from rled_control.scenario import ResolvedScenario
+
+    resolved = scenario if isinstance(scenario, ResolvedScenario) else scenario.resolve()  # type: ignore[attr-defined]
+    controller = resolved.controller()
+    if not isinstance(controller, SPIDController):
+        raise InvalidParameterError(
+            "--along-run",
+            resolved.controller_type.name,
+            "checks SP-ID's V₁, V₂ of (18), (43); use it with controller type spid",
+        )
+    plant = resolved.plant()
+    settings = resolved.simulation
+    times, states = closed_loop_states(
+        plant,
+        controller,
+        resolved.q0,
+        float(resolved.scenario.horizon if horizon is None else horizon),
+        rate=rate,
+        method=settings.method,
+    )
+    return along_run(plant, controller, resolved.theta_J_true, times, states).format()

@@ -220,6 +220,11 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
             the kernel, say), a saturation or barrier of another kind, or a regressor without the
             C backend.
     """
+    if getattr(controller, "torque_adaptation", "paper") != "paper":
+        raise NotCompiledError(
+            f"the torque-constant law torque_adaptation = {controller.torque_adaptation!r} "
+            "((13c), DESIGN.md section 11) is not compiled (compiled: the paper's (13))"
+        )
     unknown = sorted(set(controller.settings()) - SPID_SETTINGS)
     if unknown:
         raise NotCompiledError(f"the SP-ID settings {unknown} are not compiled")

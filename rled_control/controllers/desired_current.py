@@ -69,6 +69,7 @@ from rled_control.plant import Measurement
 from rled_control.saturation import SaturationFunction, Tanh
 
 __all__ = [
+    "TORQUE_ADAPTATIONS",
     "DesiredCurrent",
     "DesiredCurrentBatch",
     "DesiredCurrentGains",
@@ -76,6 +77,11 @@ __all__ = [
     "StepOneSlices",
     "step_one_estimate_info",
 ]
+
+
+#: The laws of θ̂_K: ``"paper"``, (13); ``"complete"``, (13c) of DESIGN.md section 11,
+#: θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d with L₂ᶜ = L₂ θ̂_K(0)/k_p, whose argument has no item-1 term.
+TORQUE_ADAPTATIONS = ("paper", "complete")
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,6 +266,9 @@ class DesiredCurrentLaw:
         limit_avoidance: the joint-limit barrier (an extension), or ``None``.
         Gamma: Γ ⪰ 0 of the composite kinematic term (an extension), a scalar or (m,);
             ``None`` or 0: the paper's law (12), the term skipped.
+        torque_adaptation: ``"paper"`` (default), θ̂_K by (13); ``"complete"``, by (13c),
+            θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d, L₂ᶜ = L₂ θ̂_K(0)/k_p (DESIGN.md section 11: with it
+            V̇₁ = −W₁ holds exactly, for constant weights).
 
     Raises:
         InvalidParameterError: wrong target shape, a gain of the wrong size or a negative Γ,
@@ -287,6 +296,7 @@ class DesiredCurrentLaw:
         adapt: bool = True,
         limit_avoidance: LimitAvoidance | None = None,
         Gamma: Any = None,
+        torque_adaptation: str = "paper",
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
         if limit_avoidance is not None and (
@@ -331,6 +341,12 @@ class DesiredCurrentLaw:
         gamma = diagonal_gain("Gamma", 0.0 if Gamma is None else Gamma, allow_zero=True)
         self._Gamma = sized("Gamma", gamma, m, f"m = {m} task axes")
         self._composite = self._adapt and bool(np.any(self._Gamma > 0.0))
+        if torque_adaptation not in TORQUE_ADAPTATIONS:
+            raise InvalidParameterError(
+                "torque_adaptation", torque_adaptation, f"must be one of {TORQUE_ADAPTATIONS}"
+            )
+        self._torque_adaptation = torque_adaptation
+        self._complete = self._adapt and torque_adaptation == "complete"
 
         if bounds.theta_J_min.shape != (l,):
             raise InvalidParameterError(
@@ -377,6 +393,9 @@ class DesiredCurrentLaw:
                 bound_name="theta_K_min",
                 bound=float(bounds.theta_K_min),
             )
+        # (13c)'s gain: the paper's Lyapunov weight k_p/(θ̂_K L₂) of Δθ_K at θ̂_K(0)
+        self._L_2_complete = self._L_2 * theta_K0 / self._k_p
+        self._L_2_complete.setflags(write=False)
         self._initial_head = np.concatenate((np.zeros(2 * n), theta_J0, theta_K0))
         self._initial_head.setflags(write=False)
         self._slices = StepOneSlices(
@@ -427,6 +446,7 @@ class DesiredCurrentLaw:
         saturation: SaturationFunction | None = None,
         adapt: bool = True,
         limit_avoidance: LimitAvoidance | None = None,
+        torque_adaptation: str = "paper",
     ) -> DesiredCurrentLaw:
         """The law with the step-1 gains of ``gains`` (an SPIDGains or a DesiredCurrentGains).
 
@@ -449,6 +469,7 @@ class DesiredCurrentLaw:
             adapt=adapt,
             limit_avoidance=limit_avoidance,
             Gamma=gains.Gamma,
+            torque_adaptation=torque_adaptation,
         )
 
     # ---------------------------------------------------------------------------- values
@@ -482,6 +503,16 @@ class DesiredCurrentLaw:
     def limit_avoidance(self) -> LimitAvoidance | None:
         """The joint-limit barrier, or ``None``."""
         return self._barrier
+
+    @property
+    def torque_adaptation(self) -> str:
+        """The law of θ̂_K: ``"paper"`` (13) or ``"complete"`` (13c) (:data:`TORQUE_ADAPTATIONS`)."""
+        return self._torque_adaptation
+
+    @property
+    def complete_torque_gain(self) -> np.ndarray:
+        """L₂ᶜ = L₂ θ̂_K(0)/k_p (n,), the gain of (13c) (read-only)."""
+        return self._L_2_complete
 
     @property
     def slices(self) -> StepOneSlices:
@@ -585,14 +616,18 @@ class DesiredCurrentLaw:
                 rate_J -= (self._Gamma * epsilon).dot(self._Y_h(q))
             np.multiply(self._L_1, rate_J, out=theta_J_dot)
             theta_K_dot = derivative[sl.theta_K]  # −L₂ diag(q̇) Ĵᵀ s(e)  (13)
-            np.multiply(self._neg_L_2, qd, out=theta_K_dot)
-            theta_K_dot *= JTs
+            if not self._complete:  # (13c) needs I_d: below
+                np.multiply(self._neg_L_2, qd, out=theta_K_dot)
+                theta_K_dot *= JTs
             # Φ₁ (14), Φ₂ (15): only needed when θ̂_J or θ̂_K touches a bound
             if near_bound:
                 derivative[sl.theta_J] = project_kinematic(
                     theta_J, theta_J_dot, self._theta_J_min, self._theta_J_max
                 )
-                derivative[sl.theta_K] = project_positive(theta_K, theta_K_dot, self._theta_K_min)
+                if not self._complete:
+                    derivative[sl.theta_K] = project_positive(
+                        theta_K, theta_K_dot, self._theta_K_min
+                    )
         else:
             theta_J_dot = self._zero_l
             theta_K_dot = self._zero_n
@@ -603,6 +638,10 @@ class DesiredCurrentLaw:
         w += self._k_p * JTs
         minus_inverse_K = np.divide(-1.0, theta_K)
         I_d = np.multiply(w, minus_inverse_K)  # [A]
+        if self._complete:  # (13c): θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d
+            np.multiply(self._L_2_complete * y, I_d, out=theta_K_dot)
+            if near_bound:
+                derivative[sl.theta_K] = project_positive(theta_K, theta_K_dot, self._theta_K_min)
         if not rate:
             return DesiredCurrent(I_d, None, y, error)
 
@@ -673,14 +712,17 @@ class DesiredCurrentLaw:
             theta_J_dot = project_kinematic(  # (12), (14)
                 theta_J, self._L_1 * raw_J, self._theta_J_min, self._theta_J_max
             )
-            theta_K_dot = project_positive(  # (13), (15)
-                theta_K, -self._L_2 * qd * JTs, self._theta_K_min
-            )
+            if not self._complete:
+                theta_K_dot = project_positive(  # (13), (15)
+                    theta_K, -self._L_2 * qd * JTs, self._theta_K_min
+                )
         else:
             theta_J_dot = np.zeros((count, self._l))
             theta_K_dot = np.zeros((count, self._n))
         w = self._k_p * JTs + self._K_v * v + self._K_I * z
         I_d = -w / theta_K  # (9)
+        if self._complete:  # (13c), (15)
+            theta_K_dot = project_positive(theta_K, self._L_2_complete * y * I_d, self._theta_K_min)
         if not rate:
             return DesiredCurrentBatch(e, I_d, None, y, v_dot, theta_J_dot, theta_K_dot)
         J_dot = np.array(

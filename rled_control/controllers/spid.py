@@ -377,6 +377,10 @@ class SPIDController(Controller):
         limit_avoidance: an **extension of the paper's law**: the joint-limit barrier of
             :mod:`rled_control.limit_avoidance`, whose gradient joins Ĵᵀ s(e) in (9)-(11) and
             (13); ``None`` (default) is the paper's law exactly.
+        torque_adaptation: ``"paper"`` (default), θ̂_K by (13); ``"complete"``, an
+            **extension**: θ̂_K by (13c) of DESIGN.md section 11 (θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d,
+            L₂ᶜ = L₂ θ̂_K(0)/k_p), whose Lyapunov argument has no missing term. The compiled
+            kernel refuses it (Python path).
 
     Raises:
         InvalidParameterError: wrong target shape or non-finite target, wrong gain sizes
@@ -394,6 +398,7 @@ class SPIDController(Controller):
         saturation: SaturationFunction | None = None,
         adapt: bool = True,
         limit_avoidance: LimitAvoidance | None = None,
+        torque_adaptation: str = "paper",
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
         if not isinstance(gains, SPIDGains):
@@ -416,7 +421,9 @@ class SPIDController(Controller):
             saturation=saturation,
             adapt=adapt,
             limit_avoidance=limit_avoidance,
+            torque_adaptation=torque_adaptation,
         )
+        self._torque_adaptation = torque_adaptation
         self._barrier = limit_avoidance
         self._regressor = regressor
         self._target = self._desired.target
@@ -475,7 +482,15 @@ class SPIDController(Controller):
         return spid_estimate_info(self._n, self._l, self._bounds)
 
     def settings(self) -> dict[str, Any]:
-        """Gains, initial estimates, bounds, saturation, ``adapt`` and the barrier, JSON-able."""
+        """Gains, initial estimates, bounds, saturation, ``adapt`` and the barrier, JSON-able.
+
+        ``torque_adaptation`` is listed only when it is not the paper's (13).
+        """
+        extra = (
+            {}
+            if self._torque_adaptation == "paper"
+            else {"torque_adaptation": self._torque_adaptation}
+        )
         return {
             "gains": self._gains.to_dict(),
             "initial_estimates": self._initial_estimates.to_dict(),
@@ -483,6 +498,7 @@ class SPIDController(Controller):
             "saturation": self._saturation.to_dict(),
             "adapt": self._adapt,
             "limit_avoidance": None if self._barrier is None else self._barrier.to_dict(),
+            **extra,
         }
 
     def frozen(self) -> SPIDController:
@@ -496,6 +512,7 @@ class SPIDController(Controller):
             saturation=self._saturation,
             adapt=False,
             limit_avoidance=self._barrier,
+            torque_adaptation=self._torque_adaptation,
         )
 
     @property
@@ -537,6 +554,11 @@ class SPIDController(Controller):
     def limit_avoidance(self) -> LimitAvoidance | None:
         """The joint-limit barrier (an extension of the paper's law), or ``None``."""
         return self._barrier
+
+    @property
+    def torque_adaptation(self) -> str:
+        """The law of θ̂_K: ``"paper"`` (13) or ``"complete"`` (13c, an extension)."""
+        return self._torque_adaptation
 
     @property
     def adapt(self) -> bool:
@@ -598,6 +620,7 @@ class SPIDController(Controller):
             saturation=self._saturation,
             adapt=self._adapt,
             limit_avoidance=self._barrier,
+            torque_adaptation=self._torque_adaptation,
         )
 
     def initial_state(self) -> np.ndarray:

@@ -314,6 +314,9 @@ class SPIDConfig(ControllerConfig):
             initial values); true by default, the paper's law.
         limit_avoidance: the joint-limit barrier (an extension), or ``None`` (default): the
             paper's law exactly.
+        torque_adaptation: ``paper`` (default), θ̂_K by (13); ``complete``, by (13c), the
+            law whose Lyapunov argument has no missing term (an extension, DESIGN.md
+            section 11; Python path only).
     """
 
     type: Literal["spid"] = "spid"
@@ -323,6 +326,7 @@ class SPIDConfig(ControllerConfig):
     saturation: SaturationConfig = Field(default_factory=SaturationConfig)
     adapt: bool = True
     limit_avoidance: LimitAvoidanceConfig | None = None
+    torque_adaptation: Literal["paper", "complete"] = "paper"
 
 
 @dataclass(frozen=True, eq=False)
@@ -336,6 +340,7 @@ class SPIDSettings:
         saturation: the saturated function.
         adapt: whether the estimates adapt.
         limit_avoidance: the joint-limit barrier (an extension), or ``None``.
+        torque_adaptation: ``"paper"`` (13) or ``"complete"`` (13c).
     """
 
     gains: SPIDGains
@@ -344,6 +349,7 @@ class SPIDSettings:
     saturation: SaturationFunction
     adapt: bool = True
     limit_avoidance: LimitAvoidance | None = None
+    torque_adaptation: str = "paper"
 
 
 def _yaml_value(value: Any) -> Any:
@@ -364,6 +370,7 @@ def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDControll
         saturation=settings.saturation,
         adapt=settings.adapt,
         limit_avoidance=settings.limit_avoidance,
+        torque_adaptation=settings.torque_adaptation,
     )
 
 
@@ -403,6 +410,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             saturation=saturation,
             adapt=section.adapt,
             limit_avoidance=barrier,
+            torque_adaptation=section.torque_adaptation,
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:

@@ -1,0 +1,609 @@
+r"""SP-ID's Lyapunov functions and their claimed dissipation, evaluated at closed-loop states.
+
+The paper's argument (Section III) is two identities: :math:`\dot V_1 = -W_1` (22)-(23) for
+step 1 with :math:`\tilde I = 0`, and :math:`\dot V_2 = -W_2`,
+:math:`W_2 = W_1 + \tilde I^T(R + K_D)\tilde I` (45), for the whole loop. This module writes
+:math:`V_1` (18), :math:`W_1` (23), :math:`V_2` (43) and :math:`W_2` as code, for the law
+as the toolkit builds it (the barrier's :math:`p = \hat J^T s(e) + \nabla\mathcal B(q)` in
+place of :math:`\hat J^T s(e)`, the composite term inside :math:`\dot{\hat\theta}_J`, the
+projected rates, and the complete-argument torque law of ``torque_adaptation="complete"``),
+together with the terms the identities leave out (docs/DESIGN.md section 11):
+
+* ``gain_weight`` (issue 22, item 1): :math:`V_1` weights z, v and Δθ_K by the *adapting*
+  :math:`\hat K_N^{-1}`; its derivative
+  :math:`-\tfrac12\sum_i (\dot{\hat\theta}_{K,i}/\hat\theta_{K,i}^2)
+  (K_{N,i}K_{I,i}z_i^2 + K_{N,i}K_{v,i}v_i^2 + k_p\Delta\theta_{K,i}^2/L_{2,i})` is missing
+  from (23). Zero for the complete law (constant weights);
+* ``rate_approximation`` (item 3): (36) feeds forward :math:`\dot I_d` computed with
+  :math:`\dot e \approx \hat J\dot q`; (42) then holds
+  :math:`L(\dot I_{d,\mathrm{used}} - \dot I_d)` and :math:`\dot V_2` gains
+  :math:`\tilde I^T L(\dot I_{d,\mathrm{used}} - \dot I_d)`, with
+  :math:`\dot I_d - \dot I_{d,\mathrm{used}} = -\hat K_N^{-1} k_p \hat J^T(s'(e)\odot(J -
+  \hat J)\dot q)`;
+* ``current_coupling``: :math:`y^T K_N \tilde I`, the input disturbance of (17) in
+  :math:`\dot V_1` (cancelled in :math:`\dot V_2` by the :math:`\hat K'_N` term, (44));
+* ``stops``: :math:`y^T\tau_{\mathrm{stop}}`, the hard stops' torque (not in the paper's plant);
+* ``voltage_limit``: :math:`\tilde I^T(u_{\mathrm{applied}} - u)`, a supply clip;
+* ``actuator_cross``: the terms of :math:`\dot V_2` that (37)-(40) cancel (zero to round-off
+  while the actuator estimates adapt; not zero with ``adapt=False``).
+
+So, exactly, at every state,
+
+.. math::
+
+    \dot V_1 &= -W_1 + \text{gain\_weight} + \text{current\_coupling} + y^T\tau_{\mathrm{stop}}
+        \\
+    \dot V_2 &= -W_2 + \text{gain\_weight} + \text{rate\_approximation} + \text{stops}
+        + \text{voltage\_limit} + \text{actuator\_cross}.
+
+:func:`along_run` checks both along a trajectory: :math:`\dot V` is the derivative of V
+along the closed-loop right-hand side at each state (a fourth-order difference of V along
+:math:`f(x)`, so no integration error enters), and the central difference of V along the
+recorded trajectory is reported beside it. The true system (M, C, g, B, J, K_N, L, R, K_E,
+θ_J) enters V and W; the controller never sees it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from rled_control.errors import InvalidParameterError
+
+if TYPE_CHECKING:
+    from rled_control.controllers.spid import SPIDController
+    from rled_control.plant import RLEDPlant
+
+__all__ = [
+    "ARGUMENT_COMPLETE",
+    "AlongRun",
+    "LyapunovTerms",
+    "along_run",
+    "closed_loop_rhs",
+    "closed_loop_states",
+    "lyapunov_terms",
+    "negative_intervals",
+]
+
+#: Largest relative residual for which an argument counts as complete (issue 22).
+ARGUMENT_COMPLETE = 1e-6
+#: Time step [s] of the difference of V along the right-hand side (fourth-order stencil).
+DIRECTION_STEP = 1e-5
+
+Array = np.ndarray
+
+
+class LyapunovTerms(NamedTuple):
+    """V, W and the named extra terms at one closed-loop state (module docstring).
+
+    Attributes:
+        V1: V₁ of (18) (with the barrier and the law's weights). [J]
+        V2: V₂ of (43). [J]
+        W1: W₁ of (23) (generalised: p, the composite and projected rates). [W]
+        W2: W₁ + Ĩᵀ(R + K_D)Ĩ (45). [W]
+        gain_weight: the derivative of V₁'s K̂_N⁻¹ weights (item 1). [W]
+        rate_approximation: Ĩᵀ L (İ_d,used − İ_d) (item 3). [W]
+        current_coupling: yᵀ K_N Ĩ. [W]
+        stops: yᵀ τ_stop. [W]
+        voltage_limit: Ĩᵀ (u_applied − u). [W]
+        actuator_cross: the terms (37)-(40) cancel. [W]
+    """
+
+    V1: float
+    V2: float
+    W1: float
+    W2: float
+    gain_weight: float
+    rate_approximation: float
+    current_coupling: float
+    stops: float
+    voltage_limit: float
+    actuator_cross: float
+
+
+def _vector(value: ArrayLike, size: int) -> Array:
+    return np.broadcast_to(np.asarray(value, dtype=float), (size,)).astype(float)
+
+
+@dataclass(frozen=True)
+class _Model:
+    """What V and W read: the true plant, the controller's law and gains, the true θ_J."""
+
+    plant: RLEDPlant
+    controller: SPIDController
+    theta_J: Array
+    complete: bool
+    gains: dict[str, Array]
+
+
+def closed_loop_rhs(plant: RLEDPlant, controller: SPIDController) -> Callable[[Array], Array]:
+    """X = (q, q̇, I, controller state) ↦ ẋ, the simulation's own right-hand side."""
+    split = plant.state_size
+    clip = None if plant.actuators.voltage_limit is None else plant.actuators.clip_voltage
+
+    def rhs(x: Array) -> Array:
+        out = controller.step(plant.measure(x[:split]), x[split:])
+        voltage = out.voltage if clip is None else clip(out.voltage)
+        return np.concatenate((plant.derivative(0.0, x[:split], voltage), out.state_derivative))
+
+    return rhs
+
+
+def _parts(model: _Model, x: Array) -> dict[str, object]:
+    """The common quantities of V and W at the state x."""
+    plant, controller = model.plant, model.controller
+    n, split = plant.n, plant.state_size
+    law = controller.desired_current_law
+    regressor = controller.regressor
+    q, qd, current = x[:n], x[n : 2 * n], x[2 * n : split]
+    blocks = controller.unpack_state(x[split:])
+    theta_J, theta_K = law.projected(blocks.theta_J, blocks.theta_K)
+    measurement = plant.measure(x[:split])
+    error = measurement.X - controller.target
+    saturation = controller.saturation
+    s, s_prime = saturation.s(error), saturation.s_prime(error)
+    J_hat = regressor.jacobian(q, theta_J)
+    p = J_hat.T @ s
+    barrier, curvature = 0.0, np.zeros(n)
+    if controller.limit_avoidance is not None:
+        terms = controller.limit_avoidance.terms(q)
+        p = p + terms.gradient
+        curvature = terms.curvature
+        barrier = float(controller.limit_avoidance.potential(q))
+    return {
+        "q": q,
+        "qd": qd,
+        "I": current,
+        "v": blocks.v,
+        "z": blocks.z,
+        "theta_J": theta_J,
+        "theta_K": theta_K,
+        "blocks": blocks,
+        "measurement": measurement,
+        "s": s,
+        "s_prime": s_prime,
+        "error": error,
+        "J_hat": J_hat,
+        "p": p,
+        "barrier": barrier,
+        "curvature": curvature,
+    }
+
+
+def _gains(controller: SPIDController) -> dict[str, Array]:
+    n = controller.n
+    gains = controller.gains  # L_1, L_2 as given also when the law does not adapt
+    sized = {name: _vector(getattr(gains, name), n) for name in ("K_v", "K_I", "Lambda", "L_2")}
+    sized["L_1"] = _vector(gains.L_1, controller.l)
+    for name in ("K_D", "L_L", "L_R", "L_E", "L_N"):
+        sized[name] = _vector(getattr(gains, name), n)
+    sized["L_2_complete"] = _vector(controller.desired_current_law.complete_torque_gain, n)
+    return sized
+
+
+def _lyapunov_values(model: _Model, x: Array) -> tuple[float, float]:
+    """(V₁, V₂) at x."""
+    plant, controller = model.plant, model.controller
+    arm, actuators = plant.arm, plant.actuators
+    part = _parts(model, x)
+    gains = model.gains
+    k_p, alpha = float(controller.gains.k_p), float(controller.gains.alpha)
+    q, qd = _array(part["q"]), _array(part["qd"])
+    p, v, z = _array(part["p"]), _array(part["v"]), _array(part["z"])
+    theta_K, theta_J = _array(part["theta_K"]), _array(part["theta_J"])
+    mass = arm.mass_matrix(q)
+    K_N = actuators.torque_constant
+    delta_J = model.theta_J - theta_J
+    delta_K = K_N - theta_K
+    V1 = (
+        0.5 * qd @ mass @ qd
+        + alpha * qd @ mass @ p
+        + k_p * float(np.sum(controller.saturation.S(_array(part["error"]))))
+        + k_p * float(part["barrier"])  # type: ignore[arg-type]
+        + arm.potential_energy(q)
+        + 0.5 * k_p * float(delta_J @ (delta_J / gains["L_1"]))
+    )
+    if model.complete:  # constant weights (the complete law, DESIGN section 11)
+        V1 += 0.5 * float(np.sum(gains["K_I"] * z * z + gains["K_v"] * v * v))
+        V1 += 0.5 * float(np.sum(delta_K * delta_K / gains["L_2_complete"]))
+    else:  # (18): weights K_N K̂_N⁻¹
+        ratio = K_N / theta_K
+        V1 += 0.5 * float(np.sum(ratio * (gains["K_I"] * z * z + gains["K_v"] * v * v)))
+        V1 += 0.5 * k_p * float(np.sum(delta_K * delta_K / (theta_K * gains["L_2"])))
+    blocks = part["blocks"]
+    measurement = part["measurement"]
+    out = controller.step(measurement, x[plant.state_size :])  # type: ignore[arg-type]
+    I_tilde = _array(part["I"]) - out.desired_current
+    V2 = V1 + 0.5 * float(np.sum(actuators.inductance * I_tilde * I_tilde))
+    for truth, estimate, gain in (
+        (actuators.inductance, blocks.theta_L, gains["L_L"]),  # type: ignore[attr-defined]
+        (actuators.resistance, blocks.theta_R, gains["L_R"]),  # type: ignore[attr-defined]
+        (actuators.back_emf, blocks.theta_KE, gains["L_E"]),  # type: ignore[attr-defined]
+        (K_N, blocks.theta_KN_prime, gains["L_N"]),  # type: ignore[attr-defined]
+    ):
+        difference = truth - estimate
+        V2 += 0.5 * float(np.sum(difference * difference / gain))
+    return float(V1), float(V2)
+
+
+def _array(value: object) -> Array:
+    return np.asarray(value, dtype=float)
+
+
+def lyapunov_terms(
+    plant: RLEDPlant, controller: SPIDController, theta_J: ArrayLike, x: ArrayLike
+) -> LyapunovTerms:
+    """V₁, V₂, W₁, W₂ and the named terms at one closed-loop state x (module docstring).
+
+    Args:
+        plant: the true plant.
+        controller: the SP-ID controller (its law, gains and torque adaptation).
+        theta_J: the true kinematic parameters θ_J (l,). [m]
+        x: the closed-loop state (q, q̇, I, controller state).
+
+    Raises:
+        InvalidParameterError: a state or θ_J of the wrong size.
+    """
+    model = _model(plant, controller, theta_J)
+    state = np.asarray(x, dtype=float)
+    if state.shape != (plant.state_size + controller.state_size,):
+        raise InvalidParameterError(
+            "x", state.shape, f"must be ({plant.state_size + controller.state_size},)"
+        )
+    return _terms(model, state)
+
+
+def _model(plant: RLEDPlant, controller: SPIDController, theta_J: ArrayLike) -> _Model:
+    from rled_control.controllers.spid import SPIDController
+
+    if not isinstance(controller, SPIDController):
+        raise InvalidParameterError(
+            "controller",
+            getattr(controller, "name", type(controller).__name__),
+            "must be an SP-ID controller: V₁, V₂ of (18), (43) are SP-ID's",
+        )
+    theta = np.asarray(theta_J, dtype=float)
+    if theta.shape != (controller.l,):
+        raise InvalidParameterError("theta_J", theta.tolist(), f"must be ({controller.l},)")
+    complete = controller.desired_current_law.torque_adaptation == "complete"
+    return _Model(plant, controller, theta, complete, _gains(controller))
+
+
+def _terms(model: _Model, x: Array) -> LyapunovTerms:
+    plant, controller = model.plant, model.controller
+    arm, actuators = plant.arm, plant.actuators
+    n, split = plant.n, plant.state_size
+    part = _parts(model, x)
+    gains = model.gains
+    k_p, alpha = float(controller.gains.k_p), float(controller.gains.alpha)
+    q, qd, current = _array(part["q"]), _array(part["qd"]), _array(part["I"])
+    v, z, s, s_prime = (_array(part[k]) for k in ("v", "z", "s", "s_prime"))
+    theta_J, theta_K = _array(part["theta_J"]), _array(part["theta_K"])
+    J_hat, p, curvature = _array(part["J_hat"]), _array(part["p"]), _array(part["curvature"])
+    blocks = part["blocks"]
+    out = controller.step(part["measurement"], x[split:])  # type: ignore[arg-type]
+    derivative = out.state_derivative
+    sl = controller.desired_current_law.slices
+    theta_J_dot, theta_K_dot = derivative[sl.theta_J], derivative[sl.theta_K]
+    y, I_d, I_d_dot_used = out.y, out.desired_current, out.desired_current_rate
+
+    mass = arm.mass_matrix(q)
+    coriolis = arm.coriolis_matrix(q, qd)
+    mass_dot = coriolis + coriolis.T  # Ṁ = C + Cᵀ (Property 3)
+    gravity = arm.gravity_torque(q)
+    damping = plant.damping
+    J = arm.jacobian(q)
+    K_N = actuators.torque_constant
+    delta_J = model.theta_J - theta_J
+    delta_K = K_N - theta_K
+    J_hat_dot = controller.regressor.jacobian_dot(q, qd, theta_J, theta_J_dot)
+    s_dot = s_prime * (J @ qd)  # true ṡ
+    p_dot = J_hat_dot.T @ s + J_hat.T @ s_dot + curvature * qd
+    common = (
+        qd @ damping @ qd
+        - k_p * qd @ ((J - J_hat).T @ s)
+        + alpha * (p @ (damping - mass_dot + coriolis) @ qd - p_dot @ mass @ qd)
+        + k_p * float(delta_J @ (theta_J_dot / gains["L_1"]))
+    )
+    w = k_p * p + gains["K_v"] * v + gains["K_I"] * z
+    if model.complete:
+        W1 = (
+            common
+            + float(np.sum(gains["K_v"] * gains["Lambda"] * v * v))
+            + alpha * p @ (k_p * p + gravity)
+            + float(np.sum(delta_K * y * w / theta_K))
+            + float(np.sum(delta_K * theta_K_dot / gains["L_2_complete"]))
+        )
+        gain_weight = 0.0
+    else:
+        ratio = K_N / theta_K
+        W1 = (
+            common
+            + float(np.sum(ratio * gains["K_v"] * gains["Lambda"] * v * v))
+            - k_p * qd @ ((1.0 - ratio) * p)
+            + alpha * p @ (k_p * ratio * p + gravity)
+            + k_p * float(np.sum(delta_K * theta_K_dot / (theta_K * gains["L_2"])))
+        )
+        gain_weight = -0.5 * float(
+            np.sum(
+                theta_K_dot
+                / theta_K**2
+                * (
+                    K_N * gains["K_I"] * z * z
+                    + K_N * gains["K_v"] * v * v
+                    + k_p * delta_K * delta_K / gains["L_2"]
+                )
+            )
+        )
+    I_tilde = current - I_d
+    resistance, inductance = actuators.resistance, actuators.inductance
+    W2 = W1 + float(np.sum((resistance + gains["K_D"]) * I_tilde * I_tilde))
+    # İ_d − İ_d,used = −K̂_N⁻¹ k_p Ĵᵀ (s' ⊙ (J − Ĵ) q̇)
+    rate_error = -k_p * (J_hat.T @ (s_prime * ((J - J_hat) @ qd))) / theta_K
+    rate_approximation = float(np.sum(I_tilde * inductance * (-rate_error)))
+    coupling = float(y @ (K_N * I_tilde))
+    stop_torque = None if plant.stops is None else plant.stops.torque(q, qd)
+    stops = 0.0 if stop_torque is None else float(y @ stop_torque)
+    voltage = out.voltage
+    applied = voltage if actuators.voltage_limit is None else actuators.clip_voltage(voltage)
+    voltage_limit = float(I_tilde @ (applied - voltage))
+    rates = {name: derivative[sl.size :] for name in ("all",)}["all"].reshape(4, n)
+    # state order after the head: θ̂_L, θ̂_R, θ̂_KE, θ̂_K'N
+    estimates = (
+        blocks.theta_L,  # type: ignore[attr-defined]
+        blocks.theta_R,  # type: ignore[attr-defined]
+        blocks.theta_KE,  # type: ignore[attr-defined]
+        blocks.theta_KN_prime,  # type: ignore[attr-defined]
+    )
+    truths = (inductance, resistance, actuators.back_emf, K_N)
+    adaptation_gains = (gains["L_L"], gains["L_R"], gains["L_E"], gains["L_N"])
+    signals = (I_d_dot_used, I_d, qd, -y)  # the regressors of (36) with u's signs
+    cross = 0.0
+    for estimate, truth, gain, signal, rate in zip(
+        estimates, truths, adaptation_gains, signals, rates, strict=True
+    ):
+        error = estimate - truth
+        cross += float(np.sum(I_tilde * signal * error)) + float(np.sum(error * rate / gain))
+    V1, V2 = _lyapunov_values(model, x)
+    return LyapunovTerms(
+        V1=V1,
+        V2=V2,
+        W1=float(W1),
+        W2=float(W2),
+        gain_weight=gain_weight,
+        rate_approximation=rate_approximation,
+        current_coupling=coupling,
+        stops=stops,
+        voltage_limit=voltage_limit,
+        actuator_cross=cross,
+    )
+
+
+def closed_loop_states(
+    plant: RLEDPlant,
+    controller: SPIDController,
+    q0: ArrayLike,
+    horizon: float,
+    *,
+    rate: float = 200.0,
+    method: str = "LSODA",
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+) -> tuple[Array, Array]:
+    """Integrate the closed loop from rest at q0 (DESIGN A9); the full states at ``rate`` Hz.
+
+    :class:`~rled_control.result.SimulationResult` records the estimates but not v and z,
+    which V₁ needs: this integrates the same right-hand side (the Python path's,
+    :func:`closed_loop_rhs`) with SciPy's ``solve_ivp`` and keeps every state.
+
+    Returns:
+        (times (N,), states (N, 3n + state_size)).
+
+    Raises:
+        InvalidParameterError: a horizon or rate that is not positive and finite.
+        RuntimeError: the solver failed (its message).
+    """
+    from scipy.integrate import solve_ivp
+
+    if not (math.isfinite(horizon) and horizon > 0.0):
+        raise InvalidParameterError("horizon", horizon, "must be positive and finite")
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise InvalidParameterError("rate", rate, "must be positive and finite [Hz]")
+    n = plant.n
+    rhs = closed_loop_rhs(plant, controller)
+    x0 = np.concatenate(
+        (plant.pack_state(q0, np.zeros(n), np.zeros(n)), controller.initial_state())
+    )
+    count = int(math.floor(horizon * rate + 1e-9)) + 1
+    times = np.linspace(0.0, (count - 1) / rate, count)
+    solution = solve_ivp(
+        lambda _t, x: rhs(x),
+        (0.0, float(times[-1])),
+        x0,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        t_eval=times,
+    )
+    if not solution.success:
+        raise RuntimeError(f"the closed loop's integration failed: {solution.message}")
+    return np.asarray(solution.t), np.asarray(solution.y.T)
+
+
+@dataclass(frozen=True)
+class AlongRun:
+    """dV/dt against −W + the named terms along a trajectory (:func:`along_run`).
+
+    Every array has one entry per state. ``V*_dot`` is the derivative along the right-hand
+    side at each state; ``V2_dot_trajectory`` the central difference of V₂ along the states.
+
+    Attributes:
+        times: (N,). [s]
+        terms: the :class:`LyapunovTerms` per state, as arrays of (N,).
+        V1_dot: dV₁/dt. [W]
+        V2_dot: dV₂/dt. [W]
+        V2_dot_trajectory: np.gradient of V₂ over the times (N,). [W]
+        complete: whether the law is the complete-argument one (no item-1 term).
+    """
+
+    times: Array
+    terms: dict[str, Array]
+    V1_dot: Array
+    V2_dot: Array
+    V2_dot_trajectory: Array
+    complete: bool
+
+    @property
+    def scale(self) -> float:
+        """The residuals' reference, max |W₂| along the run [W]."""
+        return max(float(np.max(np.abs(self.terms["W2"]))), np.finfo(float).tiny)
+
+    def residual(self, *names: str, function: str = "V2") -> float:
+        """Max |dV/dt − (−W + the named terms)| / max |W₂|, for V₁ or V₂."""
+        if function == "V2":
+            gap = self.V2_dot + self.terms["W2"]
+        else:
+            gap = self.V1_dot + self.terms["W1"]
+        for name in names:
+            gap = gap - self.terms[name]
+        return float(np.max(np.abs(gap))) / self.scale
+
+    def size(self, name: str) -> float:
+        """Max |term| / max |W₂|."""
+        return float(np.max(np.abs(self.terms[name]))) / self.scale
+
+    @property
+    def V2_terms(self) -> tuple[str, ...]:
+        """The named terms of dV₂/dt (module docstring)."""
+        return ("gain_weight", "rate_approximation", "stops", "voltage_limit", "actuator_cross")
+
+    @property
+    def V1_terms(self) -> tuple[str, ...]:
+        """The named terms of dV₁/dt."""
+        return ("gain_weight", "current_coupling", "stops")
+
+    @property
+    def trajectory_agreement(self) -> float:
+        """Max |ΔV₂/Δt along the states − dV₂/dt| / max |W₂| (inner states only)."""
+        inner = slice(1, -1)
+        gap = self.V2_dot_trajectory[inner] - self.V2_dot[inner]
+        return float(np.max(np.abs(gap))) / self.scale if gap.size else 0.0
+
+    def format(self) -> str:
+        """The check as text (``rled-control check --along-run``)."""
+        law = (
+            "the complete-argument torque law (torque_adaptation: complete)"
+            if self.complete
+            else "the paper's law (13)"
+        )
+        lines = [
+            f"Lyapunov check along the run: {self.times.size} states over "
+            f"[{self.times[0]:.3g}, {self.times[-1]:.3g}] s, {law}.",
+            "  dV/dt: the derivative of V along the closed-loop right-hand side at each state; "
+            "the central difference of V₂ along the states agrees with it to "
+            f"{self.trajectory_agreement:.2g} of max |W₂| (sampling error of the states).",
+            f"  max |W₂| = {self.scale:.4g} W; named terms, max |term| / max |W₂|:",
+            f"    item 1, derivative of V₁'s K̂_N⁻¹ weights (missing from (23)): "
+            f"{self.size('gain_weight'):.3g}"
+            + ("  (none: constant weights)" if self.complete else ""),
+            f"    item 3, Ĩᵀ L (İ_d,used − İ_d) (İ_d with ė ≈ Ĵ q̇, missing from (42)): "
+            f"{self.size('rate_approximation'):.3g}",
+            f"    hard stops yᵀτ_stop: {self.size('stops'):.3g}; voltage limit "
+            f"Ĩᵀ(u_applied − u): {self.size('voltage_limit'):.3g}; actuator cross terms "
+            f"((37)-(40) cancel them): {self.size('actuator_cross'):.3g}",
+            f"  residual of dV₂/dt = −W₂ as (45) states it: {self.residual():.3g}",
+            f"  residual with the item-1 term: {self.residual('gain_weight'):.3g}",
+            f"  residual with the item-1 and item-3 terms: "
+            f"{self.residual('gain_weight', 'rate_approximation'):.3g}",
+            f"  V₁ (Ĩ enters as yᵀK_N Ĩ): residual of (22) {self.residual(function='V1'):.3g}, "
+            f"with its named terms {self.residual(*self.V1_terms, function='V1'):.3g}",
+            f"Lyapunov residual along the run: {self.residual(*self.V2_terms):.3g}",
+        ]
+        complete = self.residual(*self.V2_terms) <= ARGUMENT_COMPLETE
+        lines.append(
+            "  (every term of dV₂/dt accounted for)"
+            if complete
+            else f"  (ABOVE {ARGUMENT_COMPLETE:g}: a term of dV₂/dt is not accounted for)"
+        )
+        if not self.complete:
+            lines.append(
+                "  the paper's argument is incomplete while θ̂_K adapts: the item-1 term has "
+                "no sign and is not covered by its conditions"
+            )
+        for name in ("W1", "W2"):
+            intervals = negative_intervals(self.times, self.terms[name])
+            total = sum(stop - start for start, stop in intervals)
+            shown = ", ".join(f"[{start:.3g}, {stop:.3g}]" for start, stop in intervals[:8])
+            more = f" and {len(intervals) - 8} more" if len(intervals) > 8 else ""
+            label = "W₁" if name == "W1" else "W₂"
+            lines.append(
+                f"  {label} < 0 on {len(intervals)} intervals, {total:.3g} s in all"
+                + (f": {shown}{more} s" if intervals else "")
+            )
+        return "\n".join(lines)
+
+
+def negative_intervals(times: Array, values: Array) -> list[tuple[float, float]]:
+    """The sample intervals [t_first, t_last] where ``values`` < 0 (consecutive samples)."""
+    negative = np.asarray(values) < 0.0
+    intervals: list[tuple[float, float]] = []
+    start: int | None = None
+    for index, flag in enumerate(negative):
+        if flag and start is None:
+            start = index
+        if not flag and start is not None:
+            intervals.append((float(times[start]), float(times[index - 1])))
+            start = None
+    if start is not None:
+        intervals.append((float(times[start]), float(times[-1])))
+    return intervals
+
+
+def along_run(
+    plant: RLEDPlant,
+    controller: SPIDController,
+    theta_J: ArrayLike,
+    times: ArrayLike,
+    states: ArrayLike,
+    *,
+    step: float = DIRECTION_STEP,
+) -> AlongRun:
+    """Evaluate the identities of the module docstring at every state of a trajectory.
+
+    Args:
+        plant: the true plant.
+        controller: the SP-ID controller that ran.
+        theta_J: the true θ_J (l,). [m]
+        times: (N,) increasing. [s]
+        states: (N, 3n + state_size) closed-loop states (:func:`closed_loop_states`).
+        step: time step of the difference along the right-hand side. [s]
+
+    Raises:
+        InvalidParameterError: shapes that do not match, or fewer than 3 states.
+    """
+    model = _model(plant, controller, theta_J)
+    t = np.asarray(times, dtype=float)
+    x = np.asarray(states, dtype=float)
+    size = plant.state_size + controller.state_size
+    if x.ndim != 2 or x.shape != (t.size, size) or t.size < 3:
+        raise InvalidParameterError(
+            "states", x.shape, f"must be (N ≥ 3, {size}) with N = len(times) = {t.size}"
+        )
+    rhs = closed_loop_rhs(plant, controller)
+    rows = [_terms(model, state) for state in x]
+    terms = {name: np.array([getattr(row, name) for row in rows]) for name in LyapunovTerms._fields}
+    V1_dot, V2_dot = np.empty(t.size), np.empty(t.size)
+    weights = ((1.0, -2.0), (-8.0, -1.0), (8.0, 1.0), (-1.0, 2.0))  # (weight, offset)
+    for index, state in enumerate(x):
+        direction = rhs(state)
+        total = np.zeros(2)
+        for weight, offset in weights:
+            total += weight * np.array(_lyapunov_values(model, state + offset * step * direction))
+        V1_dot[index], V2_dot[index] = total / (12.0 * step)
+    trajectory = np.gradient(terms["V2"], t)
+    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete)
