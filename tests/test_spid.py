@@ -189,6 +189,7 @@ def test_constructor_takes_no_plant_or_arm() -> None:
         "saturation",
         "adapt",
         "limit_avoidance",
+        "torque_adaptation",
     ]
 
 
@@ -215,14 +216,16 @@ def test_state_layout_and_initial_state() -> None:
 
 @pytest.mark.parametrize("name", RIGS)
 @pytest.mark.parametrize("adapt", [True, False])
-def test_step_agrees_with_the_batch_reference_form(name: str, adapt: bool) -> None:
+@pytest.mark.parametrize("torque", ["paper", "complete"])
+def test_step_agrees_with_the_batch_reference_form(name: str, adapt: bool, torque: str) -> None:
     """step() agrees with the batch reference form evaluate_many().
 
     The optimised step and the plainly written evaluate_many give the same outputs,
-    including samples with θ̂_J on its bounds and θ̂_K on its floor (projection active).
+    including samples with θ̂_J on its bounds and θ̂_K on its floor (projection active),
+    for the paper's θ̂_K law (13) and the complete-argument one (13c).
     """
     r = rig(name)
-    controller = r.controller(adapt=adapt)
+    controller = r.controller(adapt=adapt, torque_adaptation=torque)
     samples = list(random_samples(r, controller, 24, seed=3))
     states = np.array([xc for _, _, xc in samples])
     sl_J = slice(2 * r.arm.n, 2 * r.arm.n + r.regressor.l)
@@ -285,8 +288,9 @@ def numeric_desired_current_rate(
 
 @pytest.mark.parametrize("name", RIGS)
 @pytest.mark.parametrize("at_bound", [False, True])
+@pytest.mark.parametrize("torque", ["paper", "complete"])
 def test_desired_current_rate_is_the_total_derivative_along_believed_dynamics(
-    name: str, at_bound: bool
+    name: str, at_bound: bool, torque: str
 ) -> None:
     """İ_d is the total derivative of I_d along the controller's believed dynamics.
 
@@ -298,7 +302,7 @@ def test_desired_current_rate_is_the_total_derivative_along_believed_dynamics(
     one-sided difference is used).
     """
     r = rig(name)
-    controller = r.controller()
+    controller = r.controller(torque_adaptation=torque)
     for _, m, xc in random_samples(r, controller, 12, seed=5):
         if at_bound:
             blocks = controller.unpack_state(xc)
