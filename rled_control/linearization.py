@@ -22,6 +22,12 @@ inverse kinematics seeded at ``q_near``), with :math:`I^*` and :math:`\xi^*` sol
 :math:`(I, \xi)` at fixed :math:`q^*` for the laws of this package; they are solved by
 Gauss-Newton on the right-hand side itself, so any controller's rest is found the same way.
 
+Which estimates are frozen matters (issue 22, item 6: on paper case 1 the least-damped pair
+is −3.21 ± 17.6j 1/s at the initial estimates and −5.50 ± 45.5j 1/s at those a run ends
+with): :func:`linearise_closed_loop` freezes them at the controller's initial state unless a
+``controller_state`` is given (e.g. a run's ``final_controller_state``), and the result says
+which (:attr:`LinearisedLoop.frozen_at`).
+
 The eigenvalues of :math:`\partial f / \partial x` there decide local stability. A redundant
 arm (n > m) has a manifold of equilibria (self-motions that leave X = X_d): ``n − m``
 eigenvalues are zero up to round-off; they are counted apart as *marginal*, not as
@@ -117,6 +123,8 @@ class LinearisedLoop:
         modes: every non-marginal mode, slowest first.
         marginal: number of eigenvalues counted as zero (self-motions, n − m expected).
         stable: every non-marginal mode decays (rate > 0).
+        frozen_at: where the estimates were frozen, in words (``"initial estimates"`` or
+            what the caller said of its ``controller_state``).
     """
 
     controller: str
@@ -126,6 +134,7 @@ class LinearisedLoop:
     modes: tuple[Mode, ...]
     marginal: int
     stable: bool
+    frozen_at: str = "initial estimates"
 
     @property
     def slowest(self) -> Mode:
@@ -162,15 +171,22 @@ def _controller_rhs(
     return rhs
 
 
-def dynamic_states(plant: RLEDPlant, controller: Controller, seed: int = 0) -> tuple[int, ...]:
+def dynamic_states(
+    plant: RLEDPlant,
+    controller: Controller,
+    seed: int = 0,
+    controller_state: np.ndarray | None = None,
+) -> tuple[int, ...]:
     """The controller-state entries whose rate is not identically zero (not frozen estimates).
 
     Probed at :data:`PROBES` seeded random plant states near rest and controller states near
-    the initial one: an entry whose rate is exactly 0.0 at every probe is a constant.
+    ``controller_state`` (default the initial one): an entry whose rate is exactly 0.0 at
+    every probe is a constant.
     """
     rng = np.random.default_rng(seed)
     rhs = _controller_rhs(plant, controller)
-    n, base = plant.n, controller.initial_state()
+    n = plant.n
+    base = controller.initial_state() if controller_state is None else controller_state
     moving = np.zeros(base.size, dtype=bool)
     for _ in range(PROBES):
         xp = plant.pack_state(
@@ -198,6 +214,7 @@ def closed_loop_equilibrium(
     controller: Controller,
     q_near: ArrayLike,
     dynamic: tuple[int, ...] | None = None,
+    controller_state: np.ndarray | None = None,
 ) -> np.ndarray:
     """The rest (q*, 0, I*, controller state*) at the target nearest ``q_near`` (module docs).
 
@@ -206,7 +223,9 @@ def closed_loop_equilibrium(
         controller: the (frozen) controller.
         q_near: the inverse-kinematics seed for q*.
         dynamic: the controller states to solve for (default :func:`dynamic_states`); the
-            others keep their initial values.
+            others keep their values in ``controller_state``.
+        controller_state: the controller state whose frozen estimates the rest uses
+            (default the initial state).
 
     Raises:
         InvalidParameterError: the target is not reachable on the true model.
@@ -216,7 +235,11 @@ def closed_loop_equilibrium(
     q = _rest_target(plant, controller, q_near)
     free = np.array(dynamic_states(plant, controller) if dynamic is None else dynamic, dtype=int)
     rhs = _controller_rhs(plant, controller, limited=False)
-    base = controller.initial_state()
+    base = (
+        controller.initial_state()
+        if controller_state is None
+        else np.array(controller_state, dtype=float)
+    )
     current = plant.arm.gravity_torque(q) / plant.actuators.torque_constant  # K_N I = g(q*)
     unknowns = np.concatenate((current, base[free]))
     rows = np.concatenate((np.arange(n, 3 * n), 3 * n + free))  # q̈, İ, the dynamic rates
@@ -259,15 +282,23 @@ def closed_loop_equilibrium(
 
 
 def linearise_closed_loop(
-    plant: RLEDPlant, controller: Controller, q_near: ArrayLike
+    plant: RLEDPlant,
+    controller: Controller,
+    q_near: ArrayLike,
+    controller_state: ArrayLike | None = None,
+    frozen_at: str | None = None,
 ) -> LinearisedLoop:
     """Linearise the closed loop at its equilibrium at the target (module docstring).
 
     Args:
         plant: the true plant.
         controller: any controller; its :meth:`~Controller.frozen` law is linearised (the
-            estimates held at their initial values).
+            estimates held at their initial values, or at those of ``controller_state``).
         q_near: a configuration near the equilibrium wanted (the IK seed for q*).
+        controller_state: a controller state (state_size,) whose estimates to freeze, e.g.
+            a run's ``final_controller_state``; default the initial state.
+        frozen_at: how the result names that point (default ``"initial estimates"``, or
+            ``"the given controller state"``).
 
     Returns:
         The :class:`LinearisedLoop`.
@@ -278,15 +309,25 @@ def linearise_closed_loop(
         EquilibriumNotFoundError: no rest of the frozen loop at the target.
     """
     frozen = controller.frozen()
+    given = None
+    if controller_state is not None:
+        given = np.array(controller_state, dtype=float)
+        if given.shape != (frozen.state_size,) or not np.all(np.isfinite(given)):
+            raise InvalidParameterError(
+                "controller_state",
+                given.shape,
+                f"must be {frozen.state_size} finite values (the controller state)",
+            )
+    label = frozen_at or ("initial estimates" if given is None else "the given controller state")
     try:
-        dynamic = dynamic_states(plant, frozen)
+        dynamic = dynamic_states(plant, frozen, controller_state=given)
     except (ValueError, IndexError) as error:
         if isinstance(error, RLEDControlError):
             raise
         raise InvalidParameterError(
             "controller", controller, f"must be a controller for the plant's n = {plant.n} joints"
         ) from error
-    state = closed_loop_equilibrium(plant, frozen, q_near, dynamic)
+    state = closed_loop_equilibrium(plant, frozen, q_near, dynamic, controller_state=given)
     split = plant.state_size
     rhs = _controller_rhs(plant, frozen)
     columns = np.concatenate((np.arange(split), split + np.array(dynamic, dtype=int)))
@@ -319,4 +360,5 @@ def linearise_closed_loop(
         modes=tuple(modes),
         marginal=int(zero.sum()),
         stable=stable,
+        frozen_at=label,
     )

@@ -477,6 +477,11 @@ class AlongRun:
         """Max |term| / max |W₂|."""
         return float(np.max(np.abs(self.terms[name]))) / self.scale
 
+    def reverses(self, name: str) -> int:
+        """States where W₂ > 0 but the term exceeds it: −W₂ + term > 0 (it turns V₂ up)."""
+        W2, term = self.terms["W2"], self.terms[name]
+        return int(np.count_nonzero((W2 > 0.0) & (term > W2)))
+
     @property
     def V2_terms(self) -> tuple[str, ...]:
         """The named terms of dV₂/dt (module docstring)."""
@@ -516,6 +521,9 @@ class AlongRun:
             f"    hard stops yᵀτ_stop: {self.size('stops'):.3g}; voltage limit "
             f"Ĩᵀ(u_applied − u): {self.size('voltage_limit'):.3g}; actuator cross terms "
             f"((37)-(40) cancel them): {self.size('actuator_cross'):.3g}",
+            f"    where W₂ > 0, the item-1 term exceeds it at {self.reverses('gain_weight')} "
+            f"and the item-3 term at {self.reverses('rate_approximation')} of the "
+            f"{self.times.size} states",
             f"  residual of dV₂/dt = −W₂ as (45) states it: {self.residual():.3g}",
             f"  residual with the item-1 term: {self.residual('gain_weight'):.3g}",
             f"  residual with the item-1 and item-3 terms: "

@@ -7,9 +7,11 @@
    paper's step 1: ``spid`` and the two cascades, whose Lemma assumes Ĩ = 0), each with its
    margin, and the sample they were estimated on;
 2. the exact local test (:func:`rled_control.linearization.linearise_closed_loop`): the
-   eigenvalues of the closed loop linearised at its rest at the target, estimates frozen,
-   with the slowest, fastest and least-damped modes and the verdict ``stable`` or
-   ``unstable``.
+   eigenvalues of the closed loop linearised at its rest at the target, estimates frozen at
+   a stated point (``frozen_at``: the initial estimates, those a run of the scenario ends
+   with, or both; the modes differ, issue 22 item 6), with the slowest, fastest and
+   least-damped modes and the verdict ``stable`` or ``unstable`` (unstable when any point
+   tested is).
 
 The conditions are sufficient: a failed one proves nothing about the loop, and the local test
 says nothing beyond the neighbourhood of the target. :meth:`StabilityReport.format` writes
@@ -31,7 +33,11 @@ from rled_control.linearization import LinearisedLoop, Mode, linearise_closed_lo
 if TYPE_CHECKING:
     from rled_control.scenario import ResolvedScenario, Scenario
 
-__all__ = ["StabilityReport", "check_stability"]
+__all__ = ["FROZEN_POINTS", "StabilityReport", "check_stability"]
+
+#: Where the local test may freeze the estimates: at their initial values, at those a run of
+#: the scenario ends with, or at both.
+FROZEN_POINTS = ("initial", "final", "both")
 
 
 @dataclass(frozen=True)
@@ -44,7 +50,8 @@ class StabilityReport:
         reads_true_model: whether that type is an oracle.
         conditions: the paper's sufficient conditions, or ``None`` for a controller without
             the paper's step 1 (``ta_pd``).
-        local: the linearised closed loop.
+        local: the linearised closed loop (the first point tested).
+        others: the loops linearised at the other points tested (``frozen_at="both"``).
     """
 
     scenario: str | None
@@ -52,6 +59,7 @@ class StabilityReport:
     reads_true_model: bool
     conditions: SufficientConditions | None
     local: LinearisedLoop
+    others: tuple[LinearisedLoop, ...] = ()
 
     @property
     def conditions_hold(self) -> bool | None:
@@ -61,7 +69,13 @@ class StabilityReport:
     @property
     def verdict(self) -> str:
         """``"stable"`` or ``"unstable"``: the local test's."""
-        return "stable" if self.local.stable else "unstable"
+        stable = self.local.stable and all(other.stable for other in self.others)
+        return "stable" if stable else "unstable"
+
+    @property
+    def stable(self) -> bool:
+        """Whether the local test says stable at every point tested."""
+        return self.verdict == "stable"
 
     def format(self) -> str:
         """The report as text: the sampled conditions with margins, then the local test."""
@@ -136,18 +150,24 @@ class StabilityReport:
         )
 
     def _local_lines(self) -> list[str]:
-        local = self.local
+        lines: list[str] = []
+        for local in (self.local, *self.others):
+            lines.extend(self._one_local(local))
+        lines.append(f"verdict: {self.verdict}")
+        return lines
+
+    @staticmethod
+    def _one_local(local: LinearisedLoop) -> list[str]:
         n = (local.jacobian.shape[0] - len(local.dynamic)) // 3  # (q, q̇, I) and the dynamic
         return [
             "Exact local test: the closed loop linearised at its rest at the target, estimates "
-            "frozen at their initial values.",
+            f"frozen at the {local.frozen_at}.",
             f"  rest: q* = {_numbers(local.state[:n])} rad or m, "
             f"I* = {_numbers(local.state[2 * n : 3 * n])} A",
             f"  {len(local.modes)} modes, {local.marginal} marginal (self-motions, counted apart)",
             f"  slowest:      {_mode(local.slowest)}",
             f"  fastest:      {_mode(local.fastest)}",
             f"  least damped: {_mode(local.least_damped)}",
-            f"verdict: {self.verdict}",
         ]
 
 
@@ -177,6 +197,7 @@ def check_stability(
     speed_bound: ArrayLike | None = None,
     samples: int = SAMPLE_COUNT,
     seed: int = 0,
+    frozen_at: str = "initial",
 ) -> StabilityReport:
     """Both stability tests for a scenario's controller and gains (module docstring).
 
@@ -186,14 +207,22 @@ def check_stability(
             the URDF's velocity limits.
         samples: sampled configurations of the conditions.
         seed: seed of the samples.
+        frozen_at: one of :data:`FROZEN_POINTS`: freeze the estimates of the local test at
+            their initial values, at those a run of the scenario (its horizon and
+            settings) ends with, or test both.
 
     Raises:
         ConfigError: the scenario fails a model-level check.
         InvalidParameterError: no finite speed bound (the URDF gives none and none is given).
         EquilibriumNotFoundError: the frozen loop has no rest at the target.
+        InvalidParameterError: an unknown ``frozen_at``.
+        SimulationDivergedError: the run for ``"final"`` diverged.
     """
+    from rled_control.errors import InvalidParameterError
     from rled_control.scenario import ResolvedScenario
 
+    if frozen_at not in FROZEN_POINTS:
+        raise InvalidParameterError("frozen_at", frozen_at, f"must be one of {FROZEN_POINTS}")
     resolved = scenario if isinstance(scenario, ResolvedScenario) else scenario.resolve()
     plant = resolved.plant()
     controller = resolved.controller()
@@ -203,10 +232,30 @@ def check_stability(
         if law is None
         else sufficient_conditions(plant, law, speed_bound=speed_bound, samples=samples, seed=seed)
     )
+    loops = []
+    if frozen_at in ("initial", "both"):
+        loops.append(linearise_closed_loop(plant, controller, resolved.q0))
+    if frozen_at in ("final", "both"):
+        from rled_control.simulation import run_closed_loop
+
+        horizon = float(resolved.scenario.horizon)
+        run = run_closed_loop(
+            plant, controller, resolved.q0, horizon, resolved.simulation, progress=False
+        )
+        loops.append(
+            linearise_closed_loop(
+                plant,
+                controller,
+                resolved.q0,
+                controller_state=run.final_controller_state,
+                frozen_at=f"estimates a {horizon:g} s run of the scenario ends with",
+            )
+        )
     return StabilityReport(
         scenario=resolved.scenario.name,
         controller=resolved.controller_type.name,
         reads_true_model=resolved.controller_type.reads_true_model,
         conditions=conditions,
-        local=linearise_closed_loop(plant, controller, resolved.q0),
+        local=loops[0],
+        others=tuple(loops[1:]),
     )

@@ -176,3 +176,39 @@ def test_along_run_refuses_a_non_spid_controller() -> None:
             resolved.theta_J_true,
             np.zeros(7),
         )
+
+
+def test_ta_pd_has_a_rest_away_from_the_goal() -> None:
+    """ta_pd's LaSalle set Jᵀ K_p s(e) = 0 holds a singular rest with e ≠ 0 (its docstring)."""
+    from scipy.optimize import fsolve
+
+    resolved = _resolved("paper_case1.yaml")
+    arm, target = resolved.arm, resolved.target
+
+    def pull(q: np.ndarray) -> np.ndarray:
+        return arm.jacobian(q).T @ np.tanh(arm.position(q) - target)
+
+    q = fsolve(pull, [0.83, -0.16], xtol=1e-12)
+    np.testing.assert_allclose(pull(q), 0.0, atol=1e-12)
+    np.testing.assert_allclose(q, [0.8336, -0.1638], atol=1e-4)
+    assert np.linalg.norm(arm.position(q) - target) == pytest.approx(0.302, abs=1e-3)
+    assert np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1] < 1e-12  # singular
+
+
+def test_check_along_run_prints_the_residual() -> None:
+    """``rled-control check CONFIG --along-run`` prints the residual line (≤ 1e-6)."""
+    from tests.test_cli_run import run_cli
+
+    code, stdout, stderr = run_cli(
+        "check",
+        str(CONFIGS / "paper_case1.yaml"),
+        "--samples",
+        "8",
+        "--along-run",
+        "--along-run-horizon",
+        "0.3",
+    )
+    assert code == 0, stderr
+    line = next(row for row in stdout.splitlines() if row.startswith("Lyapunov residual"))
+    assert float(line.split(":")[1]) <= ARGUMENT_COMPLETE
+    assert "residual with the item-1 term" in stdout and "W₂ < 0 on" in stdout

@@ -94,3 +94,34 @@ def test_any_arm_scenario_is_checked() -> None:
     report = check_stability(scenario, samples=16)
     assert report.conditions is not None and len(report.conditions.conditions) == 3
     assert report.local.modes and report.verdict == "stable"  # the rules damp the design loop
+
+
+def test_local_test_says_where_it_froze_the_estimates() -> None:
+    """frozen_at="both": the initial and a run's final estimates, each named.
+
+    The final point's modes are those of the loop linearised at the run's final controller
+    state (computed here directly), and they differ from the initial point's.
+    """
+    from rled_control.linearization import linearise_closed_loop
+    from rled_control.simulation import run_closed_loop
+
+    scenario = load_scenario(CASE1)
+    report = check_stability(scenario, samples=8, frozen_at="both")
+    text = report.format()
+    assert "frozen at the initial estimates." in text
+    assert "frozen at the estimates a 10 s run of the scenario ends with." in text
+    assert len(report.others) == 1
+    resolved = scenario.resolve()
+    plant, controller = resolved.plant(), resolved.controller()
+    run = run_closed_loop(plant, controller, resolved.q0, 10.0, resolved.simulation)
+    direct = linearise_closed_loop(plant, controller, resolved.q0, run.final_controller_state)
+    final = report.others[0]
+    np.testing.assert_allclose(
+        sorted(m.eigenvalue.imag for m in final.modes),
+        sorted(m.eigenvalue.imag for m in direct.modes),
+        atol=1e-6,
+    )
+    initial = report.local.least_damped.eigenvalue
+    assert abs(final.least_damped.eigenvalue - initial) > 1.0  # the point matters
+    only_final = check_stability(scenario, samples=8, frozen_at="final")
+    assert only_final.local.frozen_at == final.frozen_at and not only_final.others

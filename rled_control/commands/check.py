@@ -5,7 +5,9 @@ prints :meth:`rled_control.stability.StabilityReport.format`: the sufficient con
 (33), (34) for the scenario's gains, each with its margin, as sampled estimates over the
 stated sample (``--samples``, ``--seed``, ``--speed-bound``; the speed bound defaults to the
 URDF's velocity limits), then the eigenvalues of the closed loop linearised at its rest at
-the target with the verdict line ``stable`` or ``unstable``.
+the target, with the estimates frozen where ``--frozen-at`` says (initial, final: at the end
+of a run of the scenario, or both) and the report names it, and the verdict line ``stable``
+or ``unstable``.
 
 ``--along-run`` (SP-ID only) also simulates the scenario (the Python path's right-hand side,
 every state kept, ``--along-run-rate`` Hz) and checks the Lyapunov identities along it
@@ -56,6 +58,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--sample-seed", type=int, default=0, help="seed of the samples")
     parser.add_argument(
+        "--frozen-at",
+        choices=("initial", "final", "both"),
+        default="initial",
+        help="where the local test freezes the estimates: their initial values (default), "
+        "those a run of the scenario ends with, or both (unstable if either is)",
+    )
+    parser.add_argument(
         "--along-run",
         action="store_true",
         help="also simulate and check dV/dt = −W + the named terms along the run (SP-ID)",
@@ -91,12 +100,13 @@ def run(args: argparse.Namespace) -> int:
         speed_bound=None if args.speed_bound is None else args.speed_bound,
         samples=SAMPLE_COUNT if args.samples is None else args.samples,
         seed=args.sample_seed,
+        frozen_at=args.frozen_at,
     )
     print(report.format())
     if args.along_run:
         print("")
         print(_along_run(scenario, args.along_run_rate, args.along_run_horizon))
-    return 0 if report.local.stable else UNSTABLE
+    return 0 if report.stable else UNSTABLE
 
 
 def _along_run(scenario: object, rate: float, horizon: float | None) -> str:

@@ -22,9 +22,15 @@ then the PI current loop of :mod:`rled_control.controllers.current_loop`,
 :math:`u = K_{Pc}(I_d - I) + K_{Ic}\xi + \hat K_E \dot q`, :math:`\dot\xi = I_d - I`, tuned from
 the same initial actuator estimates :math:`\hat L, \hat R, \hat K_E` as the other laws (the
 oracle knows the mechanics, not the motors' electrical constants). At the torque level
-(:math:`I = I_d`) the closed loop is globally asymptotically stable for any positive
-diagonal :math:`K_p, K_d` (the energy :math:`\tfrac12 \dot q^T M \dot q + \sum_i k_{p,i} S_i(e_i)`
-decreases by :math:`\dot q^T (B + K_d) \dot q`, LaSalle).
+(:math:`I = I_d`), for any positive diagonal :math:`K_p, K_d`, the energy
+:math:`\tfrac12 \dot q^T M \dot q + \sum_i k_{p,i} S_i(e_i)` decreases by
+:math:`\dot q^T (B + K_d) \dot q`, so q̇ → 0 and, by LaSalle, the arm converges to the set of
+rests :math:`J^T(q) K_p s(e) = 0`. That set holds e = 0, and also every configuration where
+:math:`K_p s(e)` lies in the null space of :math:`J^T(q)`, i.e. singular ones with e ≠ 0: on
+the paper robot with the paper's target, q = (0.8336, −0.1638) rad is such a rest with
+‖e‖ = 0.302 m (issue 22; ``tests/test_lyapunov.py``). So the goal is asymptotically stable
+(locally, where J is full rank) and the convergence is global only to that set, not to the
+goal; no claim of global asymptotic stability of e = 0 is made.
 
 State: ``[ξ]`` (n). The constructor takes the true :class:`~rled_control.plant.RLEDPlant`;
 the scenario registers this type with ``reads_true_model``, the only one that does.
