@@ -53,7 +53,16 @@ against c_1); the split here is stated and fixed:
   :math:`\tfrac12\beta(\|s\|^2 + \|\dot q\|^2)`.
 
 So :math:`c_0 = c_0' + \beta/2` and :math:`c_1 = \beta/2`. The joint-limit barrier (an
-extension of the law) is not part of the paper's conditions and is left out.
+extension of the law) is not part of the paper's conditions and is left out. With the
+composite term (Γ > 0), :math:`\dot{\hat\theta}_J` in :math:`\dot{\hat J}` includes its part
+:math:`-L_1 Y_h^T\Gamma\varepsilon`, :math:`\varepsilon = h(q, \hat\theta_J) - h(q)`: it carries
+the factor s and q̇ and a bounded ε, so it goes into β (docs/DESIGN.md section 5 bounds it
+apart instead, by (33c)).
+
+**Every supremum here is a sample maximum, a lower bound of the supremum the condition
+needs**: the margins are optimistic. :attr:`SufficientConditions.values` keeps every sample's
+value and point, from which :mod:`rled_control.condition_refinement` maximises each one
+locally and reports both.
 """
 
 from __future__ import annotations
@@ -76,6 +85,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MAX_VERTICES",
+    "SampleValues",
     "SAMPLE_COUNT",
     "Condition",
     "ConditionConstants",
@@ -171,6 +181,28 @@ class Condition:
         return bool(self.margin > 0.0)
 
 
+class SampleValues(NamedTuple):
+    """Every sample's point and value, for the local refinement of the suprema.
+
+    Attributes:
+        configurations: the sampled q (N, n).
+        lambda_values: max over the vertices of λ_max[Ĵ M Ĵᵀ] at each q (N,).
+        lambda_vertices: the vertex θ̂_J that gave it (N, l).
+        thetas: the θ̂_J drawn for (24)-(25) (N, l).
+        speeds: the q̇ drawn for (25) (N, n).
+        c_0_ratios: −T_0/‖q̇‖² (N,).
+        beta_ratios: −T_1/(‖s‖‖q̇‖) (N,) (``nan`` where s = 0).
+    """
+
+    configurations: np.ndarray
+    lambda_values: np.ndarray
+    lambda_vertices: np.ndarray
+    thetas: np.ndarray
+    speeds: np.ndarray
+    c_0_ratios: np.ndarray
+    beta_ratios: np.ndarray
+
+
 @dataclass(frozen=True)
 class SufficientConditions:
     """The conditions (20), (33), (34) for a step-1 law's gains, and what they were built from.
@@ -180,12 +212,14 @@ class SufficientConditions:
         constants: the sampled constants.
         sample: the sets sampled.
         gains: k_p and α used.
+        values: every sample's point and value (``None`` if not kept).
     """
 
     conditions: tuple[Condition, ...]
     constants: ConditionConstants
     sample: ConditionSample
     gains: dict[str, float]
+    values: SampleValues | None = None
 
     @property
     def hold(self) -> bool:
@@ -291,12 +325,17 @@ def sufficient_conditions(
 
     # (20): λ_m over configurations × vertices
     lambda_m = math.inf if unbounded else 0.0
+    lambda_values = np.full(samples, math.inf if unbounded else 0.0)
+    lambda_vertices = np.tile(theta_J0, (samples, 1))
     if not unbounded:
-        for q in configurations:
+        for index, q in enumerate(configurations):
             mass = arm.mass_matrix(q)
             jacobians = np.array([regressor.jacobian(q, theta) for theta in vertices])
             products = jacobians @ mass @ np.swapaxes(jacobians, 1, 2)
-            lambda_m = max(lambda_m, float(np.max(np.linalg.eigvalsh(products)[:, -1])))
+            largest = np.linalg.eigvalsh(products)[:, -1]
+            best = int(np.argmax(largest))
+            lambda_values[index], lambda_vertices[index] = float(largest[best]), vertices[best]
+            lambda_m = max(lambda_m, float(largest[best]))
     c_hat = saturation_constant(law.saturation)
 
     # (24) and (25) on (q, θ̂_J, q̇) samples
@@ -306,7 +345,9 @@ def sufficient_conditions(
     c_0_quadratic, beta = 0.0, 0.0
     L_1 = gains.L_1 if gains.L_1 is not None else np.zeros(l)
     finite_lower, finite_upper = _box(theta_lower, theta_upper)
-    for q in configurations:
+    thetas, speeds = np.empty((samples, l)), np.empty((samples, n))
+    c_0_ratios, beta_ratios = np.empty(samples), np.full(samples, np.nan)
+    for index, q in enumerate(configurations):
         theta = rng.uniform(finite_lower, finite_upper) if law.adapt else theta_J0
         J_hat = regressor.jacobian(q, theta)
         gravity = arm.gravity_torque(q)
@@ -324,10 +365,13 @@ def sufficient_conditions(
         terms = dissipation_terms(plant, law, q, qd, theta, L_1, theta_lower, theta_upper)
         quadratic_term, rest, s = terms.quadratic, terms.rest, terms.s
         speed2 = float(qd @ qd)
-        c_0_quadratic = max(c_0_quadratic, -quadratic_term / speed2)
+        thetas[index], speeds[index] = theta, qd
+        c_0_ratios[index] = -quadratic_term / speed2
+        c_0_quadratic = max(c_0_quadratic, c_0_ratios[index])
         norm_s = float(np.linalg.norm(s))
         if norm_s > 0.0:
-            beta = max(beta, -rest / (norm_s * math.sqrt(speed2)))
+            beta_ratios[index] = -rest / (norm_s * math.sqrt(speed2))
+            beta = max(beta, beta_ratios[index])
     if k_0 == math.inf:  # no sample at all (cannot happen with samples ≥ 1)
         k_0 = 0.0
     reason = (
@@ -366,7 +410,10 @@ def sufficient_conditions(
         speed_bound=tuple(_floats(omega)),
         speed_source=source,
     )
-    return SufficientConditions(conditions, constants, sample, {"k_p": k_p, "alpha": alpha})
+    values = SampleValues(
+        configurations, lambda_values, lambda_vertices, thetas, speeds, c_0_ratios, beta_ratios
+    )
+    return SufficientConditions(conditions, constants, sample, {"k_p": k_p, "alpha": alpha}, values)
 
 
 class DissipationTerms(NamedTuple):
@@ -411,8 +458,12 @@ def dissipation_terms(
     J_hat = regressor.jacobian(q, theta)
     mass, coriolis = arm.mass_matrix(q), arm.coriolis_matrix(q, qd)
     mass_dot = coriolis + coriolis.T  # Ṁ = C + Cᵀ (Christoffel C, Property 3)
+    raw = s @ regressor.Y(q, qd)
+    if law.composite:  # the composite part −Y_hᵀ Γ ε, ε = h(q, θ̂_J) − h(q) (true tip)
+        epsilon = regressor.position(q, theta) - arm.position(q)
+        raw = raw - (law.gains().Gamma * epsilon) @ regressor.Y_h(q)
     theta_dot = (
-        project_kinematic(theta, L_1 * (s @ regressor.Y(q, qd)), theta_lower, theta_upper)
+        project_kinematic(theta, L_1 * raw, theta_lower, theta_upper)
         if law.adapt
         else np.zeros(regressor.l)
     )

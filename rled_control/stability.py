@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rled_control.condition_refinement import RefinedConditions, refine_conditions
 from rled_control.conditions import SAMPLE_COUNT, SufficientConditions, sufficient_conditions
 from rled_control.linearization import LinearisedLoop, Mode, linearise_closed_loop
 
@@ -52,6 +53,8 @@ class StabilityReport:
             the paper's step 1 (``ta_pd``).
         local: the linearised closed loop (the first point tested).
         others: the loops linearised at the other points tested (``frozen_at="both"``).
+        refined: the conditions with each supremum maximised locally from its worst samples,
+            and (42c) for SP-ID (:mod:`rled_control.condition_refinement`), or ``None``.
     """
 
     scenario: str | None
@@ -60,6 +63,7 @@ class StabilityReport:
     conditions: SufficientConditions | None
     local: LinearisedLoop
     others: tuple[LinearisedLoop, ...] = ()
+    refined: RefinedConditions | None = None
 
     @property
     def conditions_hold(self) -> bool | None:
@@ -139,6 +143,8 @@ class StabilityReport:
             f"  {held} of {len(found.conditions)} hold on the sample (sufficient conditions: a "
             "failed one proves nothing about stability)."
         )
+        if self.refined is not None:
+            lines.extend(self.refined.format())
         return lines
 
     def _which(self) -> str:
@@ -232,6 +238,16 @@ def check_stability(
         if law is None
         else sufficient_conditions(plant, law, speed_bound=speed_bound, samples=samples, seed=seed)
     )
+    refined = None
+    if law is not None and conditions is not None:
+        gains = getattr(controller, "gains", None)
+        refined = refine_conditions(
+            plant,
+            law,
+            conditions,
+            damping_gain=getattr(gains, "K_D", None) if controller.name == "spid" else None,
+            speed_bound=speed_bound,
+        )
     loops = []
     if frozen_at in ("initial", "both"):
         loops.append(linearise_closed_loop(plant, controller, resolved.q0))
@@ -258,4 +274,5 @@ def check_stability(
         conditions=conditions,
         local=loops[0],
         others=tuple(loops[1:]),
+        refined=refined,
     )

@@ -165,3 +165,34 @@ def test_the_speed_bound_is_stated_and_can_be_given() -> None:
     assert default.sample.speed_source == "URDF velocity limits"
     given = sufficient_conditions(paper.plant(), law, samples=8, speed_bound=[1.0, 2.0])
     assert given.sample.speed_bound == (1.0, 2.0) and given.sample.speed_source == "given"
+
+
+def test_dissipation_terms_use_the_composite_rate_when_gamma_is_positive() -> None:
+    """With Γ > 0, T_1's dĴ/dt uses the law's own θ̂̇_J, composite part included.
+
+    The rate is taken from the controller's step at the measurement X = h(q) (an
+    independent path from conditions.py's), and T_1 rebuilt from it.
+    """
+    plant = paper.plant()
+    controller = paper.controller(1, Gamma=15.6)
+    law = controller.desired_current_law
+    assert law.composite
+    rng = np.random.default_rng(11)
+    regressor, arm = controller.regressor, plant.arm
+    sl = law.slices
+    for _ in range(6):
+        q, qd = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-3.0, 3.0, 2)
+        theta = rng.uniform(paper.BOUNDS.theta_J_min + 0.05, paper.BOUNDS.theta_J_max - 0.05)
+        state = controller.initial_state().copy()
+        state[sl.theta_J] = theta
+        out = controller.step(plant.measure(plant.pack_state(q, qd, np.zeros(2))), state)
+        theta_dot = out.state_derivative[sl.theta_J]
+        s = law.saturation.s(arm.position(q) - law.target)
+        J_hat = regressor.jacobian(q, theta)
+        mass, coriolis = arm.mass_matrix(q), arm.coriolis_matrix(q, qd)
+        J_hat_dot = regressor.jacobian_dot(q, qd, theta, theta_dot)
+        expected = s @ J_hat @ (plant.damping - coriolis.T) @ qd - s @ J_hat_dot @ mass @ qd
+        terms = dissipation_terms(
+            plant, law, q, qd, theta, np.ones(3), paper.BOUNDS.theta_J_min, paper.BOUNDS.theta_J_max
+        )
+        assert terms.rest == pytest.approx(float(expected), rel=1e-10, abs=1e-10)
