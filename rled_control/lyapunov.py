@@ -92,6 +92,9 @@ class LyapunovTerms(NamedTuple):
         stops: yᵀ τ_stop. [W]
         voltage_limit: Ĩᵀ (u_applied − u). [W]
         actuator_cross: the terms (37)-(40) cancel. [W]
+        pull_ratio: (24)'s left side over (k_p + 1)‖s‖², [k_p pᵀK_N K̂_N⁻¹p + pᵀg]/((k_p +
+            1)‖s‖²) (K_N K̂_N⁻¹ → I for the complete law, g → g − g(q*) centred at the rest;
+            ``nan`` at s = 0): a k_0 > 0 of (24) needs it ≥ k_0 everywhere.
     """
 
     V1: float
@@ -104,6 +107,7 @@ class LyapunovTerms(NamedTuple):
     stops: float
     voltage_limit: float
     actuator_cross: float
+    pull_ratio: float
 
 
 def _vector(value: ArrayLike, size: int) -> Array:
@@ -119,6 +123,8 @@ class _Model:
     theta_J: Array
     complete: bool
     gains: dict[str, Array]
+    rest_q: Array | None = None
+    rest_z: Array | None = None
 
 
 def closed_loop_rhs(plant: RLEDPlant, controller: SPIDController) -> Callable[[Array], Array]:
@@ -205,9 +211,18 @@ def _lyapunov_values(model: _Model, x: Array) -> tuple[float, float]:
         + alpha * qd @ mass @ p
         + k_p * float(np.sum(controller.saturation.S(_array(part["error"]))))
         + k_p * float(part["barrier"])  # type: ignore[arg-type]
-        + arm.potential_energy(q)
         + 0.5 * k_p * float(delta_J @ (delta_J / gains["L_1"]))
     )
+    if model.rest_q is not None and model.rest_z is not None:  # centred at the rest (item 2)
+        rest_q = model.rest_q
+        V1 += (
+            arm.potential_energy(q)
+            - arm.potential_energy(rest_q)
+            - float(arm.gravity_torque(rest_q) @ (q - rest_q))
+        )
+        z = z - model.rest_z
+    else:
+        V1 += arm.potential_energy(q)
     if model.complete:  # constant weights (the complete law, DESIGN section 11)
         V1 += 0.5 * float(np.sum(gains["K_I"] * z * z + gains["K_v"] * v * v))
         V1 += 0.5 * float(np.sum(delta_K * delta_K / gains["L_2_complete"]))
@@ -236,7 +251,12 @@ def _array(value: object) -> Array:
 
 
 def lyapunov_terms(
-    plant: RLEDPlant, controller: SPIDController, theta_J: ArrayLike, x: ArrayLike
+    plant: RLEDPlant,
+    controller: SPIDController,
+    theta_J: ArrayLike,
+    x: ArrayLike,
+    *,
+    rest_configuration: ArrayLike | None = None,
 ) -> LyapunovTerms:
     """V₁, V₂, W₁, W₂ and the named terms at one closed-loop state x (module docstring).
 
@@ -245,12 +265,17 @@ def lyapunov_terms(
         controller: the SP-ID controller (its law, gains and torque adaptation).
         theta_J: the true kinematic parameters θ_J (l,). [m]
         x: the closed-loop state (q, q̇, I, controller state).
+        rest_configuration: q* to centre V at the rest (item 2; the complete law only), or
+            ``None`` (the paper's origin).
 
     Raises:
-        InvalidParameterError: a state or θ_J of the wrong size.
+        InvalidParameterError: a state or θ_J of the wrong size, or a centred evaluation of
+            the paper's law.
     """
     model = _model(plant, controller, theta_J)
     state = np.asarray(x, dtype=float)
+    if rest_configuration is not None:
+        model = _centred(model, state[None, :], rest_configuration)
     if state.shape != (plant.state_size + controller.state_size,):
         raise InvalidParameterError(
             "x", state.shape, f"must be ({plant.state_size + controller.state_size},)"
@@ -296,6 +321,8 @@ def _terms(model: _Model, x: Array) -> LyapunovTerms:
     coriolis = arm.coriolis_matrix(q, qd)
     mass_dot = coriolis + coriolis.T  # Ṁ = C + Cᵀ (Property 3)
     gravity = arm.gravity_torque(q)
+    if model.rest_q is not None:  # centred at the rest: g(q) − g(q*) (item 2)
+        gravity = gravity - arm.gravity_torque(model.rest_q)
     damping = plant.damping
     J = arm.jacobian(q)
     K_N = actuators.torque_constant
@@ -340,6 +367,13 @@ def _terms(model: _Model, x: Array) -> LyapunovTerms:
                 )
             )
         )
+    weight = np.ones(n) if model.complete else K_N / theta_K
+    norm_s2 = float(s @ s)
+    pull_ratio = (
+        float(k_p * p @ (weight * p) + p @ gravity) / ((k_p + 1.0) * norm_s2)
+        if norm_s2 > 0.0
+        else math.nan
+    )
     I_tilde = current - I_d
     resistance, inductance = actuators.resistance, actuators.inductance
     W2 = W1 + float(np.sum((resistance + gains["K_D"]) * I_tilde * I_tilde))
@@ -381,6 +415,7 @@ def _terms(model: _Model, x: Array) -> LyapunovTerms:
         stops=stops,
         voltage_limit=voltage_limit,
         actuator_cross=cross,
+        pull_ratio=pull_ratio,
     )
 
 
@@ -449,6 +484,7 @@ class AlongRun:
         V2_dot: dV₂/dt. [W]
         V2_dot_trajectory: np.gradient of V₂ over the times (N,). [W]
         complete: whether the law is the complete-argument one (no item-1 term).
+        rest: the rest (q*, z*) V is centred at (item 2), or ``None`` (the paper's origin).
     """
 
     times: Array
@@ -457,6 +493,13 @@ class AlongRun:
     V2_dot: Array
     V2_dot_trajectory: Array
     complete: bool
+    rest: tuple[Array, Array] | None = None
+
+    def pull_minimum(self, fraction: float = 0.25) -> float:
+        """Min of (24)'s ratio over the last ``fraction`` of the states (``nan``: none)."""
+        tail = self.terms["pull_ratio"][int((1.0 - fraction) * self.times.size) :]
+        finite = tail[np.isfinite(tail)]
+        return float(np.min(finite)) if finite.size else math.nan
 
     @property
     def scale(self) -> float:
@@ -506,6 +549,11 @@ class AlongRun:
             if self.complete
             else "the paper's law (13)"
         )
+        if self.rest is not None:
+            law += (
+                f"; V centred at the rest q* = {np.round(self.rest[0], 4).tolist()}, "
+                f"z* = −K_I⁻¹g(q*) = {np.round(self.rest[1], 4).tolist()} (item 2)"
+            )
         lines = [
             f"Lyapunov check along the run: {self.times.size} states over "
             f"[{self.times[0]:.3g}, {self.times[-1]:.3g}] s, {law}.",
@@ -543,6 +591,12 @@ class AlongRun:
                 "  the paper's argument is incomplete while θ̂_K adapts: the item-1 term has "
                 "no sign and is not covered by its conditions"
             )
+        lines.append(
+            "  (24) along the run, min over its last quarter of [k_p pᵀK_N K̂_N⁻¹p + pᵀg]/"
+            f"((k_p + 1)‖s‖²): {self.pull_minimum():.4g}"
+            + (" (g − g(q*) centred at the rest)" if self.rest is not None else "")
+            + " (a k_0 > 0 needs it positive everywhere)"
+        )
         for name in ("W1", "W2"):
             intervals = negative_intervals(self.times, self.terms[name])
             total = sum(stop - start for start, stop in intervals)
@@ -580,6 +634,8 @@ def along_run(
     states: ArrayLike,
     *,
     step: float = DIRECTION_STEP,
+    centred_at_rest: bool = False,
+    rest_configuration: ArrayLike | None = None,
 ) -> AlongRun:
     """Evaluate the identities of the module docstring at every state of a trajectory.
 
@@ -590,11 +646,19 @@ def along_run(
         times: (N,) increasing. [s]
         states: (N, 3n + state_size) closed-loop states (:func:`closed_loop_states`).
         step: time step of the difference along the right-hand side. [s]
+        centred_at_rest: centre V at the rest (item 2, DESIGN.md section 11): z by
+            z* = −K_I⁻¹ g(q*) and P by P(q) − P(q*) − g(q*)ᵀ(q − q*); only for the complete
+            law (the paper's weights K_N K̂_N⁻¹ would move z* with θ̂_K).
+        rest_configuration: q* (default: the true inverse kinematics of the target seeded
+            at the last state's q).
 
     Raises:
-        InvalidParameterError: shapes that do not match, or fewer than 3 states.
+        InvalidParameterError: shapes that do not match, fewer than 3 states, a centred
+            check of the paper's law, or an unreachable target.
     """
     model = _model(plant, controller, theta_J)
+    if centred_at_rest:
+        model = _centred(model, np.asarray(states, dtype=float), rest_configuration)
     t = np.asarray(times, dtype=float)
     x = np.asarray(states, dtype=float)
     size = plant.state_size + controller.state_size
@@ -614,4 +678,38 @@ def along_run(
             total += weight * np.array(_lyapunov_values(model, state + offset * step * direction))
         V1_dot[index], V2_dot[index] = total / (12.0 * step)
     trajectory = np.gradient(terms["V2"], t)
-    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete)
+    rest = None
+    if model.rest_q is not None and model.rest_z is not None:
+        rest = (model.rest_q, model.rest_z)
+    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete, rest)
+
+
+def _centred(model: _Model, states: Array, rest_configuration: ArrayLike | None) -> _Model:
+    """The model with V centred at the rest (q*, z* = −K_I⁻¹ g(q*)) (item 2)."""
+    import dataclasses
+
+    from rled_control.ik import inverse_kinematics
+
+    if not model.complete:
+        raise InvalidParameterError(
+            "centred_at_rest",
+            True,
+            "is for torque_adaptation='complete': with the paper's (13) the weight K_N K̂_N⁻¹ "
+            "of z moves z* with θ̂_K",
+        )
+    plant, controller = model.plant, model.controller
+    n = plant.n
+    if rest_configuration is None:
+        seed = states[-1, :n] if states.ndim == 2 and states.shape[0] else None
+        solution = inverse_kinematics(plant.arm, controller.target, seed=seed)
+        if not solution.converged:
+            raise InvalidParameterError(
+                "target",
+                controller.target.tolist(),
+                f"is not reachable on the true model (closest {solution.residual:.3g} m)",
+            )
+        rest_q = np.asarray(solution.q, dtype=float)
+    else:
+        rest_q = np.asarray(rest_configuration, dtype=float)
+    rest_z = -plant.arm.gravity_torque(rest_q) / model.gains["K_I"]
+    return dataclasses.replace(model, rest_q=rest_q, rest_z=rest_z)

@@ -212,3 +212,68 @@ def test_check_along_run_prints_the_residual() -> None:
     line = next(row for row in stdout.splitlines() if row.startswith("Lyapunov residual"))
     assert float(line.split(":")[1]) <= ARGUMENT_COMPLETE
     assert "residual with the item-1 term" in stdout and "W₂ < 0 on" in stdout
+
+
+def _rest_state(resolved: ResolvedScenario, controller: SPIDController) -> np.ndarray:
+    """The exact rest with true estimates: (q*, 0, I*, v = 0, z*, θ̂ = θ)."""
+    from rled_control.ik import inverse_kinematics
+
+    plant = resolved.plant()
+    arm, actuators = plant.arm, plant.actuators
+    q_star = np.asarray(inverse_kinematics(arm, resolved.target, seed=resolved.q0).q)
+    gravity = arm.gravity_torque(q_star)
+    K_I = np.broadcast_to(controller.gains.K_I, (plant.n,))
+    xc = controller.initial_state().copy()
+    blocks = controller.unpack_state(xc)
+    blocks.z[:] = -gravity / K_I
+    blocks.theta_J[:] = resolved.theta_J_true
+    blocks.theta_K[:] = actuators.torque_constant
+    blocks.theta_KN_prime[:] = actuators.torque_constant
+    blocks.theta_L[:] = actuators.inductance
+    blocks.theta_R[:] = actuators.resistance
+    blocks.theta_KE[:] = actuators.back_emf
+    current = gravity / actuators.torque_constant
+    return np.concatenate((plant.pack_state(q_star, np.zeros(plant.n), current), xc))
+
+
+def test_centred_function_has_its_minimum_at_the_rest() -> None:
+    """Item 2: centred at the rest, V₁ is 0 with zero gradient there; the paper's is not."""
+    resolved = _resolved("paper_case1.yaml")
+    controller = _controller(resolved, torque_adaptation="complete")
+    plant = resolved.plant()
+    x = _rest_state(resolved, controller)
+    q_star = x[: plant.n]
+    assert np.linalg.norm(closed_loop_rhs(plant, controller)(x)) < 1e-8  # a rest indeed
+    z = plant.state_size + controller.n + np.arange(controller.n)  # the z block
+
+    def values(state: np.ndarray, centred: bool) -> float:
+        rest = q_star if centred else None
+        return lyapunov_terms(
+            plant, controller, resolved.theta_J_true, state, rest_configuration=rest
+        ).V1
+
+    assert abs(values(x, True)) < 1e-9
+    for index in (*range(plant.n), *z):  # q and z directions
+        up, down = x.copy(), x.copy()
+        up[index] += 1e-5
+        down[index] -= 1e-5
+        centred = (values(up, True) - values(down, True)) / 2e-5
+        paper = (values(up, False) - values(down, False)) / 2e-5
+        assert abs(centred) < 1e-6
+        assert abs(paper) > 1e-3  # the paper's V₁ is not stationary at the rest
+
+
+def test_centred_identity_and_the_paper_law_refused() -> None:
+    """Item 2: the centred identity holds to round-off; for the paper's (13) it is refused."""
+    from rled_control.errors import InvalidParameterError
+
+    resolved = _resolved("paper_case1.yaml")
+    plant = resolved.plant()
+    controller = _controller(resolved, torque_adaptation="complete")
+    times, states = closed_loop_states(plant, controller, resolved.q0, 0.6, rate=100.0)
+    run = along_run(plant, controller, resolved.theta_J_true, times, states, centred_at_rest=True)
+    assert run.rest is not None
+    assert run.residual("rate_approximation") < 1e-9
+    paper = _controller(resolved)
+    with pytest.raises(InvalidParameterError, match="complete"):
+        along_run(plant, paper, resolved.theta_J_true, times, states, centred_at_rest=True)

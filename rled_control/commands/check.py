@@ -77,6 +77,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="states per second checked by --along-run (default 100)",
     )
     parser.add_argument(
+        "--centred-at-rest",
+        action="store_true",
+        help="with --along-run and torque_adaptation: complete, also check V centred at the "
+        "rest (z − z*, z* = −K_I⁻¹ g(q*); issue 22 item 2)",
+    )
+    parser.add_argument(
         "--along-run-horizon",
         type=positive_number,
         default=None,
@@ -105,11 +111,13 @@ def run(args: argparse.Namespace) -> int:
     print(report.format())
     if args.along_run:
         print("")
-        print(_along_run(scenario, args.along_run_rate, args.along_run_horizon))
+        print(
+            _along_run(scenario, args.along_run_rate, args.along_run_horizon, args.centred_at_rest)
+        )
     return 0 if report.stable else UNSTABLE
 
 
-def _along_run(scenario: object, rate: float, horizon: float | None) -> str:
+def _along_run(scenario: object, rate: float, horizon: float | None, centred: bool = False) -> str:
     """Simulate the scenario and format :func:`rled_control.lyapunov.along_run`.
 
     Raises:
@@ -138,4 +146,10 @@ def _along_run(scenario: object, rate: float, horizon: float | None) -> str:
         rate=rate,
         method=settings.method,
     )
-    return along_run(plant, controller, resolved.theta_J_true, times, states).format()
+    text = along_run(plant, controller, resolved.theta_J_true, times, states).format()
+    if centred:
+        shifted = along_run(
+            plant, controller, resolved.theta_J_true, times, states, centred_at_rest=True
+        )
+        text += "\n\n" + shifted.format()
+    return text
