@@ -453,6 +453,7 @@ def test_controller_section_is_the_old_top_level_form(tmp_path: Path, base_confi
         "saturation",
         "adapt",
         "limit_avoidance",
+        "torque_adaptation",
     }
 
 
