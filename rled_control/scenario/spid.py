@@ -315,6 +315,9 @@ class SPIDConfig(ControllerConfig):
             initial values); true by default, the paper's law.
         limit_avoidance: the joint-limit barrier (an extension), or ``None`` (default): the
             paper's law exactly.
+        torque_adaptation: ``paper`` (default), θ̂_K by (13); ``complete``, by (13c), the
+            law whose Lyapunov argument has no missing term (an extension, DESIGN.md
+            section 11; Python path only).
     """
 
     type: Literal["spid"] = "spid"
@@ -324,6 +327,7 @@ class SPIDConfig(ControllerConfig):
     saturation: SaturationConfig = Field(default_factory=SaturationConfig)
     adapt: bool = True
     limit_avoidance: LimitAvoidanceConfig | None = None
+    torque_adaptation: Literal["paper", "complete"] = "paper"
 
 
 @dataclass(frozen=True, eq=False)
@@ -337,6 +341,7 @@ class SPIDSettings:
         saturation: the saturated function.
         adapt: whether the estimates adapt.
         limit_avoidance: the joint-limit barrier (an extension), or ``None``.
+        torque_adaptation: ``"paper"`` (13) or ``"complete"`` (13c).
     """
 
     gains: SPIDGains
@@ -345,6 +350,7 @@ class SPIDSettings:
     saturation: SaturationFunction
     adapt: bool = True
     limit_avoidance: LimitAvoidance | None = None
+    torque_adaptation: str = "paper"
 
 
 def _yaml_value(value: Any) -> Any:
@@ -365,6 +371,7 @@ def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDControll
         saturation=settings.saturation,
         adapt=settings.adapt,
         limit_avoidance=settings.limit_avoidance,
+        torque_adaptation=settings.torque_adaptation,
     )
 
 
@@ -404,6 +411,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             saturation=saturation,
             adapt=section.adapt,
             limit_avoidance=barrier,
+            torque_adaptation=section.torque_adaptation,
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:
