@@ -45,6 +45,17 @@ MOVED_MODULES: dict[str, str] = {
     "rled_control.record_size": "rled_control.results.record_size",
     "rled_control.result": "rled_control.results.result",
     "rled_control.saturation": "rled_control.controllers.parts.saturation",
+    "rled_control.scenario.adaptive_jacobian_cascade": (
+        "rled_control.controllers.adaptive_jacobian_cascade.config"
+    ),
+    "rled_control.scenario.approximate_jacobian": (
+        "rled_control.controllers.approximate_jacobian.config"
+    ),
+    "rled_control.scenario.current_loop": "rled_control.controllers.parts.current_loop_config",
+    "rled_control.scenario.registry": "rled_control.config.registry",
+    "rled_control.scenario.spid": "rled_control.controllers.spid.config",
+    "rled_control.scenario.ta_pd": "rled_control.controllers.ta_pd.config",
+    "rled_control.scenario.values": "rled_control.config.values",
     "rled_control.setpoints": "rled_control.simulation.setpoints",
     "rled_control.settings": "rled_control.simulation.settings",
     "rled_control.stability": "rled_control.analysis.stability",

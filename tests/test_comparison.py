@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 import rled_control
-from rled_control.analysis.comparison import CONTROLLERS, Comparison
+from rled_control.analysis.comparison import Comparison
 from rled_control.analysis.comparison_figures import plot_current_errors, plot_error_norms
+from rled_control.config.registry import UnknownControllerError, compared_controllers
 from rled_control.errors import InvalidParameterError
 from rled_control.results.result import SimulationResult
 from rled_control.scenario import Scenario, load_scenario
-from rled_control.scenario.registry import UnknownControllerError
 from tests.test_cli_run import run_cli
 
 REPO = Path(__file__).resolve().parent.parent
@@ -43,7 +43,7 @@ def comparison() -> Comparison:
 def test_every_controller_runs_on_the_same_plant_start_and_estimates() -> None:
     """The records share the motors, damping, q(0), target, horizon and the shared estimates."""
     entries = comparison().entries
-    assert [entry.controller for entry in entries] == list(CONTROLLERS)
+    assert [entry.controller for entry in entries] == list(compared_controllers())
     records = [entry.result.record for entry in entries if entry.result is not None]
     assert len(records) == 4
     first = records[0]
@@ -73,7 +73,7 @@ def _independent_metrics(result: SimulationResult) -> dict[str, float]:
     }
 
 
-@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("controller", compared_controllers())
 def test_metrics_match_independent_computations(controller: str) -> None:
     """Overshoot, energy, peaks, final error and settling time recomputed from the record."""
     entry = comparison().entry(controller)
@@ -98,7 +98,7 @@ def test_the_table_marks_the_oracle_and_lists_every_run() -> None:
     for column in ("reached", "why", "settling", "final ‖e‖", "overshoot", "peak", "∫Σ"):
         assert column in rows[0]
     assert "ta_pd (ORACLE: reads the true model)" in rows[4]
-    assert all(name in table for name in CONTROLLERS)
+    assert all(name in table for name in compared_controllers())
     assert "current-loop bandwidth ω_c" in table
 
 

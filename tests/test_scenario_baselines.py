@@ -17,7 +17,9 @@ import pytest
 import yaml
 
 from rled_control.arm.ik import inverse_kinematics
+from rled_control.config.registry import DEFAULT_CONTROLLER, UnknownControllerError
 from rled_control.controllers import (
+    BUILT_IN,
     AdaptiveJacobianCascade,
     ApproximateJacobianController,
     TakegakiArimotoPD,
@@ -31,13 +33,13 @@ from rled_control.scenario import (
     scenario_for,
     simulate,
 )
-from rled_control.scenario.registry import UnknownControllerError
 from tests.test_cli_run import run_cli
 from tests.test_spid import FORBIDDEN, _reachable
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
-NAMES = ("spid", "adaptive_jacobian_cascade", "approximate_jacobian", "ta_pd")
+#: The built-in controllers, as rled_control.controllers lists them (the one list).
+NAMES = tuple(entry.name for entry in BUILT_IN)
 CLASSES = {
     "adaptive_jacobian_cascade": AdaptiveJacobianCascade,
     "approximate_jacobian": ApproximateJacobianController,
@@ -64,9 +66,10 @@ def write_config(tmp_path: Path, scenario: Scenario, horizon: float = 0.5) -> Pa
     return path
 
 
-def test_the_registry_lists_the_four_controllers_and_one_oracle() -> None:
-    """SP-ID and the three baselines are registered; only ta_pd reads the true model."""
+def test_the_registry_lists_the_built_in_controllers_and_one_oracle() -> None:
+    """The built-in list is registered in its order, SP-ID first; only ta_pd reads the truth."""
     assert [entry.name for entry in controller_types()] == list(NAMES)
+    assert len(NAMES) == 4 and NAMES[0] == DEFAULT_CONTROLLER
     assert [entry.name for entry in controller_types() if entry.reads_true_model] == ["ta_pd"]
     assert "ORACLE" in controller_type("ta_pd").summary
     assert all(entry.from_spid is not None for entry in controller_types())

@@ -1,38 +1,35 @@
-"""The scenario package's modules import one way, and nothing in it imports the builder.
+"""The scenario and controller packages import one way, and nothing there imports the builder.
 
-Read from the source (AST): every module-level import of ``rled_control.scenario.X`` inside
-the package names a module listed before the importing one in :data:`ORDER`; imports inside
-functions (the entry points of :class:`~rled_control.scenario.Scenario`) and under
-``TYPE_CHECKING`` are not module-level and are not counted.
+Read from the source (AST). Inside :mod:`rled_control.scenario`, every module-level import of
+``rled_control.scenario.X`` names a module listed before the importing one in :data:`ORDER`.
+Every registered controller's package (found through the registry, not listed here) keeps its
+law free of YAML (no pydantic, no :mod:`rled_control.config`, no :mod:`rled_control.scenario`)
+and its config free of the scenario package; :mod:`rled_control.config` imports neither the
+controllers nor the scenario. Imports inside functions (the entry points of
+:class:`~rled_control.scenario.Scenario`) and under ``TYPE_CHECKING`` are not module-level and
+are not counted.
 """
 
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parent.parent / "rled_control" / "scenario"
+from rled_control.scenario import controller_types
+
+ROOT = Path(__file__).resolve().parent.parent / "rled_control"
+PACKAGE = ROOT / "scenario"
 #: The stages, in the order they may import each other.
-ORDER = (
-    "values",
-    "registry",
-    "schema",
-    "loading",
-    "resolution",
-    "spid",
-    "current_loop",
-    "adaptive_jacobian_cascade",
-    "approximate_jacobian",
-    "ta_pd",
-    "derivation",
-    "running",
-)
+ORDER = ("schema", "loading", "resolution", "derivation", "running")
+#: What a law (``law.py``) must not import: anything that knows YAML.
+YAML_LAYERS = ("pydantic", "yaml", "rled_control.config", "rled_control.scenario")
 
 
 def _module_imports(path: Path) -> set[str]:
-    """The ``rled_control...`` modules ``path`` imports at module level."""
+    """The modules ``path`` imports at module level."""
     tree = ast.parse(path.read_text())
     found: set[str] = set()
     for node in tree.body:
@@ -45,6 +42,19 @@ def _module_imports(path: Path) -> set[str]:
         elif isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
     return found
+
+
+def _under(name: str, layers: tuple[str, ...]) -> bool:
+    return any(name == layer or name.startswith(layer + ".") for layer in layers)
+
+
+def _controller_folders() -> list[Path]:
+    """The package folder of every registered controller type (from its section's module)."""
+    folders = {
+        Path(sys.modules[entry.section.__module__].__file__ or "").parent
+        for entry in controller_types()
+    }
+    return sorted(folders)
 
 
 def test_every_module_is_in_the_order() -> None:
@@ -63,3 +73,29 @@ def test_a_stage_imports_only_earlier_stages(module: str) -> None:
     later = set(ORDER[ORDER.index(module) :])
     assert not stages & later, f"{module} imports {sorted(stages & later)}"
     assert "rled_control.design.from_arm" not in imports
+
+
+def test_every_registered_controller_lives_in_its_own_package() -> None:
+    """Each registered type's section is in ``controllers/NAME/config.py`` beside its law."""
+    folders = _controller_folders()
+    assert len(folders) == len(controller_types())
+    for folder in folders:
+        assert folder.parent == ROOT / "controllers", folder
+        assert (folder / "law.py").is_file() and (folder / "config.py").is_file(), folder
+
+
+def test_laws_know_no_yaml_and_configs_know_no_scenario() -> None:
+    """No law imports pydantic, config or scenario; no controller config imports scenario."""
+    for folder in _controller_folders():
+        law = _module_imports(folder / "law.py")
+        assert not [name for name in law if _under(name, YAML_LAYERS)], folder
+        config = _module_imports(folder / "config.py")
+        assert not [name for name in config if _under(name, ("rled_control.scenario",))], folder
+
+
+def test_the_config_layer_imports_neither_controllers_nor_scenario() -> None:
+    """``rled_control.config`` sits below both (the built-ins are imported by name only)."""
+    for path in (ROOT / "config").glob("*.py"):
+        imports = _module_imports(path)
+        above = ("rled_control.controllers", "rled_control.scenario")
+        assert not [name for name in imports if _under(name, above)], path

@@ -15,12 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
-from rled_control.controllers.base import Controller
-from rled_control.errors import ConfigError
-from rled_control.measurement import Measurement
-from rled_control.scenario import registry, simulate
-from rled_control.scenario.loading import load_scenario
-from rled_control.scenario.registry import (
+from rled_control.config import registry
+from rled_control.config.registry import (
     DEFAULT_CONTROLLER,
     ControllerConfig,
     ControllerInputs,
@@ -30,9 +26,14 @@ from rled_control.scenario.registry import (
     controller_types,
     register,
 )
+from rled_control.config.values import PositiveVector
+from rled_control.controllers.base import Controller
+from rled_control.controllers.spid.config import SPIDConfig
+from rled_control.errors import ConfigError
+from rled_control.measurement import Measurement
+from rled_control.scenario import simulate
+from rled_control.scenario.loading import load_scenario
 from rled_control.scenario.resolution import ResolutionContext
-from rled_control.scenario.spid import SPIDConfig
-from rled_control.scenario.values import PositiveVector
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"

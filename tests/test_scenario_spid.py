@@ -13,9 +13,7 @@ import numpy as np
 import pytest
 
 from rled_control.controllers.parts.saturation import LinearSaturation, get_saturation
-from rled_control.controllers.spid.law import SPIDBounds, SPIDEstimates, SPIDGains
-from rled_control.scenario.schema import ACTUATOR_FIELDS, ActuatorsConfig
-from rled_control.scenario.spid import (
+from rled_control.controllers.spid.config import (
     ESTIMATE_SYMBOLS,
     PER_PARAMETER_GAINS,
     BoundsConfig,
@@ -23,6 +21,8 @@ from rled_control.scenario.spid import (
     GainsConfig,
     SaturationConfig,
 )
+from rled_control.controllers.spid.law import SPIDBounds, SPIDEstimates, SPIDGains
+from rled_control.scenario.schema import ACTUATOR_FIELDS, ActuatorsConfig
 from tests import spid_setup as paper
 
 

@@ -20,7 +20,10 @@ and initial estimates; its own gains from SP-ID's). Each run gets the figures of
 * the fraction of samples with a voltage at its supply limit.
 
 :meth:`Comparison.to_markdown` is the table ``rled-control compare`` writes to
-``comparison.md``; the oracle ``ta_pd`` is marked in it as reading the true model.
+``comparison.md``; a controller whose type declares ``reads_true_model`` (the oracle) is
+marked in it. Which controllers run by default is the registry's: every type that declares
+``compared`` (:func:`rled_control.config.registry.compared_controllers`), in registration
+order.
 """
 
 from __future__ import annotations
@@ -39,7 +42,6 @@ if TYPE_CHECKING:
     from rled_control.scenario import Scenario
 
 __all__ = [
-    "CONTROLLERS",
     "Comparison",
     "ComparisonEntry",
     "RunMetrics",
@@ -47,14 +49,25 @@ __all__ = [
     "overshoot",
 ]
 
-#: The controllers :func:`compare` runs by default, in its table's order.
-CONTROLLERS = ("spid", "adaptive_jacobian_cascade", "approximate_jacobian", "ta_pd")
 #: The error band of the settling time [m].
 TOLERANCE = 1e-3
 #: The table's file name inside the output folder.
 COMPARISON_FILE = "comparison.md"
 #: What the table says beside a controller that reads the true model.
 ORACLE_MARK = "ORACLE: reads the true model"
+
+
+def __getattr__(name: str) -> Any:
+    """``CONTROLLERS``: the controllers :func:`compare` runs by default, read from the registry.
+
+    Kept for the name's first users; it is the registry's
+    :func:`~rled_control.config.registry.compared_controllers` at the moment it is read.
+    """
+    if name == "CONTROLLERS":
+        from rled_control.config.registry import compared_controllers
+
+        return compared_controllers()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def overshoot(result: SimulationResult) -> float:
@@ -301,7 +314,7 @@ def _arm_line(scenario: Scenario) -> str:
 
 def compare(
     scenario: Scenario | str | os.PathLike[str],
-    controllers: tuple[str, ...] | list[str] = CONTROLLERS,
+    controllers: tuple[str, ...] | list[str] | None = None,
     *,
     tolerance: float = TOLERANCE,
     progress: bool | None = False,
@@ -311,7 +324,8 @@ def compare(
     Args:
         scenario: a scenario (or a config file) whose controller is SP-ID, or already one of
             ``controllers`` (the others are derived from SP-ID, so they need an SP-ID base).
-        controllers: registered controller types, in the table's order.
+        controllers: registered controller types, in the table's order (``None``: every
+            type that declares ``compared``, in registration order).
         tolerance: the settling band [m].
         progress: show progress bars (``None``: the simulator's default).
 
@@ -323,6 +337,7 @@ def compare(
         UnknownControllerError: an unregistered controller name.
         InvalidParameterError: no controller, or one named twice.
     """
+    from rled_control.config.registry import compared_controllers
     from rled_control.scenario import (
         ResolvedScenario,
         controller_type,
@@ -332,7 +347,7 @@ def compare(
     )
 
     base = scenario if not isinstance(scenario, str | os.PathLike) else load_scenario(scenario)
-    names = list(controllers)
+    names = list(compared_controllers() if controllers is None else controllers)
     if not names or len(set(names)) != len(names):
         raise InvalidParameterError("controllers", names, "name at least one controller, each once")
     types = [controller_type(name) for name in names]  # unknown names fail before any run

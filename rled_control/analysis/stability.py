@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -49,6 +49,9 @@ class StabilityReport:
         conditions: the paper's sufficient conditions, or ``None`` for a controller without
             the paper's step 1 (``ta_pd``).
         local: the linearised closed loop.
+        stability_result: which result of the paper the conditions are for this type's
+            gains (the type's declared ``stability_result``): ``"theorem"`` (the whole loop)
+            or ``"lemma"`` (step 1 alone, with I = I_d).
     """
 
     scenario: str | None
@@ -56,6 +59,7 @@ class StabilityReport:
     reads_true_model: bool
     conditions: SufficientConditions | None
     local: LinearisedLoop
+    stability_result: Literal["theorem", "lemma"] = "lemma"
 
     @property
     def conditions_hold(self) -> bool | None:
@@ -132,8 +136,8 @@ class StabilityReport:
         return lines
 
     def _which(self) -> str:
-        if self.controller == "spid":
-            return "These are the Theorem's conditions for SP-ID's gains."
+        if self.stability_result == "theorem":
+            return f"These are the Theorem's conditions for {self.controller}'s gains."
         return (
             f"For {self.controller} these are the Lemma's (step 1 alone, with I = I_d), which "
             "its PI current loop does not guarantee."
@@ -201,7 +205,7 @@ def check_stability(
     resolved = scenario if isinstance(scenario, ResolvedScenario) else scenario.resolve()
     plant = resolved.plant()
     controller = resolved.controller()
-    law = getattr(controller, "desired_current_law", None)
+    law = controller.desired_current_law
     conditions = (
         None
         if law is None
@@ -213,4 +217,5 @@ def check_stability(
         reads_true_model=resolved.controller_type.reads_true_model,
         conditions=conditions,
         local=linearise_closed_loop(plant, controller, resolved.q0),
+        stability_result=resolved.controller_type.stability_result,
     )

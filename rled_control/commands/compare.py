@@ -33,16 +33,17 @@ from rled_control.commands.scenario_options import (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
-    from rled_control.analysis.comparison import CONTROLLERS
+    from rled_control.config.registry import compared_controllers
 
+    compared = compared_controllers()
     add_scenario_arguments(parser)
     parser.add_argument(
         "--controllers",
         nargs="+",
         choices=controller_names(),
-        default=list(CONTROLLERS),
+        default=list(compared),
         metavar="NAME",
-        help=f"the controllers, in the table's order (default: {' '.join(CONTROLLERS)}; "
+        help=f"the controllers, in the table's order (default: {' '.join(compared)}; "
         f"registered: {', '.join(controller_names())})",
     )
     parser.add_argument(

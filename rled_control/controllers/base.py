@@ -19,17 +19,31 @@ its :meth:`Controller.settings` (JSON-able), its law with the estimates frozen
 (:attr:`Controller.estimate_info`, one :class:`EstimateInfo` each: name, symbol, unit, size,
 bounds, positivity, the true quantity it estimates). The simulation records exactly those
 estimates, and the result's summary and figures show whatever a controller describes.
+
+Optional capabilities are declared, not guessed from attribute names:
+
+* on the base class, with a default every controller has: :attr:`Controller.parameter_names`
+  (``()`` without kinematic estimates) and :attr:`Controller.desired_current_law` (``None``
+  without the paper's step 1);
+* as runtime-checkable protocols, for what only some laws can do:
+  :class:`Retargetable` (``retargeted(target)``, for set-point sequences) and
+  :class:`BelievesVelocity` (``believed_velocity(q, q̇, state)``, for a predicting camera).
+  ``isinstance(controller, Retargetable)`` is the test.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
-from typing import Any, ClassVar, Literal, Protocol
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rled_control.measurement import Measurement
+
+if TYPE_CHECKING:
+    from rled_control.controllers.desired_current.law import DesiredCurrentLaw
 
 #: What an estimate has one entry per: a joint, or a kinematic parameter of θ_J.
 EstimateEntries = Literal["joint", "kinematic_parameter"]
@@ -115,7 +129,7 @@ class Controller(ABC):
     """Base class: a controller with an explicit state vector.
 
     Attributes:
-        name: the law's name in :mod:`rled_control.scenario.registry` (``"spid"``); the
+        name: the law's name in :mod:`rled_control.config.registry` (``"spid"``); the
             record names the controller by it (the class name when empty).
     """
 
@@ -133,6 +147,23 @@ class Controller(ABC):
         :meth:`estimates_many` returns an object with one (N, size) attribute per name.
         """
         return ()
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """The kinematic parameters of θ_J its θ̂_J-like estimates have one entry per.
+
+        ``()`` (the default) for a controller without kinematic estimates.
+        """
+        return ()
+
+    @property
+    def desired_current_law(self) -> DesiredCurrentLaw | None:
+        """The paper's step 1, (9)-(15), when the controller is built on it (default: ``None``).
+
+        ``rled-control check`` evaluates the sufficient conditions on this law's gains; a
+        controller without it gets the local test only.
+        """
+        return None
 
     def settings(self) -> dict[str, Any]:
         """The controller's settings (gains, initial estimates, ...), JSON-able (default: {})."""
@@ -237,3 +268,28 @@ class Controller(ABC):
             A new array ξ_{k+1}.
         """
         return state + dt * state_derivative
+
+
+@runtime_checkable
+class Retargetable(Protocol):
+    """A controller that can be rebuilt for another target (set-point sequences).
+
+    :func:`rled_control.simulation.setpoints.run_setpoints` needs it; SP-ID has it.
+    """
+
+    def retargeted(self, target: ArrayLike) -> Controller:
+        """The same controller (gains, initial estimates) for the set point ``target``."""
+        ...
+
+
+@runtime_checkable
+class BelievesVelocity(Protocol):
+    """A controller that can say the tip velocity it believes, Ĵ(q, θ̂_J) q̇.
+
+    A predicting camera (:class:`rled_control.plant.camera.Camera`, ``predict: true``)
+    extrapolates the late frame with it; SP-ID has it.
+    """
+
+    def believed_velocity(self, q: ArrayLike, qd: ArrayLike, state: np.ndarray) -> np.ndarray:
+        """Ĵ(q, θ̂_J) q̇ (m,) [m/s] at the joint state and the controller state ``state``."""
+        ...

@@ -8,7 +8,7 @@ the composite kinematic term's Γ) and :mod:`rled_control.design.uncertainty` (i
 bounds), and picks the start configuration by the rule of :func:`start_configuration`; the
 continuous-time solver runs at :data:`SOLVER_RTOL`. The result is an ordinary
 :class:`~rled_control.scenario.Scenario`, built section by section from typed objects
-(:class:`~rled_control.scenario.spid.SPIDConfig` from the
+(:class:`~rled_control.controllers.spid.config.SPIDConfig` from the
 :class:`~rled_control.controllers.spid.law.SPIDGains`, ``SPIDEstimates`` and ``SPIDBounds`` the
 rules produce): ``scenario.to_yaml()`` writes it out so the run can be repeated exactly with
 ``rled-control run``. This module imports the scenario package; the package imports it only

@@ -2,7 +2,7 @@
 
 :func:`scenario_for` turns an SP-ID scenario into one that names another registered controller
 with the section that controller's rule derives (:attr:`ControllerType.from_spid
-<rled_control.scenario.registry.ControllerType.from_spid>`): the true arm, motors, damping,
+<rled_control.config.registry.ControllerType.from_spid>`): the true arm, motors, damping,
 joint limits, initial state, target, horizon and solver stay as they are, and so do the initial
 estimates the controller shares with SP-ID. ``rled-control compare`` and
 ``Scenario.from_arm(controller=...)`` use it; ``scenario.to_yaml()`` of the result is an ordinary
@@ -11,8 +11,8 @@ config for that controller.
 
 from __future__ import annotations
 
+from rled_control.config.registry import controller_type, controller_types
 from rled_control.errors import ConfigError
-from rled_control.scenario.registry import controller_type, controller_types
 from rled_control.scenario.resolution import ResolvedScenario
 from rled_control.scenario.schema import Scenario
 

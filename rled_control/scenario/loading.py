@@ -25,10 +25,10 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
+from rled_control.config.registry import DEFAULT_CONTROLLER
+from rled_control.config.values import key_path, show
 from rled_control.errors import ConfigError
-from rled_control.scenario.registry import DEFAULT_CONTROLLER
 from rled_control.scenario.schema import Scenario, section_at
-from rled_control.scenario.values import key_path, show
 
 __all__ = [
     "OLD_FORM_SECTIONS",

@@ -9,7 +9,7 @@ config path. The domain objects own their rules (:class:`~rled_control.plant.rle
 the damping's, the controller its bounds'); this module maps their errors onto paths.
 
 The controller's section is resolved by its registered type
-(:mod:`rled_control.scenario.registry`), with a :class:`ResolutionContext` that names paths
+(:mod:`rled_control.config.registry`), with a :class:`ResolutionContext` that names paths
 inside the section. The result, a :class:`ResolvedScenario`, builds the plant and the
 controller.
 """
@@ -22,17 +22,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rled_control.arm.ik import inverse_kinematics
+from rled_control.config.registry import ControllerInputs, ControllerType, controller_type
+from rled_control.config.values import key_path
 from rled_control.errors import ConfigError, InvalidParameterError, RLEDControlError
 from rled_control.plant.joint_stops import JointStops
 from rled_control.results.record import ScenarioRecord
-from rled_control.scenario.registry import ControllerInputs, ControllerType, controller_type
 from rled_control.scenario.schema import (
     ACTUATOR_FIELDS,
     InitialStateConfig,
     RobotConfig,
     Scenario,
 )
-from rled_control.scenario.values import key_path
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -60,7 +60,7 @@ class ResolvedScenario:
         stops: the hard stops at the joint limits, or ``None`` (switched off, or no limits).
         controller_type: the registered type the scenario names.
         controller_settings: that type's resolved settings (for ``spid``, a
-            :class:`~rled_control.scenario.spid.SPIDSettings`: gains, estimates, bounds,
+            :class:`~rled_control.controllers.spid.config.SPIDSettings`: gains, estimates, bounds,
             saturation, adapt).
         q0: initial joint positions (n,).  # [rad] or [m]
         target: X_d (m,).  # [m]

@@ -32,15 +32,13 @@ from pydantic import (
     model_validator,
 )
 
-from rled_control.errors import InvalidParameterError
-from rled_control.plant.camera import Camera
-from rled_control.scenario.registry import (
+from rled_control.config.registry import (
     DEFAULT_CONTROLLER,
     ControllerConfig,
     UnknownControllerError,
     controller_type,
 )
-from rled_control.scenario.values import (
+from rled_control.config.values import (
     ConfigSection,
     Damping,
     NonNegativeReal,
@@ -54,6 +52,8 @@ from rled_control.scenario.values import (
     key_path,
     show,
 )
+from rled_control.errors import InvalidParameterError
+from rled_control.plant.camera import Camera
 from rled_control.simulation.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
 
 if TYPE_CHECKING:

@@ -24,12 +24,12 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from rled_control.controllers.base import Controller
+from rled_control.controllers.base import Controller, Retargetable
 from rled_control.errors import InvalidParameterError
 from rled_control.plant.camera import CameraFrames
 from rled_control.plant.rled_plant import RLEDPlant
@@ -53,11 +53,9 @@ class SetPoint(NamedTuple):
     duration: float
 
 
-class RetargetableController(Protocol):
-    """A controller that can be rebuilt for another target (e.g. ``SPIDController``)."""
-
-    def retargeted(self, target: ArrayLike) -> Controller:
-        """The same controller for another target."""
+#: The name this module first gave the declared protocol
+#: :class:`~rled_control.controllers.base.Retargetable`.
+RetargetableController = Retargetable
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,7 +114,7 @@ def _setpoints(setpoints: Sequence[Any], m: int) -> list[SetPoint]:
 
 def run_setpoints(
     plant: RLEDPlant,
-    controller: RetargetableController,
+    controller: Controller,
     q0: ArrayLike,
     setpoints: Sequence[tuple[ArrayLike, float]],
     settings: SimulationSettings | None = None,
@@ -147,7 +145,7 @@ def run_setpoints(
             that is not positive, or a controller without ``retargeted``.
         SimulationDivergedError: a run diverged (its ``result`` is that segment's record).
     """
-    if not hasattr(controller, "retargeted"):
+    if not isinstance(controller, Retargetable):
         raise InvalidParameterError(
             "controller",
             type(controller).__name__,

@@ -16,8 +16,8 @@ from typing import Annotated, Any
 from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
+from rled_control.config.values import absolute_path, absolute_paths
 from rled_control.errors import ConfigError
-from rled_control.scenario.values import absolute_path, absolute_paths
 from rled_control.sweep.fields import SpecSection
 
 

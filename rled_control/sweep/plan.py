@@ -30,7 +30,6 @@ import numpy as np
 from rled_control.errors import ConfigError, RLEDControlError, UnknownFrameError, UnknownJointError
 from rled_control.sweep.paths import ScenarioPath, ScenarioPathError, set_path
 from rled_control.sweep.recipe import (
-    REDRAWN_CONTROLLERS,
     ArmRecipe,
     BaseRecipe,
     RedrawError,
@@ -38,6 +37,7 @@ from rled_control.sweep.recipe import (
     ScenarioRecipe,
     arm_of,
     overlaps_named,
+    redrawn_controllers,
     scenario_data,
 )
 from rled_control.sweep.spec import ArmBase, ConfigBase, SweepSpec, SweepSpecError
@@ -265,7 +265,7 @@ def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
     """Refuse paths on named fields; validate every grid point (and each random extreme).
 
     With an error axis, every grid point of a scenario base must have a controller whose
-    estimates the axis redraws (:data:`~rled_control.sweep.recipe.REDRAWN_CONTROLLERS`).
+    estimates the axis redraws (:func:`~rled_control.sweep.recipe.redrawn_controllers`).
     """
     named = [
         name
@@ -297,7 +297,7 @@ def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
             for variant in variants:
                 scenario = _validate(base.data, variant, keys, base.label)
                 kind = scenario.controller.type
-                if redraw and kind not in REDRAWN_CONTROLLERS and base.redraws:
+                if redraw and kind not in redrawn_controllers() and base.redraws:
                     shown = ", ".join(f"{path} = {value!r}" for path, value in variant.items())
                     raise SweepSpecError(
                         axis,

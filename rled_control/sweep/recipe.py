@@ -31,12 +31,13 @@ axis):
   :math:`\hat K_N = \hat K'_N` around the scenario's true ``actuators``.
 
 These are the SP-ID controller's sections (``controller.estimates``, ``controller.bounds``);
-on a base whose controller is of another type the error axes are refused
-(:data:`REDRAWN_CONTROLLERS`). An estimate group whose error is not an axis keeps the
-scenario's values: a sweep of ``kinematic_error`` over ``paper_case2.yaml`` keeps that case's
-wrong motor estimates. The scenario's gains and ``theta_K_min`` are kept. With measurement
-noise (``simulation.noise``), ``seed`` also seeds the noise. :data:`NAMED_FIELDS` lists the fields
-each named input sets; a spec path on one of them is refused.
+on a base whose controller's type does not declare them (``spid_estimates``, see
+:func:`redrawn_controllers`) the error axes are refused. An estimate group whose error is
+not an axis keeps the scenario's values: a sweep of ``kinematic_error`` over
+``paper_case2.yaml`` keeps that case's wrong motor estimates. The scenario's gains and
+``theta_K_min`` are kept. With measurement noise (``simulation.noise``), ``seed`` also seeds
+the noise. :data:`NAMED_FIELDS` lists the fields each named input sets; a spec path on one of
+them is refused.
 """
 
 from __future__ import annotations
@@ -75,9 +76,23 @@ NAMED_FIELDS: Mapping[str, tuple[str, ...]] = {
     "seeds": ("simulation.noise.seed",),
 }
 
-#: The controller types whose initial estimates the error axes redraw on a scenario base
-#: (the sections :func:`_redraw_estimates` writes are theirs).
-REDRAWN_CONTROLLERS = ("spid",)
+
+def redrawn_controllers() -> tuple[str, ...]:
+    """The controller types whose initial estimates the error axes redraw on a scenario base.
+
+    Those whose registered type declares ``spid_estimates`` (the sections
+    :func:`_redraw_estimates` writes are theirs), in registration order.
+    """
+    from rled_control.config.registry import controller_types
+
+    return tuple(entry.name for entry in controller_types() if entry.spid_estimates)
+
+
+def __getattr__(name: str) -> Any:
+    """``REDRAWN_CONTROLLERS``, the first name of :func:`redrawn_controllers` (read now)."""
+    if name == "REDRAWN_CONTROLLERS":
+        return redrawn_controllers()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class RedrawError(RLEDControlError, ValueError):
@@ -91,7 +106,7 @@ class RedrawError(RLEDControlError, ValueError):
         self.controller = controller
         super().__init__(
             f"kinematic_error and actuator_error redraw the initial estimates of a "
-            f"{' or '.join(REDRAWN_CONTROLLERS)} controller; this scenario's controller is "
+            f"{' or '.join(redrawn_controllers())} controller; this scenario's controller is "
             f"{controller!r}"
         )
 
@@ -233,13 +248,14 @@ def _redraw_estimates(data: dict[str, Any], inputs: RunInputs, truth: _Truth) ->
     """The data with the SP-ID estimates (and θ_J bounds) redrawn; see the module's rules.
 
     Raises:
-        RedrawError: the scenario's controller is not one of :data:`REDRAWN_CONTROLLERS`.
+        RedrawError: the scenario's controller is not one of :func:`redrawn_controllers`.
     """
+    from rled_control.config.registry import DEFAULT_CONTROLLER
     from rled_control.design.uncertainty import draw_estimates
 
     controller = dict(data["controller"])
-    kind = str(controller.get("type", "spid"))
-    if kind not in REDRAWN_CONTROLLERS:
+    kind = str(controller.get("type", DEFAULT_CONTROLLER))
+    if kind not in redrawn_controllers():
         raise RedrawError(kind)
     drawn = draw_estimates(
         truth.theta_J,

@@ -46,8 +46,8 @@ import yaml
 from pydantic import Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
+from rled_control.config.values import absolute_path
 from rled_control.errors import ConfigError
-from rled_control.scenario.values import absolute_path
 from rled_control.sweep.bases import BASE_TAGS, ArmBase, Base, ConfigBase, ScenarioBase
 from rled_control.sweep.fields import (
     SpecSection,

@@ -21,7 +21,7 @@ paper's step 1 with its adaptation, (9)-(15), then a PI current loop):
 same step 1 (SP-ID's k_p, K_v, K_I, Λ, α, L_1, L_2, Γ, saturation, barrier, bounds and initial
 θ̂_J, θ̂_K), so the two differ only in the voltage law; the PI loop at SP-ID's current-loop
 bandwidth ω_c = (R̂ + K_D)/L̂ on the same initial L̂, R̂, K̂_E
-(:func:`rled_control.scenario.current_loop.current_loop_from_spid`).
+(:func:`rled_control.controllers.parts.current_loop_config.current_loop_from_spid`).
 """
 
 from __future__ import annotations
@@ -32,14 +32,22 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from rled_control.config.registry import (
+    ControllerConfig,
+    ControllerInputs,
+    ControllerType,
+)
+from rled_control.config.values import (
+    ConfigSection,
+    NonNegativeVector,
+    ParameterVector,
+    PositiveReal,
+    PositiveVector,
+)
 from rled_control.controllers.adaptive_jacobian_cascade.law import AdaptiveJacobianCascade
 from rled_control.controllers.desired_current.law import DesiredCurrentGains
 from rled_control.controllers.parts.current_loop import PICurrentLoop
-from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
-from rled_control.controllers.parts.saturation import SaturationFunction
-from rled_control.controllers.spid.law import SPIDBounds
-from rled_control.errors import InvalidParameterError, OutsideBoundsError
-from rled_control.scenario.current_loop import (
+from rled_control.controllers.parts.current_loop_config import (
     ActuatorEstimatesConfig,
     CurrentLoopConfig,
     actuator_estimates_from_spid,
@@ -47,13 +55,9 @@ from rled_control.scenario.current_loop import (
     joint_values,
     resolve_current_loop,
 )
-from rled_control.scenario.registry import (
-    ControllerConfig,
-    ControllerInputs,
-    ControllerType,
-    register,
-)
-from rled_control.scenario.spid import (
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.spid.config import (
     BoundsConfig,
     LimitAvoidanceConfig,
     SaturationConfig,
@@ -65,13 +69,8 @@ from rled_control.scenario.spid import (
     resolve_saturation,
     spid_parts,
 )
-from rled_control.scenario.values import (
-    ConfigSection,
-    NonNegativeVector,
-    ParameterVector,
-    PositiveReal,
-    PositiveVector,
-)
+from rled_control.controllers.spid.law import SPIDBounds
+from rled_control.errors import InvalidParameterError, OutsideBoundsError
 
 if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
@@ -298,19 +297,19 @@ def from_spid(resolved: ResolvedScenario) -> AdaptiveJacobianCascadeConfig:
     )
 
 
-#: The adaptive cascade, registered as ``type: adaptive_jacobian_cascade``.
+#: The adaptive cascade, ``type: adaptive_jacobian_cascade`` (registered by
+#: :mod:`rled_control.controllers`).
 ADAPTIVE_JACOBIAN_CASCADE: ControllerType[AdaptiveJacobianCascadeConfig, CascadeSettings] = (
-    register(
-        ControllerType(
-            name="adaptive_jacobian_cascade",
-            summary=(
-                "the paper's step 1 with its adaptation, eqs. 9-15, then a PI current loop "
-                "(the electrical dynamics ignored, as in [27], [28])"
-            ),
-            section=AdaptiveJacobianCascadeConfig,
-            resolve=resolve_adaptive_cascade,
-            build=build_adaptive_cascade,
-            from_spid=from_spid,
-        )
+    ControllerType(
+        name="adaptive_jacobian_cascade",
+        summary=(
+            "the paper's step 1 with its adaptation, eqs. 9-15, then a PI current loop "
+            "(the electrical dynamics ignored, as in [27], [28])"
+        ),
+        section=AdaptiveJacobianCascadeConfig,
+        resolve=resolve_adaptive_cascade,
+        build=build_adaptive_cascade,
+        from_spid=from_spid,
+        compared=True,
     )
 )

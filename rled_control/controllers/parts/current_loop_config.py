@@ -19,10 +19,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from rled_control.config.values import ConfigSection, PositiveVector
 from rled_control.controllers.parts.current_loop import PICurrentLoop, spid_equivalent_bandwidth
+from rled_control.controllers.spid.config import SPIDSettings
 from rled_control.errors import InvalidParameterError
-from rled_control.scenario.spid import SPIDSettings
-from rled_control.scenario.values import ConfigSection, PositiveVector
 
 if TYPE_CHECKING:
     import numpy as np

@@ -18,7 +18,8 @@ No ``bounds`` and no adaptation gains: nothing adapts.
 
 **Rule from an SP-ID scenario** (:func:`from_spid`): SP-ID's step-1 gains without L_1, L_2,
 its saturation and barrier, its initial estimates held fixed, and the PI loop at SP-ID's
-current-loop bandwidth (:func:`rled_control.scenario.current_loop.current_loop_from_spid`).
+current-loop bandwidth
+(:func:`rled_control.controllers.parts.current_loop_config.current_loop_from_spid`).
 """
 
 from __future__ import annotations
@@ -27,9 +28,12 @@ from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field
 
-from rled_control.controllers.approximate_jacobian.law import ApproximateJacobianController
-from rled_control.errors import InvalidParameterError
-from rled_control.scenario.adaptive_jacobian_cascade import (
+from rled_control.config.registry import (
+    ControllerConfig,
+    ControllerInputs,
+    ControllerType,
+)
+from rled_control.controllers.adaptive_jacobian_cascade.config import (
     CascadeEstimatesConfig,
     CascadeSettings,
     StepOneGainsConfig,
@@ -37,14 +41,13 @@ from rled_control.scenario.adaptive_jacobian_cascade import (
     resolve_step_one,
     step_one_gains_from_spid,
 )
-from rled_control.scenario.current_loop import CurrentLoopConfig, current_loop_from_spid
-from rled_control.scenario.registry import (
-    ControllerConfig,
-    ControllerInputs,
-    ControllerType,
-    register,
+from rled_control.controllers.approximate_jacobian.law import ApproximateJacobianController
+from rled_control.controllers.parts.current_loop_config import (
+    CurrentLoopConfig,
+    current_loop_from_spid,
 )
-from rled_control.scenario.spid import LimitAvoidanceConfig, SaturationConfig, spid_parts
+from rled_control.controllers.spid.config import LimitAvoidanceConfig, SaturationConfig, spid_parts
+from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
@@ -117,17 +120,17 @@ def from_spid(resolved: ResolvedScenario) -> ApproximateJacobianConfig:
     )
 
 
-#: The approximate-Jacobian cascade, registered as ``type: approximate_jacobian``.
-APPROXIMATE_JACOBIAN: ControllerType[ApproximateJacobianConfig, CascadeSettings] = register(
-    ControllerType(
-        name="approximate_jacobian",
-        summary=(
-            "the paper's step 1, eqs. 9-11, with θ̂_J and θ̂_K frozen at their initial values, "
-            "then a PI current loop"
-        ),
-        section=ApproximateJacobianConfig,
-        resolve=resolve_approximate,
-        build=build_approximate,
-        from_spid=from_spid,
-    )
+#: The approximate-Jacobian cascade, ``type: approximate_jacobian`` (registered by
+#: :mod:`rled_control.controllers`).
+APPROXIMATE_JACOBIAN: ControllerType[ApproximateJacobianConfig, CascadeSettings] = ControllerType(
+    name="approximate_jacobian",
+    summary=(
+        "the paper's step 1, eqs. 9-11, with θ̂_J and θ̂_K frozen at their initial values, "
+        "then a PI current loop"
+    ),
+    section=ApproximateJacobianConfig,
+    resolve=resolve_approximate,
+    build=build_approximate,
+    from_spid=from_spid,
+    compared=True,
 )

@@ -1,21 +1,22 @@
 """The controller registry: which controllers a scenario can name, and how each is built.
 
 A scenario names its controller, ``controller: {type: NAME, ...}``; the rest of that mapping is
-the controller's own section. Each controller's scenario module registers a
-:class:`ControllerType` when it is imported (the built-in ones are imported by
-:mod:`rled_control.scenario`):
+the controller's own section. A controller's package defines a :class:`ControllerType` in its
+``config.py``, and :func:`register_controller` adds it: the built-in ones are registered in one
+place, :mod:`rled_control.controllers` (loaded on the first look-up), and a controller outside
+the package registers the same way:
 
 .. code-block:: python
 
-    SPID = register(
-        ControllerType(
-            name="spid",
-            summary="SP-ID, Liu & Poignet eqs. 9-15 and 36-40",
-            section=SPIDConfig,  # a ControllerConfig with type: Literal["spid"]
-            resolve=resolve_spid,  # (section, ResolutionContext) -> settings
-            build=build_spid,  # (settings, ControllerInputs) -> Controller
-        )
+    SPID = ControllerType(
+        name="spid",
+        summary="SP-ID, Liu & Poignet eqs. 9-15 and 36-40",
+        section=SPIDConfig,  # a ControllerConfig with type: Literal["spid"]
+        resolve=resolve_spid,  # (section, ResolutionContext) -> settings
+        build=build_spid,  # (settings, ControllerInputs) -> Controller
+        compared=True,  # in ``rled-control compare``'s default set
     )
+    register_controller(SPID)
 
 ``resolve`` turns the validated section into the controller's typed settings, checking what
 needs the arm (vector lengths, parameter names, bounds) and raising
@@ -25,19 +26,25 @@ fresh controller from those settings and the :class:`ControllerInputs`, which ho
 a controller may see (the regressor's structure and the target) unless the type declares
 ``reads_true_model`` (an oracle baseline), which adds the true plant. ``from_spid``, when a
 type has it, is its rule for its own section in an SP-ID scenario (the baselines' gains from
-SP-ID's, for ``rled-control compare`` and ``Scenario.from_arm(controller=...)``).
+SP-ID's, for ``rled-control compare`` and ``Scenario.from_arm(controller=...)``). The other
+declared attributes tell the commands what the type supports (``compared``,
+``stability_result``, ``spid_estimates``), so no command names a controller.
+
+This module sits below both the controllers' ``config`` modules and :mod:`rled_control.scenario`;
+it imports neither (the built-in list is imported by name, at the first look-up).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Literal, TypeVar
 
 import numpy as np
 
+from rled_control.config.values import ConfigSection
 from rled_control.errors import RLEDControlError, _MessageKeyError
-from rled_control.scenario.values import ConfigSection
 
 if TYPE_CHECKING:
     from rled_control.controllers.base import Controller
@@ -52,8 +59,10 @@ __all__ = [
     "ControllerType",
     "UnknownControllerError",
     "controller_type",
+    "compared_controllers",
     "controller_types",
     "register",
+    "register_controller",
 ]
 
 #: The controller of a scenario that names none (and of the old top-level form).
@@ -110,6 +119,15 @@ class ControllerType(Generic[SectionT, SettingsT]):
             is SP-ID (``resolved -> section``: same plant, start, target and initial
             estimates, its own gains from SP-ID's); what ``rled-control compare`` runs.
             ``None``: the type has no such rule.
+        compared: whether ``rled-control compare`` (and :func:`rled_control.compare`) runs it
+            by default (in registration order); a compared type other than the scenario's
+            own needs ``from_spid``.
+        stability_result: which of the paper's results the sufficient conditions that
+            ``rled-control check`` evaluates come from for this type's gains: ``"theorem"``
+            (the whole closed loop, SP-ID's voltage law) or ``"lemma"`` (step 1 alone, with
+            I = I_d: what a cascade's current loop does not guarantee).
+        spid_estimates: whether its section holds SP-ID's ``estimates`` and ``bounds`` keys
+            (θ̂_J, K̂_N, K̂'_N, ...), so a sweep's error axes can redraw them.
     """
 
     name: str
@@ -119,6 +137,9 @@ class ControllerType(Generic[SectionT, SettingsT]):
     build: Callable[[SettingsT, ControllerInputs], Controller]
     reads_true_model: bool = False
     from_spid: Callable[[ResolvedScenario], SectionT] | None = None
+    compared: bool = False
+    stability_result: Literal["theorem", "lemma"] = "lemma"
+    spid_estimates: bool = False
 
 
 class UnknownControllerError(RLEDControlError, _MessageKeyError):
@@ -131,10 +152,24 @@ class UnknownControllerError(RLEDControlError, _MessageKeyError):
 
 
 _REGISTRY: dict[str, ControllerType[Any, Any]] = {}
+#: The module whose import registers the built-in controllers (above this one: imported by
+#: name, on the first look-up or registration, so that this module imports no controller).
+BUILTIN_MODULE = "rled_control.controllers"
 
 
-def register(entry: ControllerType[SectionT, SettingsT]) -> ControllerType[SectionT, SettingsT]:
+def _load_builtins() -> None:
+    """Import :data:`BUILTIN_MODULE` (once; a no-op while it is being imported)."""
+    importlib.import_module(BUILTIN_MODULE)
+
+
+def register_controller(
+    entry: ControllerType[SectionT, SettingsT],
+) -> ControllerType[SectionT, SettingsT]:
     """Add a controller type to the registry (once per name); return it.
+
+    The built-in types are registered first (by :mod:`rled_control.controllers`), so a
+    controller registered from outside the package comes after them in
+    :func:`controller_types`.
 
     Raises:
         ValueError: the name is registered already by another entry, or the section's
@@ -146,6 +181,7 @@ def register(entry: ControllerType[SectionT, SettingsT]) -> ControllerType[Secti
             f"controller section {entry.section.__name__} must declare "
             f"type: Literal[{entry.name!r}] = {entry.name!r}"
         )
+    _load_builtins()
     known = _REGISTRY.get(entry.name)
     if known is not None and known != entry:
         raise ValueError(f"a controller type {entry.name!r} is registered already")
@@ -159,6 +195,7 @@ def controller_type(name: str) -> ControllerType[Any, Any]:
     Raises:
         UnknownControllerError: no such type (a ``KeyError``; lists the registered ones).
     """
+    _load_builtins()
     try:
         return _REGISTRY[name]
     except KeyError:
@@ -167,4 +204,14 @@ def controller_type(name: str) -> ControllerType[Any, Any]:
 
 def controller_types() -> tuple[ControllerType[Any, Any], ...]:
     """Every registered controller type, in registration order."""
+    _load_builtins()
     return tuple(_REGISTRY.values())
+
+
+def compared_controllers() -> tuple[str, ...]:
+    """The names of the types ``compare`` runs by default (``compared``), in registration order."""
+    return tuple(entry.name for entry in controller_types() if entry.compared)
+
+
+#: The name the registry's first releases used for :func:`register_controller`.
+register = register_controller

@@ -4,7 +4,7 @@ r"""The oracle ``ta_pd`` in a scenario: its section, resolution, rule and regist
 (:class:`~rled_control.controllers.ta_pd.law.TakegakiArimotoPD`: Takegaki & Arimoto's
 transposed-Jacobian PD with gravity compensation [18], with the **exact** J, g and K_N, then a
 PI current loop). It is the one registered type that **reads the true model**
-(``reads_true_model``): :class:`~rled_control.scenario.registry.ControllerInputs` gives it
+(``reads_true_model``): :class:`~rled_control.config.registry.ControllerInputs` gives it
 the true plant.
 
 .. code-block:: yaml
@@ -37,7 +37,7 @@ the paper's gains give 616.7 N/m and 83.3 N·m·s/rad). What the oracle does not
 integral: it has no need of one (exact gravity compensation), and the difference in the
 comparison is what the integral, the filter and the estimates do. The saturated function and
 the joint-limit barrier are SP-ID's; the PI loop is at SP-ID's current-loop bandwidth on the
-same L̂, R̂, K̂_E (:func:`rled_control.scenario.current_loop.current_loop_from_spid`).
+same L̂, R̂, K̂_E (:func:`rled_control.controllers.parts.current_loop_config.current_loop_from_spid`).
 """
 
 from __future__ import annotations
@@ -48,12 +48,14 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from rled_control.arm.ik import inverse_kinematics
+from rled_control.config.registry import (
+    ControllerConfig,
+    ControllerInputs,
+    ControllerType,
+)
+from rled_control.config.values import ConfigSection, PositiveVector
 from rled_control.controllers.parts.current_loop import PICurrentLoop
-from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
-from rled_control.controllers.parts.saturation import SaturationFunction
-from rled_control.controllers.ta_pd.law import TakegakiArimotoGains, TakegakiArimotoPD
-from rled_control.errors import ConfigError, InvalidParameterError
-from rled_control.scenario.current_loop import (
+from rled_control.controllers.parts.current_loop_config import (
     ActuatorEstimatesConfig,
     CurrentLoopConfig,
     actuator_estimates_from_spid,
@@ -61,20 +63,17 @@ from rled_control.scenario.current_loop import (
     joint_values,
     resolve_current_loop,
 )
-from rled_control.scenario.registry import (
-    ControllerConfig,
-    ControllerInputs,
-    ControllerType,
-    register,
-)
-from rled_control.scenario.spid import (
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.spid.config import (
     LimitAvoidanceConfig,
     SaturationConfig,
     resolve_limit_avoidance,
     resolve_saturation,
     spid_parts,
 )
-from rled_control.scenario.values import ConfigSection, PositiveVector
+from rled_control.controllers.ta_pd.law import TakegakiArimotoGains, TakegakiArimotoPD
+from rled_control.errors import ConfigError, InvalidParameterError
 
 if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
@@ -226,18 +225,18 @@ def from_spid(resolved: ResolvedScenario) -> TakegakiArimotoConfig:
     )
 
 
-#: The oracle, registered as ``type: ta_pd``; the only type that reads the true model.
-TA_PD: ControllerType[TakegakiArimotoConfig, TakegakiArimotoSettings] = register(
-    ControllerType(
-        name="ta_pd",
-        summary=(
-            "ORACLE (reads the true model): Takegaki & Arimoto's task-space PD [18] with the "
-            "exact J, g, K_N, then a PI current loop"
-        ),
-        section=TakegakiArimotoConfig,
-        resolve=resolve_ta_pd,
-        build=build_ta_pd,
-        reads_true_model=True,
-        from_spid=from_spid,
-    )
+#: The oracle, ``type: ta_pd`` (registered by :mod:`rled_control.controllers`); the only
+#: built-in type that reads the true model.
+TA_PD: ControllerType[TakegakiArimotoConfig, TakegakiArimotoSettings] = ControllerType(
+    name="ta_pd",
+    summary=(
+        "ORACLE (reads the true model): Takegaki & Arimoto's task-space PD [18] with the "
+        "exact J, g, K_N, then a PI current loop"
+    ),
+    section=TakegakiArimotoConfig,
+    resolve=resolve_ta_pd,
+    build=build_ta_pd,
+    reads_true_model=True,
+    from_spid=from_spid,
+    compared=True,
 )

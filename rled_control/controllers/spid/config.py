@@ -56,22 +56,12 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
-from rled_control.controllers.parts.saturation import SaturationFunction, get_saturation
-from rled_control.controllers.spid.law import (
-    SPIDBounds,
-    SPIDController,
-    SPIDEstimates,
-    SPIDGains,
-)
-from rled_control.errors import ConfigError, InvalidParameterError, OutsideBoundsError
-from rled_control.scenario.registry import (
+from rled_control.config.registry import (
     ControllerConfig,
     ControllerInputs,
     ControllerType,
-    register,
 )
-from rled_control.scenario.values import (
+from rled_control.config.values import (
     ConfigSection,
     NonNegativeVector,
     ParameterVector,
@@ -81,6 +71,15 @@ from rled_control.scenario.values import (
     config_value_error,
     key_path,
 )
+from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.saturation import SaturationFunction, get_saturation
+from rled_control.controllers.spid.law import (
+    SPIDBounds,
+    SPIDController,
+    SPIDEstimates,
+    SPIDGains,
+)
+from rled_control.errors import ConfigError, InvalidParameterError, OutsideBoundsError
 
 if TYPE_CHECKING:
     from rled_control.scenario.resolution import ResolutionContext, ResolvedScenario
@@ -516,14 +515,15 @@ def bounds_error(error: OutsideBoundsError, section: Any, context: ResolutionCon
     )
 
 
-#: The SP-ID controller, registered as ``type: spid``.
-SPID: ControllerType[SPIDConfig, SPIDSettings] = register(
-    ControllerType(
-        name="spid",
-        summary="SP-ID regulation, Liu & Poignet eqs. 9-15 and 36-40 (the paper's law)",
-        section=SPIDConfig,
-        resolve=resolve_spid,
-        build=build_spid,
-        from_spid=lambda resolved: spid_parts(resolved)[0],
-    )
+#: The SP-ID controller, ``type: spid`` (registered by :mod:`rled_control.controllers`).
+SPID: ControllerType[SPIDConfig, SPIDSettings] = ControllerType(
+    name="spid",
+    summary="SP-ID regulation, Liu & Poignet eqs. 9-15 and 36-40 (the paper's law)",
+    section=SPIDConfig,
+    resolve=resolve_spid,
+    build=build_spid,
+    from_spid=lambda resolved: spid_parts(resolved)[0],
+    compared=True,
+    stability_result="theorem",
+    spid_estimates=True,
 )
