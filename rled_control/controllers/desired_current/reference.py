@@ -1,11 +1,10 @@
 r"""The paper's step 1, (9)-(15), written once plainly at one sample: the oracle of the law.
 
-:class:`~rled_control.controllers.desired_current.law.DesiredCurrentLaw` evaluates step 1 twice,
-optimised for one sample (:meth:`~rled_control.controllers.desired_current.law.DesiredCurrentLaw.evaluate`,
-the hot path) and vectorised over a batch
-(:meth:`~rled_control.controllers.desired_current.law.DesiredCurrentLaw.evaluate_many`); the
-compiled kernel has a third form. :func:`desired_current_reference` is the same law as the
-equations read, one line each, for the tests to hold the other forms against. It reads only
+:class:`~rled_control.controllers.desired_current.law.DesiredCurrentLaw` evaluates step 1
+twice, optimised for one sample (its ``evaluate``, the hot path) and vectorised over a batch
+(its ``evaluate_many``); the compiled kernel has a third form.
+:func:`desired_current_reference` is the same law as the equations read, one line each, for
+the tests to hold the other forms against. It reads only
 the law's public description (gains, bounds, target, saturation, barrier, regressor) and
 shares none of its code beyond the saturation, the barrier and the regressor functions.
 
@@ -92,7 +91,7 @@ def desired_current_reference(
         The :class:`StepOneReference`.
     """
     regressor, gains, bounds = law.regressor, law.gains(), law.bounds
-    n, l = len(q), len(theta_J)
+    n, l = len(q), len(theta_J)  # noqa: E741 (the paper's symbol)
     k_p, alpha = float(gains.k_p), float(gains.alpha)
     K_v, K_I, Lambda = (np.broadcast_to(g, (n,)) for g in (gains.K_v, gains.K_I, gains.Lambda))
 
