@@ -116,7 +116,7 @@ def desired_current_reference(
     w = k_p * p + K_v * v + K_I * z
     I_d = -w / theta_K  # (9), K̂_N = diag(θ̂_K)
 
-    if law.adapt:
+    if law.adapt and gains.L_1 is not None and gains.L_2 is not None:  # both given when adapting
         L_1 = np.broadcast_to(gains.L_1, (l,))
         L_2 = np.broadcast_to(gains.L_2, (n,))
         raw_J = regressor.Y(q, qd).T @ s  # Y_Jᵀ s(e)  (12)

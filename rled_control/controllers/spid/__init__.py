@@ -1,17 +1,28 @@
-"""SP-ID, Liu & Poignet's law (eqs. 9-15, 36-40): the law and its values."""
+"""SP-ID, Liu & Poignet's law (eqs. 9-15, 36-40), in one package.
 
-from rled_control.controllers.spid.law import (
-    KinematicRegressorLike,
+* :mod:`~rled_control.controllers.spid.values` — :class:`SPIDGains` (the gain list, declared
+  once: :data:`SPID_GAINS`), :class:`SPIDEstimates`, :class:`SPIDBounds`;
+* :mod:`~rled_control.controllers.spid.state` — :class:`SPIDState`, :class:`SPIDOutput`, the
+  estimates' descriptions;
+* :mod:`~rled_control.controllers.spid.law` — :class:`SPIDController` (step and batch forms);
+* :mod:`~rled_control.controllers.spid.reference` — the law written plainly, the oracle;
+* :mod:`~rled_control.controllers.spid.config` — its scenario section and ``ControllerType``.
+"""
+
+from rled_control.controllers.protocols import KinematicRegressorLike
+from rled_control.controllers.spid.law import SPIDController
+from rled_control.controllers.spid.state import SPIDOutput, SPIDState, spid_estimate_info
+from rled_control.controllers.spid.values import (
+    SPID_GAINS,
+    GainSpec,
     SPIDBounds,
-    SPIDController,
     SPIDEstimates,
     SPIDGains,
-    SPIDOutput,
-    SPIDState,
-    spid_estimate_info,
 )
 
 __all__ = [
+    "SPID_GAINS",
+    "GainSpec",
     "KinematicRegressorLike",
     "SPIDBounds",
     "SPIDController",

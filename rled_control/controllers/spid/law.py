@@ -60,24 +60,25 @@ K_N or θ_J), and :meth:`SPIDController.step` sees only a
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field, fields
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from rled_control.controllers.base import Controller, EstimateInfo, TrueQuantity
-from rled_control.controllers.desired_current.law import DesiredCurrentLaw, step_one_estimate_info
+from rled_control.controllers.base import Controller, EstimateInfo
+from rled_control.controllers.desired_current.law import DesiredCurrentLaw
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
-from rled_control.controllers.parts.parameters import diagonal_gain as _gain
-from rled_control.controllers.parts.parameters import jsonable as _jsonable
-from rled_control.controllers.parts.parameters import scalar_gain as _scalar_gain
 from rled_control.controllers.parts.parameters import sized as _sized
-from rled_control.controllers.parts.parameters import vector as _vector
 from rled_control.controllers.parts.saturation import SaturationFunction
 from rled_control.controllers.protocols import KinematicRegressorLike
-from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.controllers.spid.state import (
+    SPIDOutput,
+    SPIDState,
+    StateSlices,
+    spid_estimate_info,
+)
+from rled_control.controllers.spid.values import SPIDBounds, SPIDEstimates, SPIDGains
+from rled_control.errors import InvalidParameterError
 from rled_control.measurement import Measurement
 
 __all__ = [
@@ -90,272 +91,6 @@ __all__ = [
     "SPIDState",
     "spid_estimate_info",
 ]
-
-
-# --------------------------------------------------------------------------------------------
-# Values
-
-
-@dataclass(frozen=True, eq=False)
-class SPIDGains:
-    """Feedback and adaptation gains of the SP-ID law (all diagonal, paper Section III).
-
-    Every gain except ``k_p``, ``alpha`` and ``Gamma`` is a positive diagonal matrix, given as
-    a scalar (times the identity), its diagonal, or a diagonal matrix; after construction it
-    is a read-only array (0-d for a scalar). ``Gamma`` is the same but ⪰ 0 (entries ≥ 0).
-    Sizes are checked by :class:`SPIDController`.
-
-    Attributes:
-        k_p: proportional gain, K_p = k_p I (eq. 9).
-        K_v: gain on the filtered velocity v (eq. 9), (n,).
-        K_I: integral gain (eq. 9), (n,); zero only with ``allow_zero_integral``.
-        Lambda: filter pole Λ of v (eq. 10), (n,). [1/s]
-        alpha: the positive constant α of eqs. (10)-(11).
-        K_D: current-error gain (eq. 36), (n,). [V/A]
-        L_1: kinematic adaptation gain (eq. 12), (l,).
-        L_2: torque-constant adaptation gain in I_d (eq. 13), (n,).
-        L_L: inductance adaptation gain (eq. 37), (n,).
-        L_R: resistance adaptation gain (eq. 38), (n,).
-        L_E: back-EMF adaptation gain (eq. 39), (n,).
-        L_N: K'_N adaptation gain (eq. 40), (n,).
-        allow_zero_integral: permit K_I = 0 (integrator off; e.g. to show the gravity offset
-            the integrator removes).
-        Gamma: weight Γ ⪰ 0 of the composite term of the kinematic law,
-            −L₁ Y_hᵀ(q) Γ (h(q, θ̂_J) − X), one entry per task axis (m,) [1/s per m² of
-            L₁]; default 0, the paper's law (12) exactly (the term is then skipped).
-
-    Raises:
-        InvalidParameterError: a gain is not positive, finite, scalar/1-D or diagonal (the
-            message names the gain).
-    """
-
-    k_p: float
-    K_v: np.ndarray
-    K_I: np.ndarray
-    Lambda: np.ndarray
-    alpha: float
-    K_D: np.ndarray
-    L_1: np.ndarray
-    L_2: np.ndarray
-    L_L: np.ndarray
-    L_R: np.ndarray
-    L_E: np.ndarray
-    L_N: np.ndarray
-    allow_zero_integral: bool = False
-    Gamma: np.ndarray = field(default_factory=lambda: np.array(0.0))
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "k_p", _scalar_gain("k_p", self.k_p))
-        object.__setattr__(self, "alpha", _scalar_gain("alpha", self.alpha))
-        for f in fields(self):
-            if f.name in ("k_p", "alpha", "allow_zero_integral"):
-                continue
-            allow_zero = f.name == "Gamma" or (f.name == "K_I" and bool(self.allow_zero_integral))
-            object.__setattr__(self, f.name, _gain(f.name, getattr(self, f.name), allow_zero))
-
-    @property
-    def composite(self) -> bool:
-        """Whether the composite kinematic term is on (some Γ entry > 0)."""
-        return bool(np.any(self.Gamma > 0.0))
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able dictionary of the gains."""
-        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
-
-
-@dataclass(frozen=True, eq=False)
-class SPIDEstimates:
-    """Initial estimates of the uncertain parameters (the adaptive states at t = 0).
-
-    The field names are the state's (:class:`SPIDState`) and the record's: one spelling per
-    estimate (the scenario YAML's ``K_N_hat``, ``L_hat``, ... map onto them).
-
-    Attributes:
-        theta_J: kinematic parameters θ̂_J (l,) in the regressor's order. [m]
-        theta_K: diagonal of K̂_N used in I_d (eq. 9), > 0, (n,). [N·m/A]
-        theta_L: diagonal of L̂ (eq. 36), > 0, (n,). [H]
-        theta_R: diagonal of R̂, > 0, (n,). [Ω]
-        theta_KE: diagonal of K̂_E, > 0, (n,). [V·s/rad]
-        theta_KN_prime: diagonal of K̂'_N used in u (eq. 36), > 0, (n,). [N·m/A]
-
-    The n-sized fields may be scalars (broadcast by the controller).
-
-    Raises:
-        InvalidParameterError: a value is not finite, not 1-D, or (actuator estimates) not
-            positive.
-    """
-
-    theta_J: np.ndarray
-    theta_K: np.ndarray
-    theta_L: np.ndarray
-    theta_R: np.ndarray
-    theta_KE: np.ndarray
-    theta_KN_prime: np.ndarray
-
-    def __post_init__(self) -> None:
-        theta_J = _vector("theta_J", self.theta_J)
-        if theta_J.ndim != 1:
-            raise InvalidParameterError("theta_J", self.theta_J, "must be a 1-D sequence (l,)")
-        object.__setattr__(self, "theta_J", theta_J)
-        for name in ("theta_K", "theta_L", "theta_R", "theta_KE", "theta_KN_prime"):
-            value = _vector(name, getattr(self, name))
-            if not np.all(value > 0.0):
-                raise InvalidParameterError(
-                    name, getattr(self, name), "every entry must be positive (> 0)"
-                )
-            object.__setattr__(self, name, value)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able dictionary of the estimates."""
-        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
-
-
-@dataclass(frozen=True, eq=False)
-class SPIDBounds:
-    """Projection bounds: θ̂_J ∈ [theta_J_min, theta_J_max] (eq. 14), θ̂_K ≥ theta_K_min (15).
-
-    Attributes:
-        theta_J_min: lower bounds (l,) (``-inf`` allowed). [m]
-        theta_J_max: upper bounds (l,) (``+inf`` allowed), > theta_J_min. [m]
-        theta_K_min: lower bound of every θ̂_K entry, > 0 so that K̂_N stays invertible.
-
-    Raises:
-        InvalidParameterError: NaN, mismatched lengths, min ≥ max, or theta_K_min ≤ 0.
-    """
-
-    theta_J_min: np.ndarray
-    theta_J_max: np.ndarray
-    theta_K_min: float = 1e-3  # [N·m/A]
-
-    def __post_init__(self) -> None:
-        lower = _vector("theta_J_min", self.theta_J_min, finite=False)
-        upper = _vector("theta_J_max", self.theta_J_max, finite=False)
-        if lower.ndim != 1 or upper.ndim != 1 or lower.shape != upper.shape:
-            raise InvalidParameterError(
-                "theta_J_min/theta_J_max",
-                (self.theta_J_min, self.theta_J_max),
-                "must be 1-D sequences of the same length (l,)",
-            )
-        if not np.all(lower < upper):
-            index = int(np.flatnonzero(~(lower < upper))[0])
-            raise OutsideBoundsError(
-                "theta_J_min/theta_J_max",
-                (lower.tolist(), upper.tolist()),
-                "every lower bound must be < its upper bound",
-                index=index,
-                entry=None,
-                entry_value=float(lower[index]),
-                bound_name="theta_J_max",
-                bound=float(upper[index]),
-            )
-        theta_K_min = float(self.theta_K_min)
-        if not (math.isfinite(theta_K_min) and theta_K_min > 0.0):
-            raise InvalidParameterError("theta_K_min", self.theta_K_min, "must be > 0, finite")
-        object.__setattr__(self, "theta_J_min", lower)
-        object.__setattr__(self, "theta_J_max", upper)
-        object.__setattr__(self, "theta_K_min", theta_K_min)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able dictionary (``±inf`` become ``±Infinity`` floats)."""
-        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
-
-
-class SPIDState(NamedTuple):
-    """The controller state split into its blocks (views into the state vector).
-
-    Attributes:
-        v: filtered velocity of eq. (10) (n,).
-        z: integral ∫y of eq. (9) (n,).
-        theta_J: kinematic estimate θ̂_J (l,). [m]
-        theta_K: diagonal of K̂_N (n,). [N·m/A]
-        theta_L: diagonal of L̂ (n,). [H]
-        theta_R: diagonal of R̂ (n,). [Ω]
-        theta_KE: diagonal of K̂_E (n,). [V·s/rad]
-        theta_KN_prime: diagonal of K̂'_N (n,). [N·m/A]
-    """
-
-    v: np.ndarray
-    z: np.ndarray
-    theta_J: np.ndarray
-    theta_K: np.ndarray
-    theta_L: np.ndarray
-    theta_R: np.ndarray
-    theta_KE: np.ndarray
-    theta_KN_prime: np.ndarray
-
-
-class SPIDOutput(NamedTuple):
-    """One evaluation of the SP-ID law.
-
-    Attributes:
-        voltage: armature voltages u of eq. (36) (n,), before any voltage limit. [V]
-        state_derivative: time derivative of the controller state (state_size,).
-        desired_current: I_d of eq. (9) (n,). [A]
-        desired_current_rate: İ_d (n,), analytic (module docstring). [A/s]
-        error: e = X − X_d (m,). [m]
-        y: the signal y of eq. (11) (n,).
-    """
-
-    voltage: np.ndarray
-    state_derivative: np.ndarray
-    desired_current: np.ndarray
-    desired_current_rate: np.ndarray
-    error: np.ndarray
-    y: np.ndarray
-
-
-def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo, ...]:  # noqa: E741
-    """The SP-ID controller's adaptive estimates, in the order its figures show them.
-
-    θ̂_J and θ̂_K are kept within ``bounds`` by the projections (14)-(15), and θ̂_K > 0
-    because :math:`I_d` divides by it; the actuator estimates of (37)-(40) are not projected.
-
-    Args:
-        n: number of joints.
-        l: number of kinematic parameters.
-        bounds: the projection bounds.
-    """
-
-    def per_joint(
-        name: str, symbol: str, meaning: str, unit: str, truth: TrueQuantity, equation: str
-    ) -> EstimateInfo:
-        return EstimateInfo(name, symbol, meaning, unit, "joint", n, truth=truth, equation=equation)
-
-    kinematic, torque = step_one_estimate_info(n, l, bounds)  # (12)-(15)
-    return (
-        kinematic,
-        torque,
-        per_joint(
-            "theta_KN_prime",
-            r"\hat K'_N",
-            "diagonal of K̂'_N in u",
-            "N·m/A",
-            "torque_constant",
-            "40",
-        ),
-        per_joint("theta_L", r"\hat L", "diagonal of L̂", "H", "inductance", "37"),
-        per_joint("theta_R", r"\hat R", "diagonal of R̂", "Ω", "resistance", "38"),
-        per_joint("theta_KE", r"\hat K_E", "diagonal of K̂_E", "V·s/rad", "back_emf", "39"),
-    )
-
-
-# --------------------------------------------------------------------------------------------
-# The controller
-
-
-@dataclass(frozen=True)
-class _Slices:
-    """Where each block of :class:`SPIDState` lies in the state vector."""
-
-    v: slice
-    z: slice
-    theta_J: slice
-    theta_K: slice
-    theta_L: slice
-    theta_R: slice
-    theta_KE: slice
-    theta_KN_prime: slice
-    size: int
 
 
 class SPIDController(Controller):
@@ -451,7 +186,7 @@ class SPIDController(Controller):
         actuator = {
             name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields[4:])
         }
-        self._slices = _Slices(
+        self._slices = StateSlices(
             v=head.v,
             z=head.z,
             theta_J=head.theta_J,
