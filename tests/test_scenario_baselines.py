@@ -20,9 +20,6 @@ from rled_control.arm.ik import inverse_kinematics
 from rled_control.config.registry import DEFAULT_CONTROLLER, UnknownControllerError
 from rled_control.controllers import (
     BUILT_IN,
-    AdaptiveJacobianCascade,
-    ApproximateJacobianController,
-    TakegakiArimotoPD,
 )
 from rled_control.errors import ConfigError
 from rled_control.scenario import (
@@ -40,11 +37,6 @@ REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
 #: The built-in controllers, as rled_control.controllers lists them (the one list).
 NAMES = tuple(entry.name for entry in BUILT_IN)
-CLASSES = {
-    "adaptive_jacobian_cascade": AdaptiveJacobianCascade,
-    "approximate_jacobian": ApproximateJacobianController,
-    "ta_pd": TakegakiArimotoPD,
-}
 
 
 @cache
@@ -69,7 +61,7 @@ def write_config(tmp_path: Path, scenario: Scenario, horizon: float = 0.5) -> Pa
 def test_the_registry_lists_the_built_in_controllers_and_one_oracle() -> None:
     """The built-in list is registered in its order, SP-ID first; only ta_pd reads the truth."""
     assert [entry.name for entry in controller_types()] == list(NAMES)
-    assert len(NAMES) == 4 and NAMES[0] == DEFAULT_CONTROLLER
+    assert NAMES[0] == DEFAULT_CONTROLLER and "ta_pd" in NAMES
     assert [entry.name for entry in controller_types() if entry.reads_true_model] == ["ta_pd"]
     assert "ORACLE" in controller_type("ta_pd").summary
     assert all(entry.from_spid is not None for entry in controller_types())
@@ -79,16 +71,19 @@ def test_the_registry_lists_the_built_in_controllers_and_one_oracle() -> None:
 def test_each_baseline_runs_from_a_config_and_from_python(name: str, tmp_path: Path) -> None:
     """The derived scenario's YAML loads back equal, builds the baseline, and simulates.
 
-    Only the oracle's controller reaches the true model.
+    The controller is its own package's law; only a type that declares ``reads_true_model``
+    (the oracle) reaches the true model.
     """
     path = write_config(tmp_path, derived(name))
     scenario = load_scenario(path)
     assert scenario.controller.type == name
     resolved = scenario.resolve()
     controller = resolved.controller()
-    assert isinstance(controller, CLASSES[name]) and controller.name == name
+    entry = controller_type(name)
+    package = entry.section.__module__.rsplit(".", 1)[0]  # rled_control.controllers.NAME
+    assert type(controller).__module__.startswith(package + ".") and controller.name == name
     reaches = any(isinstance(obj, FORBIDDEN) for obj in _reachable(controller))
-    assert reaches == (name == "ta_pd")
+    assert reaches == entry.reads_true_model
     result = simulate(resolved, progress=False)
     assert result.record.controller.type == name and not result.truncated
     assert result.error_norm[-1] < result.error_norm[0]  # it moves towards the target

@@ -7,6 +7,7 @@ of a test only (the registry is copied and restored by ``monkeypatch``).
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -201,3 +202,43 @@ def test_register_refuses_a_taken_name_and_a_mismatched_section() -> None:
         register(_toy_type().__class__(**{**vars(_toy_type()), "summary": "another"}))
     with pytest.raises(ValueError, match="Literal\\['other'\\]"):
         register(ControllerType("other", "x", ToyConfig, _resolve_toy, ToyController))
+
+
+@pytest.mark.usefixtures("isolated_registry")
+def test_a_plug_in_registers_like_a_built_in_and_joins_compare_by_declaration() -> None:
+    """A plug-in registers after the built-ins and ``compared`` puts it in compare's default.
+
+    compare's default set is read from the registry, so no list is edited.
+    """
+    from rled_control.config.registry import compared_controllers, register_controller
+    from rled_control.controllers import BUILT_IN
+
+    built_in = [entry.name for entry in BUILT_IN]
+    assert [entry.name for entry in controller_types()] == built_in
+    assert "toy" not in compared_controllers()
+    toy = dataclasses.replace(_toy_type(), compared=True)
+    assert register_controller(toy) is toy
+    assert [entry.name for entry in controller_types()] == [*built_in, "toy"]
+    assert compared_controllers()[-1] == "toy"
+    assert compared_controllers()[:-1] == tuple(e.name for e in BUILT_IN if e.compared)
+
+
+def test_the_old_scenario_module_paths_warn_and_give_the_moved_modules() -> None:
+    """The old ``rled_control.scenario.*`` controller paths give the moved modules, and warn.
+
+    The DeprecationWarning names where each module lives now.
+    """
+    import importlib
+    import sys
+
+    from rled_control._moved import MOVED_MODULES
+    from rled_control.controllers.spid import config
+
+    old = [name for name in MOVED_MODULES if name.startswith("rled_control.scenario.")]
+    assert len(old) == 7
+    for name in old:
+        sys.modules.pop(name, None)
+        with pytest.warns(DeprecationWarning, match=f"{name} moved to {MOVED_MODULES[name]}"):
+            module = importlib.import_module(name)
+        assert module is importlib.import_module(MOVED_MODULES[name])
+    assert importlib.import_module("rled_control.scenario.spid") is config

@@ -15,7 +15,7 @@ To add a first-class controller NAME (six files):
    and ``controllers/NAME/config.py`` (its ``ControllerType``);
 2. one line in :data:`BUILT_IN`;
 3. its test, ``tests/test_NAME.py``;
-4. its doc page (a section of ``docs/CONTROLLERS.md``).
+4. its doc entry (a row of the README's controller table, with its rule from SP-ID).
 
 Nothing else names it: ``compare``, ``check``, sweeps, the scenario schema and the tests that
 walk every controller read the registry (``compared``, ``stability_result``,
