@@ -95,7 +95,9 @@ def test_laws_know_no_yaml_and_configs_know_no_scenario() -> None:
 
 def test_the_config_layer_imports_neither_controllers_nor_scenario() -> None:
     """``rled_control.config`` sits below both (the built-ins are imported by name only)."""
-    for path in (ROOT / "config").glob("*.py"):
+    paths = sorted((ROOT / "config").glob("*.py"))
+    assert {path.stem for path in paths} >= {"values", "registry"}
+    for path in paths:
         imports = _module_imports(path)
         above = ("rled_control.controllers", "rled_control.scenario")
         assert not [name for name in imports if _under(name, above)], path
