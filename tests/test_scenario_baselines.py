@@ -17,10 +17,9 @@ import pytest
 import yaml
 
 from rled_control.arm.ik import inverse_kinematics
+from rled_control.config.registry import DEFAULT_CONTROLLER, UnknownControllerError
 from rled_control.controllers import (
-    AdaptiveJacobianCascade,
-    ApproximateJacobianController,
-    TakegakiArimotoPD,
+    BUILT_IN,
 )
 from rled_control.errors import ConfigError
 from rled_control.scenario import (
@@ -31,18 +30,13 @@ from rled_control.scenario import (
     scenario_for,
     simulate,
 )
-from rled_control.scenario.registry import UnknownControllerError
 from tests.test_cli_run import run_cli
 from tests.test_spid import FORBIDDEN, _reachable
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
-NAMES = ("spid", "adaptive_jacobian_cascade", "approximate_jacobian", "ta_pd")
-CLASSES = {
-    "adaptive_jacobian_cascade": AdaptiveJacobianCascade,
-    "approximate_jacobian": ApproximateJacobianController,
-    "ta_pd": TakegakiArimotoPD,
-}
+#: The built-in controllers, as rled_control.controllers lists them (the one list).
+NAMES = tuple(entry.name for entry in BUILT_IN)
 
 
 @cache
@@ -64,9 +58,10 @@ def write_config(tmp_path: Path, scenario: Scenario, horizon: float = 0.5) -> Pa
     return path
 
 
-def test_the_registry_lists_the_four_controllers_and_one_oracle() -> None:
-    """SP-ID and the three baselines are registered; only ta_pd reads the true model."""
+def test_the_registry_lists_the_built_in_controllers_and_one_oracle() -> None:
+    """The built-in list is registered in its order, SP-ID first; only ta_pd reads the truth."""
     assert [entry.name for entry in controller_types()] == list(NAMES)
+    assert NAMES[0] == DEFAULT_CONTROLLER and "ta_pd" in NAMES
     assert [entry.name for entry in controller_types() if entry.reads_true_model] == ["ta_pd"]
     assert "ORACLE" in controller_type("ta_pd").summary
     assert all(entry.from_spid is not None for entry in controller_types())
@@ -76,16 +71,19 @@ def test_the_registry_lists_the_four_controllers_and_one_oracle() -> None:
 def test_each_baseline_runs_from_a_config_and_from_python(name: str, tmp_path: Path) -> None:
     """The derived scenario's YAML loads back equal, builds the baseline, and simulates.
 
-    Only the oracle's controller reaches the true model.
+    The controller is its own package's law; only a type that declares ``reads_true_model``
+    (the oracle) reaches the true model.
     """
     path = write_config(tmp_path, derived(name))
     scenario = load_scenario(path)
     assert scenario.controller.type == name
     resolved = scenario.resolve()
     controller = resolved.controller()
-    assert isinstance(controller, CLASSES[name]) and controller.name == name
+    entry = controller_type(name)
+    package = entry.section.__module__.rsplit(".", 1)[0]  # rled_control.controllers.NAME
+    assert type(controller).__module__.startswith(package + ".") and controller.name == name
     reaches = any(isinstance(obj, FORBIDDEN) for obj in _reachable(controller))
-    assert reaches == (name == "ta_pd")
+    assert reaches == entry.reads_true_model
     result = simulate(resolved, progress=False)
     assert result.record.controller.type == name and not result.truncated
     assert result.error_norm[-1] < result.error_norm[0]  # it moves towards the target

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -59,6 +59,9 @@ class StabilityReport:
         others: the loops linearised at the other points tested (``frozen_at="both"``).
         refined: the conditions with each supremum maximised locally from its worst samples,
             and (42c) for SP-ID (:mod:`rled_control.analysis.condition_refinement`), or ``None``.
+        stability_result: which result of the paper the conditions are for this type's
+            gains (the type's declared ``stability_result``): ``"theorem"`` (the whole loop)
+            or ``"lemma"`` (step 1 alone, with I = I_d).
     """
 
     scenario: str | None
@@ -68,6 +71,7 @@ class StabilityReport:
     local: LinearisedLoop
     others: tuple[LinearisedLoop, ...] = ()
     refined: RefinedConditions | None = None
+    stability_result: Literal["theorem", "lemma"] = "lemma"
 
     @property
     def conditions_hold(self) -> bool | None:
@@ -152,8 +156,8 @@ class StabilityReport:
         return lines
 
     def _which(self) -> str:
-        if self.controller == "spid":
-            return "These are the Theorem's conditions for SP-ID's gains."
+        if self.stability_result == "theorem":
+            return f"These are the Theorem's conditions for {self.controller}'s gains."
         return (
             f"For {self.controller} these are the Lemma's (step 1 alone, with I = I_d), which "
             "its PI current loop does not guarantee."
@@ -236,7 +240,7 @@ def check_stability(
     resolved = scenario if isinstance(scenario, ResolvedScenario) else scenario.resolve()
     plant = resolved.plant()
     controller = resolved.controller()
-    law = getattr(controller, "desired_current_law", None)
+    law = controller.desired_current_law
     conditions = (
         None
         if law is None
@@ -279,4 +283,5 @@ def check_stability(
         local=loops[0],
         others=tuple(loops[1:]),
         refined=refined,
+        stability_result=resolved.controller_type.stability_result,
     )

@@ -3,7 +3,7 @@ r"""The scenario schema: the sections of a scenario YAML file as immutable pydan
 A :class:`Scenario` names the *true* system (the arm's URDF, its motors and damping, paper
 eqs. 4-5), the controller with its own sections (``controller: {type: spid, gains: ...,
 estimates: ..., bounds: ..., saturation: ...}``; each type's section is registered in
-:mod:`rled_control.scenario.registry`), the initial state, the task-space target
+:mod:`rled_control.config.registry`), the initial state, the task-space target
 :math:`X_d`, and how to integrate. Validation here is structural (keys, types, signs); what
 depends on the arm is checked by :mod:`rled_control.scenario.resolution`.
 
@@ -32,16 +32,13 @@ from pydantic import (
     model_validator,
 )
 
-from rled_control.errors import InvalidParameterError
-from rled_control.integration.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
-from rled_control.plant.camera import Camera
-from rled_control.scenario.registry import (
+from rled_control.config.registry import (
     DEFAULT_CONTROLLER,
     ControllerConfig,
     UnknownControllerError,
     controller_type,
 )
-from rled_control.scenario.values import (
+from rled_control.config.values import (
     ConfigSection,
     Damping,
     NonNegativeReal,
@@ -55,6 +52,9 @@ from rled_control.scenario.values import (
     key_path,
     show,
 )
+from rled_control.errors import InvalidParameterError
+from rled_control.integration.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
+from rled_control.plant.camera import Camera
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -388,7 +388,7 @@ class Scenario(ConfigSection):
         joint_limits: hard stops at the URDF's joint limits (on unless switched off).
         controller: the controller and its own sections, ``{type: NAME, ...}``; for the
             default ``spid``: gains, initial estimates, projection bounds, saturated function
-            (:class:`rled_control.scenario.spid.SPIDConfig`). A YAML file may instead give
+            (:class:`rled_control.controllers.spid.config.SPIDConfig`). A YAML file may instead give
             those four SP-ID sections at the top level (the form before ``controller:``).
         initial_state: q(0) or X(0).
         target: the task-space set point X_d.  # [m]
