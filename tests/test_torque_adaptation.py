@@ -1,17 +1,15 @@
 """The opt-in θ̂_K law (13c) ``torque_adaptation="complete"`` (DESIGN.md section 11).
 
-Checked here: the paper configs run exactly as on main (the option is off by default), the
-compiled kernel refuses the option with its reason (the Python path runs it), the scenario
+Checked here: the compiled kernel refuses the option with its reason (the Python path runs it), the scenario
 key, the option's validation and that the controller's derived laws keep it. Its Lyapunov
-identity V̇₂ = −W₂ + (item 3) along runs is in tests/test_lyapunov.py.
+identity V̇₂ = −W₂ + (item 3) along runs is in tests/test_lyapunov.py; that the default is
+the paper's (13) exactly is checked against the hand-written reference of the law in
+tests/test_spid_reference.py.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,47 +24,6 @@ from rled_control.simulation import run_closed_loop
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
-MAIN = Path("/work/main")
-
-#: A short run of a config, its series written to an .npz (run by the worktree and by main).
-RUN_SCRIPT = """
-import sys, dataclasses, numpy as np
-from rled_control.scenario.loading import load_scenario
-from rled_control.simulation import run_closed_loop
-resolved = load_scenario(sys.argv[1]).resolve()
-settings = dataclasses.replace(resolved.simulation, mode=sys.argv[3], backend="python")
-result = run_closed_loop(
-    resolved.plant(), resolved.controller(), resolved.q0, 0.3, settings, progress=False
-)
-np.savez(sys.argv[2], q=result.q, qd=result.qd, I=result.I, u=result.u, I_d=result.I_d,
-         theta_K=result.theta_K, theta_J=result.theta_J)
-"""
-
-
-def _run_with(code_root: Path, config: str, out: Path, mode: str) -> dict[str, np.ndarray]:
-    environment = {**os.environ, "PYTHONPATH": str(code_root)}
-    subprocess.run(
-        [sys.executable, "-c", RUN_SCRIPT, str(CONFIGS / config), str(out), mode],
-        check=True,
-        env=environment,
-        cwd=str(code_root),
-        timeout=120,
-    )
-    with np.load(out) as archive:
-        return {name: archive[name] for name in archive.files}
-
-
-@pytest.mark.slow
-@pytest.mark.skipif(not (MAIN / "rled_control").is_dir(), reason="needs the main checkout")
-@pytest.mark.parametrize(
-    ("config", "mode"), [("paper_case1.yaml", "sampled"), ("paper_case2.yaml", "continuous")]
-)
-def test_paper_configs_run_bit_for_bit_as_on_main(config: str, mode: str, tmp_path: Path) -> None:
-    """The paper configs' trajectories equal main's to the bit (the option is off)."""
-    here = _run_with(ROOT, config, tmp_path / "here.npz", mode)
-    main = _run_with(MAIN, config, tmp_path / "main.npz", mode)
-    for name, series in main.items():
-        np.testing.assert_array_equal(here[name], series, err_msg=name)
 
 
 def _complete(config: str = "paper_case1.yaml") -> tuple[object, SPIDController]:
