@@ -1,9 +1,9 @@
 """The opt-in θ̂_K law (13c) ``torque_adaptation="complete"`` (DESIGN.md section 11).
 
-Checked here: the compiled kernel refuses the option with its reason (the Python path runs it), the scenario
-key, the option's validation and that the controller's derived laws keep it. Its Lyapunov
-identity V̇₂ = −W₂ + (item 3) along runs is in tests/test_lyapunov.py; that the default is
-the paper's (13) exactly is checked against the hand-written reference of the law in
+Checked here: the compiled kernel refuses the option with its reason (the Python path runs it), the
+scenario key, the option's validation and that the controller's derived laws keep it. Its Lyapunov
+identity V̇₂ = −W₂ + (item 3) along runs is in tests/test_lyapunov.py; that the default is the
+paper's (13) exactly is checked against the hand-written reference of the law in
 tests/test_spid_reference.py.
 """
 
