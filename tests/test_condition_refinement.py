@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from rled_control.analysis.along_run import closed_loop_states
 from rled_control.analysis.condition_refinement import RefinedConditions, refine_conditions
 from rled_control.analysis.conditions import sufficient_conditions
-from rled_control.analysis.lyapunov import closed_loop_states, lyapunov_terms
+from rled_control.analysis.lyapunov import lyapunov_terms
 from rled_control.analysis.stability import check_stability
 from rled_control.scenario import ResolvedScenario
 from rled_control.scenario.loading import load_scenario

@@ -17,13 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rled_control.analysis.lyapunov import (
-    ARGUMENT_COMPLETE,
-    along_run,
-    closed_loop_rhs,
-    closed_loop_states,
-    lyapunov_terms,
-)
+from rled_control.analysis.along_run import along_run, closed_loop_states
+from rled_control.analysis.lyapunov import ARGUMENT_COMPLETE, closed_loop_rhs, lyapunov_terms
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.spid import SPIDController
 from rled_control.scenario import ResolvedScenario

@@ -36,8 +36,9 @@ So, exactly, at every state,
     \dot V_2 &= -W_2 + \text{gain\_weight} + \text{rate\_approximation} + \text{stops}
         + \text{voltage\_limit} + \text{actuator\_cross}.
 
-:func:`along_run` checks both along a trajectory: :math:`\dot V` is the derivative of V
-along the closed-loop right-hand side at each state (a fourth-order difference of V along
+:func:`rled_control.analysis.along_run.along_run` checks both along a trajectory: :math:`\dot V` is
+the derivative of V along the closed-loop right-hand side at each state (a fourth-order difference
+of V along
 :math:`f(x)`, so no integration error enters), and the central difference of V along the
 recorded trajectory is reported beside it. The true system (M, C, g, B, J, K_N, L, R, K_E,
 θ_J) enters V and W; the controller never sees it.
@@ -61,13 +62,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ARGUMENT_COMPLETE",
-    "AlongRun",
+    "LyapunovModel",
+    "centred_model",
     "LyapunovTerms",
-    "along_run",
     "closed_loop_rhs",
-    "closed_loop_states",
+    "lyapunov_model",
     "lyapunov_terms",
-    "negative_intervals",
+    "terms_at",
 ]
 
 #: Largest relative residual for which an argument counts as complete (issue 22).
@@ -115,7 +116,7 @@ def _vector(value: ArrayLike, size: int) -> Array:
 
 
 @dataclass(frozen=True)
-class _Model:
+class LyapunovModel:
     """What V and W read: the true plant, the controller's law and gains, the true θ_J."""
 
     plant: RLEDPlant
@@ -140,7 +141,7 @@ def closed_loop_rhs(plant: RLEDPlant, controller: SPIDController) -> Callable[[A
     return rhs
 
 
-def _parts(model: _Model, x: Array) -> dict[str, object]:
+def _parts(model: LyapunovModel, x: Array) -> dict[str, object]:
     """The common quantities of V and W at the state x."""
     plant, controller = model.plant, model.controller
     n, split = plant.n, plant.state_size
@@ -192,7 +193,7 @@ def _gains(controller: SPIDController) -> dict[str, Array]:
     return sized
 
 
-def _lyapunov_values(model: _Model, x: Array) -> tuple[float, float]:
+def lyapunov_values(model: LyapunovModel, x: Array) -> tuple[float, float]:
     """(V₁, V₂) at x."""
     plant, controller = model.plant, model.controller
     arm, actuators = plant.arm, plant.actuators
@@ -272,18 +273,21 @@ def lyapunov_terms(
         InvalidParameterError: a state or θ_J of the wrong size, or a centred evaluation of
             the paper's law.
     """
-    model = _model(plant, controller, theta_J)
+    model = lyapunov_model(plant, controller, theta_J)
     state = np.asarray(x, dtype=float)
     if rest_configuration is not None:
-        model = _centred(model, state[None, :], rest_configuration)
+        model = centred_model(model, state[None, :], rest_configuration)
     if state.shape != (plant.state_size + controller.state_size,):
         raise InvalidParameterError(
             "x", state.shape, f"must be ({plant.state_size + controller.state_size},)"
         )
-    return _terms(model, state)
+    return terms_at(model, state)
 
 
-def _model(plant: RLEDPlant, controller: SPIDController, theta_J: ArrayLike) -> _Model:
+def lyapunov_model(
+    plant: RLEDPlant, controller: SPIDController, theta_J: ArrayLike
+) -> LyapunovModel:
+    """The true system, the controller and its gains, as V and W need them (θ_J: the truth)."""
     from rled_control.controllers.spid import SPIDController
 
     if not isinstance(controller, SPIDController):
@@ -296,10 +300,11 @@ def _model(plant: RLEDPlant, controller: SPIDController, theta_J: ArrayLike) -> 
     if theta.shape != (controller.l,):
         raise InvalidParameterError("theta_J", theta.tolist(), f"must be ({controller.l},)")
     complete = controller.desired_current_law.torque_adaptation == "complete"
-    return _Model(plant, controller, theta, complete, _gains(controller))
+    return LyapunovModel(plant, controller, theta, complete, _gains(controller))
 
 
-def _terms(model: _Model, x: Array) -> LyapunovTerms:
+def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
+    """V, W and every named term of the module docstring at the closed-loop state ``x``."""
     plant, controller = model.plant, model.controller
     arm, actuators = plant.arm, plant.actuators
     n, split = plant.n, plant.state_size
@@ -403,7 +408,7 @@ def _terms(model: _Model, x: Array) -> LyapunovTerms:
     ):
         error = estimate - truth
         cross += float(np.sum(I_tilde * signal * error)) + float(np.sum(error * rate / gain))
-    V1, V2 = _lyapunov_values(model, x)
+    V1, V2 = lyapunov_values(model, x)
     return LyapunovTerms(
         V1=V1,
         V2=V2,
@@ -419,272 +424,9 @@ def _terms(model: _Model, x: Array) -> LyapunovTerms:
     )
 
 
-def closed_loop_states(
-    plant: RLEDPlant,
-    controller: SPIDController,
-    q0: ArrayLike,
-    horizon: float,
-    *,
-    rate: float = 200.0,
-    method: str = "LSODA",
-    rtol: float = 1e-9,
-    atol: float = 1e-11,
-) -> tuple[Array, Array]:
-    """Integrate the closed loop from rest at q0 (DESIGN A9); the full states at ``rate`` Hz.
-
-    :class:`~rled_control.results.result.SimulationResult` records the estimates but not v and z,
-    which V₁ needs: this integrates the same right-hand side (the Python path's,
-    :func:`closed_loop_rhs`) with SciPy's ``solve_ivp`` and keeps every state.
-
-    Returns:
-        (times (N,), states (N, 3n + state_size)).
-
-    Raises:
-        InvalidParameterError: a horizon or rate that is not positive and finite.
-        RuntimeError: the solver failed (its message).
-    """
-    from scipy.integrate import solve_ivp
-
-    if not (math.isfinite(horizon) and horizon > 0.0):
-        raise InvalidParameterError("horizon", horizon, "must be positive and finite")
-    if not (math.isfinite(rate) and rate > 0.0):
-        raise InvalidParameterError("rate", rate, "must be positive and finite [Hz]")
-    n = plant.n
-    rhs = closed_loop_rhs(plant, controller)
-    x0 = np.concatenate(
-        (plant.pack_state(q0, np.zeros(n), np.zeros(n)), controller.initial_state())
-    )
-    count = int(math.floor(horizon * rate + 1e-9)) + 1
-    times = np.linspace(0.0, (count - 1) / rate, count)
-    solution = solve_ivp(
-        lambda _t, x: rhs(x),
-        (0.0, float(times[-1])),
-        x0,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        t_eval=times,
-    )
-    if not solution.success:
-        raise RuntimeError(f"the closed loop's integration failed: {solution.message}")
-    return np.asarray(solution.t), np.asarray(solution.y.T)
-
-
-@dataclass(frozen=True)
-class AlongRun:
-    """dV/dt against −W + the named terms along a trajectory (:func:`along_run`).
-
-    Every array has one entry per state. ``V*_dot`` is the derivative along the right-hand
-    side at each state; ``V2_dot_trajectory`` the central difference of V₂ along the states.
-
-    Attributes:
-        times: (N,). [s]
-        terms: the :class:`LyapunovTerms` per state, as arrays of (N,).
-        V1_dot: dV₁/dt. [W]
-        V2_dot: dV₂/dt. [W]
-        V2_dot_trajectory: np.gradient of V₂ over the times (N,). [W]
-        complete: whether the law is the complete-argument one (no item-1 term).
-        rest: the rest (q*, z*) V is centred at (item 2), or ``None`` (the paper's origin).
-    """
-
-    times: Array
-    terms: dict[str, Array]
-    V1_dot: Array
-    V2_dot: Array
-    V2_dot_trajectory: Array
-    complete: bool
-    rest: tuple[Array, Array] | None = None
-
-    def pull_minimum(self, fraction: float = 0.25) -> float:
-        """Min of (24)'s ratio over the last ``fraction`` of the states (``nan``: none)."""
-        tail = self.terms["pull_ratio"][int((1.0 - fraction) * self.times.size) :]
-        finite = tail[np.isfinite(tail)]
-        return float(np.min(finite)) if finite.size else math.nan
-
-    @property
-    def scale(self) -> float:
-        """The residuals' reference, max |W₂| along the run [W]."""
-        return max(float(np.max(np.abs(self.terms["W2"]))), np.finfo(float).tiny)
-
-    def residual(self, *names: str, function: str = "V2") -> float:
-        """Max |dV/dt − (−W + the named terms)| / max |W₂|, for V₁ or V₂."""
-        if function == "V2":
-            gap = self.V2_dot + self.terms["W2"]
-        else:
-            gap = self.V1_dot + self.terms["W1"]
-        for name in names:
-            gap = gap - self.terms[name]
-        return float(np.max(np.abs(gap))) / self.scale
-
-    def size(self, name: str) -> float:
-        """Max |term| / max |W₂|."""
-        return float(np.max(np.abs(self.terms[name]))) / self.scale
-
-    def reverses(self, name: str) -> int:
-        """States where W₂ > 0 but the term exceeds it: −W₂ + term > 0 (it turns V₂ up)."""
-        W2, term = self.terms["W2"], self.terms[name]
-        return int(np.count_nonzero((W2 > 0.0) & (term > W2)))
-
-    @property
-    def V2_terms(self) -> tuple[str, ...]:
-        """The named terms of dV₂/dt (module docstring)."""
-        return ("gain_weight", "rate_approximation", "stops", "voltage_limit", "actuator_cross")
-
-    @property
-    def V1_terms(self) -> tuple[str, ...]:
-        """The named terms of dV₁/dt."""
-        return ("gain_weight", "current_coupling", "stops")
-
-    @property
-    def trajectory_agreement(self) -> float:
-        """Max |ΔV₂/Δt along the states − dV₂/dt| / max |W₂| (inner states only)."""
-        inner = slice(1, -1)
-        gap = self.V2_dot_trajectory[inner] - self.V2_dot[inner]
-        return float(np.max(np.abs(gap))) / self.scale if gap.size else 0.0
-
-    def format(self) -> str:
-        """The check as text (``rled-control check --along-run``)."""
-        law = (
-            "the complete-argument torque law (torque_adaptation: complete)"
-            if self.complete
-            else "the paper's law (13)"
-        )
-        if self.rest is not None:
-            law += (
-                f"; V centred at the rest q* = {np.round(self.rest[0], 4).tolist()}, "
-                f"z* = −K_I⁻¹g(q*) = {np.round(self.rest[1], 4).tolist()} (item 2)"
-            )
-        lines = [
-            f"Lyapunov check along the run: {self.times.size} states over "
-            f"[{self.times[0]:.3g}, {self.times[-1]:.3g}] s, {law}.",
-            "  dV/dt: the derivative of V along the closed-loop right-hand side at each state; "
-            "the central difference of V₂ along the states agrees with it to "
-            f"{self.trajectory_agreement:.2g} of max |W₂| (sampling error of the states).",
-            f"  max |W₂| = {self.scale:.4g} W; named terms, max |term| / max |W₂|:",
-            f"    item 1, derivative of V₁'s K̂_N⁻¹ weights (missing from (23)): "
-            f"{self.size('gain_weight'):.3g}"
-            + ("  (none: constant weights)" if self.complete else ""),
-            f"    item 3, Ĩᵀ L (İ_d,used − İ_d) (İ_d with ė ≈ Ĵ q̇, missing from (42)): "
-            f"{self.size('rate_approximation'):.3g}",
-            f"    hard stops yᵀτ_stop: {self.size('stops'):.3g}; voltage limit "
-            f"Ĩᵀ(u_applied − u): {self.size('voltage_limit'):.3g}; actuator cross terms "
-            f"((37)-(40) cancel them): {self.size('actuator_cross'):.3g}",
-            f"    where W₂ > 0, the item-1 term exceeds it at {self.reverses('gain_weight')} "
-            f"and the item-3 term at {self.reverses('rate_approximation')} of the "
-            f"{self.times.size} states",
-            f"  residual of dV₂/dt = −W₂ as (45) states it: {self.residual():.3g}",
-            f"  residual with the item-1 term: {self.residual('gain_weight'):.3g}",
-            f"  residual with the item-1 and item-3 terms: "
-            f"{self.residual('gain_weight', 'rate_approximation'):.3g}",
-            f"  V₁ (Ĩ enters as yᵀK_N Ĩ): residual of (22) {self.residual(function='V1'):.3g}, "
-            f"with its named terms {self.residual(*self.V1_terms, function='V1'):.3g}",
-            f"Lyapunov residual along the run: {self.residual(*self.V2_terms):.3g}",
-        ]
-        complete = self.residual(*self.V2_terms) <= ARGUMENT_COMPLETE
-        lines.append(
-            "  (every term of dV₂/dt accounted for)"
-            if complete
-            else f"  (ABOVE {ARGUMENT_COMPLETE:g}: a term of dV₂/dt is not accounted for)"
-        )
-        if not self.complete:
-            lines.append(
-                "  the paper's argument is incomplete while θ̂_K adapts: the item-1 term has "
-                "no sign and is not covered by its conditions"
-            )
-        lines.append(
-            "  (24) along the run, min over its last quarter of [k_p pᵀK_N K̂_N⁻¹p + pᵀg]/"
-            f"((k_p + 1)‖s‖²): {self.pull_minimum():.4g}"
-            + (" (g − g(q*) centred at the rest)" if self.rest is not None else "")
-            + " (a k_0 > 0 needs it positive everywhere)"
-        )
-        for name in ("W1", "W2"):
-            intervals = negative_intervals(self.times, self.terms[name])
-            total = sum(stop - start for start, stop in intervals)
-            shown = ", ".join(f"[{start:.3g}, {stop:.3g}]" for start, stop in intervals[:8])
-            more = f" and {len(intervals) - 8} more" if len(intervals) > 8 else ""
-            label = "W₁" if name == "W1" else "W₂"
-            lines.append(
-                f"  {label} < 0 on {len(intervals)} intervals, {total:.3g} s in all"
-                + (f": {shown}{more} s" if intervals else "")
-            )
-        return "\n".join(lines)
-
-
-def negative_intervals(times: Array, values: Array) -> list[tuple[float, float]]:
-    """The sample intervals [t_first, t_last] where ``values`` < 0 (consecutive samples)."""
-    negative = np.asarray(values) < 0.0
-    intervals: list[tuple[float, float]] = []
-    start: int | None = None
-    for index, flag in enumerate(negative):
-        if flag and start is None:
-            start = index
-        if not flag and start is not None:
-            intervals.append((float(times[start]), float(times[index - 1])))
-            start = None
-    if start is not None:
-        intervals.append((float(times[start]), float(times[-1])))
-    return intervals
-
-
-def along_run(
-    plant: RLEDPlant,
-    controller: SPIDController,
-    theta_J: ArrayLike,
-    times: ArrayLike,
-    states: ArrayLike,
-    *,
-    step: float = DIRECTION_STEP,
-    centred_at_rest: bool = False,
-    rest_configuration: ArrayLike | None = None,
-) -> AlongRun:
-    """Evaluate the identities of the module docstring at every state of a trajectory.
-
-    Args:
-        plant: the true plant.
-        controller: the SP-ID controller that ran.
-        theta_J: the true θ_J (l,). [m]
-        times: (N,) increasing. [s]
-        states: (N, 3n + state_size) closed-loop states (:func:`closed_loop_states`).
-        step: time step of the difference along the right-hand side. [s]
-        centred_at_rest: centre V at the rest (item 2, DESIGN.md section 11): z by
-            z* = −K_I⁻¹ g(q*) and P by P(q) − P(q*) − g(q*)ᵀ(q − q*); only for the complete
-            law (the paper's weights K_N K̂_N⁻¹ would move z* with θ̂_K).
-        rest_configuration: q* (default: the true inverse kinematics of the target seeded
-            at the last state's q).
-
-    Raises:
-        InvalidParameterError: shapes that do not match, fewer than 3 states, a centred
-            check of the paper's law, or an unreachable target.
-    """
-    model = _model(plant, controller, theta_J)
-    if centred_at_rest:
-        model = _centred(model, np.asarray(states, dtype=float), rest_configuration)
-    t = np.asarray(times, dtype=float)
-    x = np.asarray(states, dtype=float)
-    size = plant.state_size + controller.state_size
-    if x.ndim != 2 or x.shape != (t.size, size) or t.size < 3:
-        raise InvalidParameterError(
-            "states", x.shape, f"must be (N ≥ 3, {size}) with N = len(times) = {t.size}"
-        )
-    rhs = closed_loop_rhs(plant, controller)
-    rows = [_terms(model, state) for state in x]
-    terms = {name: np.array([getattr(row, name) for row in rows]) for name in LyapunovTerms._fields}
-    V1_dot, V2_dot = np.empty(t.size), np.empty(t.size)
-    weights = ((1.0, -2.0), (-8.0, -1.0), (8.0, 1.0), (-1.0, 2.0))  # (weight, offset)
-    for index, state in enumerate(x):
-        direction = rhs(state)
-        total = np.zeros(2)
-        for weight, offset in weights:
-            total += weight * np.array(_lyapunov_values(model, state + offset * step * direction))
-        V1_dot[index], V2_dot[index] = total / (12.0 * step)
-    trajectory = np.gradient(terms["V2"], t)
-    rest = None
-    if model.rest_q is not None and model.rest_z is not None:
-        rest = (model.rest_q, model.rest_z)
-    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete, rest)
-
-
-def _centred(model: _Model, states: Array, rest_configuration: ArrayLike | None) -> _Model:
+def centred_model(
+    model: LyapunovModel, states: Array, rest_configuration: ArrayLike | None
+) -> LyapunovModel:
     """The model with V centred at the rest (q*, z* = −K_I⁻¹ g(q*)) (item 2)."""
     import dataclasses
 

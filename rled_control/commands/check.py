@@ -10,7 +10,7 @@ scenario, or both) and the report names it, and the verdict line ``stable`` or `
 
 ``--along-run`` (SP-ID only) also simulates the scenario (the Python path's right-hand side,
 every state kept, ``--along-run-rate`` Hz) and checks the Lyapunov identities along it
-(:func:`rled_control.analysis.lyapunov.along_run`): dV₂/dt against −W₂ and the named terms the
+(:func:`rled_control.analysis.along_run.along_run`): dV₂/dt against −W₂ and the named terms the
 paper's (23) and (42) leave out, printing ``Lyapunov residual along the run: <number>`` and
 the intervals where W < 0.
 
@@ -117,12 +117,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _along_run(scenario: object, rate: float, horizon: float | None, centred: bool = False) -> str:
-    """Simulate the scenario and format :func:`rled_control.analysis.lyapunov.along_run`.
+    """Simulate the scenario and format :func:`rled_control.analysis.along_run.along_run`.
 
     Raises:
         InvalidParameterError: the scenario's controller is not SP-ID.
     """
-    from rled_control.analysis.lyapunov import along_run, closed_loop_states
+    from rled_control.analysis.along_run import along_run, closed_loop_states
     from rled_control.controllers.spid import SPIDController
     from rled_control.errors import InvalidParameterError
     from rled_control.scenario import ResolvedScenario
