@@ -25,6 +25,7 @@ figure whose data the run has (:func:`available_figures`).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -332,11 +333,15 @@ def save_figures(
         names: a subset of :data:`FIGURES` to write (default: :func:`available_figures`).
 
     Returns:
-        The files written, in :data:`FIGURES` order.
+        The files written, in :data:`FIGURES` order. Each is written to a temporary file and
+        renamed onto its name (:func:`rled_control.files.write_atomically`).
 
     Raises:
         KeyError: an unknown figure name (the message lists the valid ones).
+        OSError: a file cannot be written (the previous file of that name is left as it was).
     """
+    from rled_control.files import write_atomically
+
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     selected = available_figures(result) if names is None else list(names)
@@ -347,6 +352,7 @@ def save_figures(
     for name in selected:
         figure = FIGURES[name](result)
         path = folder / f"{name}.png"
-        figure.savefig(path, dpi=dpi)
+        # whole or not at all: a full disk leaves the previous figure, never a cut-short PNG
+        write_atomically(path, partial(figure.savefig, dpi=dpi, format="png"))
         written.append(path)
     return written

@@ -34,7 +34,12 @@ carrying the time, the state and the partial :class:`SimulationResult`. An inter
 (``KeyboardInterrupt``: Ctrl-C) raises :class:`~rled_control.errors.SimulationInterruptedError`
 (itself a ``KeyboardInterrupt``) carrying the same, so the samples already computed are kept;
 its result's :attr:`~SimulationResult.divergence` has a reason that starts with
-``"interrupted"``.
+``"interrupted"``. For a caller that holds the stop signals
+(:func:`~rled_control.interrupts.hold_signals` with ``held=False``, as ``rled-control run``
+does), the setup, the integration and the continuous mode's recording stop at once and keep
+what they computed, and from the end of the integration on
+(:func:`~rled_control.interrupts.hold_from_here`) everything else waits for the record to be
+complete: the sampled mode's copy of its rows, the result's arrays.
 
 Which code computes the loop is ``settings.backend``
 (:func:`rled_control.compiled.selection.choose_backend`): by default the compiled kernel of
@@ -75,6 +80,7 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
+from rled_control.interrupts import hold_from_here, interruptible
 from rled_control.plant import Measurement, RLEDPlant
 from rled_control.record import RunRecord, ScenarioRecord
 from rled_control.record_size import (
@@ -221,6 +227,7 @@ class _Loop:
     recorder: _Recorder
     bar: Any
     kernel: CompiledLoop | None = None  # the compiled loop, or None for the Python path
+    progress: bool | None = None  # the progress setting, for the recording's bar
 
 
 def run_closed_loop(
@@ -348,6 +355,7 @@ def run_closed_loop(
         recorder,
         bar,
         backend.loop,
+        progress,
     )
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -511,10 +519,21 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
     except KeyboardInterrupt as caught:
         interrupt = caught  # states[:index] are complete (index moves only after a block is stored)
     finally:
+        hold_from_here()  # a caller's hold waits from here, except while recording
+        bar.close()
         recorder = loop.recorder
         start = recorder.count
         try:
-            _record_states(plant, controller, times[:index], states[:index], recorder, loop.kernel)
+            with interruptible(), _progress_bar(loop.progress, index) as recording:
+                _record_states(
+                    plant,
+                    controller,
+                    times[:index],
+                    states[:index],
+                    recorder,
+                    loop.kernel,
+                    recording,
+                )
         except KeyboardInterrupt as late:
             # while recording: the record ends with the batches done
             interrupt = interrupt if interrupt is not None else late
@@ -527,6 +546,18 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
         raise _Interrupted(float(times[last]), states[last].copy()) from interrupt
 
 
+def _progress_bar(progress: bool | None, samples: int) -> Any:
+    """The recording's progress bar over ``samples`` (shown as the integration's is)."""
+    return tqdm(
+        total=samples,
+        unit=" samples",
+        desc="recording",
+        delay=PROGRESS_DELAY if progress is None else 0.0,
+        disable=progress is False,
+        leave=False,
+    )
+
+
 def _record_states(
     plant: RLEDPlant,
     controller: Controller,
@@ -534,15 +565,17 @@ def _record_states(
     states: np.ndarray,
     recorder: _Recorder,
     kernel: CompiledLoop | None = None,
+    bar: Any = None,
 ) -> None:
     """Measure the recorded closed-loop states and evaluate the controller on all of them.
 
     In batches of :data:`RECORD_BATCH` samples, each added to the recorder whole: an
     interrupt leaves the batches done, and the temporaries stay the size of one batch. With
     ``kernel`` the compiled loop evaluates them (:func:`rled_control.compiled.drive.record_states`).
+    ``bar`` (a tqdm bar, or None) advances by each batch.
     """
     if kernel is not None:
-        record_states(kernel, controller, times, states, recorder, RECORD_BATCH)
+        record_states(kernel, controller, times, states, recorder, RECORD_BATCH, bar)
         return
     split = plant.state_size
     limit = plant.actuators.voltage_limit
@@ -560,6 +593,8 @@ def _record_states(
             times[start : start + RECORD_BATCH], batch, output.desired_current, voltage, estimates
         )
         recorder.controller_state = np.array(controller_states[-1])
+        if bar is not None:
+            bar.update(block.shape[0])
 
 
 def _rk4(
@@ -686,6 +721,7 @@ def _run_sampled(loop: _Loop) -> None:
         last = recorded - 1
         raise _Interrupted(float(record_t[last]), record_x[last].copy()) from interrupt
     finally:
+        hold_from_here()  # the rows are complete: a caller's hold waits until they are stored
         records = (record_t, record_x, record_X, record_I_d, record_u)
         _store_sampled_records(loop.recorder, controller, n, split, records, recorded)
         if camera is not None:

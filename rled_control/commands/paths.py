@@ -90,9 +90,16 @@ def check_output_file(path: Path, what: str) -> Path:
 
 
 def write_text(path: Path, text: str, what: str) -> Path:
-    """Write ``text`` to ``path``; an OSError becomes :class:`OutputPathError`."""
+    """Write ``text`` to ``path`` whole or not at all; an OSError becomes :class:`OutputPathError`.
+
+    The text goes to a temporary file beside ``path``, renamed onto it once complete
+    (:func:`rled_control.files.write_atomically`): a full disk leaves the previous file (or
+    none), never an empty or cut-short one.
+    """
+    from rled_control.files import write_bytes_atomically
+
     try:
-        path.write_text(text, encoding="utf-8")
+        write_bytes_atomically(path, text.encode("utf-8"))
     except OSError as error:
         raise OutputPathError(path, what, error.strerror or str(error)) from None
     return path

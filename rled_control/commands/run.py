@@ -37,7 +37,13 @@ Before anything is written, the output folder, the ``--html`` file and the size 
 record (:mod:`rled_control.record_size`) are checked: a problem is a one-line error, exit
 status 2. Interrupted (Ctrl-C, or SIGTERM), the run writes the record computed so far
 (``result.npz``, ``summary.json`` with ``interrupted: {time, signal}``, then the figures),
-and exits 130 (SIGINT) or 143 (SIGTERM); see :mod:`rled_control.commands.signals`.
+and exits 130 (SIGINT) or 143 (SIGTERM); see :mod:`rled_control.commands.signals`. That
+holds in every phase: while setting up, simulating and recording, the signal stops the run
+at once and what was computed is kept; once the record is complete (the end of the
+integration, or of the recording) the signal waits, with a notice, until ``result.npz`` and
+``summary.json`` are written, and the exit status is then 130 / 143
+(:mod:`rled_control.interrupts`; a second signal stops at once, losing the record being
+written). The figures stop at once (the record is on disk by then).
 
 Exit status: 0 the target was reached; :data:`NOT_REACHED` (3) the run ended without
 reaching it (a warning says why); 1 the loop diverged or the solver stalled; 2 bad input (a
@@ -75,6 +81,7 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
+from rled_control.interrupts import hold_signals, interruptible
 
 if TYPE_CHECKING:
     from rled_control.record_size import RecordSize
@@ -92,6 +99,11 @@ RESULT_FILE = "result.npz"
 SUMMARY_FILE = "summary.json"
 #: File name of the scenario that was run, inside the output folder.
 SCENARIO_FILE = "scenario.yaml"
+#: What a run says when a stop signal arrives while its record is completed or written.
+HELD_NOTICE = (
+    "rled-control run: {signal} received while the record is completed and written; "
+    "stopping once it is (a second signal stops at once, losing it)"
+)
 
 __all__ = [
     "NOT_REACHED",
@@ -298,7 +310,10 @@ def write_outputs(
     """Write ``result.npz``, ``summary.json`` and the PNG figures (unless ``figures`` is false).
 
     The figures come last, and ``summary.json`` is written again with their names: an
-    interrupt while plotting costs only figures. ``extra`` entries are merged into the
+    interrupt while plotting costs only figures (inside a hold of the stop signals, the
+    figures are an :func:`~rled_control.interrupts.interruptible` region). Every file is
+    written to a temporary name and renamed once complete: a full disk leaves no cut-short
+    file. ``extra`` entries are merged into the
     summary's entries of the same name (the command's ``interrupted.signal``, say).
 
     Raises:
@@ -326,7 +341,8 @@ def write_outputs(
     write_summary()
     if figures:
         try:
-            files.extend(save_figures(result, out_dir))
+            with interruptible():  # the record is written: an interrupt costs only figures
+                files.extend(save_figures(result, out_dir))
         except OSError as error:
             raise OutputPathError(out_dir, "figures", error.strerror or str(error)) from None
         write_summary()
@@ -405,34 +421,39 @@ def run(args: argparse.Namespace) -> int:
         flush=True,
     )
     progress = False if args.no_progress else None
-    try:
-        result = simulate(resolved, progress=progress)
-    except SimulationInterruptedError as error:
-        return _report_interrupted(error, out_dir, args)
-    except SimulationDivergedError as error:
-        what = (
-            "the solver stalled"
-            if isinstance(error, SimulationStalledError)
-            else ("the closed loop diverged")
-        )
-        print(
-            f"rled-control run: {what} at t = {error.time:.6g} s: {error.reason}", file=sys.stderr
-        )
-        partial = error.result
-        if partial is not None:
-            n = partial.q.shape[1]
-            state = np.asarray(error.state, dtype=float)
-            print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
-            print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
-            print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
-            summary, files = write_outputs(partial, out_dir, not args.no_figures)
-            print(format_summary(summary))
-            print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
-        return 1
-    summary, files = write_outputs(result, out_dir, not args.no_figures)
-    print(format_summary(summary))
-    names = ", ".join([scenario_path.name] + [path.name for path in files])
-    print(f"\nwrote {names} to {out_dir}/")
+    # Ctrl-C / SIGTERM stop at once while simulating and keep what was computed; once the
+    # record is complete, they wait until it is written (rled_control.interrupts)
+    with hold_signals(HELD_NOTICE, held=False):
+        try:
+            result = simulate(resolved, progress=progress)
+        except SimulationInterruptedError as error:
+            return _report_interrupted(error, out_dir, args)
+        except SimulationDivergedError as error:
+            what = (
+                "the solver stalled"
+                if isinstance(error, SimulationStalledError)
+                else ("the closed loop diverged")
+            )
+            print(
+                f"rled-control run: {what} at t = {error.time:.6g} s: {error.reason}",
+                file=sys.stderr,
+            )
+            partial = error.result
+            if partial is not None:
+                n = partial.q.shape[1]
+                state = np.asarray(error.state, dtype=float)
+                print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
+                print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
+                print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
+                summary, files = write_outputs(partial, out_dir, not args.no_figures)
+                print(format_summary(summary))
+                print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
+            return 1
+        summary, files = write_outputs(result, out_dir, not args.no_figures)
+        print(format_summary(summary))
+        names = ", ".join([scenario_path.name] + [path.name for path in files])
+        print(f"\nwrote {names} to {out_dir}/", flush=True)
+    # a signal held while the record was written has stopped the command here (130 / 143)
     status = 0
     if not summary.get("reached"):
         from rled_control.diagnosis import REASONS

@@ -28,6 +28,7 @@ import numpy as np
 from rled_control.compiled.loop import DIVERGED, FINISHED, CompiledLoop
 from rled_control.controllers.base import Controller
 from rled_control.early_stop import Diverged, Interrupted, Stalled, check_state
+from rled_control.interrupts import hold_from_here
 from rled_control.plant import Measurement
 from rled_control.settings import SimulationSettings
 
@@ -61,10 +62,12 @@ def record_states(
     states: np.ndarray,
     recorder: Any,
     batch: int,
+    bar: Any = None,
 ) -> None:
     """Add the recorded states' outputs (X, I_d, applied u, estimates) to ``recorder``.
 
-    In batches of ``batch`` samples, each added whole (``simulation._record_states``).
+    In batches of ``batch`` samples, each added whole (``simulation._record_states``);
+    ``bar`` (a tqdm bar, or None) advances by each batch.
     """
     n, split = loop.n, loop.plant_size
     for start in range(0, times.size, batch):
@@ -74,6 +77,8 @@ def record_states(
         estimates = controller.estimates_many(block[:, split:])
         recorder.add_many(times[start : start + batch], measured, desired, voltage, estimates)
         recorder.controller_state = np.array(block[-1, split:])
+        if bar is not None:
+            bar.update(block.shape[0])
 
 
 def store_sampled_records(
@@ -189,4 +194,5 @@ def run_sampled(
         last_row = recorded - 1
         raise Interrupted(float(records[0][last_row]), records[1][last_row].copy()) from interrupt
     finally:
+        hold_from_here()  # the rows are complete: a caller's hold waits until they are stored
         store_sampled_records(recorder, controller, n, split, records, recorded)
