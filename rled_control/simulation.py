@@ -228,6 +228,7 @@ class _Loop:
     bar: Any
     kernel: CompiledLoop | None = None  # the compiled loop, or None for the Python path
     progress: bool | None = None  # the progress setting, for the recording's bar
+    started: float = 0.0  # time.perf_counter() at the run's start, for the recording's bar
 
 
 def run_closed_loop(
@@ -356,6 +357,7 @@ def run_closed_loop(
         bar,
         backend.loop,
         progress,
+        clock,
     )
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -524,7 +526,8 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
         recorder = loop.recorder
         start = recorder.count
         try:
-            with interruptible(), _progress_bar(loop.progress, index) as recording:
+            elapsed = time.perf_counter() - loop.started
+            with interruptible(), _progress_bar(loop.progress, index, elapsed) as recording:
                 _record_states(
                     plant,
                     controller,
@@ -546,13 +549,18 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
         raise _Interrupted(float(times[last]), states[last].copy()) from interrupt
 
 
-def _progress_bar(progress: bool | None, samples: int) -> Any:
-    """The recording's progress bar over ``samples`` (shown as the integration's is)."""
+def _progress_bar(progress: bool | None, samples: int, elapsed: float) -> Any:
+    """The recording's progress bar over ``samples``, shown as the integration's is.
+
+    With ``progress`` None it appears once the run (``elapsed`` [s] of it before the
+    recording) has taken :data:`PROGRESS_DELAY` s of wall time: at once after a long
+    integration.
+    """
     return tqdm(
         total=samples,
         unit=" samples",
         desc="recording",
-        delay=PROGRESS_DELAY if progress is None else 0.0,
+        delay=max(PROGRESS_DELAY - elapsed, 0.0) if progress is None else 0.0,
         disable=progress is False,
         leave=False,
     )
