@@ -168,8 +168,8 @@ def test_sigint_while_the_python_path_writes_keeps_the_complete_record(tmp_path:
     finally:
         child.kill()
     assert code == 130, child.stderr
-    assert "SIGINT received while the record is completed and written" in child.stderr
     result, summary = _complete_record(tmp_path / "o", horizon)
+    assert "SIGINT received while the record is completed and written" in child.stderr
     assert not result.truncated and result.t[-1] == pytest.approx(horizon)
     assert summary["simulated_time"] == pytest.approx(horizon)
     assert summary["backend"] == "python" and summary["interrupted"] is None
@@ -188,8 +188,8 @@ def test_sigterm_while_the_compiled_path_writes_keeps_the_complete_record(tmp_pa
     finally:
         child.kill()
     assert code == 143, child.stderr
-    assert "SIGTERM received while the record is completed and written" in child.stderr
     result, summary = _complete_record(tmp_path / "o", horizon)
+    assert "SIGTERM received while the record is completed and written" in child.stderr
     assert not result.truncated and result.t[-1] == pytest.approx(horizon)
     assert summary["backend"] == "compiled"
 
@@ -215,7 +215,7 @@ def test_a_signal_while_the_partial_record_is_written_keeps_it(tmp_path: Path) -
         child.kill()
     assert code == 130, child.stderr
     assert "writing the partial record" in child.stderr
-    assert "SIGINT received while the record is completed and written" in child.stderr
     result, summary = _complete_record(tmp_path / "o", horizon)
+    assert "SIGINT received while the record is completed and written" in child.stderr
     assert result.truncated and result.interrupted and 0.0 < result.t[-1] < horizon
     assert summary["interrupted"]["signal"] == "SIGINT"  # type: ignore[index]
