@@ -8,6 +8,7 @@ explains it as attributes, and its message names what was wrong and what is vali
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -110,6 +111,50 @@ class InvalidParameterError(RLEDControlError, ValueError):
         self.value = value
         self.requirement = requirement
         super().__init__(f"invalid {name} = {value!r}: {requirement}")
+
+
+class SampleCountError(InvalidParameterError):
+    """A run's horizon and rate give more samples than a run can count (int64 counters).
+
+    Its ``name`` is ``"horizon"``; the message gives the count, the bound and both ways to
+    fit (see :func:`rled_control.settings.check_sample_counts`).
+
+    Attributes:
+        horizon: the horizon [s].
+        rate_name: the setting of the rate, ``"output_rate"`` or ``"sample_rate"``.
+        rate: its value [Hz].
+        samples: horizon × rate, the samples it would count.
+        max_samples: the bound on a count.
+        max_horizon: the longest horizon at this rate [s].
+        max_rate: the highest rate at this horizon [Hz].
+    """
+
+    def __init__(
+        self,
+        *,
+        horizon: float,
+        rate_name: str,
+        rate: float,
+        samples: float,
+        max_samples: int,
+    ) -> None:
+        self.horizon = horizon
+        self.rate_name = rate_name
+        self.rate = rate
+        self.samples = samples
+        self.max_samples = max_samples
+        self.max_horizon = max_samples / rate
+        self.max_rate = max_samples / horizon
+        what = "output samples" if rate_name == "output_rate" else "controller samples"
+        count = f"{samples:.3g}" if math.isfinite(samples) else "more than 1.8e+308 (an overflow)"
+        super().__init__(
+            "horizon",
+            horizon,
+            f"{horizon:g} s at {rate_name} {rate:g} Hz is {count} {what}; a run counts "
+            f"at most 2^62 = {max_samples:.3g} samples (int64 counters): a horizon of at "
+            f"most {self.max_horizon:.3g} s at this rate, or {rate_name} at most "
+            f"{self.max_rate:.3g} Hz at this horizon",
+        )
 
 
 class OutsideBoundsError(InvalidParameterError):

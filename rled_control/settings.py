@@ -30,7 +30,10 @@ from rled_control.errors import InvalidParameterError
 
 __all__ = [
     "BACKENDS",
+    "MAX_RATE",
+    "MAX_SAMPLES",
     "MIN_HORIZON",
+    "check_sample_counts",
     "MODES",
     "SOLVERS",
     "MeasurementNoise",
@@ -62,6 +65,19 @@ BACKENDS = ("auto", "compiled", "python")
 #: meaningful run is shorter; and far above the scales where the solvers stop working (LSODA
 #: never leaves t = 0 for a horizon of 1e-300 s, and the output grid rounds times to 1e-12 s).
 MIN_HORIZON = 1e-6  # [s]
+
+#: Most samples a run counts: output samples (horizon × output rate) and, in sampled mode,
+#: controller samples (horizon × sample rate). The counts are int64 in the code that uses
+#: them (the compiled kernel's sample index, NumPy's array sizes and ``arange``), so they
+#: must stay below 2^63; 2^62 leaves room for the few rows added to a count (the horizon
+#: itself, the recorder's spare row). Long before it, the record-size check
+#: (:mod:`rled_control.record_size`) refuses a record that would not fit in memory; this
+#: bound is for the counts that memory does not limit (controller samples) and for a
+#: product that is not even a finite number (``1e308 × 1000``).
+MAX_SAMPLES = 2**62
+#: Highest sample or output rate [Hz]: MAX_SAMPLES samples in MIN_HORIZON, so that a run of
+#: the shortest horizon can still count its samples (4.61e24 Hz).
+MAX_RATE = MAX_SAMPLES / MIN_HORIZON  # [Hz]
 
 
 @dataclass(frozen=True)
@@ -105,6 +121,33 @@ def require_horizon(value: float) -> float:
             "horizon", value, f"must be finite and at least {MIN_HORIZON:g} s (MIN_HORIZON)"
         )
     return number
+
+
+def check_sample_counts(horizon: float, settings: SimulationSettings) -> None:
+    """Refuse a horizon whose sample counts at these settings exceed :data:`MAX_SAMPLES`.
+
+    The counts: output samples, horizon × :attr:`SimulationSettings.recorded_rate`, and in
+    sampled mode controller samples, horizon × ``sample_rate``.
+
+    Raises:
+        SampleCountError: a count above :data:`MAX_SAMPLES` (an ``InvalidParameterError``
+            named ``horizon``, with the longest horizon and the highest rate that fit).
+    """
+    from rled_control.errors import SampleCountError
+
+    rates = [("output_rate", settings.recorded_rate)]
+    if settings.mode == "sampled":
+        rates.append(("sample_rate", settings.sample_rate))
+    for name, rate in rates:
+        samples = float(horizon) * rate  # inf when the product overflows
+        if not samples <= MAX_SAMPLES:
+            raise SampleCountError(
+                horizon=float(horizon),
+                rate_name=name,
+                rate=rate,
+                samples=samples,
+                max_samples=MAX_SAMPLES,
+            )
 
 
 @dataclass(frozen=True)
@@ -190,6 +233,15 @@ class SimulationSettings:
             "max_evaluations_per_second",
         ):
             object.__setattr__(self, name, require_positive(name, getattr(self, name)))
+        for name in ("sample_rate", "output_rate"):
+            if getattr(self, name) > MAX_RATE:
+                raise InvalidParameterError(
+                    name,
+                    getattr(self, name),
+                    f"must be at most {MAX_RATE:.3g} Hz (MAX_RATE: 2^62 samples, the most a "
+                    f"run counts, in the shortest horizon {MIN_HORIZON:g} s), got "
+                    f"{getattr(self, name):g} Hz",
+                )
         object.__setattr__(
             self,
             "max_joint_velocity",

@@ -95,6 +95,7 @@ from rled_control.settings import (
     SOLVERS,
     MeasurementNoise,
     SimulationSettings,
+    check_sample_counts,
     require_horizon,
 )
 
@@ -200,8 +201,13 @@ def record_size(
     controller's entries. :func:`run_closed_loop` checks it against the memory available
     before it allocates anything (:func:`rled_control.record_size.check_record_size`).
     Arguments as there.
+
+    Raises:
+        SampleCountError: the horizon and the rates give more samples than a run counts
+            (:func:`rled_control.settings.check_sample_counts`).
     """
     settings = SimulationSettings() if settings is None else settings
+    check_sample_counts(horizon, settings)
     controller_state = np.asarray(controller.initial_state(), dtype=float)
     return estimate_record_size(
         horizon=horizon,

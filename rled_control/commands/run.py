@@ -368,6 +368,23 @@ def _size_of(resolved: ResolvedScenario) -> RecordSize:
     return size
 
 
+def _check_horizon_option(horizon: float, scenario: Any) -> None:
+    """Refuse a ``--horizon`` whose sample counts at the scenario's rates no run can count.
+
+    Raises:
+        UsageError: a count above :data:`~rled_control.settings.MAX_SAMPLES`
+            (:func:`~rled_control.settings.check_sample_counts`); the message names
+            ``--horizon``, its value and the longest horizon that fits.
+    """
+    from rled_control.errors import SampleCountError
+    from rled_control.settings import check_sample_counts
+
+    try:
+        check_sample_counts(horizon, scenario.simulation.settings())
+    except SampleCountError as error:
+        raise UsageError(f"--horizon {horizon:g}: {error.requirement}") from None
+
+
 def _report_interrupted(
     error: SimulationInterruptedError, out_dir: Path, args: argparse.Namespace
 ) -> int:
@@ -402,6 +419,7 @@ def run(args: argparse.Namespace) -> int:
 
     scenario, default_name = scenario_from_arguments(args)
     if args.horizon is not None:
+        _check_horizon_option(float(args.horizon), scenario)
         scenario = scenario.model_copy(update={"horizon": float(args.horizon)})
     source = config_source(args) if args.config is not None else None
     # every check before anything is written: the model (reach, inertias), the record's size,

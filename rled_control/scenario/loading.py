@@ -238,7 +238,9 @@ def _config_error(error: ValidationError, data: Any, source: str | None) -> Conf
     problems = []
     for item in error.errors(include_url=False):
         subpath = (item.get("ctx") or {}).get("subpath", "")
-        problems.append((_loc_path(item["loc"]) + subpath, _error_message(item, data)))
+        # a whole-scenario check names its key by the subpath alone (".horizon" -> horizon)
+        path = _loc_path(item["loc"]) + subpath if item["loc"] else subpath.lstrip(".")
+        problems.append((path or "(top level)", _error_message(item, data)))
     path, message = problems[0]
     if len(problems) > 1:
         others = "; ".join(f"{p}: {m}" for p, m in problems[1:])

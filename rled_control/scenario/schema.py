@@ -54,7 +54,12 @@ from rled_control.scenario.values import (
     key_path,
     show,
 )
-from rled_control.settings import MIN_HORIZON, MeasurementNoise, SimulationSettings
+from rled_control.settings import (
+    MIN_HORIZON,
+    MeasurementNoise,
+    SimulationSettings,
+    check_sample_counts,
+)
 
 if TYPE_CHECKING:
     from rled_control.actuators import Actuators
@@ -417,6 +422,15 @@ class Scenario(ConfigSection):
                 "horizon", f"must be at least {MIN_HORIZON:g} s (MIN_HORIZON), got {value:g}"
             )
         return value
+
+    @model_validator(mode="after")
+    def _countable(self) -> Scenario:
+        """The horizon's sample counts at the simulation's rates fit a run's counters."""
+        try:
+            check_sample_counts(self.horizon, self.simulation.settings())
+        except InvalidParameterError as error:
+            raise config_value_error("horizon", error.requirement, ".horizon") from None
+        return self
 
     # ------------------------------------------------------------------ from an arm
     @classmethod
