@@ -1,4 +1,4 @@
-"""The bounded YAML loader (rled_control.safe_yaml) and every YAML read of the package.
+"""The bounded YAML loader (rled_control.support.safe_yaml) and every YAML read of the package.
 
 A "billion laughs" document (nine levels of nine aliases: 9⁹ ≈ 3.9·10⁸ strings in 500 bytes)
 given to ``rled-control run`` and ``rled-control sweep`` must be refused at load: exit 2 with
@@ -19,8 +19,13 @@ import pytest
 import yaml
 
 from rled_control.errors import ConfigError
-from rled_control.safe_yaml import MAX_EXPANDED_NODES, BoundedLoader, YAMLAliasError, load_yaml
 from rled_control.scenario.loading import parse_yaml
+from rled_control.support.safe_yaml import (
+    MAX_EXPANDED_NODES,
+    BoundedLoader,
+    YAMLAliasError,
+    load_yaml,
+)
 from rled_control.sweep.spec import SweepSpecError, load_sweep_spec
 
 REPO = Path(__file__).resolve().parent.parent

@@ -37,7 +37,13 @@ Before anything is written, the output folder, the ``--html`` file and the size 
 record (:mod:`rled_control.results.record_size`) are checked: a problem is a one-line error, exit
 status 2. Interrupted (Ctrl-C, or SIGTERM), the run writes the record computed so far
 (``result.npz``, ``summary.json`` with ``interrupted: {time, signal}``, then the figures),
-and exits 130 (SIGINT) or 143 (SIGTERM); see :mod:`rled_control.commands.signals`.
+and exits 130 (SIGINT) or 143 (SIGTERM); see :mod:`rled_control.commands.signals`. That
+holds in every phase: while setting up, simulating and recording, the signal stops the run
+at once and what was computed is kept; once the record is complete (the end of the
+integration, or of the recording) the signal waits, with a notice, until ``result.npz`` and
+``summary.json`` are written, and the exit status is then 130 / 143
+(:mod:`rled_control.support.interrupts`; a second signal stops at once, losing the record being
+written). The figures stop at once (the record is on disk by then).
 
 Exit status: 0 the target was reached; :data:`NOT_REACHED` (3) the run ended without
 reaching it (a warning says why); 1 the loop diverged or the solver stalled; 2 bad input (a
@@ -77,6 +83,7 @@ from rled_control.errors import (
     SimulationStalledError,
 )
 from rled_control.results.summary import summarize
+from rled_control.support.interrupts import hold_signals, interruptible
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -95,6 +102,11 @@ RESULT_FILE = "result.npz"
 SUMMARY_FILE = "summary.json"
 #: File name of the scenario that was run, inside the output folder.
 SCENARIO_FILE = "scenario.yaml"
+#: What a run says when a stop signal arrives while its record is completed or written.
+HELD_NOTICE = (
+    "rled-control run: {signal} received while the record is completed and written; "
+    "stopping once it is (a second signal stops at once, losing it)"
+)
 
 __all__ = [
     "NOT_REACHED",
@@ -272,9 +284,12 @@ def write_outputs(
     """Write ``result.npz``, ``summary.json`` and the PNG figures (unless ``figures`` is false).
 
     The figures come last, and ``summary.json`` is written again with their names: an
-    interrupt while plotting costs only figures. ``extra`` entries are merged into the
-    summary's entries of the same name (the command's ``interrupted.signal``, say). ``arm``
-    (the resolved scenario's) spares the summary reloading the URDF.
+    interrupt while plotting costs only figures (inside a hold of the stop signals, the
+    figures are an :func:`~rled_control.support.interrupts.interruptible` region). Every file is
+    written to a temporary name and renamed once complete: a full disk leaves no cut-short
+    file. ``extra`` entries are merged into the summary's entries of the same name (the
+    command's ``interrupted.signal``, say). ``arm`` (the resolved scenario's) spares the
+    summary reloading the URDF.
 
     Raises:
         OutputPathError: a file cannot be written (the system's reason).
@@ -301,7 +316,8 @@ def write_outputs(
     write_summary()
     if figures:
         try:
-            files.extend(save_figures(result, out_dir))
+            with interruptible():  # the record is written: an interrupt costs only figures
+                files.extend(save_figures(result, out_dir))
         except OSError as error:
             raise OutputPathError(out_dir, "figures", error.strerror or str(error)) from None
         write_summary()
@@ -325,6 +341,23 @@ def _size_of(resolved: ResolvedScenario) -> RecordSize:
         size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()
     )
     return size
+
+
+def _check_horizon_option(horizon: float, scenario: Any) -> None:
+    """Refuse a ``--horizon`` whose sample counts at the scenario's rates no run can count.
+
+    Raises:
+        UsageError: a count above :data:`~rled_control.simulation.settings.MAX_SAMPLES`
+            (:func:`~rled_control.simulation.settings.check_sample_counts`); the message names
+            ``--horizon``, its value and the longest horizon that fits.
+    """
+    from rled_control.errors import SampleCountError
+    from rled_control.simulation.settings import check_sample_counts
+
+    try:
+        check_sample_counts(horizon, scenario.simulation.settings())
+    except SampleCountError as error:
+        raise UsageError(f"--horizon {horizon:g}: {error.requirement}") from None
 
 
 def _report_interrupted(
@@ -361,6 +394,7 @@ def run(args: argparse.Namespace) -> int:
 
     scenario, default_name = scenario_from_arguments(args)
     if args.horizon is not None:
+        _check_horizon_option(float(args.horizon), scenario)
         scenario = scenario.model_copy(update={"horizon": float(args.horizon)})
     source = config_source(args) if args.config is not None else None
     # every check before anything is written: the model (reach, inertias), the record's size,
@@ -380,34 +414,41 @@ def run(args: argparse.Namespace) -> int:
         flush=True,
     )
     progress = False if args.no_progress else None
-    try:
-        result = simulate(resolved, progress=progress)
-    except SimulationInterruptedError as error:
-        return _report_interrupted(error, out_dir, args)
-    except SimulationDivergedError as error:
-        what = (
-            "the solver stalled"
-            if isinstance(error, SimulationStalledError)
-            else ("the closed loop diverged")
-        )
-        print(
-            f"rled-control run: {what} at t = {error.time:.6g} s: {error.reason}", file=sys.stderr
-        )
-        partial = error.result
-        if partial is not None:
-            n = partial.q.shape[1]
-            state = np.asarray(error.state, dtype=float)
-            print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
-            print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
-            print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
-            summary, files = write_outputs(partial, out_dir, not args.no_figures, arm=resolved.arm)
-            print(format_summary(summary))
-            print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
-        return 1
-    summary, files = write_outputs(result, out_dir, not args.no_figures, arm=resolved.arm)
-    print(format_summary(summary))
-    names = ", ".join([scenario_path.name] + [path.name for path in files])
-    print(f"\nwrote {names} to {out_dir}/")
+    # Ctrl-C / SIGTERM stop at once while simulating and keep what was computed; once the
+    # record is complete, they wait until it is written (rled_control.support.interrupts)
+    with hold_signals(HELD_NOTICE, held=False):
+        try:
+            result = simulate(resolved, progress=progress)
+        except SimulationInterruptedError as error:
+            return _report_interrupted(error, out_dir, args)
+        except SimulationDivergedError as error:
+            what = (
+                "the solver stalled"
+                if isinstance(error, SimulationStalledError)
+                else ("the closed loop diverged")
+            )
+            print(
+                f"rled-control run: {what} at t = {error.time:.6g} s: {error.reason}",
+                file=sys.stderr,
+            )
+            partial = error.result
+            if partial is not None:
+                n = partial.q.shape[1]
+                state = np.asarray(error.state, dtype=float)
+                print(f"  q  = {state[:n].tolist()} rad", file=sys.stderr)
+                print(f"  qd = {state[n : 2 * n].tolist()} rad/s", file=sys.stderr)
+                print(f"  I  = {state[2 * n : 3 * n].tolist()} A", file=sys.stderr)
+                summary, files = write_outputs(
+                    partial, out_dir, not args.no_figures, arm=resolved.arm
+                )
+                print(format_summary(summary))
+                print(f"partial record written to {out_dir}/ ({len(files)} files)", file=sys.stderr)
+            return 1
+        summary, files = write_outputs(result, out_dir, not args.no_figures, arm=resolved.arm)
+        print(format_summary(summary))
+        names = ", ".join([scenario_path.name] + [path.name for path in files])
+        print(f"\nwrote {names} to {out_dir}/", flush=True)
+    # a signal held while the record was written has stopped the command here (130 / 143)
     status = 0
     if not summary.get("reached"):
         from rled_control.results.diagnosis import REASONS

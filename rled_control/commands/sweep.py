@@ -36,7 +36,7 @@ from rled_control.commands.arm_options import (
     add_arm_arguments,
 )
 from rled_control.errors import RLEDControlError
-from rled_control.safe_yaml import YAMLAliasError, load_yaml
+from rled_control.support.safe_yaml import YAMLAliasError, load_yaml
 
 #: The spec fields the axis options set.
 _AXIS_OPTIONS = ("seeds", "kinematic_error", "actuator_error", "targets", "targets_seed", "mode")

@@ -13,9 +13,9 @@ load its result. A failed build is remembered under the same key with the compil
 so that each process does not try again (delete the entry's ``.json`` to retry).
 
 The cache runs code, so it is used only when it is the user's alone
-(:mod:`rled_control.cache_trust`): the folder, the entry and the library must be owned by the
-current user and not writable by group or others. Otherwise, and when a cached library does
-not load (an ``ImportError``), the kernel is unavailable with that reason, and a
+(:mod:`rled_control.support.cache_trust`): the folder, the entry and the library must be owned by
+the current user and not writable by group or others. Otherwise, and when a cached library does not
+load (an ``ImportError``), the kernel is unavailable with that reason, and a
 :class:`~rled_control.errors.CacheWarning` says it too: the run takes the Python path. A
 read-only cache (a shared, prepared one) is used as it is when it holds the kernel (without
 the lock, which cannot be created there, and which no writer needs: nobody can write it);
@@ -47,8 +47,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from rled_control.cache_trust import check_trusted, private_mode
 from rled_control.errors import CacheWarning, CompiledBackendUnavailableError, UntrustedCacheError
+from rled_control.support.cache_trust import check_trusted, private_mode
 
 __all__ = [
     "KERNEL_SOURCE",

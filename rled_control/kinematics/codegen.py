@@ -9,7 +9,7 @@ Two backends evaluate the same straight-line program:
 
 Cache entries are JSON files named by a SHA-256 key of everything the code depends on. An
 entry is trusted only if its folder, file and library are the user's alone
-(:mod:`rled_control.cache_trust`, checked by :mod:`rled_control.kinematics.regressor`), its
+(:mod:`rled_control.support.cache_trust`, checked by :mod:`rled_control.kinematics.regressor`), its
 format version, key and payload checksum match, the compiled library's checksum matches, and
 the loaded code reproduces the reference values stored with it; anything else is rebuilt.
 """
@@ -35,8 +35,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.cache_trust import private_mode
 from rled_control.errors import RLEDControlError
+from rled_control.support.cache_trust import private_mode
 
 if TYPE_CHECKING:
     import sympy as sp
@@ -474,7 +474,7 @@ def write_entry(directory: Path, key: str, payload: Mapping[str, Any]) -> None:
     """Write cache entry ``key`` atomically (concurrent writers are safe).
 
     A folder created here is made writable by its owner alone (the cache is read only when
-    it is, :mod:`rled_control.cache_trust`).
+    it is, :mod:`rled_control.support.cache_trust`).
     """
     if not directory.is_dir():
         directory.mkdir(parents=True, exist_ok=True)

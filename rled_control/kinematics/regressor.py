@@ -15,7 +15,7 @@ symbolically once per chain (:mod:`rled_control.kinematics.symbolic`), turned in
 code and cached on disk (:mod:`rled_control.kinematics.codegen`).
 
 The cache holds code that runs here, so it is used only when the folder, the entry and its
-compiled library are the user's alone (:mod:`rled_control.cache_trust`). Otherwise the
+compiled library are the user's alone (:mod:`rled_control.support.cache_trust`). Otherwise the
 regressor is generated again without the cache, as with ``cache_dir=False``, and a
 :class:`~rled_control.errors.CacheWarning` names the path: the run goes on (the regressor
 has no other path to fall back to, and generating it again takes seconds), and nothing is
@@ -43,10 +43,10 @@ from typing import Any, Protocol
 import numpy as np
 
 from rled_control.arm.urdf import read_urdf_file
-from rled_control.cache_trust import check_trusted
 from rled_control.errors import CacheWarning, InvalidParameterError, UntrustedCacheError
 from rled_control.kinematics import codegen
 from rled_control.kinematics.chain import SerialChain, parse_chain
+from rled_control.support.cache_trust import check_trusted
 
 Array = np.ndarray
 

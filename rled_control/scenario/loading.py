@@ -28,8 +28,8 @@ from pydantic import ValidationError
 from rled_control.config.registry import DEFAULT_CONTROLLER
 from rled_control.config.values import key_path, show
 from rled_control.errors import ConfigError
-from rled_control.safe_yaml import BoundedLoader, YAMLAliasError
 from rled_control.scenario.schema import Scenario, section_at
+from rled_control.support.safe_yaml import BoundedLoader, YAMLAliasError
 
 __all__ = [
     "OLD_FORM_SECTIONS",
@@ -43,7 +43,7 @@ __all__ = [
 class _StrictLoader(BoundedLoader):
     """A YAML loader that rejects duplicate keys (PyYAML keeps the last one silently).
 
-    A :class:`~rled_control.safe_yaml.BoundedLoader`: aliases that expand the document
+    A :class:`~rled_control.support.safe_yaml.BoundedLoader`: aliases that expand the document
     beyond its bound are refused too.
     """
 
@@ -75,7 +75,7 @@ def parse_yaml(text: str, source: str | None = None) -> Any:
     """Parse YAML text strictly; raise ConfigError naming the line.
 
     Duplicate keys are errors, and so are aliases that expand the document beyond
-    :data:`~rled_control.safe_yaml.MAX_EXPANDED_NODES` nodes (a "billion laughs" file).
+    :data:`~rled_control.support.safe_yaml.MAX_EXPANDED_NODES` nodes (a "billion laughs" file).
     """
     try:
         return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
@@ -249,7 +249,9 @@ def _config_error(error: ValidationError, data: Any, source: str | None) -> Conf
     problems = []
     for item in error.errors(include_url=False):
         subpath = (item.get("ctx") or {}).get("subpath", "")
-        problems.append((_loc_path(item["loc"]) + subpath, _error_message(item, data)))
+        # a whole-scenario check names its key by the subpath alone (".horizon" -> horizon)
+        path = _loc_path(item["loc"]) + subpath if item["loc"] else subpath.lstrip(".")
+        problems.append((path or "(top level)", _error_message(item, data)))
     path, message = problems[0]
     if len(problems) > 1:
         others = "; ".join(f"{p}: {m}" for p, m in problems[1:])

@@ -48,7 +48,7 @@ from pydantic_core import PydanticCustomError
 
 from rled_control.config.values import absolute_path
 from rled_control.errors import ConfigError
-from rled_control.safe_yaml import load_yaml
+from rled_control.support.safe_yaml import load_yaml
 from rled_control.sweep.bases import BASE_TAGS, ArmBase, Base, ConfigBase, ScenarioBase
 from rled_control.sweep.fields import (
     SpecSection,
