@@ -16,7 +16,7 @@ skips the self-collision check. Options given with a spec replace the spec's val
 
 Writes ``runs.jsonl`` (as runs finish), ``runs.parquet``, ``spec.yaml``, ``report.md`` and its
 figures to ``--out`` (default ``out/sweeps/<name>/``). Running the same sweep into the same
-folder resumes it. Ctrl-C keeps every finished run (exit 130). Where the runs go:
+folder resumes it. Ctrl-C keeps every finished run (exit 130; SIGTERM: 143). Where the runs go:
 ``--workers N`` local worker processes (default one per core; ``--workers 1`` runs in this
 process, without Dask), or ``--scheduler tcp://HOST:PORT`` for an existing Dask cluster.
 """
@@ -183,13 +183,24 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Plan, run and report the sweep; 0 when every run has a row, 130 when interrupted."""
+    """Plan, run and report the sweep.
+
+    Returns:
+        0 when every run has a row; 130 / 143 when interrupted by SIGINT / SIGTERM (the
+        finished rows are kept, the interrupted run is not recorded: a resume runs it).
+
+    Raises:
+        SweepExtraMissingError: the sweep extra is not installed (checked first).
+    """
     from rled_control.commands.paths import output_folder
+    from rled_control.commands.signals import exit_status, interrupting_signal
     from rled_control.sweep.engine import SCHEDULER_TIMEOUT, connect, run_sweep
+    from rled_control.sweep.extra import check_sweep_extra
     from rled_control.sweep.report import headline_tables, markdown_table
     from rled_control.sweep.rows import INTERRUPTED, STATUSES
     from rled_control.sweep.storage import TABLE_FILE, read_table
 
+    check_sweep_extra()  # before anything runs: the table needs it after the last run
     if args.workers is not None and args.workers < 1:
         raise SweepUsageError(f"--workers must be >= 1, got {args.workers}")
     spec = spec_from_arguments(args)
@@ -203,15 +214,18 @@ def run(args: argparse.Namespace) -> int:
         table = run_sweep(
             spec, client, workers=args.workers, progress=progress, report=not args.no_report
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interrupt:
+        stop = interrupting_signal(interrupt)
+        if not (folder / TABLE_FILE).is_file():  # stopped while planning: nothing ran
+            raise
         table = read_table(folder)
         done = int((table["status"] != INTERRUPTED).sum())
         print(
-            f"rled-control sweep: interrupted; {done} of {len(table)} runs finished and kept in "
-            f"{folder / TABLE_FILE}; run the same command again to resume",
+            f"rled-control sweep: interrupted by {stop.name}; {done} of {len(table)} runs "
+            f"finished and kept in {folder / TABLE_FILE}; run the same command again to resume",
             file=sys.stderr,
         )
-        return 130
+        return exit_status(stop)
     finally:
         if client is not None:
             client.close()

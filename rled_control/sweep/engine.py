@@ -38,10 +38,19 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 from rled_control.errors import RLEDControlError
+from rled_control.sweep.extra import check_sweep_extra
 from rled_control.sweep.plan import PlannedRun, SweepPlan, plan_sweep
 from rled_control.sweep.rows import ERROR, STATUSES, execute_run, failure_row
 from rled_control.sweep.spec import SweepSpec, load_sweep_spec
-from rled_control.sweep.storage import SPEC_FILE, RunLog, build_table, read_table, write_table
+from rled_control.sweep.storage import (
+    SPEC_FILE,
+    FolderLock,
+    RunLog,
+    build_table,
+    read_table,
+    write_table,
+    writing,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -246,7 +255,9 @@ def _run_on_cluster(
     threads = check_workers(client)
     queue: Iterator[PlannedRun] = iter(runs)
     in_flight: dict[str, tuple[PlannedRun, Any]] = {}
-    completed = as_completed()
+    # this client's loop: a client of --scheduler is not the default client (connect), and
+    # as_completed() without a loop would look for the default one ("No clients found")
+    completed = as_completed(loop=client.loop)
 
     def refill(capacity: int) -> None:
         for run in itertools.islice(queue, max(capacity - len(in_flight), 0)):
@@ -311,35 +322,51 @@ def run_sweep(
         columns.
 
     Raises:
+        SweepExtraMissingError: the sweep extra is not installed (nothing has run).
         SweepSpecError: the spec is invalid (nothing has run).
+        SweepFolderBusyError: another sweep is writing to the output folder (nothing has
+            run or been written).
+        SweepWriteError: a file of the folder could not be written (it is named).
         WorkerEnvironmentError: a worker lacks this rled-control.
         ClusterLostError: the cluster stopped answering (finished rows kept).
-        KeyboardInterrupt: passed on after the table and the report are written.
+        KeyboardInterrupt: passed on after the table and the report are written (Ctrl-C,
+            or SIGTERM under the command line; the interrupted runs have no row, so a
+            resumed sweep runs them).
     """
+    check_sweep_extra()
     if not isinstance(spec, SweepSpec):
         spec = load_sweep_spec(spec)
     plan = plan_sweep(spec)
     folder = Path(out) if out is not None else spec.out_dir
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / SPEC_FILE).write_text(spec.to_yaml(), encoding="utf-8")
-    log = RunLog(folder)
-    done = log.read()
-    todo = [run for run in plan.runs if run.run_id not in done]
-    enabled = sys.stderr.isatty() if progress is None else progress
-    try:
-        with log, _Progress(len(todo), spec.sweep_name, enabled and bool(todo)) as bar:
-            if client is not None and todo:
-                _run_on_cluster(client, todo, log, bar)
-            elif workers == 1 or not todo:
-                _run_in_process(todo, log, bar)
-            else:
-                from distributed import Client
+    with FolderLock(folder):  # one sweep per folder, from before spec.yaml to the report
+        spec_path = folder / SPEC_FILE
+        with writing(spec_path, "spec"):
+            spec_path.write_text(spec.to_yaml(), encoding="utf-8")
+        log = RunLog(folder)
+        done = log.read()
+        todo = [run for run in plan.runs if run.run_id not in done]
+        enabled = sys.stderr.isatty() if progress is None else progress
+        try:
+            with log, _Progress(len(todo), spec.sweep_name, enabled and bool(todo)) as bar:
+                if client is not None and todo:
+                    _run_on_cluster(client, todo, log, bar)
+                elif workers == 1 or not todo:
+                    _run_in_process(todo, log, bar)
+                else:
+                    from distributed import Client
 
-                with local_cluster(workers) as cluster, Client(cluster) as local:
-                    _run_on_cluster(local, todo, log, bar)
-    finally:
-        frame = _finish(plan, log, folder, report)
-    return frame
+                    with local_cluster(workers) as cluster, Client(cluster) as local:
+                        _run_on_cluster(local, todo, log, bar)
+        except BaseException as failure:  # interrupted or failed: still write the table
+            try:
+                _finish(plan, log, folder, report)
+            except OSError:
+                if not isinstance(failure, OSError):
+                    raise
+                # the disk that refused a write refuses the table too: report the first
+            raise
+        return _finish(plan, log, folder, report)
 
 
 def _finish(plan: SweepPlan, log: RunLog, folder: Path, report: bool) -> pd.DataFrame:

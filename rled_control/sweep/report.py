@@ -29,6 +29,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rled_control.sweep.rows import DIVERGED, ERROR, INTERRUPTED, OK, STALLED, STATUSES
+from rled_control.sweep.storage import writing
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -248,7 +249,9 @@ def write_figures(frame: pd.DataFrame, axes: Sequence[str], folder: Path) -> lis
     builders = (_success_figure, _settling_figure, _final_error_figure)
     for name, build in zip(FIGURE_FILES, builders, strict=True):
         path = Path(folder) / name
-        build(frame, axes).savefig(path, dpi=_DPI)
+        figure = build(frame, axes)
+        with writing(path, "figure"):
+            figure.savefig(path, dpi=_DPI)
         written.append(path)
     return written
 
@@ -287,5 +290,6 @@ def write_report(frame: pd.DataFrame, plan: SweepPlan, folder: str | Path) -> Pa
     lines += [f"![{path.stem.replace('_', ' ')}]({path.name})" for path in figures]
     lines += ["", "The table: `runs.parquet` (one row per run); the spec: `spec.yaml`.", ""]
     path = folder / REPORT_FILE
-    path.write_text("\n".join(lines), encoding="utf-8")
+    with writing(path, "report"):
+        path.write_text("\n".join(lines), encoding="utf-8")
     return path

@@ -278,8 +278,10 @@ def _recorded_row(
 def execute_run(run: PlannedRun) -> dict[str, Any]:
     """Build, resolve and simulate one run; return its row (never raises for the run).
 
-    ``KeyboardInterrupt`` and the other exceptions outside ``Exception`` pass through: an
-    interrupted run has no row.
+    ``KeyboardInterrupt`` (including
+    :class:`~rled_control.errors.SimulationInterruptedError`, which is also an
+    :class:`~rled_control.errors.RLEDControlError`) and the other exceptions outside
+    ``Exception`` pass through: an interrupted run has no row.
     """
     from rled_control.commands.run import run_summary
     from rled_control.scenario import simulate
@@ -299,6 +301,10 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
             else run_summary(error.result, run.tolerance, collisions=run.collisions)
         )
         row = _recorded_row(run, status, partial, f"at t = {error.time:.4g} s: {error.reason}")
+    except KeyboardInterrupt:
+        # Ctrl-C or SIGTERM (SimulationInterruptedError is also an RLEDControlError): the sweep
+        # stops and the run has no row, so a resumed sweep runs it again
+        raise
     except RLEDControlError as error:
         row = _row(run, ERROR, type(error).__name__, str(error), {})
     except Exception as error:  # noqa: BLE001 (one bad run must not end the sweep)
