@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -107,3 +110,64 @@ def test_a_spec_file_with_more_bases_is_refused(
     path.write_text(f"bases: [{{config: {CASE1}}}]\n")
     assert main(["sweep", str(path), str(CASE2)]) == 2
     assert "one sweep spec" in capsys.readouterr().err
+
+
+#: A command line that runs rled-control with the sweep extra's packages unimportable, as
+#: after a base install (``None`` in ``sys.modules`` makes ``import`` raise ImportError).
+_WITHOUT_EXTRA = (
+    "import sys\n"
+    "for name in ('distributed', 'pandas', 'pyarrow'):\n"
+    "    sys.modules[name] = None\n"
+    "from rled_control.cli import main\n"
+    "sys.exit(main(sys.argv[1:]))\n"
+)
+
+
+def test_without_the_sweep_extra_the_command_exits_2_before_any_run(tmp_path: Path) -> None:
+    """A base install (no distributed, pandas, pyarrow): exit 2 with the install command.
+
+    Checked first: no run is started (no log, no spec.yaml: --workers 1 would otherwise
+    simulate every run before failing on the table), no traceback.
+    """
+    out = tmp_path / "out"
+    command = [sys.executable, "-c", _WITHOUT_EXTRA, "sweep", str(CASE1), "--seeds", "2"]
+    command += ["--kinematic-error", "0.1", "--horizon", "0.3", "--workers", "1"]
+    command += ["--out", str(out), "--no-progress"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert done.returncode == 2, done.stderr
+    assert "pip install 'rled-control[sweep]'" in done.stderr
+    assert all(name in done.stderr for name in ("distributed", "pandas", "pyarrow"))
+    assert "Traceback" not in done.stderr
+    assert not (out / "runs.jsonl").exists() and not (out / "spec.yaml").exists()
+
+
+@pytest.mark.parametrize(
+    ("name", "what"),
+    [
+        ("spec.yaml", "spec"),
+        ("runs.jsonl", "log of finished runs"),
+        ("runs.parquet.partial", "table"),
+    ],
+)
+def test_a_full_disk_names_the_file_that_could_not_be_written(
+    name: str, what: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A write that fails with ENOSPC (the file is /dev/full) exits 2 naming the file.
+
+    /dev/full accepts the open and fails every write with the kernel's own "No space left on
+    device", as a full disk does; the spec, the log (after the first run) and the table are
+    each put there in turn.
+    """
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full on this system")
+    (tmp_path / name).symlink_to("/dev/full")
+    code = main(
+        ["sweep", str(CASE1), "--kinematic-error", "0.1", "--seeds", "2", "--horizon", "0.3"]
+        + ["--set", "simulation.mode=sampled", "--workers", "1", "--out", str(tmp_path)]
+        + ["--no-progress", "--no-report"]
+    )
+    assert code == 2
+    shown = name.removesuffix(".partial")
+    err = capsys.readouterr().err
+    assert f"cannot write the sweep's {what} '{tmp_path / shown}': " in err
+    assert "No space left on device" in err
