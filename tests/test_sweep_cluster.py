@@ -108,3 +108,21 @@ def test_a_sweep_runs_on_an_external_scheduler_through_the_command_line(
     table = read_table(out)
     assert len(table) == 4 and (table["status"] == OK).all()
     assert len((out / LOG_FILE).read_text().splitlines()) == 4
+
+
+@pytest.mark.slow
+def test_a_successful_local_cluster_sweep_prints_no_traceback(tmp_path: Path) -> None:
+    """A local cluster (--workers 2) started and closed by the command prints nothing more.
+
+    Exit 0 and stderr holds the command's own line only: no traceback of a worker, the
+    scheduler or the client (e.g. a worker's failed heartbeat while the cluster closes).
+    """
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "rled_control.cli", "sweep", str(CASE1)]
+    command += ["--kinematic-error", "0.1", "0.3", "--seeds", "2", "--horizon", "0.3"]
+    command += ["--set", "simulation.mode=sampled", "--workers", "2"]
+    command += ["--out", str(out), "--no-progress", "--no-report"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == [f"rled-control sweep: paper_case1 → {out}/"]
+    assert (read_table(out)["status"] == OK).all()
