@@ -1,12 +1,15 @@
 """The compiled closed-loop kernel: its toolchain, its compilation, and its on-disk cache.
 
-The kernel (``closed_loop.cpp`` beside this module) is one C++ source, the same for every arm
-and controller: the arm's Pinocchio model and the run's parameters are handed to it at run
-time (:mod:`rled_control.compiled.describe`). It is compiled once per machine with the
-system's C++ compiler against the Pinocchio headers and ``libpinocchio_default`` of the
-``pin`` wheel and Eigen's headers (the ``cmeel-eigen`` wheel, a dependency), into a CPython
-extension module, and cached by the SHA-256 of everything the binary depends on: the source,
-the compiler and its version, the flags, the Pinocchio version, the header folders and the
+The kernel (``kernel/`` beside this module: ``closed_loop.cpp`` and the headers of its parts)
+is one translation unit, the same for every arm and controller: the arm's Pinocchio model and
+the run's parameters are handed to it at run time (:mod:`rled_control.compiled.describe`).
+Its header of float layouts, ``layout.hpp``, is generated from the declarations of
+:mod:`rled_control.compiled.packing` into the build folder beside the sources. It is compiled
+once per machine with the system's C++ compiler against the Pinocchio headers and
+``libpinocchio_default`` of the ``pin`` wheel and Eigen's headers (the ``cmeel-eigen``
+wheel, a dependency), into a CPython extension module, and cached by the SHA-256 of
+everything the binary depends on: every source and header (the generated one included), the
+compiler and its version, the flags, the Pinocchio version, the header folders and the
 Python ABI. An entry is trusted only if its metadata matches the key and the library's own
 checksum. Concurrent builders (sweep workers) take a file lock: one compiles, the others
 load its result. A failed build is remembered under the same key with the compiler's output,
@@ -40,20 +43,27 @@ from types import ModuleType
 from rled_control.errors import CompiledBackendUnavailableError
 
 __all__ = [
+    "KERNEL_DIR",
     "KERNEL_SOURCE",
+    "LAYOUT_HEADER",
     "KernelBuild",
     "Toolchain",
     "kernel_cache_dir",
+    "kernel_sources",
     "load_kernel",
     "toolchain",
 ]
 
-#: The kernel's C++ source.
-KERNEL_SOURCE = Path(__file__).with_name("closed_loop.cpp")
+#: The folder of the kernel's C++ sources (every ``*.cpp`` and ``*.hpp`` there is read).
+KERNEL_DIR = Path(__file__).with_name("kernel")
+#: The kernel's translation unit (the module; it includes the parts' headers).
+KERNEL_SOURCE = KERNEL_DIR / "closed_loop.cpp"
+#: The name of the generated header of float layouts, written beside the sources.
+LAYOUT_HEADER = "layout.hpp"
 #: The extension module's name (its ``PyInit_`` symbol).
 MODULE_NAME = "rled_closed_loop"
 #: Bumped when the cache entry's layout changes.
-ENTRY_FORMAT = 1
+ENTRY_FORMAT = 2
 #: Preprocessor definitions Pinocchio's CMake targets require of their users, and the
 #: switch that makes the kernel call the algorithms instantiated in libpinocchio_default.
 DEFINITIONS = (
@@ -215,11 +225,40 @@ def _sha256_file(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def cache_key(tools: Toolchain, source: str) -> str:
-    """The SHA-256 of everything the compiled library depends on."""
+def kernel_sources() -> dict[str, str]:
+    """Every file the kernel's compilation reads, by name: its sources and the generated header.
+
+    The sources are the ``*.cpp`` and ``*.hpp`` of :data:`KERNEL_DIR`; the header
+    :data:`LAYOUT_HEADER` is generated from :mod:`rled_control.compiled.packing`.
+
+    Raises:
+        CompiledBackendUnavailableError: the sources are missing (an install without them).
+    """
+    from rled_control.compiled.packing import kernel_header
+
+    paths = sorted([*KERNEL_DIR.glob("*.cpp"), *KERNEL_DIR.glob("*.hpp")])
+    if KERNEL_SOURCE not in paths:
+        raise CompiledBackendUnavailableError(
+            f"the kernel's source {KERNEL_SOURCE} is missing (the package was installed "
+            "without its package data)"
+        )
+    sources = {path.name: path.read_text() for path in paths}
+    if LAYOUT_HEADER in sources:
+        raise CompiledBackendUnavailableError(
+            f"{KERNEL_DIR / LAYOUT_HEADER} must not exist: the header is generated at build time"
+        )
+    sources[LAYOUT_HEADER] = kernel_header()
+    return sources
+
+
+def cache_key(tools: Toolchain, sources: dict[str, str]) -> str:
+    """The SHA-256 of everything the compiled library depends on (``sources``: by file name)."""
     fields = {
         "format": ENTRY_FORMAT,
-        "source_sha256": hashlib.sha256(source.encode("utf-8")).hexdigest(),
+        "sources_sha256": {
+            name: hashlib.sha256(text.encode("utf-8")).hexdigest()
+            for name, text in sorted(sources.items())
+        },
         "toolchain": tools.__dict__,
         "flags": list(FLAGS),
         "definitions": list(DEFINITIONS),
@@ -261,11 +300,12 @@ def _write_entry(path: Path, entry: dict[str, object]) -> None:
         raise
 
 
-def _compile(tools: Toolchain, source: str, library: Path) -> float:
-    """Compile ``source`` into ``library`` (atomically replaced); the compile time [s]."""
+def _compile(tools: Toolchain, sources: dict[str, str], library: Path) -> float:
+    """Compile ``sources`` into ``library`` (atomically replaced); the compile time [s]."""
     with tempfile.TemporaryDirectory(dir=library.parent) as work:
+        for name, text in sources.items():
+            (Path(work) / name).write_text(text)
         source_path = Path(work) / KERNEL_SOURCE.name
-        source_path.write_text(source)
         target = Path(work) / library.name
         command = tools.command(source_path, target)
         started = time.perf_counter()
@@ -303,8 +343,8 @@ def _load(library: Path) -> ModuleType:
 def _obtain(directory: Path) -> tuple[ModuleType, KernelBuild]:
     started = time.perf_counter()
     tools = toolchain()
-    source = KERNEL_SOURCE.read_text()
-    key = cache_key(tools, source)
+    sources = kernel_sources()
+    key = cache_key(tools, sources)
     entry_path = directory / f"{key}.json"
     library = directory / f"{MODULE_NAME}-{key[:24]}.so"
     compile_seconds = 0.0
@@ -323,7 +363,7 @@ def _obtain(directory: Path) -> tuple[ModuleType, KernelBuild]:
         if not usable:
             from_cache = False
             try:
-                compile_seconds = _compile(tools, source, library)
+                compile_seconds = _compile(tools, sources, library)
             except CompiledBackendUnavailableError as error:
                 _write_entry(entry_path, {"key": key, "failed": True, "reason": error.reason})
                 raise

@@ -1,24 +1,25 @@
 """The kernel's view of a run: the arm, the plant and the controller as flat arrays.
 
-The compiled kernel (``closed_loop.cpp``) reads each description in the order written here;
-the comments of its constructors (``Arm``, ``Plant``, ``SPID``) list the same fields.
-Whatever the kernel does not implement is refused with the reason, by
-:class:`NotCompiledError`, so that the run falls back to the Python path and says why
-(:mod:`rled_control.compiled.selection`), never computing something else:
+The floats are packed by the layouts declared once in :mod:`rled_control.compiled.packing`,
+from which the kernel's C++ header of named spans is generated (``compiled/kernel/``, read
+field by field by name); the integers and function addresses are listed by the comments of
+the kernel's constructors (``Arm`` in ``arm.hpp``, ``SPID`` in ``spid.hpp``). Whatever the
+kernel does not implement is refused with the reason, by :class:`NotCompiledError`, so that
+the run falls back to the Python path and says why (:mod:`rled_control.compiled.selection`),
+never computing something else:
 
 * the plant must be an :class:`~rled_control.plant.rled_plant.RLEDPlant` (not a subclass), its
-methods
-  not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF chain
-  (revolute, continuous, prismatic; aligned or not);
+  methods not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF
+  chain (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
   :class:`~rled_control.controllers.spid.law.SPIDController` with the settings, gains (the
   composite term's Γ among them), saturations and barrier it knows), its methods not
   replaced on the instance, and a regressor with the C backend (whose compiled functions the
   kernel calls).
 
-A new controller joins by a ``ControllerKernel`` subclass in the C++ source, a code, and a
-describer here; a new feature of SP-ID (a new gain, setting or saturation) is refused until
-the kernel has it.
+A new controller joins by a ``ControllerKernel`` subclass in the C++ sources, a code, a
+float layout in :mod:`~rled_control.compiled.packing` and a describer here; a new feature
+of SP-ID (a new gain, setting or saturation) is refused until the kernel has it.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rled_control.compiled import packing
+from rled_control.compiled.layout import Dimensions
 from rled_control.controllers.base import Controller
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.parts.saturation import LinearSaturation, Tanh
@@ -75,26 +78,9 @@ SPID_CODE = 0
 SPID_SETTINGS = frozenset(
     {"gains", "initial_estimates", "bounds", "saturation", "adapt", "limit_avoidance"}
 )
-#: Written out, not read from SPIDGains: a gain added to SP-ID later is refused until the
-#: kernel implements it.
-SPID_GAINS = frozenset(
-    {
-        "k_p",
-        "K_v",
-        "K_I",
-        "Lambda",
-        "alpha",
-        "K_D",
-        "L_1",
-        "L_2",
-        "L_L",
-        "L_R",
-        "L_E",
-        "L_N",
-        "allow_zero_integral",
-        "Gamma",
-    }
-)
+#: The SP-ID gains the kernel implements (their sizes and order: rled_control.compiled.packing):
+#: a gain added to SPIDGains later is refused until the kernel implements it.
+SPID_GAINS = frozenset(packing.SPID_GAIN_SIZES)
 #: Methods whose replacement on an instance the kernel could not follow.
 PLANT_METHODS = ("derivative", "measure")
 CONTROLLER_METHODS = ("step", "advance", "evaluate_many", "estimates_many", "initial_state")
@@ -124,9 +110,8 @@ def describe_arm(arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
     """The arm's Pinocchio model as the kernel's (integers, floats).
 
     Integers: n, m, the tip's parent joint, the task axes, then per joint its code, parent,
-    idx_q, idx_v, nq. Floats: gravity, then per joint its placement (rotation row-major,
-    translation), axis (zeros for an aligned joint), mass, lever, rotational inertia,
-    armature; then the tip frame's placement.
+    idx_q, idx_v, nq. Floats: :data:`~rled_control.compiled.packing.ARM_FLOATS` (gravity,
+    each joint's placement, axis and body, the tip frame's placement).
 
     Raises:
         NotCompiledError: a joint kind the kernel does not rebuild, or a model whose joints
@@ -141,7 +126,18 @@ def describe_arm(arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
         )
     frame = model.frames[arm.tip_frame_id]
     integers: list[int] = [n, int(arm.m), int(frame.parentJoint), *arm.task_axis_indices]
-    floats: list[float] = list(np.asarray(model.gravity.linear, dtype=float))
+    per_joint: dict[str, list[Any]] = {
+        name: []
+        for name in (
+            "joint_rotation",
+            "joint_translation",
+            "joint_axis",
+            "body_mass",
+            "body_lever",
+            "body_inertia",
+            "armature",
+        )
+    }
     for index in range(1, model.njoints):
         joint = model.joints[index]
         kind = joint.shortname()
@@ -155,17 +151,21 @@ def describe_arm(arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
         placement = model.jointPlacements[index]
         inertia = model.inertias[index]
         concrete = joint.extract()
-        axis = np.asarray(getattr(concrete, "axis", np.zeros(3)), dtype=float)
-        floats += list(np.asarray(placement.rotation, dtype=float).ravel())
-        floats += list(np.asarray(placement.translation, dtype=float))
-        floats += list(axis)
-        floats.append(float(inertia.mass))
-        floats += list(np.asarray(inertia.lever, dtype=float))
-        floats += list(np.asarray(inertia.inertia, dtype=float).ravel())
-        floats.append(float(model.armature[joint.idx_v]))
-    floats += list(np.asarray(frame.placement.rotation, dtype=float).ravel())
-    floats += list(np.asarray(frame.placement.translation, dtype=float))
-    return _integers(integers), _floats(floats)
+        per_joint["joint_rotation"].append(_floats(placement.rotation))
+        per_joint["joint_translation"].append(_floats(placement.translation))
+        per_joint["joint_axis"].append(_floats(getattr(concrete, "axis", np.zeros(3))))
+        per_joint["body_mass"].append(_floats(inertia.mass))
+        per_joint["body_lever"].append(_floats(inertia.lever))
+        per_joint["body_inertia"].append(_floats(inertia.inertia))
+        per_joint["armature"].append(_floats(model.armature[joint.idx_v]))
+    values: dict[str, Any] = {
+        "gravity": _floats(model.gravity.linear),
+        **{name: np.concatenate(blocks) for name, blocks in per_joint.items()},
+        "tip_rotation": _floats(frame.placement.rotation),
+        "tip_translation": _floats(frame.placement.translation),
+    }
+    floats = packing.ARM_FLOATS.pack(values, Dimensions(n, int(arm.m)))
+    return _integers(integers), floats
 
 
 def describe_plant(plant: RLEDPlant) -> np.ndarray:
@@ -181,26 +181,30 @@ def describe_plant(plant: RLEDPlant) -> np.ndarray:
     if replaced:
         raise NotCompiledError(f"the plant's {replaced} were replaced on the instance")
     motors = plant.actuators
-    damping = np.asarray(plant.damping, dtype=float)
+    n = int(plant.n)
+    damping = np.broadcast_to(np.asarray(plant.damping, dtype=float), (n, n))
     diagonal = not np.any(damping - np.diag(np.diag(damping)))
-    values: list[Any] = [
-        motors.torque_constant,
-        motors.resistance,
-        motors.back_emf,
-        1.0 / motors.inductance,
-        [1.0 if diagonal else 0.0],
-        np.diag(damping) if diagonal else damping,
-    ]
+    zeros = np.zeros(n)
     stops = plant.stops
-    if stops is None:
-        values.append([0.0])
-    else:
-        if type(stops) is not JointStops:
-            raise NotCompiledError(f"the stops are a {type(stops).__name__}, not JointStops")
-        values += [[1.0], stops.lower, stops.upper, stops.stiffness, stops.damping]
+    if stops is not None and type(stops) is not JointStops:
+        raise NotCompiledError(f"the stops are a {type(stops).__name__}, not JointStops")
     limit = motors.voltage_limit
-    values += [[0.0]] if limit is None else [[1.0], limit]
-    return np.concatenate([_floats(value) for value in values])
+    values: dict[str, Any] = {
+        "torque_constant": motors.torque_constant,
+        "resistance": motors.resistance,
+        "back_emf": motors.back_emf,
+        "inverse_inductance": 1.0 / motors.inductance,
+        "damping_is_diagonal": 1.0 if diagonal else 0.0,
+        "damping": damping,
+        "stops_present": 0.0 if stops is None else 1.0,
+        "stop_lower": zeros if stops is None else stops.lower,
+        "stop_upper": zeros if stops is None else stops.upper,
+        "stop_stiffness": zeros if stops is None else stops.stiffness,
+        "stop_damping": zeros if stops is None else stops.damping,
+        "voltage_limited": 0.0 if limit is None else 1.0,
+        "voltage_limit": zeros if limit is None else limit,
+    }
+    return packing.PLANT_FLOATS.pack(values, Dimensions(n, int(plant.m)))
 
 
 @dataclass(frozen=True)
@@ -214,7 +218,9 @@ class ControllerDescription:
 
 
 def describe_spid(controller: SPIDController) -> ControllerDescription:
-    """An SP-ID controller as the kernel reads it (``SPID`` in ``closed_loop.cpp``).
+    """An SP-ID controller as the kernel reads it (``SPID`` in ``kernel/spid.hpp``).
+
+    Its floats are :data:`~rled_control.compiled.packing.SPID_FLOATS`.
 
     Raises:
         NotCompiledError: settings or gains the kernel does not know (one added to SP-ID after
@@ -250,34 +256,26 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
     if composite and "position_regressor" not in addresses:
         raise NotCompiledError("the regressor has no compiled Y_h (the composite term needs it)")
 
-    def per(value: Any, size: int) -> np.ndarray:
-        return np.broadcast_to(np.asarray(value, dtype=float), (size,))
-
-    shape = (
-        [saturation.gamma, saturation.knee]
-        if isinstance(saturation, LinearSaturation)
-        else [0.0, 0.0]
-    )
+    if isinstance(saturation, LinearSaturation):
+        shape = (saturation.gamma, saturation.knee)
+    else:
+        shape = (0.0, 0.0)  # tanh has no parameters
     bounds = controller.bounds
-    values: list[Any] = [
-        shape,
-        [gains.k_p, gains.alpha],
-        *(per(getattr(gains, name), n) for name in ("K_v", "K_I", "Lambda", "K_D")),
-        per(gains.L_1, l),
-        *(per(getattr(gains, name), n) for name in ("L_2", "L_L", "L_R", "L_E", "L_N")),
-        bounds.theta_J_min,
-        bounds.theta_J_max,
-        [bounds.theta_K_min],
-        controller.target,
-        per(law.gains().Gamma, m),
-    ]
-    if barrier is not None:
-        values += [
-            barrier.upper - barrier.width,
-            barrier.lower + barrier.width,
-            1.0 / barrier.width,
-            barrier.strength,
-        ]
+    zeros = np.zeros(n)
+    values: dict[str, Any] = {
+        "saturation_gamma": shape[0],
+        "saturation_knee": shape[1],
+        **{name: getattr(gains, name) for name in packing.SPID_FLOATS.names if name in SPID_GAINS},
+        "Gamma": law.gains().Gamma,  # the law's Γ, sized (m,)
+        "theta_J_min": bounds.theta_J_min,
+        "theta_J_max": bounds.theta_J_max,
+        "theta_K_min": bounds.theta_K_min,
+        "target": controller.target,
+        "barrier_upper_edge": zeros if barrier is None else barrier.upper - barrier.width,
+        "barrier_lower_edge": zeros if barrier is None else barrier.lower + barrier.width,
+        "barrier_inverse_width": zeros if barrier is None else 1.0 / barrier.width,
+        "barrier_strength": zeros if barrier is None else barrier.strength,
+    }
     integers = [n, m, l, int(controller.adapt), SATURATION_CODES[type(saturation)]]
     integers += [int(barrier is not None), int(composite)]
     names = ("position", "jacobian", "regressor", "jacobian_dot")
@@ -287,7 +285,7 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
         code=SPID_CODE,
         integers=_integers(integers),
         pointers=_integers(pointers),
-        floats=np.concatenate([_floats(value) for value in values]),
+        floats=packing.SPID_FLOATS.pack(values, Dimensions(n, m, l)),
     )
 
 
