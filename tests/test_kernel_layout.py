@@ -315,3 +315,28 @@ def test_the_package_data_ships_every_file_the_build_reads() -> None:
     read = set(build.kernel_sources()) - {build.LAYOUT_HEADER}
     assert read == {path.name for path in on_disk}
     assert build.KERNEL_SOURCE in on_disk
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _GainsWithANewOne(SPIDGains):
+    """SP-ID's gains with one the kernel does not know (a gain added to SPIDGains later)."""
+
+    K_new: float = 1.0
+
+
+def test_a_gain_the_kernel_does_not_know_is_refused_and_left_out_of_the_layout(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A gain the kernel does not implement is left out of the layout and refused by name.
+
+    A gain of SPIDGains without a size in SPID_GAIN_SIZES has no field, and describing a
+    controller with it raises NotCompiledError naming it (the run falls back to Python).
+    """
+    monkeypatch.setattr(packing, "SPIDGains", _GainsWithANewOne)
+    assert "K_new" not in packing.spid_floats().names
+    plant, controller = full_run()
+    controller._gains = _GainsWithANewOne(**{  # type: ignore[misc]
+        f.name: getattr(controller.gains, f.name) for f in dataclasses.fields(SPIDGains)
+    })  # fmt: skip
+    with pytest.raises(NotCompiledError, match=r"the SP-ID gains \['K_new'\] are not compiled"):
+        describe_loop(plant, controller)
