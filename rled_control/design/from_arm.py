@@ -26,16 +26,11 @@ import numpy as np
 from rled_control.arm.model import ArmModel
 from rled_control.controllers.parts.saturation import LinearSaturation
 from rled_control.controllers.spid.law import SPIDBounds, SPIDEstimates
-from rled_control.design.defaults import (
-    RATED_CURRENT,
-    SATURATION_KNEE,
-    DefaultGains,
-    check_tip_moves,
-    default_actuators,
-    default_damping,
-    default_gains,
-)
+from rled_control.design.motors import RATED_CURRENT, default_actuators, default_damping
+from rled_control.design.reference_limits import SATURATION_KNEE
+from rled_control.design.spid_rules import DefaultGains, default_gains
 from rled_control.design.uncertainty import draw_estimates
+from rled_control.design.workspace import check_tip_moves
 from rled_control.errors import InvalidParameterError, StartCollisionWarning
 from rled_control.plant.actuators import Actuators
 from rled_control.scenario import (
@@ -92,8 +87,9 @@ LONGEST_DEFAULT_HORIZON = 60.0
 def default_horizon(predicted_settling_time: float) -> float:
     """The default horizon [s]: max(10 s, 2.5 × the predicted settling time), at most 60 s.
 
-    The prediction is :attr:`rled_control.design.defaults.DefaultGains.predicted_settling_time`: the
-    saturated approach plus the design model's slowest mode from the linear zone to 1 mm.
+    The prediction is
+    :attr:`rled_control.design.spid_rules.DefaultGains.predicted_settling_time`: the saturated
+    approach plus the design model's slowest mode from the linear zone to 1 mm.
     A move in a well-conditioned part of the workspace is predicted to settle in a few
     seconds and gets 10 s; a target near a singularity, or one the damping limits to a slow
     outer rate, gets the time its slowest mode needs.
@@ -116,7 +112,7 @@ def start_candidates(arm: ArmModel, seed: int = 0) -> np.ndarray:
     The sample has :data:`START_SAMPLE_COUNT` configurations drawn uniformly inside the joint
     limits (±π where there are none), at least :data:`START_LIMIT_MARGIN` of each range away
     from its limits (outside the joint-limit barrier's zones of
-    :func:`rled_control.design.defaults.default_limit_avoidance`); configurations where two
+    :func:`rled_control.design.reference_limits.default_limit_avoidance`); configurations where two
     non-adjacent links collide are left out (:mod:`rled_control.arm.collision`, when the URDF
     has collision geometry; pairs whose geometry overlaps almost everywhere do not count).
     When none of the sample is free, all of it is kept and a :class:`StartCollisionWarning`
@@ -212,14 +208,14 @@ def scenario_from_arm(
         actuator_error: relative error of the initial L̂, R̂, K̂_E, K̂_N.
         seed: seed of the drawn estimates.
         actuators: the true motors; by default
-            :func:`rled_control.design.defaults.default_actuators`.
+            :func:`rled_control.design.motors.default_actuators`.
         damping: the true damping B (n,); by default
-            :func:`rled_control.design.defaults.default_damping`.  # [N·m·s/rad]
+            :func:`rled_control.design.motors.default_damping`.  # [N·m·s/rad]
         horizon: simulated duration; by default :func:`default_horizon` of the rule's
             predicted settling time.  # [s]
         mode: ``continuous`` or ``sampled`` (1 kHz).
         composite: add the composite kinematic term (an extension of the paper's law; Γ by
-            :func:`rled_control.design.defaults.composite_gain`), so that the believed tip
+            :func:`rled_control.design.composite.composite_gain`), so that the believed tip
             h(q, θ̂_J) converges onto the measured one; ``False``: Γ = 0, law (12) as in the
             paper.
         name: a name for the scenario.
