@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control import simulation
+from rled_control.simulation import continuous
 from rled_control.arm.model import ArmModel
 from rled_control.commands.signals import stop_on_sigterm
 from rled_control.compiled import build
@@ -405,7 +405,7 @@ def test_the_evaluation_budget_stops_the_compiled_run_like_the_python_one(
     2,000 evaluations, at times within 2 % of each other (LSODA's steps differ, module
     docstring).
     """
-    monkeypatch.setattr(simulation, "STALL_BASE_EVALUATIONS", 2000)
+    monkeypatch.setattr(continuous, "STALL_BASE_EVALUATIONS", 2000)
     caught = []
     for backend in ("python", "compiled"):
         with pytest.raises(SimulationStalledError) as error:

@@ -13,7 +13,7 @@ from functools import cache
 import numpy as np
 import pytest
 
-import rled_control.simulation.run as simulation
+import rled_control.simulation.continuous as continuous
 from rled_control import ArmModel
 from rled_control.controllers import SPIDController
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
@@ -157,7 +157,7 @@ def test_stalled_solver_stops_with_its_record(monkeypatch: pytest.MonkeyPatch) -
 
     The budget is lowered to 200 + 100/s evaluations; the case needs about 500/s.
     """
-    monkeypatch.setattr(simulation, "STALL_BASE_EVALUATIONS", 200)
+    monkeypatch.setattr(continuous, "STALL_BASE_EVALUATIONS", 200)
     settings = SimulationSettings(max_evaluations_per_second=100.0)
     with pytest.raises(SimulationStalledError) as caught:
         run_closed_loop(paper.plant(), paper.controller(1), paper.initial_joints(), 10.0,

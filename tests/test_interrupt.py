@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control import simulation
+from rled_control.simulation import continuous
 from rled_control.controllers import SPIDController
 from rled_control.errors import RLEDControlError, SimulationInterruptedError
 from rled_control.results.diagnosis import diagnose
@@ -138,7 +138,7 @@ def test_interrupt_while_recording_keeps_the_batches_done(
     With batches of 100 samples and the interrupt in the third batch's evaluation, the record
     is the full run's first 200 samples and the error's time is the last one's.
     """
-    monkeypatch.setattr(simulation, "RECORD_BATCH", 100)
+    monkeypatch.setattr(continuous, "RECORD_BATCH", 100)
     controller = paper.controller(1)
     real = controller.evaluate_many
     calls = [0]

@@ -19,18 +19,19 @@ from rled_control.results.record_size import (
     estimate_record_size,
     output_sample_count,
 )
-from rled_control.simulation.run import _output_times, record_size, run_closed_loop
+from rled_control.simulation.recorder import output_times
+from rled_control.simulation.run import record_size, run_closed_loop
 from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
 
 
 def test_output_sample_count_matches_the_output_grid() -> None:
-    """output_sample_count(T, f) is len(_output_times(T, f)) on a seeded sample of T and f."""
+    """output_sample_count(T, f) is len(output_times(T, f)) on a seeded sample of T and f."""
     rng = np.random.default_rng(7)
     horizons = np.concatenate([rng.uniform(0.001, 50.0, 300), [1.0, 10.0, 0.3, 2.5, 1e-3]])
     rates = np.concatenate([rng.uniform(1.0, 5000.0, 300), [1000.0, 1000.0, 30.0, 2.0, 1e3]])
     for horizon, rate in zip(horizons, rates, strict=True):
-        assert output_sample_count(horizon, rate) == _output_times(horizon, rate).size
+        assert output_sample_count(horizon, rate) == output_times(horizon, rate).size
 
 
 def test_record_size_counts_what_the_result_holds() -> None:

@@ -82,7 +82,7 @@ def test_a_stalled_run_is_a_row_with_its_partial_record(
     tests/test_diagnosis.py) and ``simulation.max_wall_time``; the row's reason is the
     record's diagnosis.
     """
-    monkeypatch.setattr("rled_control.simulation.run.STALL_BASE_EVALUATIONS", 200)
+    monkeypatch.setattr("rled_control.simulation.continuous.STALL_BASE_EVALUATIONS", 200)
     (run,) = _runs(overrides={"horizon": 10.0, **overrides})
     row = execute_run(run)
     assert row["status"] == STALLED and row["reached"] is False

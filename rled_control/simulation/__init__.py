@@ -1,7 +1,10 @@
 """The closed loop in time: settings, the run, early stops and set-point sequences.
 
-Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`),
-:mod:`~rled_control.simulation.settings`, :mod:`~rled_control.simulation.early_stop`,
+Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`, the entry point),
+:mod:`~rled_control.simulation.settings`, the two modes
+:mod:`~rled_control.simulation.continuous` and :mod:`~rled_control.simulation.sampled`, what
+they integrate (:mod:`~rled_control.simulation.closed_loop`) and record into
+(:mod:`~rled_control.simulation.recorder`), :mod:`~rled_control.simulation.early_stop`,
 :mod:`~rled_control.simulation.setpoints`.
 """
 

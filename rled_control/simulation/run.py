@@ -1,21 +1,16 @@
 r"""Closed-loop simulation of an RLED plant and a controller, continuous or sampled-data.
 
-Two modes:
+:func:`run_closed_loop` is the entry point: it checks the arguments, sizes the record, picks
+the backend, runs one of two modes into a :class:`~rled_control.simulation.recorder.Recorder`
+and turns the early stops into the public errors.
 
-``"continuous"``
-    The plant state and the controller state form one ODE
+``"continuous"`` (:mod:`rled_control.simulation.continuous`)
+    The plant state and the controller state form one ODE integrated by a SciPy solver
+    (``method``: LSODA, Radau, BDF, RK45, DOP853, RK23) stepped manually, so that output
+    samples come from its dense output and a divergence is caught with the record up to
+    that point.
 
-    .. math::
-
-        \frac{d}{dt}\begin{pmatrix} x_p \\ \xi \end{pmatrix} =
-        \begin{pmatrix} f_p(x_p, \operatorname{clip}(u(h(x_p), \xi))) \\
-        f_c(h(x_p), \xi) \end{pmatrix}
-
-    integrated by a SciPy ODE solver (``method``: LSODA, Radau, BDF, RK45, DOP853, RK23)
-    stepped manually, so that output samples come from its dense output and a divergence is
-    caught with the record up to that point.
-
-``"sampled"``
+``"sampled"`` (:mod:`rled_control.simulation.sampled`)
     A digital controller at ``sample_rate``: at each sample it measures (optionally with
     noise), computes the voltage, holds it (zero-order hold) and advances its own state by
     one forward-Euler step (:meth:`Controller.advance`); the plant is integrated between
@@ -39,8 +34,9 @@ its result's :attr:`~SimulationResult.divergence` has a reason that starts with
 Which code computes the loop is ``settings.backend``
 (:func:`rled_control.compiled.selection.choose_backend`): by default the compiled kernel of
 :mod:`rled_control.compiled` when it implements the run (it is then SciPy's right-hand side,
-or the whole sampled loop, with the same checks at the same points), else the code of this
-module; the record's :class:`~rled_control.results.record.BackendRecord` says which and why.
+or the whole sampled loop, with the same checks at the same points), else the Python code of the
+modules named above; the record's :class:`~rled_control.results.record.BackendRecord` says
+which and why.
 
 Before anything is allocated, the record's size (:func:`record_size`) is checked against the
 memory available (:func:`rled_control.results.record_size.check_record_size`).
@@ -48,19 +44,13 @@ memory available (:func:`rled_control.results.record_size.check_record_size`).
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from rled_control.compiled.drive import record_states, run_sampled, solver_rhs
-from rled_control.compiled.drive import store_sampled_records as _store_sampled_records
-from rled_control.compiled.loop import CompiledLoop
 from rled_control.compiled.selection import choose_backend
 from rled_control.controllers.base import Controller
 from rled_control.errors import (
@@ -69,8 +59,7 @@ from rled_control.errors import (
     SimulationInterruptedError,
     SimulationStalledError,
 )
-from rled_control.plant.camera import CameraFeed, CameraFrames
-from rled_control.plant.rled_plant import Measurement, RLEDPlant
+from rled_control.plant.rled_plant import RLEDPlant
 from rled_control.results.record import RunRecord, ScenarioRecord
 from rled_control.results.record_size import (
     RecordSize,
@@ -79,11 +68,14 @@ from rled_control.results.record_size import (
     estimate_record_size,
 )
 from rled_control.results.result import Divergence, SimulationResult
+from rled_control.simulation.closed_loop import ClosedLoop
+from rled_control.simulation.continuous import run_continuous
 from rled_control.simulation.early_stop import Diverged as _Diverged
 from rled_control.simulation.early_stop import Interrupted as _Interrupted
 from rled_control.simulation.early_stop import Stalled as _Stalled
-from rled_control.simulation.early_stop import check_state as _check
 from rled_control.simulation.early_stop import interruption_reason
+from rled_control.simulation.recorder import Recorder, output_times
+from rled_control.simulation.sampled import run_sampled
 from rled_control.simulation.settings import (
     MODES,
     SOLVERS,
@@ -101,83 +93,8 @@ __all__ = [
     "run_closed_loop",
 ]
 
-#: Right-hand-side evaluations a continuous run may use before the per-second stall budget
-#: (:attr:`SimulationSettings.max_evaluations_per_second`) applies.
-STALL_BASE_EVALUATIONS = 20_000
 #: wall time [s] after which an automatic progress bar appears
 PROGRESS_DELAY = 2.0
-#: output samples measured and evaluated per batch when the continuous mode records its states
-RECORD_BATCH = 4096
-
-
-class _Recorder:
-    """Preallocated output arrays, filled in blocks of output samples."""
-
-    def __init__(self, count: int, n: int, m: int, blocks: dict[str, int]) -> None:
-        self.count = 0
-        self.t = np.empty(count)
-        self.q = np.empty((count, n))
-        self.qd = np.empty((count, n))
-        self.I = np.empty((count, n))  # noqa: E741
-        self.I_d = np.empty((count, n))
-        self.u = np.empty((count, n))
-        self.X = np.empty((count, m))
-        self.blocks = {name: np.empty((count, size)) for name, size in blocks.items()}
-        self.controller_state: np.ndarray | None = None  # at the last recorded sample
-        self.camera_frames: CameraFrames | None = None
-
-    def add_many(
-        self,
-        t: np.ndarray,
-        measurements: Measurement,
-        desired_current: np.ndarray,
-        voltage: np.ndarray,
-        estimates: Any,
-    ) -> None:
-        """Append len(t) samples: true measurements, controller I_d, applied u, estimates."""
-        i = self.count
-        k = i + t.size
-        self.t[i:k] = t
-        self.q[i:k] = measurements.q
-        self.qd[i:k] = measurements.qd
-        self.I[i:k] = measurements.I
-        self.X[i:k] = measurements.X
-        self.I_d[i:k] = desired_current
-        self.u[i:k] = voltage
-        for name, array in self.blocks.items():
-            array[i:k] = getattr(estimates, name)
-        self.count = k
-
-    def result(
-        self,
-        record: RunRecord,
-        metadata: dict[str, Any],
-        wall_time: float,
-        divergence: Divergence | None,
-    ) -> SimulationResult:
-        k = self.count
-        series = {name: getattr(self, name)[:k] for name in ("t", "q", "qd", "I", "I_d", "u")}
-        return SimulationResult(
-            X=self.X[:k],
-            e=self.X[:k] - np.array(record.target),
-            estimates={name: block[:k] for name, block in self.blocks.items()},
-            record=record,
-            metadata=metadata,
-            truncated=divergence is not None,
-            wall_time=wall_time,
-            divergence=divergence,
-            final_controller_state=self.controller_state,
-            camera_frames=self.camera_frames,
-            **series,
-        )
-
-
-def _output_times(horizon: float, rate: float) -> np.ndarray:
-    count = int(math.floor(horizon * rate + 1e-9))
-    times = np.arange(count + 1) / rate
-    if horizon - times[-1] > 1e-12 * max(1.0, horizon):
-        times = np.append(times, horizon)
-    return times
 
 
 def record_size(
@@ -206,21 +123,6 @@ def record_size(
         state_size=plant.state_size + controller_state.size,
         mode=settings.mode,
     )
-
-
-@dataclass(frozen=True)
-class _Loop:
-    """What one run's integration needs: plant, controller, initial states, settings, output."""
-
-    plant: RLEDPlant
-    controller: Controller
-    plant_state0: np.ndarray
-    controller_state0: np.ndarray
-    horizon: float
-    settings: SimulationSettings
-    recorder: _Recorder
-    bar: Any
-    kernel: CompiledLoop | None = None  # the compiled loop, or None for the Python path
 
 
 def run_closed_loop(
@@ -319,8 +221,8 @@ def run_closed_loop(
         backend=backend.record,
     )
     blocks = {info.name: info.size for info in controller.estimate_info}
-    times = _output_times(horizon, settings.recorded_rate)
-    recorder = _Recorder(times.size + 1, n, plant.m, blocks)
+    times = output_times(horizon, settings.recorded_rate)
+    recorder = Recorder(times.size + 1, n, plant.m, blocks)
     notes = dict(metadata or {})
     clock = time.perf_counter()
 
@@ -338,7 +240,7 @@ def run_closed_loop(
         leave=False,
         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]",
     )
-    loop = _Loop(
+    loop = ClosedLoop(
         plant,
         controller,
         plant_state0,
@@ -352,9 +254,9 @@ def run_closed_loop(
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             if mode == "continuous":
-                _run_continuous(loop, times)
+                run_continuous(loop, times)
             else:
-                _run_sampled(loop)
+                run_sampled(loop)
     except _Diverged as diverged:
         partial = finish(Divergence(time=diverged.t, reason=diverged.reason))
         raise SimulationDivergedError(
@@ -374,319 +276,3 @@ def run_closed_loop(
     finally:
         bar.close()
     return finish()
-
-
-#: A continuous-time step shorter than this fraction of the horizon is the sign of a crawl;
-#: the loop then checks whether an estimate has left its projection bounds
-#: (:func:`_restart_on_a_bound`).
-CRAWL_STEP_FRACTION = 1e-6
-
-
-def _restart_on_a_bound(
-    solver: Any,
-    controller: Controller,
-    split: int,
-    start: Callable[[float, np.ndarray], Any],
-) -> Any:
-    """The solver, or a new one from the projected state if a step left an estimate's bounds.
-
-    The projections (14)-(15) switch an estimate's rate off where it reaches a bound while
-    its raw rate pushes outward: the right-hand side has a kink there. A step that crosses it
-    ends slightly outside; from there the projected law holds the estimate where it is, but a
-    multistep method (LSODA, BDF) carries the history of the rate it had before, and near
-    the kink its steps can collapse to nanoseconds (observed: a stall at 0.88 s of the
-    paper's case 1 with θ̂_J redrawn at zero error). Moving the estimate onto the bound,
-    which is where the exact solution of the projected law is, and restarting the solver
-    without that history (one new initial step) removes the kink from the step's past. The
-    loop asks only after a step shorter than :data:`CRAWL_STEP_FRACTION` of the horizon (a
-    check after every step cost a quarter of a compiled paper-case run), so an estimate may
-    sit outside a bound by the solver's tolerance until then, as before (the law uses it
-    projected). A run whose steps never collapse, or whose estimates stay inside, is not
-    touched.
-    """
-    head = solver.y[split:]
-    projected = controller.project_state(head)
-    if projected is head or np.array_equal(projected, head):
-        return solver
-    state = np.array(solver.y, dtype=float)
-    state[split:] = projected
-    return start(solver.t, state)
-
-
-def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
-    """Integrate the closed loop as one ODE; record states at ``times`` from dense output.
-
-    The controller outputs (I_d, u) of the recorded states are computed afterwards in
-    batches (:meth:`Controller.evaluate_many`), also when the run diverges, stalls or is
-    interrupted; an interrupt that comes while recording ends the record with the batches
-    done.
-    """
-    plant, controller, horizon, bar = loop.plant, loop.controller, loop.horizon, loop.bar
-    plant_state0, controller_state0 = loop.plant_state0, loop.controller_state0
-    method, rtol, atol = loop.settings.method, loop.settings.rtol, loop.settings.atol
-    max_step = loop.settings.max_step
-    max_state, max_joint_velocity = loop.settings.max_state, loop.settings.max_joint_velocity
-    n = plant.n
-    split = plant.state_size
-    size = split + controller_state0.size
-    measure = plant.measure
-    plant_derivative = plant.derivative
-    step = controller.step
-    clip = None if plant.actuators.voltage_limit is None else plant.actuators.clip_voltage
-    evaluations = [0]
-    per_second = loop.settings.max_evaluations_per_second
-    wall_limit = loop.settings.max_wall_time
-    started = time.perf_counter()
-    screen = min(max_state, max_joint_velocity) ** 2
-    crawl_step = CRAWL_STEP_FRACTION * horizon
-
-    def python_rhs(t: float, x: np.ndarray) -> np.ndarray:
-        evaluations[0] += 1
-        xp = x[:split]
-        out = step(measure(xp), x[split:])
-        dx = np.empty(size)
-        dx[:split] = plant_derivative(t, xp, out.voltage if clip is None else clip(out.voltage))
-        dx[split:] = out.state_derivative
-        if not math.isfinite(float(dx.sum())):
-            raise _Diverged(t, x.copy(), "non-finite state derivative")
-        return dx
-
-    rhs: Callable[[float, np.ndarray], np.ndarray] = python_rhs
-    if loop.kernel is not None:  # the compiled right-hand side, the same checks
-        rhs = solver_rhs(loop.kernel, evaluations)
-
-    def start_solver(t0: float, y0: np.ndarray) -> Any:
-        """The run's solver from (t0, y0) to the horizon (also a restart's, see above)."""
-        return SOLVERS[method](rhs, t0, y0, horizon, rtol=rtol, atol=atol, max_step=max_step)
-
-    states = np.empty((times.size, size))
-    x0 = np.concatenate((plant_state0, controller_state0))
-    states[0] = x0
-    index = 1
-    solver = None
-    interrupt: KeyboardInterrupt | None = None
-    try:
-        _check(0.0, x0, n, max_state, max_joint_velocity)
-        solver = start_solver(0.0, x0)
-        shown = 0.0
-        while solver.status == "running":
-            message = solver.step()
-            if solver.status == "failed":
-                raise _Diverged(
-                    solver.t, np.asarray(solver.y).copy(), f"ODE solver failed: {message}"
-                )
-            # cheap screen, as in sampled mode: ‖y‖² ≤ bound² keeps every entry in bounds
-            if not float(solver.y.dot(solver.y)) <= screen:
-                _check(solver.t, solver.y, n, max_state, max_joint_velocity)
-            if evaluations[0] > STALL_BASE_EVALUATIONS + per_second * solver.t:
-                raise _Stalled(
-                    solver.t,
-                    np.asarray(solver.y).copy(),
-                    f"{evaluations[0]} right-hand-side evaluations for {solver.t:.4g} s "
-                    f"simulated (budget {STALL_BASE_EVALUATIONS} + {per_second:g}/s; last "
-                    f"step {solver.step_size:.3g} s)",
-                )
-            if wall_limit is not None and time.perf_counter() - started > wall_limit:
-                raise _Stalled(
-                    solver.t,
-                    np.asarray(solver.y).copy(),
-                    f"wall time above max_wall_time = {wall_limit:g} s",
-                )
-            if index < times.size and times[index] <= solver.t:
-                dense = solver.dense_output()
-                stop = int(np.searchsorted(times, solver.t, side="right"))
-                if times[stop - 1] == solver.t:
-                    states[index : stop - 1] = dense(times[index : stop - 1]).T
-                    states[stop - 1] = solver.y
-                else:
-                    states[index:stop] = dense(times[index:stop]).T
-                index = stop
-            if solver.t - shown >= 0.01 * horizon or solver.status != "running":
-                bar.update(solver.t - shown)
-                shown = solver.t
-            if solver.status == "running" and solver.step_size < crawl_step:
-                solver = _restart_on_a_bound(solver, controller, split, start_solver)
-        states[index:] = solver.y  # the solver stopped at t_bound = horizon
-        index = times.size
-    except KeyboardInterrupt as caught:
-        interrupt = caught  # states[:index] are complete (index moves only after a block is stored)
-    finally:
-        recorder = loop.recorder
-        start = recorder.count
-        try:
-            _record_states(plant, controller, times[:index], states[:index], recorder, loop.kernel)
-        except KeyboardInterrupt as late:
-            # while recording: the record ends with the batches done
-            interrupt = interrupt if interrupt is not None else late
-            index = recorder.count - start
-            solver = None
-    if interrupt is not None:
-        if solver is not None:
-            raise _Interrupted(float(solver.t), np.asarray(solver.y).copy()) from interrupt
-        last = max(index - 1, 0)
-        raise _Interrupted(float(times[last]), states[last].copy()) from interrupt
-
-
-def _record_states(
-    plant: RLEDPlant,
-    controller: Controller,
-    times: np.ndarray,
-    states: np.ndarray,
-    recorder: _Recorder,
-    kernel: CompiledLoop | None = None,
-) -> None:
-    """Measure the recorded closed-loop states and evaluate the controller on all of them.
-
-    In batches of :data:`RECORD_BATCH` samples, each added to the recorder whole: an
-    interrupt leaves the batches done, and the temporaries stay the size of one batch. With
-    ``kernel`` the compiled loop evaluates them (:func:`rled_control.compiled.drive.record_states`).
-    """
-    if kernel is not None:
-        record_states(kernel, controller, times, states, recorder, RECORD_BATCH)
-        return
-    split = plant.state_size
-    limit = plant.actuators.voltage_limit
-    for start in range(0, times.size, RECORD_BATCH):
-        block = states[start : start + RECORD_BATCH]
-        measured = [plant.measure(x) for x in block[:, :split]]
-        batch = Measurement(*(np.array(values) for values in zip(*measured, strict=True)))
-        controller_states = block[:, split:]
-        output = controller.evaluate_many(batch.X, batch.q, batch.qd, batch.I, controller_states)
-        voltage = np.asarray(output.voltage, dtype=float)
-        if limit is not None:  # the batch form of Actuators.clip_voltage
-            voltage = np.clip(voltage, -limit, limit)
-        estimates = controller.estimates_many(controller_states)
-        recorder.add_many(
-            times[start : start + RECORD_BATCH], batch, output.desired_current, voltage, estimates
-        )
-        recorder.controller_state = np.array(controller_states[-1])
-
-
-def _rk4(
-    derivative: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
-    t: float,
-    x: np.ndarray,
-    u: np.ndarray,
-    h: float,
-) -> np.ndarray:
-    """One classical Runge-Kutta step of dx/dt = f(t, x, u) with u held (a new array)."""
-    half = 0.5 * h
-    k1 = derivative(t, x, u)
-    k2 = derivative(t + half, x + half * k1, u)
-    k3 = derivative(t + half, x + half * k2, u)
-    k4 = derivative(t + h, x + h * k3, u)
-    k2 += k3
-    k2 *= 2.0
-    k1 += k2
-    k1 += k4
-    k1 *= h / 6.0
-    k1 += x
-    return k1
-
-
-def _run_sampled(loop: _Loop) -> None:
-    """Digital controller with zero-order hold; the plant by fixed-step RK4 between samples."""
-    plant, controller, horizon, bar = loop.plant, loop.controller, loop.horizon, loop.bar
-    if loop.kernel is not None:  # the same loop in the compiled kernel
-        run_sampled(
-            loop.kernel,
-            controller,
-            loop.plant_state0,
-            loop.controller_state0,
-            horizon,
-            loop.settings,
-            loop.recorder,
-            bar,
-        )
-        return
-    plant_state0, controller_state0 = loop.plant_state0, loop.controller_state0
-    settings = loop.settings
-    stride, sample_rate, substeps = settings.output_stride, settings.sample_rate, settings.substeps
-    noise: MeasurementNoise | None = settings.noise
-    max_state, max_joint_velocity = settings.max_state, settings.max_joint_velocity
-    n = plant.n
-    split = plant.state_size
-    measure = plant.measure
-    plant_derivative = plant.derivative
-    step = controller.step
-    advance = controller.advance
-    clip = None if plant.actuators.voltage_limit is None else plant.actuators.clip_voltage
-    period = 1.0 / sample_rate
-    count = int(math.ceil(horizon * sample_rate - 1e-9))
-    rng = None if noise is None else np.random.default_rng(noise.seed)
-    camera = None
-    if settings.camera is not None:  # X from the camera's precomputed schedule
-        believed = getattr(controller, "believed_velocity", None)
-        camera = CameraFeed(settings.camera, sample_rate, count, plant.m, believed)
-    progress_every = max(1, count // 100)
-    screen = min(max_state, max_joint_velocity) ** 2
-    wall_limit = settings.max_wall_time
-    started = time.perf_counter()
-
-    # raw per-output-sample records, split into the result's series at the end
-    size = count // stride + 2
-    record_t = np.empty(size)
-    record_x = np.empty((size, split + controller_state0.size))
-    record_X = np.empty((size, plant.m))
-    record_I_d = np.empty((size, n))
-    record_u = np.empty((size, n))
-    recorded = 0
-
-    xp = plant_state0.copy()
-    xc = controller_state0.copy()
-    try:
-        _check(0.0, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
-        for k in range(count + 1):
-            t = min(k * period, horizon)
-            truth = measure(xp)
-            seen = truth
-            if rng is not None and noise is not None:
-                seen = Measurement(
-                    truth.X + noise.position_std * rng.standard_normal(truth.X.shape),
-                    truth.q,
-                    truth.qd + noise.velocity_std * rng.standard_normal(n),
-                    truth.I,
-                )
-            if camera is not None:
-                seen = camera.measure(k, seen, xc)
-            out = step(seen, xc)
-            u = out.voltage if clip is None else clip(out.voltage)
-            if k % stride == 0 or k == count:
-                record_t[recorded] = t
-                record_x[recorded, :split] = xp
-                record_x[recorded, split:] = xc
-                record_X[recorded] = truth.X
-                record_I_d[recorded] = out.desired_current
-                record_u[recorded] = u
-                recorded += 1
-            if k == count:
-                break
-            dt = min(period, horizon - t)
-            h = dt / substeps
-            for j in range(substeps):
-                xp = _rk4(plant_derivative, t + j * h, xp, u, h)
-            xc = advance(xc, out.state_derivative, dt)
-            # cheap screen: ‖x‖² ≤ bound² implies every entry (and q̇) within its bound, and a
-            # NaN or inf makes it fail; only then run the exact check
-            if not float(xp.dot(xp)) + float(xc.dot(xc)) <= screen:
-                _check(t + dt, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
-            if k % progress_every == 0:
-                bar.update(progress_every * period)
-                if wall_limit is not None and time.perf_counter() - started > wall_limit:
-                    raise _Stalled(
-                        t + dt,
-                        np.concatenate((xp, xc)),
-                        f"wall time above max_wall_time = {wall_limit:g} s",
-                    )
-    except KeyboardInterrupt as interrupt:
-        # rows [:recorded] are complete (recorded moves only after a row is stored)
-        if recorded == 0:
-            state0 = np.concatenate((plant_state0, controller_state0))
-            raise _Interrupted(0.0, state0) from interrupt
-        last = recorded - 1
-        raise _Interrupted(float(record_t[last]), record_x[last].copy()) from interrupt
-    finally:
-        records = (record_t, record_x, record_X, record_I_d, record_u)
-        _store_sampled_records(loop.recorder, controller, n, split, records, recorded)
-        if camera is not None:
-            loop.recorder.camera_frames = camera.frames()
