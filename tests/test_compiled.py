@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.simulation import continuous
 from rled_control.arm.model import ArmModel
 from rled_control.commands.signals import stop_on_sigterm
 from rled_control.compiled import build
@@ -42,6 +41,7 @@ from rled_control.plant.camera import Camera
 from rled_control.results.record import BackendRecord
 from rled_control.results.result import SimulationResult
 from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
+from rled_control.simulation import continuous
 from rled_control.simulation.run import run_closed_loop
 from rled_control.simulation.settings import MeasurementNoise
 from tests.browser import in_ci

@@ -15,11 +15,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rled_control.simulation import continuous
 from rled_control.controllers import SPIDController
 from rled_control.errors import RLEDControlError, SimulationInterruptedError
 from rled_control.results.diagnosis import diagnose
 from rled_control.results.result import Divergence, SimulationResult
+from rled_control.simulation import continuous
 from rled_control.simulation.run import run_closed_loop
 from rled_control.simulation.settings import SimulationSettings
 from tests import spid_setup as paper
