@@ -11,7 +11,8 @@ baselines are in :mod:`rled_control.controllers`), :func:`run_closed_loop` with 
 :class:`SimulationSettings` (the simulation; :class:`Camera` for an X that comes late,
 :func:`run_setpoints` for a sequence of targets), :class:`SimulationResult` with its
 :class:`RunRecord` (what was run), :class:`Scenario` / :func:`load_scenario` /
-:func:`simulate` (YAML entry points), :func:`compare` (several controllers on one scenario),
+:func:`simulate` (YAML entry points), :func:`scenario_from_arm` (a complete scenario for any
+arm and target by the default rules), :func:`compare` (several controllers on one scenario),
 :func:`check_stability` (the paper's conditions and the local test) and
 :mod:`rled_control.viz` (meshcat playback, imported on demand).
 """
@@ -23,6 +24,7 @@ from rled_control.arm.collision import SelfCollisionChecker
 from rled_control.arm.model import ArmModel
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
 from rled_control.controllers.parts.saturation import LinearSaturation, Tanh, get_saturation
+from rled_control.design.from_arm import scenario_from_arm
 from rled_control.errors import RLEDControlError, RLEDControlWarning
 from rled_control.kinematics import KinematicRegressor
 from rled_control.plant.actuators import Actuators
@@ -64,6 +66,7 @@ __all__ = [
     "load_scenario",
     "run_closed_loop",
     "run_setpoints",
+    "scenario_from_arm",
     "simulate",
 ]
 __version__ = "0.1.0"

@@ -400,15 +400,25 @@ def test_scenario_from_arm_is_reproducible(arms: tuple[ArmModel, ArmModel]) -> N
     assert type(one).from_yaml_text(one.to_yaml()).to_yaml() == one.to_yaml()
 
 
-def test_scenario_from_arm_is_the_builder(arms: tuple[ArmModel, ArmModel]) -> None:
-    """Scenario.from_arm gives the same scenario as builder.scenario_from_arm."""
-    from rled_control.design.from_arm import scenario_from_arm
+def test_deprecated_scenario_from_arm_warns_and_gives_the_builders_scenario(
+    arms: tuple[ArmModel, ArmModel],
+) -> None:
+    """Scenario.from_arm warns (DeprecationWarning naming its new home) and equals the builder.
+
+    The builder is ``rled_control.scenario_from_arm``, the same object as
+    ``rled_control.design.from_arm.scenario_from_arm``.
+    """
+    import rled_control
     from rled_control.scenario import Scenario
 
+    assert rled_control.scenario_from_arm is scenario_from_arm
     arm = arms[0]
     target = arm.position(start_configuration(arm)) + np.array([0.2, 0.25])
-    options = {"kinematic_error": 0.2, "actuator_error": 0.3, "seed": 3}
-    assert Scenario.from_arm(arm, target, **options) == scenario_from_arm(arm, target, **options)
+    options: dict[str, Any] = {"kinematic_error": 0.2, "actuator_error": 0.3, "seed": 3}
+    with pytest.warns(DeprecationWarning, match=r"use rled_control\.scenario_from_arm") as caught:
+        deprecated = Scenario.from_arm(arm, target, **options)
+    assert [Path(warning.filename).name for warning in caught] == ["test_defaults.py"]
+    assert deprecated == scenario_from_arm(arm, target, **options)
 
 
 def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(

@@ -22,6 +22,7 @@ from rled_control.controllers import (
     ApproximateJacobianController,
     TakegakiArimotoPD,
 )
+from rled_control.design.from_arm import scenario_from_arm
 from rled_control.errors import ConfigError
 from rled_control.scenario import (
     Scenario,
@@ -163,7 +164,7 @@ def test_oracle_rule_gives_spid_damping_and_its_weakest_rate() -> None:
     assert oracle.saturation == spid.saturation
 
     arm = resolved.arm
-    per_joint = Scenario.from_arm(arm, [0.5, 0.55], kinematic_error=0.2, seed=2)
+    per_joint = scenario_from_arm(arm, [0.5, 0.55], kinematic_error=0.2, seed=2)
     spid = per_joint.resolve().controller_settings
     damping = np.asarray(spid.gains.K_v) / np.asarray(spid.gains.Lambda)
     assert not np.allclose(damping[0], damping[1])  # the default rules give per-joint D
@@ -230,11 +231,11 @@ def test_scenario_for_refuses_what_it_cannot_derive() -> None:
 
 
 def test_from_arm_builds_any_controller_on_the_same_start_and_estimates() -> None:
-    """Scenario.from_arm(controller=...) shares the SP-ID scenario's plant, start and estimates."""
+    """scenario_from_arm(controller=...) shares the SP-ID scenario's plant, start and estimates."""
     arm = case1().resolve().arm
     target = [0.5, 0.55]
-    spid = Scenario.from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=3)
-    cascade = Scenario.from_arm(
+    spid = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=3)
+    cascade = scenario_from_arm(
         arm,
         target,
         kinematic_error=0.2,
@@ -252,7 +253,7 @@ def test_adaptive_cascade_takes_spid_composite_term() -> None:
     """With the composite term on (the any-arm default), the adaptive cascade gets SP-ID's Γ."""
     arm = case1().resolve().arm
     target = [0.5, 0.55]
-    spid = Scenario.from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=3)
+    spid = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=3)
     gamma = spid.resolve().controller_settings.gains.Gamma
     assert np.all(np.asarray(gamma) > 0)
     cascade = scenario_for(spid, "adaptive_jacobian_cascade").resolve()

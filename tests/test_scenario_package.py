@@ -18,6 +18,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "rled_control" / "scenario"
 ORDER = (
     "values",
     "registry",
+    "true_system",
+    "initial_state",
+    "simulation_config",
     "schema",
     "loading",
     "resolution",
@@ -63,3 +66,28 @@ def test_a_stage_imports_only_earlier_stages(module: str) -> None:
     later = set(ORDER[ORDER.index(module) :])
     assert not stages & later, f"{module} imports {sorted(stages & later)}"
     assert "rled_control.design.from_arm" not in imports
+
+
+def test_the_design_rules_are_imported_only_by_the_deprecated_from_arm() -> None:
+    """No module of the package imports ``rled_control.design``, at any level, but one.
+
+    The exception is the function-level import inside the deprecated ``Scenario.from_arm``
+    (``scenario/schema.py``), which warns and calls ``rled_control.scenario_from_arm``: the
+    design rules import the scenario package, never the reverse.
+    """
+    found = []
+    for path in sorted(PACKAGE.glob("*.py")):
+        tree = ast.parse(path.read_text())
+        functions = [node for node in ast.walk(tree) if isinstance(node, ast.FunctionDef)]
+        for node in ast.walk(tree):
+            names = (
+                [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else [alias.name for alias in node.names]
+                if isinstance(node, ast.Import)
+                else []
+            )
+            if any(name.startswith("rled_control.design") for name in names):
+                inside = [f.name for f in functions if node in ast.walk(f)]
+                found.append((path.stem, inside))
+    assert found == [("schema", ["from_arm"])]

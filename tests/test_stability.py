@@ -13,7 +13,8 @@ import numpy as np
 import yaml
 
 from rled_control.analysis.stability import check_stability
-from rled_control.scenario import Scenario, load_scenario, scenario_for
+from rled_control.design.from_arm import scenario_from_arm
+from rled_control.scenario import load_scenario, scenario_for
 from tests.test_cli_run import run_cli
 
 REPO = Path(__file__).resolve().parent.parent
@@ -90,7 +91,7 @@ def test_oracle_and_cascades_are_checked_too() -> None:
 def test_any_arm_scenario_is_checked() -> None:
     """A scenario built by the default rules for an arm gets both tests."""
     arm = load_scenario(CASE1).resolve().arm
-    scenario = Scenario.from_arm(arm, [0.5, 0.55], kinematic_error=0.2, seed=1)
+    scenario = scenario_from_arm(arm, [0.5, 0.55], kinematic_error=0.2, seed=1)
     report = check_stability(scenario, samples=16)
     assert report.conditions is not None and len(report.conditions.conditions) == 3
     assert report.local.modes and report.verdict == "stable"  # the rules damp the design loop

@@ -1,6 +1,6 @@
 r"""A complete scenario from an arm and a target, without a config file.
 
-:func:`scenario_from_arm` (also :meth:`rled_control.scenario.Scenario.from_arm`) fills in what
+:func:`scenario_from_arm` (``rled_control.scenario_from_arm``) fills in what
 the user did not give by the documented rules of :mod:`rled_control.design.defaults` (motors, gains,
 damping, the threshold γ of the default ``linear_saturation``, which limits the
 joint-velocity reference, and two extensions of the paper's law: the joint-limit barrier and
@@ -11,8 +11,9 @@ continuous-time solver runs at :data:`SOLVER_RTOL`. The result is an ordinary
 (:class:`~rled_control.scenario.spid.SPIDConfig` from the
 :class:`~rled_control.controllers.spid.law.SPIDGains`, ``SPIDEstimates`` and ``SPIDBounds`` the
 rules produce): ``scenario.to_yaml()`` writes it out so the run can be repeated exactly with
-``rled-control run``. This module imports the scenario package; the package imports it only
-when :meth:`Scenario.from_arm <rled_control.scenario.Scenario.from_arm>` is called.
+``rled-control run``. This module imports the scenario package and the scenario package never
+imports it, but for the deprecated :meth:`Scenario.from_arm
+<rled_control.scenario.Scenario.from_arm>` (a function-level import, when called).
 """
 
 from __future__ import annotations

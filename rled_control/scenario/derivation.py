@@ -5,7 +5,7 @@ with the section that controller's rule derives (:attr:`ControllerType.from_spid
 <rled_control.scenario.registry.ControllerType.from_spid>`): the true arm, motors, damping,
 joint limits, initial state, target, horizon and solver stay as they are, and so do the initial
 estimates the controller shares with SP-ID. ``rled-control compare`` and
-``Scenario.from_arm(controller=...)`` use it; ``scenario.to_yaml()`` of the result is an ordinary
+``scenario_from_arm(controller=...)`` use it; ``scenario.to_yaml()`` of the result is an ordinary
 config for that controller.
 """
 
