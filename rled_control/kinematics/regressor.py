@@ -12,7 +12,8 @@ affine in the same θ: :math:`Y_h = \partial h/\partial\theta` (the *position re
 of θ, with :math:`\dot Y_h = Y_J`) and :math:`h_0 = h(q, 0)`; the composite adaptation of
 :mod:`rled_control.controllers.spid.law` uses them. The regressor is derived
 symbolically once per chain (:mod:`rled_control.kinematics.symbolic`), turned into numeric
-code and cached on disk (:mod:`rled_control.kinematics.codegen`).
+code (:mod:`rled_control.kinematics.build`) and cached on disk
+(:mod:`rled_control.kinematics.cache`, :mod:`rled_control.kinematics.codegen`).
 
 A :class:`KinematicRegressor` keeps only the chain it parsed and the generated code: no
 reference to the :class:`~rled_control.arm.model.ArmModel` nor to any Pinocchio object, so a
@@ -21,13 +22,8 @@ controller that holds one cannot read the true kinematics or dynamics.
 
 from __future__ import annotations
 
-import atexit
-import functools
 import os
-import shutil
-import tempfile
 import time
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +34,10 @@ import numpy as np
 from rled_control.arm.urdf import read_urdf_file
 from rled_control.errors import InvalidParameterError
 from rled_control.kinematics import codegen
+from rled_control.kinematics.cache import obtain_kernels, symbolic_error
 from rled_control.kinematics.chain import SerialChain, parse_chain
+
+__all__ = ["BACKENDS", "ArmLike", "BuildInfo", "KinematicRegressor", "symbolic_error"]
 
 Array = np.ndarray
 
@@ -257,7 +256,9 @@ class KinematicRegressor:
             directory = Path(cache_dir).expanduser()
 
         nominal = [chain.translation_value(name) for name in candidates]
-        kernels, payload, from_cache = _obtain(chain, candidates, nominal, directory, key, backend)
+        kernels, payload, from_cache = obtain_kernels(
+            chain, candidates, nominal, directory, key, backend
+        )
 
         self._kernels = kernels
         self._chain = chain
@@ -398,7 +399,6 @@ class KinematicRegressor:
         )
 
 
-# ---------------------------------------------------------------------------- helpers
 def _candidates(chain: SerialChain, parameters: Sequence[str] | None) -> tuple[str, ...]:
     if parameters is None:
         return chain.nonzero_translation_names()
@@ -414,286 +414,3 @@ def _candidates(chain: SerialChain, parameters: Sequence[str] | None) -> tuple[s
     if len(set(requested)) != len(requested):
         raise InvalidParameterError("parameters", requested, "a name is repeated")
     return tuple(name for name in valid if name in set(requested))
-
-
-def _payload_matches(
-    payload: Mapping[str, Any],
-    chain: SerialChain,
-    candidates: Sequence[str],
-    nominal: Sequence[float],
-) -> bool:
-    """Shape and content checks of a cache payload against the chain it should describe."""
-    try:
-        names = list(payload["names"])
-        values = dict(zip(candidates, nominal, strict=True))
-        return bool(
-            list(payload["candidates"]) == list(candidates)
-            and list(payload["joint_names"]) == list(chain.joint_names)
-            and payload["task_axes"] == chain.task_axes
-            and set(names) <= set(candidates)
-            and list(payload["theta_nominal"]) == [values[name] for name in names]
-            and all(set(group) <= set(names) for group in payload["merged"])
-            and set(payload["dropped"]) == set(candidates) - set(names)
-            and isinstance(payload["python_source"], str)
-            and isinstance(payload["c_source"], str)
-            and isinstance(payload["reference"], dict)
-        )
-    except (KeyError, TypeError, ValueError):
-        return False
-
-
-def _reference_inputs(payload: Mapping[str, Any]) -> dict[str, Array]:
-    reference = payload["reference"]
-    return {k: np.array(reference[k], dtype=float) for k in ("q", "qd", "theta", "theta_dot")}
-
-
-def _evaluate_all(
-    kernels: codegen.PythonKernels | codegen.CKernels,
-    inputs: Mapping[str, Array],
-    m: int,
-    n: int,
-    l: int,  # noqa: E741
-) -> dict[str, Array]:
-    q, qd, th, thd = inputs["q"], inputs["qd"], inputs["theta"], inputs["theta_dot"]
-    return {
-        "position": kernels("position", (m,), q, th),
-        "jacobian": kernels("jacobian", (m, n), q, th),
-        "regressor": kernels("regressor", (m, l), q, qd),
-        "free_velocity": kernels("free_velocity", (m,), q, qd),
-        "jacobian_dot": kernels("jacobian_dot", (m, n), q, qd, th, thd),
-        "position_regressor": kernels("position_regressor", (m, l), q),
-        "free_position": kernels("free_position", (m,), q),
-    }
-
-
-def _reproduces(
-    kernels: codegen.PythonKernels | codegen.CKernels, payload: Mapping[str, Any]
-) -> bool:
-    """Whether the kernels reproduce the reference values stored in the payload."""
-    try:
-        inputs = _reference_inputs(payload)
-        m, n, l = int(payload["m"]), int(payload["n"]), len(payload["names"])  # noqa: E741
-        outputs = _evaluate_all(kernels, inputs, m, n, l)
-        for name, value in outputs.items():
-            expected = np.array(payload["reference"]["outputs"][name], dtype=float)
-            value = value.ravel()
-            if value.shape != expected.shape:
-                return False
-            scale = 1.0 + float(np.max(np.abs(expected), initial=0.0))
-            if not np.all(np.abs(value - expected) <= 1e-9 * scale):
-                return False
-        return True
-    except Exception:  # noqa: BLE001 (anything wrong with cached code means: rebuild)
-        return False
-
-
-def _load_kernels(
-    payload: dict[str, Any],
-    directory: Path | None,
-    key: str,
-    backend: str,
-    fresh: bool = False,
-) -> tuple[codegen.PythonKernels | codegen.CKernels | None, dict[str, Any] | None]:
-    """Kernels for a payload, compiling the C library if wanted; ``None`` if not trustworthy.
-
-    Returns the kernels and the payload (updated when a library was compiled).
-    """
-    payload = dict(payload)
-    if backend in ("auto", "c"):
-        compiler = codegen.c_compiler()
-        module_name = str(payload["c_module"])
-        library_dir = directory if directory is not None else _private_build_dir()
-        library = library_dir / f"{module_name}.so"
-        recorded = payload.get("library_sha256")
-        try:
-            usable = (
-                recorded is not None
-                and library.is_file()
-                and codegen.sha256_file(library) == recorded
-            )
-            compile_seconds = 0.0
-            if not usable:
-                if compiler is None:
-                    raise codegen.CompilationError(("cc",), "no C compiler or Python.h found")
-                started = time.perf_counter()
-                codegen.compile_c(str(payload["c_source"]), library, compiler)
-                compile_seconds = time.perf_counter() - started
-                payload["library_sha256"] = codegen.sha256_file(library)
-                timings = dict(payload.get("timings", {}))
-                timings["compile"] = compile_seconds
-                payload["timings"] = timings
-            kernels: codegen.PythonKernels | codegen.CKernels = codegen.CKernels(
-                codegen.load_extension(library, module_name)
-            )
-            if _reproduces(kernels, payload):
-                return kernels, payload
-            if fresh:
-                raise codegen.CompilationError(
-                    ("<verification>",), "the compiled code disagrees with the Python code"
-                )
-        except (codegen.CompilationError, ImportError, OSError) as error:
-            if backend == "c":
-                raise
-            warnings.warn(
-                f"C backend unavailable ({error}); using the Python backend", stacklevel=4
-            )
-    try:
-        kernels = codegen.PythonKernels(str(payload["python_source"]))
-    except Exception:  # noqa: BLE001 (corrupt cached source: rebuild)
-        return None, None
-    if _reproduces(kernels, payload):
-        return kernels, payload
-    return None, None
-
-
-def _obtain(
-    chain: SerialChain,
-    candidates: Sequence[str],
-    nominal: Sequence[float],
-    directory: Path | None,
-    key: str,
-    backend: str,
-) -> tuple[codegen.PythonKernels | codegen.CKernels, dict[str, Any], bool]:
-    """Kernels and payload from the cache when intact, else freshly built (and cached)."""
-    cached = codegen.read_entry(directory, key) if directory is not None else None
-    if cached is not None and _payload_matches(cached, chain, candidates, nominal):
-        kernels, payload = _load_kernels(cached, directory, key, backend)
-        if kernels is not None and payload is not None:
-            if directory is not None and payload.get("library_sha256") != cached.get(
-                "library_sha256"
-            ):
-                _write(directory, key, payload)
-            return kernels, payload, True
-    built = _build(chain, candidates, nominal)
-    kernels, payload = _load_kernels(built, directory, key, backend, fresh=True)
-    if kernels is None or payload is None:
-        raise symbolic_error("the freshly generated code does not reproduce its own reference")
-    if directory is not None:
-        _write(directory, key, payload)
-    return kernels, payload, False
-
-
-def symbolic_error(message: str) -> Exception:
-    """A :class:`~rled_control.kinematics.symbolic.DerivationError` (imported lazily)."""
-    from rled_control.kinematics.symbolic import DerivationError
-
-    return DerivationError(message)
-
-
-def _write(directory: Path, key: str, payload: Mapping[str, Any]) -> None:
-    try:
-        codegen.write_entry(directory, key, payload)
-    except OSError as error:
-        warnings.warn(f"could not write the regressor cache in {directory}: {error}", stacklevel=4)
-
-
-@functools.cache
-def _private_build_dir() -> Path:
-    """A per-process temporary folder for compiled libraries when the cache is disabled."""
-    folder = tempfile.mkdtemp(prefix="rled-control-kinematics-")
-    atexit.register(shutil.rmtree, folder, ignore_errors=True)
-    return Path(folder)
-
-
-def _build(
-    chain: SerialChain, candidates: Sequence[str], nominal: Sequence[float]
-) -> dict[str, Any]:
-    """Derive, test identifiability, and generate code; the payload of a cache entry."""
-    from rled_control.kinematics import identify, symbolic
-
-    started = time.perf_counter()
-    derivation = symbolic.derive(chain, candidates)
-    symbolic_seconds = time.perf_counter() - started
-
-    started = time.perf_counter()
-    result = identify.identify(derivation, chain, candidates)
-    kept = result.kept
-    dropped_values = {candidates[k]: nominal[k] for k in range(len(candidates)) if k not in kept}
-    free_velocity = symbolic.derive_free_velocity(derivation, chain, candidates, dropped_values)
-    free_position = symbolic.derive_free_position(derivation, chain, candidates, dropped_values)
-    symbols = derivation.symbols
-    m, n, total = chain.m, chain.n, len(candidates)
-    theta_kept = [symbols.theta[k] for k in kept]
-    theta_dot_kept = [symbols.theta_dot[k] for k in kept]
-    constants = {symbols.theta[k]: nominal[k] for k in range(total) if k not in kept}
-    constants.update({symbols.theta_dot[k]: 0.0 for k in range(total) if k not in kept})
-    regressor = [derivation.regressor[r * total + k] for r in range(m) for k in kept]
-    position_regressor = [
-        derivation.position_regressor[r * total + k] for r in range(m) for k in kept
-    ]
-    specs = [
-        codegen.FunctionSpec(
-            "position", {"q": symbols.q, "th": theta_kept}, constants, derivation.position, (m,)
-        ),
-        codegen.FunctionSpec(
-            "jacobian", {"q": symbols.q, "th": theta_kept}, constants, derivation.jacobian, (m, n)
-        ),
-        codegen.FunctionSpec(
-            "regressor", {"q": symbols.q, "qd": symbols.qd}, constants, regressor, (m, len(kept))
-        ),
-        codegen.FunctionSpec(
-            "free_velocity", {"q": symbols.q, "qd": symbols.qd}, constants, free_velocity, (m,)
-        ),
-        codegen.FunctionSpec(
-            "jacobian_dot",
-            {"q": symbols.q, "qd": symbols.qd, "th": theta_kept, "thd": theta_dot_kept},
-            constants,
-            derivation.jacobian_dot,
-            (m, n),
-        ),
-        codegen.FunctionSpec(
-            "position_regressor", {"q": symbols.q}, constants, position_regressor, (m, len(kept))
-        ),
-        codegen.FunctionSpec("free_position", {"q": symbols.q}, constants, free_position, (m,)),
-    ]
-    python_source = codegen.emit_python(derivation.program, specs)
-    c_source_body = codegen.emit_c(derivation.program, specs, "MODULE_NAME")
-    module_name = "rled_kinematics_" + codegen.sha256_text(c_source_body)[:24]
-    c_source = c_source_body.replace("MODULE_NAME", module_name)
-    python_kernels = codegen.PythonKernels(python_source)
-
-    rng = np.random.default_rng(20240607)
-    names = [candidates[k] for k in kept]
-    theta = np.array([nominal[k] for k in kept]) + 0.05 * rng.standard_normal(len(kept))
-    inputs = {
-        "q": rng.uniform(-np.pi, np.pi, n),
-        "qd": rng.standard_normal(n),
-        "theta": theta,
-        "theta_dot": rng.standard_normal(len(kept)),
-    }
-    outputs = _evaluate_all(python_kernels, inputs, m, n, len(kept))
-    velocity = outputs["jacobian"] @ inputs["qd"]
-    affine = outputs["regressor"] @ inputs["theta"] + outputs["free_velocity"]
-    if not np.allclose(velocity, affine, rtol=1e-9, atol=1e-9):
-        raise symbolic.DerivationError(
-            f"J q̇ = {velocity} but Y θ + Y0 = {affine} on the self-test sample"
-        )
-    position_affine = outputs["position_regressor"] @ inputs["theta"] + outputs["free_position"]
-    if not np.allclose(outputs["position"], position_affine, rtol=1e-9, atol=1e-9):
-        raise symbolic.DerivationError(
-            f"h = {outputs['position']} but Y_h θ + h0 = {position_affine} on the self-test sample"
-        )
-    codegen_seconds = time.perf_counter() - started
-    return {
-        "names": names,
-        "candidates": list(candidates),
-        "theta_nominal": [nominal[k] for k in kept],
-        "dropped": [candidates[k] for k in range(total) if k not in kept],
-        "merged": [list(group) for group in result.merged],
-        "rank": result.rank,
-        "joint_names": list(chain.joint_names),
-        "task_axes": chain.task_axes,
-        "tip": chain.tip,
-        "n": n,
-        "m": m,
-        "assignments": len(derivation.program.assignments),
-        "python_source": python_source,
-        "c_source": c_source,
-        "c_module": module_name,
-        "library_sha256": None,
-        "reference": {
-            **{k: v.tolist() for k, v in inputs.items()},
-            "outputs": {k: v.ravel().tolist() for k, v in outputs.items()},
-        },
-        "timings": {"symbolic": symbolic_seconds, "codegen": codegen_seconds, "compile": 0.0},
-    }
