@@ -146,7 +146,7 @@ class SampleCountError(InvalidParameterError):
     """A run's horizon and rate give more samples than a run can count (int64 counters).
 
     Its ``name`` is ``"horizon"``; the message gives the count, the bound and both ways to
-    fit (see :func:`rled_control.simulation.settings.check_sample_counts`).
+    fit (see :func:`rled_control.integration.settings.check_sample_counts`).
 
     Attributes:
         horizon: the horizon [s].

@@ -43,7 +43,7 @@ from rled_control.results.record import BackendRecord
 from rled_control.results.result import SimulationResult
 from rled_control.results.summary import summarize
 from rled_control.scenario import ResolvedScenario, Scenario, load_scenario, scenario_for
-from rled_control.simulation import run as simulation
+from rled_control.simulation import continuous
 from rled_control.simulation.run import run_closed_loop
 from tests.browser import in_ci
 
@@ -406,7 +406,7 @@ def test_the_evaluation_budget_stops_the_compiled_run_like_the_python_one(
     2,000 evaluations, at times within 2 % of each other (LSODA's steps differ, module
     docstring).
     """
-    monkeypatch.setattr(simulation, "STALL_BASE_EVALUATIONS", 2000)
+    monkeypatch.setattr(continuous, "STALL_BASE_EVALUATIONS", 2000)
     caught = []
     for backend in ("python", "compiled"):
         with pytest.raises(SimulationStalledError) as error:

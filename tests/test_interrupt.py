@@ -21,7 +21,7 @@ from rled_control.integration.settings import SimulationSettings
 from rled_control.results.diagnosis import diagnose
 from rled_control.results.result import Divergence, SimulationResult
 from rled_control.results.summary import summarize
-from rled_control.simulation import run as simulation
+from rled_control.simulation import continuous
 from rled_control.simulation.run import run_closed_loop
 from tests import spid_setup as paper
 
@@ -139,7 +139,7 @@ def test_interrupt_while_recording_keeps_the_batches_done(
     With batches of 100 samples and the interrupt in the third batch's evaluation, the record
     is the full run's first 200 samples and the error's time is the last one's.
     """
-    monkeypatch.setattr(simulation, "RECORD_BATCH", 100)
+    monkeypatch.setattr(continuous, "RECORD_BATCH", 100)
     controller = paper.controller(1)
     real = controller.evaluate_many
     calls = [0]

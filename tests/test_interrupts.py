@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from rled_control.simulation.settings import SimulationSettings
 
 from rled_control.commands.signals import SignalInterrupt, stop_on_sigterm
 from rled_control.controllers import SPIDController
 from rled_control.errors import SimulationInterruptedError
+from rled_control.integration.settings import SimulationSettings
 from rled_control.simulation import run_closed_loop
 from rled_control.support.interrupts import hold_from_here, hold_signals, interruptible
 from tests import spid_setup as paper

@@ -2,8 +2,8 @@
 
 A run counts its output samples (horizon × output rate) and, in sampled mode, its controller
 samples (horizon × sample rate) in int64 (the kernel's sample index, NumPy's sizes); the
-bound is :data:`rled_control.simulation.settings.MAX_SAMPLES` (2^62) and a rate is at most
-:data:`~rled_control.simulation.settings.MAX_RATE`. The command line is run in a child process.
+bound is :data:`rled_control.integration.settings.MAX_SAMPLES` (2^62) and a rate is at most
+:data:`~rled_control.integration.settings.MAX_RATE`. The command line is run in a child process.
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ import sys
 from pathlib import Path
 
 import pytest
-from rled_control.simulation.settings import (
+
+from rled_control.errors import InvalidParameterError, SampleCountError
+from rled_control.integration.settings import (
     MAX_RATE,
     MAX_SAMPLES,
     SimulationSettings,
     check_sample_counts,
 )
-
-from rled_control.errors import InvalidParameterError, SampleCountError
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"

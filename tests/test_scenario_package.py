@@ -23,7 +23,16 @@ from rled_control.scenario import controller_types
 ROOT = Path(__file__).resolve().parent.parent / "rled_control"
 PACKAGE = ROOT / "scenario"
 #: The stages, in the order they may import each other.
-ORDER = ("schema", "loading", "resolution", "derivation", "running")
+ORDER = (
+    "true_system",
+    "initial_state",
+    "simulation_config",
+    "schema",
+    "loading",
+    "resolution",
+    "derivation",
+    "running",
+)
 #: What a law (``law.py``) must not import: anything that knows YAML.
 YAML_LAYERS = ("pydantic", "yaml", "rled_control.config", "rled_control.scenario")
 
@@ -101,3 +110,28 @@ def test_the_config_layer_imports_neither_controllers_nor_scenario() -> None:
         imports = _module_imports(path)
         above = ("rled_control.controllers", "rled_control.scenario")
         assert not [name for name in imports if _under(name, above)], path
+
+
+def test_the_design_rules_are_imported_only_by_the_deprecated_from_arm() -> None:
+    """No module of the package imports ``rled_control.design``, at any level, but one.
+
+    The exception is the function-level import inside the deprecated ``Scenario.from_arm``
+    (``scenario/schema.py``), which warns and calls ``rled_control.scenario_from_arm``: the
+    design rules import the scenario package, never the reverse.
+    """
+    found = []
+    for path in sorted(PACKAGE.glob("*.py")):
+        tree = ast.parse(path.read_text())
+        functions = [node for node in ast.walk(tree) if isinstance(node, ast.FunctionDef)]
+        for node in ast.walk(tree):
+            names = (
+                [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else [alias.name for alias in node.names]
+                if isinstance(node, ast.Import)
+                else []
+            )
+            if any(name.startswith("rled_control.design") for name in names):
+                inside = [f.name for f in functions if node in ast.walk(f)]
+                found.append((path.stem, inside))
+    assert found == [("schema", ["from_arm"])]

@@ -347,12 +347,12 @@ def _check_horizon_option(horizon: float, scenario: Any) -> None:
     """Refuse a ``--horizon`` whose sample counts at the scenario's rates no run can count.
 
     Raises:
-        UsageError: a count above :data:`~rled_control.simulation.settings.MAX_SAMPLES`
-            (:func:`~rled_control.simulation.settings.check_sample_counts`); the message names
+        UsageError: a count above :data:`~rled_control.integration.settings.MAX_SAMPLES`
+            (:func:`~rled_control.integration.settings.check_sample_counts`); the message names
             ``--horizon``, its value and the longest horizon that fits.
     """
     from rled_control.errors import SampleCountError
-    from rled_control.simulation.settings import check_sample_counts
+    from rled_control.integration.settings import check_sample_counts
 
     try:
         check_sample_counts(horizon, scenario.simulation.settings())

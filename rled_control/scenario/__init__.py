@@ -18,7 +18,7 @@ Below it, :mod:`rled_control.config` holds the value types of a config
    controller by that controller's rule from SP-ID's;
 5. :mod:`~rled_control.scenario.running` — :func:`simulate`.
 
-The old module paths ``rled_control.scenario.values``, ``.registry``, ``.spid``,
+The old module paths ``rled_control.config.values``, ``.registry``, ``.spid``,
 ``.current_loop``, ``.adaptive_jacobian_cascade``, ``.approximate_jacobian`` and ``.ta_pd``
 import the moved modules with a DeprecationWarning (:mod:`rled_control._moved`); the section
 classes stay importable from this package.

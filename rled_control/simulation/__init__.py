@@ -1,8 +1,12 @@
 """The closed loop in time: the run and set-point sequences.
 
-Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`) and
-:mod:`~rled_control.simulation.setpoints` (a sequence of targets). What a run is configured
-with and when it stops is :mod:`rled_control.integration`, below this package.
+Modules: :mod:`~rled_control.simulation.run` (:func:`run_closed_loop`, the entry point), the
+two modes :mod:`~rled_control.simulation.continuous` and
+:mod:`~rled_control.simulation.sampled`, what they integrate
+(:mod:`~rled_control.simulation.closed_loop`) and record into
+(:mod:`~rled_control.simulation.recorder`), and :mod:`~rled_control.simulation.setpoints` (a
+sequence of targets). What a run is configured with and when it stops is
+:mod:`rled_control.integration`, below this package.
 """
 
 from __future__ import annotations
