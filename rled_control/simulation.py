@@ -387,6 +387,9 @@ def _restart_on_a_bound(
     controller: Controller,
     split: int,
     start: Callable[[float, np.ndarray], Any],
+    rhs: Callable[[float, np.ndarray], np.ndarray],
+    rtol: float,
+    atol: float,
 ) -> Any:
     """The solver, or a new one from the projected state if a step left an estimate's bounds.
 
@@ -403,9 +406,20 @@ def _restart_on_a_bound(
     sit outside a bound by the solver's tolerance until then, as before (the law uses it
     projected). A run whose steps never collapse, or whose estimates stay inside, is not
     touched.
+
+    The same collapse comes from the other side: an estimate that rests on its bound is left
+    by round-off a few ulp *inside* it while its raw rate still pushes outward (a talos_arm
+    run of the generalisation benchmark, θ̂_J 4e-18 m below its upper bound with a raw rate
+    of 9e-3 m/s: BDF's steps went from 0.02 s to 1e-14 s and the solver failed). There the
+    projected rate jumps from the raw rate to zero at the bound, so no implicit step exists
+    and no history helps. With the state's derivative ``rhs`` (one evaluation, only after a
+    short step), such an estimate within the solver's error scale ``atol + rtol·|bound|`` of
+    the bound is moved onto it as well (:meth:`Controller.project_state`), and the solver
+    restarted there.
     """
     head = solver.y[split:]
-    projected = controller.project_state(head)
+    rate = rhs(solver.t, solver.y)[split:]
+    projected = controller.project_state(head, rate, rtol, atol)
     if projected is head or np.array_equal(projected, head):
         return solver
     state = np.array(solver.y, dtype=float)
@@ -505,7 +519,9 @@ def _run_continuous(loop: _Loop, times: np.ndarray) -> None:
                 bar.update(solver.t - shown)
                 shown = solver.t
             if solver.status == "running" and solver.step_size < crawl_step:
-                solver = _restart_on_a_bound(solver, controller, split, start_solver)
+                solver = _restart_on_a_bound(
+                    solver, controller, split, start_solver, rhs, rtol, atol
+                )
         states[index:] = solver.y  # the solver stopped at t_bound = horizon
         index = times.size
     except KeyboardInterrupt as caught:

@@ -66,3 +66,95 @@ def test_both_paths_agree_through_the_restart() -> None:
     np.testing.assert_allclose(
         compiled.estimates["theta_J"], python.estimates["theta_J"], rtol=0.0, atol=1e-6
     )
+
+
+def talos_held_out_run(backend: str) -> Scenario:
+    """The generalisation benchmark's run ``--draws-from 200``: talos_arm, given start, 202, 203.
+
+    Built as ``benchmarks/bench_generalization.py`` builds it: target and start the tip of and
+    a configuration drawn in the middle half of each joint range (draws 1000 + 202 and
+    5000 + 202), ±20 % kinematic and ±30 % actuator error with seed 203, the default rules.
+    """
+    from rled_control.builder import scenario_from_arm
+    from rled_control.model import ArmModel
+
+    arm = ArmModel.from_example_robot_data(
+        "talos_arm", tip="gripper_left_motor_double_link", task_axes="xyz"
+    )
+    lower, upper = np.asarray(arm.lower_limits), np.asarray(arm.upper_limits)
+    quarter = 0.25 * (upper - lower)
+
+    def middle(draw: int) -> np.ndarray:
+        return np.random.default_rng(draw).uniform(lower + quarter, upper - quarter)
+
+    scenario = scenario_from_arm(
+        arm,
+        arm.position(middle(1000 + 202)),
+        q0=middle(5000 + 202),
+        kinematic_error=0.2,
+        actuator_error=0.3,
+        seed=203,
+        example_robot_data="talos_arm",
+    )
+    simulation = scenario.simulation.model_copy(update={"backend": backend})
+    return scenario.model_copy(update={"simulation": simulation})
+
+
+@pytest.mark.slow
+def test_an_estimate_round_off_leaves_inside_its_bound_does_not_fail_the_solver() -> None:
+    """The talos_arm run settles: θ̂_J resting on a bound, a few ulp inside, is moved back.
+
+    Before: θ̂_J (arm_left_5_joint.x) rests on its upper bound from 0.4 s; at 2.09 s it sits
+    4e-18 m inside with a raw rate of 9e-3 m/s outward, the projected rate jumps there, BDF's
+    steps fall from 0.02 s to 1e-14 s and the run ends "ODE solver failed" (the Python path
+    the same at 1.64 s). The run keeps the builder's horizon (58.7 s): where the steps fall
+    is round-off, and a shorter horizon (t_bound, the crawl threshold) moves it.
+    """
+    scenario = talos_held_out_run("auto")
+    result = simulate(scenario)
+    assert result.divergence is None, result.divergence
+    summary = result.summary()
+    assert summary["reached"], summary["reason_detail"]
+    lower = np.array(list(scenario.controller.bounds.theta_J_min.values()))
+    upper = np.array(list(scenario.controller.bounds.theta_J_max.values()))
+    theta = np.asarray(result.estimates["theta_J"])
+    assert np.all(theta >= lower - 1e-8) and np.all(theta <= upper + 1e-8)
+    resting = np.isclose(theta, upper, rtol=0.0, atol=1e-15)[:, 2]
+    assert resting[(result.t > 0.5) & (result.t < 2.5)].all()  # where the solver failed
+
+
+def test_an_estimate_just_inside_a_bound_moves_onto_it_only_when_pushed_out() -> None:
+    """project_state with a rate: within atol + rtol·|bound| inside and pushed out → on the bound.
+
+    An estimate a few ulp inside its upper bound with an outward rate moves onto the bound, one
+    with an inward rate (or with no rate given) stays, one further inside than the band stays,
+    and one outside is clipped as before; θ̂_K likewise at its lower bound.
+    """
+    resolved = zero_error_case1(0, "python").resolve()
+    controller = resolved.controller()
+    bounds = resolved.controller_settings.bounds
+    upper = np.asarray(bounds.theta_J_max, dtype=float)
+    lower = np.asarray(bounds.theta_J_min, dtype=float)
+    state = np.array(controller.initial_state(), dtype=float)
+    blocks = controller.unpack_state(np.arange(state.size, dtype=float))  # each entry's index
+    at_J, at_K = int(blocks.theta_J[0]), int(blocks.theta_K[0])
+    rate = np.zeros_like(state)
+    hair = upper[0] - 5 * np.spacing(upper[0])
+    state[at_J] = hair
+    rate[at_J] = 9e-3
+    state[at_J + 1] = lower[1] + 1e-3  # far inside the band (1e-6 + 1e-6·|bound|)
+    rate[at_J + 1] = -9e-3
+    state[at_K] = bounds.theta_K_min + 1e-9
+    rate[at_K] = -1.0
+    band = {"rtol": 1e-6, "atol": 1e-6}
+    moved = controller.project_state(state, rate, **band)
+    assert moved[at_J] == upper[0]
+    assert moved[at_J + 1] == state[at_J + 1]
+    assert moved[at_K] == bounds.theta_K_min
+    assert controller.project_state(state) is state  # no rate: inside stays as it is
+    inward = rate.copy()
+    inward[at_J], inward[at_K] = -9e-3, 1.0
+    assert controller.project_state(state, inward, **band) is state
+    outside = state.copy()
+    outside[at_J] = upper[0] + 1e-3
+    assert controller.project_state(outside, inward, **band)[at_J] == upper[0]

@@ -249,9 +249,19 @@ class AdaptiveJacobianCascade(CurrentLoopCascade):
         theta_J, theta_K = self._desired.projected(blocks.theta_J, blocks.theta_K)
         return blocks._replace(theta_J=theta_J, theta_K=theta_K)
 
-    def project_state(self, state: np.ndarray) -> np.ndarray:
-        """θ̂_J clipped into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min (14)-(15), if outside."""
-        return self._desired.project_state(state)
+    def project_state(
+        self,
+        state: np.ndarray,
+        rate: np.ndarray | None = None,
+        rtol: float = 0.0,
+        atol: float = 0.0,
+    ) -> np.ndarray:
+        """θ̂_J clipped into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min (14)-(15), if outside.
+
+        With ``rate``, also onto a bound an estimate a band ``atol + rtol·|bound|`` inside it
+        whose rate pushes it out (:meth:`Controller.project_state`).
+        """
+        return self._desired.project_state(state, rate, rtol, atol)
 
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         """One forward-Euler step, θ̂_J and θ̂_K clipped back into their bounds (14)-(15)."""

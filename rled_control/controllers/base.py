@@ -202,17 +202,35 @@ class Controller(ABC):
         """
         return self.unpack_state_many(states)
 
-    def project_state(self, state: np.ndarray) -> np.ndarray:
+    def project_state(
+        self,
+        state: np.ndarray,
+        rate: np.ndarray | None = None,
+        rtol: float = 0.0,
+        atol: float = 0.0,
+    ) -> np.ndarray:
         """The state with every bounded estimate moved onto its bounds (default: as it is).
 
         An ODE solver steps the state of a projected adaptation law (14)-(15) past a bound by
-        up to its tolerance; the continuous-time loop calls this after each solver step and
+        up to its tolerance; the continuous-time loop calls this after a short solver step and
         restarts the solver from the projected state when it differs (see
         :func:`rled_control.simulation.run_closed_loop`). Controllers without bounds keep
         this default.
 
+        Round-off can also leave an estimate that rests on a bound a few ulp *inside* it while
+        its raw rate pushes outward: the projected rate is then the raw rate just inside and
+        zero on the bound, a jump no implicit step can satisfy (every step lands on one side
+        with the other side's rate), and the solver's steps collapse. Given ``rate`` (the
+        state's derivative), an estimate inside a bound by at most ``atol + rtol·|bound|`` (the
+        solver's own error scale) whose rate points out through the bound is moved onto it
+        too; one that moves inward is left where it is.
+
         Args:
             state: the controller's state (state_size,).
+            rate: the controller state's derivative at ``state`` (state_size,), or ``None``
+                (then only estimates outside their bounds move).
+            rtol: the relative part of the band inside a bound [-].
+            atol: the absolute part of the band inside a bound [the estimate's unit].
 
         Returns:
             The projected state: a new array, or ``state`` itself when every estimate is

@@ -712,19 +712,42 @@ class DesiredCurrentLaw:
             np.maximum(theta_K, self._theta_K_min),
         )
 
-    def project_state(self, state: np.ndarray) -> np.ndarray:
-        """``state`` itself when θ̂_J and θ̂_K are inside their bounds, else a projected copy."""
+    def project_state(
+        self,
+        state: np.ndarray,
+        rate: np.ndarray | None = None,
+        rtol: float = 0.0,
+        atol: float = 0.0,
+    ) -> np.ndarray:
+        """``state`` itself when θ̂_J and θ̂_K are inside their bounds, else a projected copy.
+
+        With ``rate`` (the state's derivative), an estimate less than ``atol + rtol·|bound|``
+        inside a bound whose rate pushes it out through the bound is moved onto it as well
+        (why: :meth:`rled_control.controllers.base.Controller.project_state`).
+        """
         sl = self._slices
         theta_J = state[sl.theta_J]
+        theta_K = state[sl.theta_K]
         inside = (
             np.all(theta_J >= self._theta_J_min)
             and np.all(theta_J <= self._theta_J_max)
-            and np.all(state[sl.theta_K] >= self._theta_K_min)
+            and np.all(theta_K >= self._theta_K_min)
         )
-        if inside:
+        lower_K = np.broadcast_to(self._theta_K_min, theta_K.shape)
+        rate_J = np.zeros_like(theta_J) if rate is None else rate[sl.theta_J]
+        rate_K = np.zeros_like(theta_K) if rate is None else rate[sl.theta_K]
+        rising = _about_to_cross(theta_J, rate_J, self._theta_J_max, 1.0, rtol, atol)
+        falling = _about_to_cross(theta_J, rate_J, self._theta_J_min, -1.0, rtol, atol)
+        falling_K = _about_to_cross(theta_K, rate_K, lower_K, -1.0, rtol, atol)
+        near = bool(rising.any() or falling.any() or falling_K.any())
+        if inside and not near:
             return state
         projected = np.array(state, dtype=float)
         self.project_in_place(projected)
+        projected_J = projected[sl.theta_J]
+        projected_J[rising] = self._theta_J_max[rising]
+        projected_J[falling] = self._theta_J_min[falling]
+        projected[sl.theta_K][falling_K] = lower_K[falling_K]
         return projected
 
     def project_in_place(self, state: np.ndarray) -> None:
@@ -738,3 +761,22 @@ class DesiredCurrentLaw:
         np.maximum(theta_J, self._theta_J_min, out=theta_J)
         theta_K = state[sl.theta_K]
         np.maximum(theta_K, self._theta_K_min, out=theta_K)
+
+
+def _about_to_cross(
+    theta: np.ndarray,
+    rate: np.ndarray,
+    bound: np.ndarray,
+    side: float,
+    rtol: float,
+    atol: float,
+) -> np.ndarray:
+    """Estimates inside a finite bound by at most ``atol + rtol·|bound|``, pushed out through it.
+
+    ``side`` is +1 for an upper bound, −1 for a lower one; a zero ``rate`` pushes nothing.
+    """
+    bound = np.asarray(bound, dtype=float)
+    finite = np.isfinite(bound)
+    band = atol + rtol * np.abs(np.where(finite, bound, 0.0))
+    gap = side * (np.where(finite, bound, 0.0) - theta)  # > 0 inside
+    return np.asarray(finite & (gap > 0.0) & (gap <= band) & (side * rate > 0.0))

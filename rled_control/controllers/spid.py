@@ -805,9 +805,19 @@ class SPIDController(Controller):
         believed = np.array([position(q[i], theta[i]) for i in range(len(theta))])
         return believed.reshape(X.shape) - X
 
-    def project_state(self, state: np.ndarray) -> np.ndarray:
-        """θ̂_J clipped into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min (14)-(15), if outside."""
-        return self._desired.project_state(state)
+    def project_state(
+        self,
+        state: np.ndarray,
+        rate: np.ndarray | None = None,
+        rtol: float = 0.0,
+        atol: float = 0.0,
+    ) -> np.ndarray:
+        """θ̂_J clipped into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min (14)-(15), if outside.
+
+        With ``rate``, also onto a bound an estimate a band ``atol + rtol·|bound|`` inside it
+        whose rate pushes it out (:meth:`Controller.project_state`).
+        """
+        return self._desired.project_state(state, rate, rtol, atol)
 
     def advance(self, state: np.ndarray, state_derivative: np.ndarray, dt: float) -> np.ndarray:
         r"""One forward-Euler step of the digital controller, with discrete projection.
