@@ -56,6 +56,51 @@ class UrdfParseError(RLEDControlError, ValueError):
         super().__init__(f"malformed URDF '{path}': {parser_message}")
 
 
+class UrdfDoctypeError(UrdfParseError):
+    """A URDF whose ``<!DOCTYPE>`` declares entities or attributes, or names an external DTD.
+
+    Pinocchio's URDF reader (urdfdom, on TinyXML2) reads no DTD: ``&name;`` stays literal
+    text and no declared default attribute is applied, while an XML reader applies them, so
+    the same file would name different joints and links to the dynamics and to the
+    structure; entity expansion is also how an XML bomb grows. Such a file is refused before
+    either reader sees it.
+
+    Attributes:
+        line: the line of the ``<!DOCTYPE>`` or of its first declaration.
+        declaration: what the DOCTYPE holds: ``"entity"``, ``"parameter entity"``,
+            ``"attribute list"``, ``"element"``, ``"notation"``, ``"external DTD"`` or
+            ``"internal subset"`` (a subset with no declaration before an error).
+        name: the entity's, element's or notation's name, or the external DTD's address.
+    """
+
+    def __init__(self, path: str, line: int, declaration: str, name: str) -> None:
+        self.line = line
+        self.declaration = declaration
+        self.name = name
+        if declaration in ("entity", "parameter entity"):
+            reference = f"'&{name};'" if declaration == "entity" else f"'%{name};'"
+            what = f"declares the XML {declaration} '{name}'"
+            fix = f"write its text out where {reference} is used and remove the declaration"
+        elif declaration == "external DTD":
+            what = f"names the external DTD '{name}'"
+            fix = "remove the DOCTYPE"
+        elif declaration == "attribute list":
+            what = f"declares an XML attribute list for <{name}>"
+            fix = "write the attributes on the elements and remove the declaration"
+        elif declaration == "internal subset":
+            what = "has an internal DTD subset ([...])"
+            fix = "remove it"
+        else:
+            what = f"declares the XML {declaration} '{name}'"
+            fix = "remove the declaration"
+        super().__init__(
+            path,
+            f"line {line}: its <!DOCTYPE> {what}; a URDF with DTD declarations is refused "
+            "(Pinocchio's URDF reader ignores them, an XML reader applies them: the two would "
+            f"read different names and values); {fix}",
+        )
+
+
 class UnknownFrameError(RLEDControlError, _MessageKeyError):
     """A frame name (tip) is not in the model; lists the valid frames."""
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -27,30 +26,37 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from rled_control.arm.frames import FrameInfo, describe_frames, find_frame_id
+from rled_control.arm.geometry import default_package_dirs, reduced_geometry, resolve_mesh_uri
 from rled_control.arm.inertia import InertiaProblem, warn_about_inertias
-from rled_control.arm.urdf import MOVING_JOINT_TYPES, UrdfDescription, parse_urdf, read_urdf_file
+from rled_control.arm.reduction import reduce_to_chain
+from rled_control.arm.robots import UnknownRobotError, example_robot_data_urdf
+from rled_control.arm.urdf import UrdfDescription, parse_urdf, read_urdf_file
 from rled_control.errors import (
     InvalidParameterError,
     InvalidTaskAxesError,
-    MeshFileError,
-    MeshNotFoundError,
     RLEDControlError,
     UnknownFrameError,
-    UnknownJointError,
     UnsupportedChainError,
     UrdfParseError,
-    _MessageKeyError,
 )
+
+__all__ = [
+    "AXIS_INDEX",
+    "ArmModel",
+    "FrameInfo",
+    "MissingInertiaError",
+    "UnknownRobotError",
+    "describe_frames",
+    "example_robot_data_urdf",
+    "find_frame_id",
+    "resolve_mesh_uri",
+]
 
 Array = np.ndarray
 
 #: Task axis letter -> row of the translational Jacobian.
 AXIS_INDEX: Mapping[str, int] = MappingProxyType({"x": 0, "y": 1, "z": 2})
-
-
-#: example-robot-data loader overrides for upstream registry mistakes
-#: (``ROBOTS["ur3"]`` is the UR5 loader in example-robot-data-loaders 5.0.0).
-_LOADER_OVERRIDES: Mapping[str, str] = MappingProxyType({"ur3": "UR3Loader"})
 
 
 class MissingInertiaError(RLEDControlError, ValueError):
@@ -69,62 +75,6 @@ class MissingInertiaError(RLEDControlError, ValueError):
             f"(links {list(self.links)}): the dynamics need an <inertial> with a positive "
             "mass on every moving link"
         )
-
-
-class UnknownRobotError(RLEDControlError, _MessageKeyError):
-    """An example-robot-data name that has no URDF loader; lists the valid names."""
-
-    def __init__(self, name: str, available: Sequence[str]) -> None:
-        self.name = name
-        self.available = tuple(available)
-        super().__init__(
-            f"example-robot-data has no URDF robot named '{name}'. "
-            f"Available names: {list(self.available)}"
-        )
-
-
-def resolve_mesh_uri(uri: str, urdf_dir: Path, package_dirs: Sequence[Path]) -> Path | None:
-    """Return the file a URDF mesh URI names, or ``None`` where it cannot be found.
-
-    ``package://PKG/REST`` is looked up as ``DIR/PKG/REST`` for each of ``package_dirs``;
-    ``file://`` and plain paths are taken as given, relative ones against the URDF's folder.
-    """
-    if uri.startswith("package://"):
-        relative = uri[len("package://") :]
-        for directory in package_dirs:
-            candidate = Path(directory) / relative
-            if candidate.is_file():
-                return candidate
-        return None
-    path = Path(uri[len("file://") :] if uri.startswith("file://") else uri)
-    if not path.is_absolute():
-        path = urdf_dir / path
-    return path if path.is_file() else None
-
-
-def _default_package_dirs(urdf_path: Path) -> tuple[Path, ...]:
-    """Folders searched for ``package://`` meshes when the caller names none."""
-    directories = [urdf_path.parent, *list(urdf_path.parents)[:4]]
-    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
-        if entry:
-            directories.append(Path(entry))
-    unique: list[Path] = []
-    for directory in directories:
-        if directory not in unique:
-            unique.append(directory)
-    return tuple(unique)
-
-
-def find_frame_id(model: pin.Model, name: str) -> int:
-    """Index of the frame ``name`` in a Pinocchio model, preferring the link (BODY) frame.
-
-    A URDF may give a link and a joint the same name; the link is then the tip.
-    """
-    matches = [index for index, frame in enumerate(model.frames) if frame.name == name]
-    if not matches:
-        raise KeyError(name)
-    bodies = [index for index in matches if model.frames[index].type == pin.FrameType.BODY]
-    return (bodies or matches)[0]
 
 
 def _parse_task_axes(task_axes: str) -> tuple[int, ...]:
@@ -187,7 +137,13 @@ class ArmModel:
         package_dirs: Sequence[Path],
         locked_joints: Mapping[str, float] | None,
     ) -> None:
-        """Build the arm; prefer :meth:`from_urdf`, which validates the path first."""
+        """Build the arm; prefer :meth:`from_urdf`, which validates the path first.
+
+        The text is parsed once for its structure (:func:`~rled_control.arm.urdf.parse_urdf`,
+        kept as :attr:`urdf` for every other reader) and once by Pinocchio, in that order: the
+        structure reader refuses what the two would read apart (a DOCTYPE with declarations)
+        before Pinocchio sees the text.
+        """
         source = str(urdf_path)
         self.urdf: UrdfDescription = parse_urdf(urdf_text, source)
         self.inertia_problems: tuple[InertiaProblem, ...] = warn_about_inertias(self.urdf, source)
@@ -214,42 +170,13 @@ class ArmModel:
             raise UnknownFrameError(tip, self._frame_names, what="tip frame")
         self.tip = tip
 
-        requested = dict(locked_joints or {})
-        lockable = [name for name in full_model.names[1:]]
-        for name, value in requested.items():
-            if name not in lockable:
-                raise UnknownJointError(name, lockable, what="locked joint")
-            if not math.isfinite(float(value)):
-                raise UnsupportedChainError(f"locked joint '{name}' has non-finite value {value!r}")
+        reduction = reduce_to_chain(full_model, tip, locked_joints)
+        locked = reduction.locked_joints
+        self.locked_joints: Mapping[str, float] = locked
+        self._lock_ids = reduction.lock_ids
+        self._q_reference = reduction.q_reference
 
-        chain = self._chain_joint_ids(full_model, find_frame_id(full_model, tip))
-        q_reference = pin.neutral(full_model)
-        lock_ids: list[int] = []
-        locked: dict[str, float] = {}
-        for joint_id in range(1, full_model.njoints):
-            name = full_model.names[joint_id]
-            joint = full_model.joints[joint_id]
-            single_dof = joint.nv == 1
-            keep = joint_id in chain and single_dof and name not in requested
-            if keep:
-                continue
-            lock_ids.append(joint_id)
-            if single_dof:
-                value = float(requested.get(name, 0.0))
-                locked[name] = value
-                if joint.nq == 2:
-                    q_reference[joint.idx_q : joint.idx_q + 2] = (math.cos(value), math.sin(value))
-                else:
-                    q_reference[joint.idx_q] = value
-        self.locked_joints: Mapping[str, float] = MappingProxyType(locked)
-        self._lock_ids = tuple(lock_ids)
-        self._q_reference = q_reference
-
-        model = (
-            pin.buildReducedModel(full_model, list(lock_ids), q_reference)
-            if lock_ids
-            else (full_model.copy())
-        )
+        model = reduction.model
         model.gravity = pin.Motion(self.gravity, np.zeros(3))
         self.pinocchio_model = model
         self._data = model.createData()
@@ -310,15 +237,6 @@ class ArmModel:
         values.setflags(write=False)
         return values
 
-    @staticmethod
-    def _chain_joint_ids(model: pin.Model, frame_id: int) -> set[int]:
-        joint_id = model.frames[frame_id].parentJoint
-        chain: set[int] = set()
-        while joint_id > 0:
-            chain.add(joint_id)
-            joint_id = model.parents[joint_id]
-        return chain
-
     @classmethod
     def from_urdf(
         cls,
@@ -353,7 +271,7 @@ class ArmModel:
         dirs = (
             tuple(Path(p).expanduser().resolve() for p in package_dirs)
             if package_dirs is not None
-            else _default_package_dirs(urdf_path)
+            else default_package_dirs(urdf_path)
         )
         return cls(
             urdf_path=urdf_path,
@@ -538,9 +456,7 @@ class ArmModel:
             MeshFileError: a mesh file is not a mesh (names the link and the valid types).
         """
         if self._visual_model is None:
-            self._visual_model = self._reduced_geometry(
-                pin.GeometryType.VISUAL, self.urdf.mesh_uris
-            )
+            self._visual_model = self._reduced_geometry(pin.GeometryType.VISUAL)
         return self._visual_model
 
     def collision_model(self) -> Any:
@@ -555,138 +471,18 @@ class ArmModel:
             MeshFileError: a collision mesh file is not a mesh.
         """
         if self._collision_model is None:
-            self._collision_model = self._reduced_geometry(
-                pin.GeometryType.COLLISION, self.urdf.collision_mesh_uris
-            )
+            self._collision_model = self._reduced_geometry(pin.GeometryType.COLLISION)
         return self._collision_model
 
-    def _reduced_geometry(self, kind: Any, mesh_uris: Sequence[str]) -> Any:
+    def _reduced_geometry(self, kind: Any) -> Any:
         """The URDF's geometry of one kind, reduced as the model is (locked joints folded)."""
-        urdf_dir = self.urdf_path.parent
-        for uri in mesh_uris:
-            if resolve_mesh_uri(uri, urdf_dir, self.package_dirs) is None:
-                searched = [str(d) for d in self.package_dirs]
-                if not uri.startswith("package://"):
-                    searched = [str(urdf_dir)]
-                raise MeshNotFoundError(uri, searched)
-        try:
-            geometry = pin.buildGeomFromUrdfString(
-                self._full_model,
-                self.urdf_text,
-                kind,
-                package_dirs=[str(d) for d in self.package_dirs],
-            )
-        except ValueError:  # coal's loader: a file it cannot read as a mesh
-            unreadable = self._unreadable_mesh(kind)
-            if unreadable is None:
-                raise
-            raise unreadable from None
-        if self._lock_ids:
-            _, (geometry,) = pin.buildReducedModel(
-                self._full_model, [geometry], list(self._lock_ids), self._q_reference
-            )
-        return geometry
-
-    def _unreadable_mesh(self, kind: Any) -> MeshFileError | None:
-        """The first mesh of ``kind`` coal cannot load, as an error naming its link."""
-        from xml.etree import ElementTree
-
-        import coal
-
-        tag = "collision" if kind == pin.GeometryType.COLLISION else "visual"
-        root = ElementTree.fromstring(self.urdf_text)
-        urdf_dir = self.urdf_path.parent
-        for link in root.findall("link"):
-            for mesh in link.findall(f"{tag}/geometry/mesh"):
-                uri = mesh.get("filename", "")
-                path = resolve_mesh_uri(uri, urdf_dir, self.package_dirs)
-                if path is None:
-                    continue
-                try:
-                    coal.MeshLoader().load(str(path))
-                except ValueError as error:
-                    message = _loader_message(str(error))
-                    return MeshFileError(link.get("name", ""), tag, uri, str(path), message)
-        return None
-
-
-def _loader_message(text: str) -> str:
-    """The substance of coal's loader error (it opens with the C++ source location)."""
-    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
-    starts = [k for k, line in enumerate(lines) if line.startswith("message:")]
-    body = lines[starts[0] + 1 :] if starts else lines
-    kept = [line for line in body if not line.startswith("Hint:")]
-    return " ".join(kept or lines[-1:]).rstrip(".")
-
-
-def example_robot_data_urdf(name: str) -> tuple[Path, Path]:
-    """URDF path and ``package://`` root of an ``example-robot-data`` robot.
-
-    Raises:
-        UnknownRobotError: no URDF loader of that name.
-    """
-    from example_robot_data import robots_loader
-
-    urdf_loaders = {
-        key: loader for key, loader in robots_loader.ROBOTS.items() if loader.urdf_filename
-    }
-    if name not in urdf_loaders:
-        raise UnknownRobotError(name, sorted(urdf_loaders))
-    loader = urdf_loaders[name]
-    if name in _LOADER_OVERRIDES:
-        loader = getattr(robots_loader, _LOADER_OVERRIDES[name])
-    subpath = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
-    model_dir = Path(robots_loader.getModelPath(subpath))
-    return (model_dir / subpath).resolve(), (model_dir / ".." / "..").resolve()
-
-
-@dataclass(frozen=True)
-class FrameInfo:
-    """A frame of a URDF that may serve as tip.
-
-    Attributes:
-        name: the link or joint name.
-        kind: ``"link"`` or ``"joint"``.
-        dof: number of moving (revolute, continuous, prismatic) joints from the base to it.
-        leaf: whether it is a link that is no joint's parent (an end of the kinematic tree).
-        chain: the moving joints from the base to it, base first.
-    """
-
-    name: str
-    kind: str
-    dof: int
-    leaf: bool
-    chain: tuple[str, ...]
-
-
-def describe_frames(path: str | os.PathLike[str]) -> tuple[FrameInfo, ...]:
-    """Every link and joint of a URDF file, with the moving chain that leads to it.
-
-    Raises:
-        UrdfNotFoundError: the file does not exist (or is a folder).
-        UrdfParseError: the URDF is malformed or not text.
-    """
-    _, text = read_urdf_file(path)
-    description = parse_urdf(text, str(Path(path).expanduser()))
-    joint_of_child = {joint.child: joint for joint in description.joints.values()}
-    parents = {joint.parent for joint in description.joints.values()}
-
-    def chain_to_link(link: str) -> tuple[str, ...]:
-        moving: list[str] = []
-        seen: set[str] = set()
-        while link in joint_of_child and link not in seen:
-            seen.add(link)
-            joint = joint_of_child[link]
-            if joint.type in MOVING_JOINT_TYPES:
-                moving.append(joint.name)
-            link = joint.parent
-        return tuple(reversed(moving))
-
-    frames: list[FrameInfo] = []
-    for link in description.links:
-        chain = chain_to_link(link)
-        frames.append(FrameInfo(link, "link", len(chain), link not in parents, chain))
-    for joint in description.joints.values():
-        chain = chain_to_link(joint.child)
-        frames.append(FrameInfo(joint.name, "joint", len(chain), False, chain))
-    return tuple(frames)
+        return reduced_geometry(
+            kind=kind,
+            full_model=self._full_model,
+            urdf_text=self.urdf_text,
+            description=self.urdf,
+            urdf_path=self.urdf_path,
+            package_dirs=self.package_dirs,
+            lock_ids=self._lock_ids,
+            q_reference=self._q_reference,
+        )

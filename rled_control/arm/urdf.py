@@ -2,7 +2,29 @@
 
 Both the arm model (joint types, limits, meshes, inertias) and the kinematic regressor (joint
 origins and axes, which Pinocchio folds into frames) read a URDF through :func:`parse_urdf`,
-so that a file means the same thing to both.
+so that a file means the same thing to both. One load reads the file once
+(:func:`read_urdf_file`) and parses it once here; :class:`~rled_control.arm.model.ArmModel`
+keeps the :class:`UrdfDescription` and the regressor, the inertia checks, the collision
+checker and the viewer take it from there. Pinocchio parses the same text once more for the
+dynamics (it reads URDF only from text or a file).
+
+The two readers agree on what a file says because :func:`parse_urdf` first refuses what only
+one of them would apply (:func:`check_doctype`): a ``<!DOCTYPE>`` with entity, attribute or
+other declarations, or one that names an external DTD. Pinocchio's reader (urdfdom on
+TinyXML2) reads no DTD, so ``name="&j;"`` would be the joint ``&j;`` to the dynamics and the
+joint the entity expands to here. Both readers expand the five predefined entities
+(``&amp;`` ...) and character references (``&#65;``) alike.
+
+Why not yourdfpy (0.0.60), measured on this machine: importing it adds 1.7-2.1 s to the
+toolkit's imports (trimesh), and ``URDF.load(build_scene_graph=False, load_meshes=False)``
+takes 35-38 ms on the Panda and UR5 URDFs against 1.4-1.7 ms here. It keeps an origin only as
+a 4×4 matrix (the written ``rpy`` of one UR5 joint does not come back exactly); it falls back
+to lxml's recovering parser, so a truncated file loads as the joints before the cut and a
+file whose root is not ``<robot>`` as an empty robot; an ``<inertia/>`` without entries reads
+as 1 kg·m² on the diagonal (Pinocchio reads 0); NaN and inverted limits, negative rates and
+repeated joint names pass; its errors name no element (``could not convert string to float:
+'abc'``); and lxml expands internal entities as ElementTree does. Every check here would stay,
+on top of it.
 
 A limit written as 0 means "not given", as in the URDF files that write
 ``<limit lower="0" upper="0" effort="0" velocity="0"/>`` on joints that have none: a joint
@@ -19,8 +41,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
+from xml.parsers import expat
 
-from rled_control.errors import UrdfNotFoundError, UrdfParseError
+from rled_control.errors import UrdfDoctypeError, UrdfNotFoundError, UrdfParseError
 
 #: URDF joint types that give one degree of freedom.
 MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -99,6 +122,22 @@ class UrdfInertial:
 
 
 @dataclass(frozen=True)
+class UrdfMesh:
+    """One ``<mesh>`` of a link's ``<visual>`` or ``<collision>`` geometry.
+
+    Attributes:
+        link: the link it belongs to.
+        kind: ``"visual"`` or ``"collision"``.
+        filename: the ``<mesh filename>`` as written (a ``package://``, ``file://`` or plain
+            path).
+    """
+
+    link: str
+    kind: str
+    filename: str
+
+
+@dataclass(frozen=True)
 class UrdfDescription:
     """The structural content of a URDF.
 
@@ -111,6 +150,8 @@ class UrdfDescription:
         mesh_uris: every ``<visual>`` mesh filename, in file order.
         links_with_collision: links that carry at least one ``<collision>`` element.
         collision_mesh_uris: every ``<collision>`` mesh filename, in file order.
+        meshes: every ``<visual>`` and ``<collision>`` mesh with its link, link by link in
+            file order, a link's visual meshes before its collision meshes.
     """
 
     robot_name: str
@@ -121,6 +162,7 @@ class UrdfDescription:
     mesh_uris: tuple[str, ...]
     links_with_collision: frozenset[str]
     collision_mesh_uris: tuple[str, ...]
+    meshes: tuple[UrdfMesh, ...]
 
 
 def _floats(text: str | None, what: str, source: str) -> tuple[float, float, float]:
@@ -228,6 +270,67 @@ def read_urdf_file(path: str | os.PathLike[str]) -> tuple[Path, str]:
     return urdf_path.resolve(), text
 
 
+class _DoctypeSeen(Exception):
+    """Stops :func:`check_doctype`'s pass at the first thing it refuses or at the root."""
+
+
+def check_doctype(text: str, source: str = "<urdf>") -> None:
+    """Refuse a ``<!DOCTYPE>`` that Pinocchio's reader and :func:`parse_urdf` would read apart.
+
+    A DOCTYPE with an internal subset (``[...]``: entity, attribute-list, element or notation
+    declarations, parameter-entity references) or with an external DTD (``SYSTEM``/``PUBLIC``)
+    is refused; a bare ``<!DOCTYPE robot>`` is not. The pass stops at the first declaration,
+    before any entity is expanded (an XML bomb costs nothing), or at the root element. Text
+    that is not well-formed before its root is left to the parser to report.
+
+    Raises:
+        UrdfDoctypeError: naming the file, the line and the first declaration (the entity's
+            name for an entity).
+    """
+    parser = expat.ParserCreate()
+    subset_lines: list[int] = []  # the DOCTYPE's line, when it has an internal subset
+    refused: list[UrdfDoctypeError] = []
+
+    def refuse(declaration: str, name: str) -> None:
+        refused.append(UrdfDoctypeError(source, parser.CurrentLineNumber, declaration, name))
+        raise _DoctypeSeen
+
+    def doctype(
+        name: str, system_id: str | None, public_id: str | None, has_internal_subset: int
+    ) -> None:
+        if system_id is not None or public_id is not None:
+            refuse("external DTD", system_id or public_id or "")
+        if has_internal_subset:
+            subset_lines.append(parser.CurrentLineNumber)
+
+    def entity(name: str, is_parameter: int, *_: object) -> None:
+        refuse("parameter entity" if is_parameter else "entity", name)
+
+    def end_doctype() -> None:
+        if subset_lines:
+            refuse("internal subset", "")
+
+    def root(*_: object) -> None:
+        raise _DoctypeSeen
+
+    parser.StartDoctypeDeclHandler = doctype
+    parser.EntityDeclHandler = entity
+    parser.AttlistDeclHandler = lambda element, *_: refuse("attribute list", element)
+    parser.ElementDeclHandler = lambda name, *_: refuse("element", name)
+    parser.NotationDeclHandler = lambda name, *_: refuse("notation", name)
+    parser.EndDoctypeDeclHandler = end_doctype
+    parser.StartElementHandler = root
+    try:
+        parser.Parse(text, True)
+    except _DoctypeSeen:
+        pass
+    except expat.ExpatError:
+        if subset_lines and not refused:  # a subset the parser gave up on (an undeclared %ref;)
+            refused.append(UrdfDoctypeError(source, subset_lines[0], "internal subset", ""))
+    if refused:
+        raise refused[0]
+
+
 def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
     """Parse URDF text.
 
@@ -236,12 +339,15 @@ def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
         source: where it came from (a file name), for error messages.
 
     Raises:
+        UrdfDoctypeError: a ``<!DOCTYPE>`` with declarations or an external DTD
+            (:func:`check_doctype`).
         UrdfParseError: malformed XML (with the parser's message and position), a root other
             than ``<robot>``, a joint without name, type, parent or child, a joint defined
             twice, an origin or axis that is not three finite numbers, a limit, mass or
             inertia entry that is not a number, a negative velocity or effort limit, or a
             lower position limit above the upper one.
     """
+    check_doctype(text, source)
     try:
         root = ElementTree.fromstring(text)
     except ElementTree.ParseError as error:
@@ -305,5 +411,11 @@ def parse_urdf(text: str, source: str = "<urdf>") -> UrdfDescription:
         ),
         collision_mesh_uris=tuple(
             mesh.get("filename", "") for mesh in root.findall("link/collision/geometry/mesh")
+        ),
+        meshes=tuple(
+            UrdfMesh(link.get("name", ""), kind, mesh.get("filename", ""))
+            for link in link_elements
+            for kind in ("visual", "collision")
+            for mesh in link.findall(f"{kind}/geometry/mesh")
         ),
     )

@@ -11,6 +11,7 @@ from rled_control.kinematics.chain import (
     MimicJointError,
     SerialChain,
     UnreachableTipError,
+    chain_of_description,
     parse_chain,
 )
 from rled_control.kinematics.regressor import BuildInfo, KinematicRegressor
@@ -23,5 +24,6 @@ __all__ = [
     "MimicJointError",
     "SerialChain",
     "UnreachableTipError",
+    "chain_of_description",
     "parse_chain",
 ]

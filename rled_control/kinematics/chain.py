@@ -1,8 +1,8 @@
 r"""The serial chain base → tip of a URDF, as the kinematic regressor needs it.
 
-The chain is read straight from the URDF text (not from Pinocchio, which folds fixed joints
-into frames and so loses their origins as separate quantities). Each joint ``k`` on the path
-from the root link to the tip contributes
+The chain is read from the URDF's structure (:mod:`rled_control.arm.urdf`), not from
+Pinocchio, which folds fixed joints into frames and so loses their origins as separate
+quantities. Each joint ``k`` on the path from the root link to the tip contributes
 
 .. math::
 
@@ -22,7 +22,7 @@ from typing import Literal
 
 import numpy as np
 
-from rled_control.arm.urdf import UrdfJoint, parse_urdf
+from rled_control.arm.urdf import UrdfDescription, UrdfJoint, parse_urdf
 from rled_control.errors import (
     InvalidParameterError,
     InvalidTaskAxesError,
@@ -258,10 +258,38 @@ def parse_chain(
     joint_names: Sequence[str] | None = None,
     source: str = "<urdf>",
 ) -> SerialChain:
-    """Walk a URDF from its root link to ``tip``.
+    """Walk a URDF's text from its root link to ``tip`` (:func:`chain_of_description`).
 
     Args:
-        urdf_text: the URDF's XML.
+        urdf_text: the URDF's XML, parsed here (:func:`~rled_control.arm.urdf.parse_urdf`).
+        tip: as :func:`chain_of_description`.
+        task_axes: as :func:`chain_of_description`.
+        locked_joints: as :func:`chain_of_description`.
+        joint_names: as :func:`chain_of_description`.
+        source: the URDF's file name, for messages.
+
+    Raises:
+        UrdfParseError: malformed XML or joint element.
+        UnknownFrameError, UnknownJointError, UnsupportedChainError, InvalidTaskAxesError:
+            as :func:`chain_of_description`.
+    """
+    return chain_of_description(
+        parse_urdf(urdf_text, source), tip, task_axes, locked_joints, joint_names
+    )
+
+
+def chain_of_description(
+    description: UrdfDescription,
+    tip: str,
+    task_axes: str = "xyz",
+    locked_joints: Mapping[str, float] | None = None,
+    joint_names: Sequence[str] | None = None,
+) -> SerialChain:
+    """Walk a parsed URDF from its root link to ``tip``.
+
+    Args:
+        description: the URDF's structure, as parsed once on loading (e.g.
+            ``ArmModel.urdf``).
         tip: a link name, or a joint name (the tip is then its child link's origin). A name
             that is both a link and a joint means the link.
         task_axes: base-frame axes of the task position, e.g. ``"xy"``.
@@ -270,10 +298,8 @@ def parse_chain(
         joint_names: the joint vector to use (e.g. ``ArmModel.joint_names``); by default the
             unlocked moving joints of the path, base first. It must contain every unlocked
             moving joint of the path; other moving joints it names get zero columns.
-        source: the URDF's file name, for messages.
 
     Raises:
-        UrdfParseError: malformed XML or joint element.
         UnknownFrameError: ``tip`` is neither a link nor a joint (lists the valid ones).
         UnknownJointError: a locked or listed joint does not exist.
         ClosedChainError, MimicJointError, UnreachableTipError: unsupported structure.
@@ -282,7 +308,6 @@ def parse_chain(
         InvalidTaskAxesError: malformed ``task_axes``.
     """
     axes = parse_task_axes(task_axes)
-    description = parse_urdf(urdf_text, source)
     links, joints = list(description.links), dict(description.joints)
     locked = {name: float(value) for name, value in (locked_joints or {}).items()}
     for name, value in locked.items():

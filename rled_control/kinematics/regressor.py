@@ -42,11 +42,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rled_control.arm.urdf import read_urdf_file
+from rled_control.arm.urdf import UrdfDescription, parse_urdf, read_urdf_file
 from rled_control.cache_trust import check_trusted
 from rled_control.errors import CacheWarning, InvalidParameterError, UntrustedCacheError
 from rled_control.kinematics import codegen
-from rled_control.kinematics.chain import SerialChain, parse_chain
+from rled_control.kinematics.chain import SerialChain, chain_of_description
 
 Array = np.ndarray
 
@@ -59,6 +59,9 @@ class ArmLike(Protocol):
 
     @property
     def urdf_text(self) -> str: ...  # noqa: D102
+
+    @property
+    def urdf(self) -> UrdfDescription: ...  # noqa: D102
 
     @property
     def urdf_path(self) -> Path: ...  # noqa: D102
@@ -82,7 +85,7 @@ class BuildInfo:
 
     Attributes:
         from_cache: whether the code was loaded from the disk cache.
-        seconds: wall time of the construction, parsing included [s].
+        seconds: wall time of the construction from the parsed URDF, the chain walk included [s].
         symbolic_seconds: time of the sympy derivation [s] (0 when cached).
         codegen_seconds: time of identifiability tests and code emission [s] (0 when cached).
         compile_seconds: time of the C compilation [s] (0 when cached or not compiled).
@@ -120,7 +123,8 @@ class KinematicRegressor:
         \hat J(q, \theta)\dot q = Y_J(q, \dot q)\theta + Y_0(q, \dot q)
 
     Args:
-        arm: the arm (an ``ArmModel``); its ``urdf_text``, ``urdf_path``, ``tip``,
+        arm: the arm (an ``ArmModel``); its ``urdf`` (the structure it parsed on loading,
+            not parsed again here), ``urdf_text`` (for the cache key), ``urdf_path``, ``tip``,
             ``task_axes``, ``joint_names`` and ``locked_joints`` are read, nothing is kept.
         parameters: translation components ``<joint>.x|y|z`` to treat as unknown; by default
             every nonzero one on the chain. The others are known constants.
@@ -143,7 +147,8 @@ class KinematicRegressor:
         build_info: timings and cache details (:class:`BuildInfo`).
 
     Raises:
-        UrdfParseError, UnknownFrameError, UnsupportedChainError: see :func:`parse_chain`.
+        UrdfParseError, UnknownFrameError, UnsupportedChainError: see
+            :func:`~rled_control.kinematics.chain.parse_chain`.
         InvalidParameterError: an unknown or repeated parameter name, or a bad backend.
     """
 
@@ -155,8 +160,8 @@ class KinematicRegressor:
         backend: str = "auto",
     ) -> None:
         self._setup(
+            description=arm.urdf,
             urdf_text=arm.urdf_text,
-            source=str(arm.urdf_path),
             tip=str(arm.tip),
             task_axes=str(arm.task_axes),
             joint_names=tuple(str(name) for name in arm.joint_names),
@@ -213,8 +218,8 @@ class KinematicRegressor:
         """Regressor of the chain base → ``tip`` of URDF text (see :meth:`from_urdf`)."""
         regressor = cls.__new__(cls)
         regressor._setup(
+            description=parse_urdf(urdf_text, source),
             urdf_text=urdf_text,
-            source=source,
             tip=tip,
             task_axes=task_axes,
             joint_names=None,
@@ -229,8 +234,8 @@ class KinematicRegressor:
     def _setup(
         self,
         *,
+        description: UrdfDescription,
         urdf_text: str,
-        source: str,
         tip: str,
         task_axes: str,
         joint_names: tuple[str, ...] | None,
@@ -242,7 +247,7 @@ class KinematicRegressor:
         start = time.perf_counter()
         if backend not in BACKENDS:
             raise InvalidParameterError("backend", backend, f"must be one of {list(BACKENDS)}")
-        chain = parse_chain(urdf_text, tip, task_axes, locked_joints, joint_names, source)
+        chain = chain_of_description(description, tip, task_axes, locked_joints, joint_names)
         candidates = _candidates(chain, parameters)
         on_path_locked = {
             j.name: j.locked_value for j in chain.joints if j.locked_value is not None
