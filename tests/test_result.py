@@ -340,7 +340,10 @@ def test_summary_figures_match_their_definitions() -> None:
     assert unbounded.in_bounds("theta_J") is None
     assert "theta_J_in_bounds" not in summarize(unbounded).to_dict()
     # estimates the law neither bounds nor needs positive get no such figure
-    assert not any(key.startswith(("theta_L_", "theta_R_")) for key in summary)
+    checks = ("_in_bounds", "_positive")
+    assert not any(
+        key.startswith(("theta_L_", "theta_R_")) and key.endswith(checks) for key in summary
+    )
     # the believed tip at q = 0: h = (θ₁ + θ₂, θ₃) = (1.0, 0.5) for the paper's arm (A4)
     believed = np.array([1.0, 0.5])
     assert summary["final_believed_tip_error"] == pytest.approx(

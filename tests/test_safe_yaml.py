@@ -9,7 +9,6 @@ more than 60 s and about 3 GB).
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import time
@@ -39,29 +38,42 @@ def billion_laughs(levels: int = 9, last_key: str = "horizon") -> str:
     return "\n".join(lines) + f"\n{last_key}: *a{levels - 1}\n"
 
 
+#: Runs the CLI and, at exit, writes the process's own peak resident memory (VmHWM, kB):
+#: ``ru_maxrss`` of a child is at least its parent's RSS when it was spawned (Linux keeps the
+#: high-water mark across exec), so under a large pytest process it measures pytest.
+CLI_WITH_PEAK = """
+import atexit, runpy, sys
+PEAK_FILE = sys.argv[1]
+def _peak():
+    with open("/proc/self/status") as status:
+        line = next(line for line in status if line.startswith("VmHWM:"))
+    with open(PEAK_FILE, "w") as out:
+        out.write(line.split()[1])
+atexit.register(_peak)
+sys.argv = ["rled-control", *sys.argv[2:]]
+runpy.run_module("rled_control.cli", run_name="__main__")
+"""
+
+
 def run_cli(tmp_path: Path, *args: str) -> tuple[int, str, float, int]:
     """(exit code, stderr, wall time [s], peak resident memory [kB]) of the CLI in a child.
 
-    The child is reaped with ``os.wait4``, whose resource usage is that child's alone.
+    The peak is the child's own high-water mark (``VmHWM``), read by the child at exit.
     """
-    command = [sys.executable, "-m", "rled_control.cli", *args]
+    peak = tmp_path / "peak_kb.txt"
+    command = [sys.executable, "-c", CLI_WITH_PEAK, str(peak), *args]
     errors = tmp_path / "stderr.txt"
     started = time.perf_counter()
     with errors.open("w") as stream:
         child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stream)
-    while True:
-        pid, status, usage = os.wait4(child.pid, os.WNOHANG)
-        if pid:
-            break
-        if time.perf_counter() - started > 60:
-            child.kill()
-            os.wait4(child.pid, 0)
-            child.returncode = -9
-            pytest.fail(f"{' '.join(args)} still ran after 60 s (the bomb was expanded)")
-        time.sleep(0.02)
+    try:
+        child.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.wait()
+        pytest.fail(f"{' '.join(args)} still ran after 60 s (the bomb was expanded)")
     seconds = time.perf_counter() - started
-    child.returncode = os.waitstatus_to_exitcode(status)
-    return child.returncode, errors.read_text(), seconds, usage.ru_maxrss
+    return child.returncode, errors.read_text(), seconds, int(peak.read_text())
 
 
 def test_the_loader_refuses_a_billion_laughs_before_building_it() -> None:
