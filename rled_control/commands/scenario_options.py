@@ -94,6 +94,13 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, controller: bool 
         help="simulation mode (default continuous)",
     )
     arm.add_argument(
+        "--engine",
+        choices=("pinocchio", "mujoco"),
+        default=None,
+        help="the engine of the true plant (plant.engine; default the scenario's, pinocchio); "
+        "mujoco runs in sampled mode, which it selects unless --mode says otherwise",
+    )
+    arm.add_argument(
         "--no-composite",
         action="store_true",
         help="the paper's kinematic law (12) without the composite term (Gamma = 0)",
@@ -164,6 +171,12 @@ def apply_config_overrides(scenario: Scenario, args: argparse.Namespace) -> Scen
         )
     changes: list[str] = []
     data = scenario.model_dump(mode="json")
+    engine = getattr(args, "engine", None)
+    if engine is not None:
+        from rled_control.scenario.engine import with_engine
+
+        data = with_engine(data, engine)
+        changes.append(f"--engine {engine}")
     if args.mode is not None:
         data["simulation"]["mode"] = args.mode
         changes.append(f"--mode {args.mode}")
@@ -185,7 +198,7 @@ def config_source(args: argparse.Namespace) -> str:
     """The config file's name for error messages, with the options that changed it."""
     flags = [
         flag
-        for flag in ("--mode", "--q0", "--target", "--gravity")
+        for flag in ("--engine", "--mode", "--q0", "--target", "--gravity")
         if _option_value(args, flag) is not None
     ]
     return f"{args.config} with {', '.join(flags)}" if flags else str(args.config)
@@ -253,4 +266,13 @@ def _chosen_scenario(args: argparse.Namespace) -> tuple[Scenario, str]:
         composite=not getattr(args, "no_composite", False),
         example_robot_data=args.robot,
     )
+    engine = getattr(args, "engine", None)
+    if engine is not None:
+        from rled_control.scenario import Scenario
+        from rled_control.scenario.engine import with_engine
+
+        data = with_engine(scenario.model_dump(mode="json"), engine)
+        if args.mode is not None:
+            data["simulation"]["mode"] = args.mode
+        scenario = Scenario.from_dict(data)
     return scenario, str(scenario.name)

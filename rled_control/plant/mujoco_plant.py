@@ -149,8 +149,10 @@ class MuJoCoPlant(RLEDPlant):
         )
 
     def begin(self, state: ArrayLike) -> None:
-        """Start a run at ``state`` ``[q, q̇, I]``: MuJoCo's extra states at their initial values
-        (the winding at the ambient temperature, the bristles relaxed) and the contact log empty.
+        """Start a run at ``state`` ``[q, q̇, I]``, the contact log empty.
+
+        MuJoCo's extra states start at their initial values: the winding at the ambient
+        temperature, the bristles relaxed.
         """
         x = self._check("state", state, (3 * self.n,))
         self._mujoco.mj_resetData(self._model, self._data)

@@ -71,6 +71,8 @@ class RunSummary:
         estimates: each estimate's final value under its name (θ_J as {parameter: value},
             per-joint ones as lists) and ``<name>_true`` where the record knows the truth.
         estimate_units: {estimate name: unit}.
+        engine: what a plant engine other than Pinocchio adds (the run's
+            ``metadata["engine"]``: MuJoCo's first contact, contact forces, temperatures).
     """
 
     scenario: str | None
@@ -100,6 +102,7 @@ class RunSummary:
     max_error_norm_after_settling: float | None = None
     estimates: Mapping[str, Any] = field(default_factory=dict)
     estimate_units: Mapping[str, str] = field(default_factory=dict)
+    engine: Mapping[str, Any] | None = None
 
     @property
     def reached(self) -> bool:
@@ -151,6 +154,8 @@ class RunSummary:
         if not self.collisions_checked:
             checks.pop("self_collision")
         data.update(checks)
+        if self.engine is not None:  # what a plant engine other than Pinocchio adds
+            data["engine"] = dict(self.engine)
         if self.final_error is None:
             return data
         data.update(
@@ -254,6 +259,7 @@ def summarize(
         diagnosis=verdict,
         checks=checks,
         collisions_checked=collisions,
+        engine=result.metadata.get("engine"),
     )
     if empty:
         return summary

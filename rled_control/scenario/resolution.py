@@ -78,6 +78,7 @@ class ResolvedScenario:
     q0: Array
     target: Array
     simulation: SimulationSettings
+    build_plant: Any = None  # () -> the true plant of plant.engine (None: Pinocchio's)
 
     @property
     def theta_J_true(self) -> Array:
@@ -96,9 +97,12 @@ class ResolvedScenario:
         )
 
     def plant(self) -> RLEDPlant:
-        """The true RLED plant (arm, motors, damping, hard stops)."""
+        """The true RLED plant (arm, motors, damping, hard stops) of ``plant.engine``."""
         from rled_control.plant.rled_plant import RLEDPlant
 
+        if self.build_plant is not None:
+            plant: RLEDPlant = self.build_plant()
+            return plant
         return RLEDPlant(self.arm, self.actuators, self.damping, stops=self.stops)
 
     def controller(self) -> Controller:
@@ -274,9 +278,9 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     # The controller, by its registered type.
     entry = controller_type(scenario.controller.type)
 
-    def plant() -> RLEDPlant:
-        return RLEDPlant(arm, actuators, damping, stops=stops)
+    from rled_control.scenario.engine import engine_plant
 
+    plant = engine_plant(scenario, arm, actuators, damping, stops, source)
     inputs = _inputs(entry, regressor, target, plant)
     settings = entry.resolve(scenario.controller, check.within("controller", inputs))
     return ResolvedScenario(
@@ -291,6 +295,7 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
         q0=q0,
         target=target,
         simulation=scenario.simulation.settings(),
+        build_plant=plant,
     )
 
 

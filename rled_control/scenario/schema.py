@@ -60,6 +60,7 @@ from rled_control.integration.settings import (
     check_sample_counts,
 )
 from rled_control.plant.camera import Camera
+from rled_control.scenario.plant_section import PlantConfig
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -400,6 +401,8 @@ class Scenario(ConfigSection):
         horizon: simulated duration, at least
             :data:`~rled_control.integration.settings.MIN_HORIZON`.  # [s]
         simulation: integration settings.
+        plant: which engine computes the true plant (``None``: Pinocchio's RLED plant;
+            :mod:`rled_control.scenario.plant_section`).
     """
 
     name: str | None = None
@@ -413,6 +416,7 @@ class Scenario(ConfigSection):
     target: Vector  # [m]
     horizon: PositiveReal  # [s]
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+    plant: PlantConfig | None = None
 
     @field_validator("horizon")
     @classmethod
@@ -528,6 +532,8 @@ class Scenario(ConfigSection):
                 folder the text will be saved in); otherwise they are absolute.
         """
         data = self.model_dump(mode="json")
+        if data.get("plant") is None:  # the default engine: the text of a scenario without one
+            data.pop("plant", None)
         if base_dir is not None:
             base = Path(base_dir).resolve()
             robot = data["robot"]

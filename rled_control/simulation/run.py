@@ -66,7 +66,7 @@ from tqdm import tqdm
 from rled_control.compiled.drive import record_states, run_sampled, solver_rhs
 from rled_control.compiled.drive import store_sampled_records as _store_sampled_records
 from rled_control.compiled.loop import CompiledLoop
-from rled_control.compiled.selection import choose_backend
+from rled_control.compiled.selection import BackendChoice, choose_backend
 from rled_control.controllers.base import Controller
 from rled_control.errors import (
     InvalidParameterError,
@@ -89,7 +89,7 @@ from rled_control.integration.settings import (
 )
 from rled_control.plant.camera import CameraFeed, CameraFrames
 from rled_control.plant.rled_plant import Measurement, RLEDPlant
-from rled_control.results.record import RunRecord, ScenarioRecord
+from rled_control.results.record import BackendRecord, RunRecord, ScenarioRecord
 from rled_control.results.record_size import (
     RecordSize,
     available_memory,
@@ -177,6 +177,31 @@ class _Recorder:
             camera_frames=self.camera_frames,
             **series,
         )
+
+
+def _engine_backend(engine: str, settings: SimulationSettings) -> BackendChoice:
+    """The Python loop for a plant another engine steps (``plant.engine``), or why not.
+
+    Raises:
+        InvalidParameterError: the continuous mode (the engine steps its own plant with its own
+            integrator and contact solver, which is no right-hand side for an ODE solver), or
+            ``backend: compiled`` (the compiled kernel holds the Pinocchio plant only).
+    """
+    if settings.mode == "continuous":
+        raise InvalidParameterError(
+            "settings.mode",
+            settings.mode,
+            f"the {engine} engine runs in sampled mode only: it steps its own plant with its "
+            "own integrator and contact solver between samples",
+        )
+    if settings.backend == "compiled":
+        raise InvalidParameterError(
+            "settings.backend",
+            settings.backend,
+            f"the compiled kernel holds the Pinocchio plant only; use auto or python with the "
+            f"{engine} engine",
+        )
+    return BackendChoice(BackendRecord("python", f"plant engine {engine}"), None)
 
 
 def _output_times(horizon: float, rate: float) -> np.ndarray:
@@ -302,7 +327,11 @@ def run_closed_loop(
         size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()
     )
 
-    backend = choose_backend(plant, controller, settings)
+    engine = getattr(plant, "engine", "pinocchio")
+    if engine != "pinocchio":
+        backend = _engine_backend(engine, settings)
+    else:
+        backend = choose_backend(plant, controller, settings)
     n = plant.n
     zeros = np.zeros(n)
     qd0 = zeros if qd0 is None else qd0
@@ -339,6 +368,8 @@ def run_closed_loop(
     clock = time.perf_counter()
 
     def finish(divergence: Divergence | None = None) -> SimulationResult:
+        if engine != "pinocchio":  # what the engine adds (contacts, temperatures)
+            notes["engine"] = plant.report()  # type: ignore[attr-defined]
         return recorder.result(record, notes, time.perf_counter() - clock, divergence)
 
     mode = settings.mode
@@ -683,6 +714,10 @@ def _run_sampled(loop: _Loop) -> None:
 
     xp = plant_state0.copy()
     xc = controller_state0.copy()
+    # a plant another engine steps (MuJoCo) advances itself over each sample period
+    advance_plant = getattr(plant, "advance", None)
+    if advance_plant is not None:
+        plant.begin(xp)  # type: ignore[attr-defined]
     try:
         _check(0.0, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
         for k in range(count + 1):
@@ -711,9 +746,12 @@ def _run_sampled(loop: _Loop) -> None:
             if k == count:
                 break
             dt = min(period, horizon - t)
-            h = dt / substeps
-            for j in range(substeps):
-                xp = _rk4(plant_derivative, t + j * h, xp, u, h)
+            if advance_plant is not None:
+                xp = advance_plant(t, xp, u, dt)
+            else:
+                h = dt / substeps
+                for j in range(substeps):
+                    xp = _rk4(plant_derivative, t + j * h, xp, u, h)
             xc = advance(xc, out.state_derivative, dt)
             # cheap screen: ‖x‖² ≤ bound² implies every entry (and q̇) within its bound, and a
             # NaN or inf makes it fail; only then run the exact check
