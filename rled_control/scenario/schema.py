@@ -55,6 +55,7 @@ from rled_control.config.values import (
 )
 from rled_control.integration.settings import MIN_HORIZON
 from rled_control.scenario.initial_state import IKBranch, InitialStateConfig
+from rled_control.scenario.plant_section import PlantConfig
 from rled_control.scenario.simulation_config import CameraConfig, NoiseConfig, SimulationConfig
 from rled_control.scenario.true_system import (
     ACTUATOR_FIELDS,
@@ -140,6 +141,8 @@ class Scenario(ConfigSection):
         horizon: simulated duration, at least
             :data:`~rled_control.integration.settings.MIN_HORIZON`.  # [s]
         simulation: integration settings.
+        plant: which engine computes the true plant (``None``: Pinocchio's RLED plant;
+            :mod:`rled_control.scenario.plant_section`).
     """
 
     name: str | None = None
@@ -153,6 +156,7 @@ class Scenario(ConfigSection):
     target: Vector  # [m]
     horizon: PositiveReal  # [s]
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+    plant: PlantConfig | None = None
 
     @field_validator("horizon")
     @classmethod
@@ -266,6 +270,8 @@ class Scenario(ConfigSection):
                 folder the text will be saved in); otherwise they are absolute.
         """
         data = self.model_dump(mode="json")
+        if data.get("plant") is None:  # the default engine: the text of a scenario without one
+            data.pop("plant", None)
         if base_dir is not None:
             base = Path(base_dir).resolve()
             robot = data["robot"]

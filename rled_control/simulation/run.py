@@ -56,7 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from rled_control.compiled.selection import choose_backend
+from rled_control.compiled.selection import BackendChoice, choose_backend
 from rled_control.controllers.base import Controller
 from rled_control.errors import (
     InvalidParameterError,
@@ -77,7 +77,7 @@ from rled_control.integration.settings import (
     require_horizon,
 )
 from rled_control.plant.rled_plant import RLEDPlant
-from rled_control.results.record import RunRecord, ScenarioRecord
+from rled_control.results.record import BackendRecord, RunRecord, ScenarioRecord
 from rled_control.results.record_size import (
     RecordSize,
     available_memory,
@@ -98,6 +98,31 @@ __all__ = [
     "record_size",
     "run_closed_loop",
 ]
+
+
+def _engine_backend(engine: str, settings: SimulationSettings) -> BackendChoice:
+    """The Python loop for a plant another engine steps (``plant.engine``), or why not.
+
+    Raises:
+        InvalidParameterError: the continuous mode (the engine steps its own plant with its own
+            integrator and contact solver, which is no right-hand side for an ODE solver), or
+            ``backend: compiled`` (the compiled kernel holds the Pinocchio plant only).
+    """
+    if settings.mode == "continuous":
+        raise InvalidParameterError(
+            "settings.mode",
+            settings.mode,
+            f"the {engine} engine runs in sampled mode only: it steps its own plant with its "
+            "own integrator and contact solver between samples",
+        )
+    if settings.backend == "compiled":
+        raise InvalidParameterError(
+            "settings.backend",
+            settings.backend,
+            f"the compiled kernel holds the Pinocchio plant only; use auto or python with the "
+            f"{engine} engine",
+        )
+    return BackendChoice(BackendRecord("python", f"plant engine {engine}"), None)
 
 
 def record_size(
@@ -198,7 +223,11 @@ def run_closed_loop(
         size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()
     )
 
-    backend = choose_backend(plant, controller, settings)
+    engine = getattr(plant, "engine", "pinocchio")
+    if engine != "pinocchio":
+        backend = _engine_backend(engine, settings)
+    else:
+        backend = choose_backend(plant, controller, settings)
     n = plant.n
     zeros = np.zeros(n)
     qd0 = zeros if qd0 is None else qd0
@@ -235,6 +264,8 @@ def run_closed_loop(
     clock = time.perf_counter()
 
     def finish(divergence: Divergence | None = None) -> SimulationResult:
+        if engine != "pinocchio":  # what the engine adds (contacts, temperatures)
+            notes["engine"] = plant.report()  # type: ignore[attr-defined]
         return recorder.result(record, notes, time.perf_counter() - clock, divergence)
 
     mode = settings.mode

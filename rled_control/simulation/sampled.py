@@ -103,6 +103,10 @@ def run_sampled(loop: ClosedLoop) -> None:
 
     xp = plant_state0.copy()
     xc = controller_state0.copy()
+    # a plant another engine steps (MuJoCo) advances itself over each sample period
+    advance_plant = getattr(plant, "advance", None)
+    if advance_plant is not None:
+        plant.begin(xp)  # type: ignore[attr-defined]
     try:
         _check(0.0, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
         for k in range(count + 1):
@@ -131,9 +135,12 @@ def run_sampled(loop: ClosedLoop) -> None:
             if k == count:
                 break
             dt = min(period, horizon - t)
-            h = dt / substeps
-            for j in range(substeps):
-                xp = rk4(plant_derivative, t + j * h, xp, u, h)
+            if advance_plant is not None:
+                xp = advance_plant(t, xp, u, dt)
+            else:
+                h = dt / substeps
+                for j in range(substeps):
+                    xp = rk4(plant_derivative, t + j * h, xp, u, h)
             xc = advance(xc, out.state_derivative, dt)
             # cheap screen: ‖x‖² ≤ bound² implies every entry (and q̇) within its bound, and a
             # NaN or inf makes it fail; only then run the exact check
