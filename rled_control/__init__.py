@@ -14,6 +14,14 @@ baselines are in :mod:`rled_control.controllers`), :func:`run_closed_loop` with 
 :func:`simulate` (YAML entry points), :func:`compare` (several controllers on one scenario),
 :func:`check_stability` (the paper's conditions and the local test) and
 :mod:`rled_control.viz` (meshcat playback, imported on demand).
+
+Your own controller, with no edit to the package (``docs/your_controller.md``):
+:class:`CascadeController` (a desired-current law followed by the toolkit's PI current loop),
+its section :class:`CascadeSection` with gains declared as :data:`JointGain` /
+:data:`TaskGain` fields of a :class:`ConfigSection`, :func:`cascade_controller_type`, and
+:func:`register_controller`; :func:`load_plugin` imports a plug-in file or module (the CLI's
+``--plugin``), and installed packages register through the entry-point group
+``rled_control.controllers``.
 """
 
 from rled_control import _moved
@@ -21,7 +29,17 @@ from rled_control.analysis.comparison import Comparison, compare
 from rled_control.analysis.stability import StabilityReport, check_stability
 from rled_control.arm.collision import SelfCollisionChecker
 from rled_control.arm.model import ArmModel
+from rled_control.config.plugins import PluginError, load_plugin
+from rled_control.config.registry import ControllerType, register_controller
+from rled_control.config.values import ConfigSection
 from rled_control.controllers import SPIDBounds, SPIDController, SPIDEstimates, SPIDGains
+from rled_control.controllers.cascade_base import CascadeController
+from rled_control.controllers.cascade_base_config import (
+    CascadeSection,
+    JointGain,
+    TaskGain,
+    cascade_controller_type,
+)
 from rled_control.controllers.parts.saturation import LinearSaturation, Tanh, get_saturation
 from rled_control.errors import RLEDControlError, RLEDControlWarning
 from rled_control.integration.settings import SimulationSettings
@@ -40,11 +58,17 @@ __all__ = [
     "Actuators",
     "ArmModel",
     "Camera",
+    "CascadeController",
+    "CascadeSection",
     "Comparison",
+    "ConfigSection",
+    "ControllerType",
+    "JointGain",
     "KinematicRegressor",
     "LinearSaturation",
     "Measurement",
     "MeasurementNoise",
+    "PluginError",
     "RLEDControlError",
     "RLEDControlWarning",
     "RLEDPlant",
@@ -59,11 +83,15 @@ __all__ = [
     "SimulationResult",
     "SimulationSettings",
     "StabilityReport",
+    "TaskGain",
     "Tanh",
+    "cascade_controller_type",
     "check_stability",
     "compare",
     "get_saturation",
+    "load_plugin",
     "load_scenario",
+    "register_controller",
     "run_closed_loop",
     "run_setpoints",
     "simulate",

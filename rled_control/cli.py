@@ -57,8 +57,28 @@ def _os_error_message(error: OSError) -> str:
     return f"{reason}: '{error.filename}'" if error.filename else reason
 
 
+def _plugins_named(argv: Sequence[str] | None) -> list[str]:
+    """The values of every ``--plugin`` option on the command line, in order.
+
+    Read before the parser is built: a plug-in's controllers must be registered by then, since
+    they are choices of ``--controller`` and ``--controllers``.
+    """
+    words = list(sys.argv[1:] if argv is None else argv)
+    found = []
+    for index, word in enumerate(words):
+        if word == "--":
+            break
+        if word == "--plugin" and index + 1 < len(words):
+            found.append(words[index + 1])
+        elif word.startswith("--plugin="):
+            found.append(word.removeprefix("--plugin="))
+    return found
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the process exit code.
+
+    Plug-ins named by ``--plugin`` are imported first (:mod:`rled_control.config.plugins`).
 
     Exit codes: 0 done (``run``: the target was reached); 1 the closed loop diverged or the
     solver stalled (``run``); 2 bad input: a usage, config, model, record-size or
@@ -67,8 +87,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     (128 + the signal number; ``run`` first writes the partial record).
     """
     from rled_control.commands.signals import exit_status, interrupting_signal, stop_on_sigterm
+    from rled_control.config.plugins import load_plugins
     from rled_control.errors import RLEDControlError
 
+    try:
+        load_plugins(_plugins_named(argv))
+    except RLEDControlError as error:
+        print(f"rled-control: error: {error}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     restore = stop_on_sigterm()

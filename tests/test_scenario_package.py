@@ -23,7 +23,7 @@ from rled_control.scenario import controller_types
 ROOT = Path(__file__).resolve().parent.parent / "rled_control"
 PACKAGE = ROOT / "scenario"
 #: The stages, in the order they may import each other.
-ORDER = ("schema", "loading", "resolution", "derivation", "running")
+ORDER = ("schema", "loading", "paths", "resolution", "derivation", "running")
 #: What a law (``law.py``) must not import: anything that knows YAML.
 YAML_LAYERS = ("pydantic", "yaml", "rled_control.config", "rled_control.scenario")
 

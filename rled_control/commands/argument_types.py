@@ -70,3 +70,38 @@ def port(text: str) -> int:
     if not 1 <= value <= 65535:
         raise argparse.ArgumentTypeError(f"a port lies in 1..65535, got {text}")
     return value
+
+
+def assignment(text: str) -> tuple[str, object]:
+    """``PATH=VALUE`` of ``--set``: a scenario path and a YAML value (``controller.gains.k_p=150``)."""
+    import yaml
+
+    from rled_control.safe_yaml import load_yaml
+
+    path, separator, value = text.partition("=")
+    if not separator or not path.strip():
+        raise argparse.ArgumentTypeError(
+            f"expected PATH=VALUE (e.g. controller.gains.k_p=150), got {text!r}"
+        )
+    try:
+        return path.strip(), load_yaml(value)
+    except yaml.YAMLError as error:
+        raise argparse.ArgumentTypeError(f"the value of {text!r} is not YAML: {error}") from None
+
+
+def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
+    """Declare ``--plugin PATH_OR_MODULE`` (repeatable; :func:`rled_control.cli.main` imports it).
+
+    The CLI imports the plug-ins before it builds its parser, so that their controllers are
+    choices of ``--controller`` and ``--controllers``; the option is declared here for the
+    help text and so that the parser accepts it.
+    """
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="PATH_OR_MODULE",
+        dest="plugins",
+        help="import a plug-in first (a .py file or a module) that registers controllers; "
+        "repeatable",
+    )

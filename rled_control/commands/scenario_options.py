@@ -12,6 +12,11 @@ Two ways:
   ``--no-composite``), loaded through :mod:`rled_control.commands.arm_options`; the scenario
   is built by the default rules of :mod:`rled_control.design.from_arm`.
 
+``--set PATH=VALUE`` (repeatable) then sets any scenario field by its path, as on ``rled-control
+sweep`` (:func:`rled_control.scenario.paths.with_values`: validated, errors naming the path),
+and ``--plugin PATH_OR_MODULE`` (repeatable) names plug-ins, imported by
+:func:`rled_control.cli.main` before anything else (:mod:`rled_control.config.plugins`).
+
 With ``controller=True`` the command also takes ``--controller NAME``: another registered
 controller on the same scenario, its section by its rule from the SP-ID one
 (:func:`rled_control.scenario.scenario_for`).
@@ -23,7 +28,13 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rled_control.commands.argument_types import finite_number, relative_error, seed
+from rled_control.commands.argument_types import (
+    add_plugin_argument,
+    assignment,
+    finite_number,
+    relative_error,
+    seed,
+)
 from rled_control.commands.arm_options import add_arm_arguments, arm_from_arguments
 from rled_control.errors import InvalidParameterError, RLEDControlError
 
@@ -52,10 +63,21 @@ def controller_names() -> list[str]:
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, *, controller: bool = False) -> None:
-    """Declare ``CONFIG`` and the any-arm options (and ``--controller`` with ``controller``)."""
+    """Declare ``CONFIG``, the any-arm options, ``--set``, ``--plugin`` (and ``--controller``)."""
     parser.add_argument(
         "config", type=Path, nargs="?", default=None, help="scenario YAML file (see configs/)"
     )
+    parser.add_argument(
+        "--set",
+        type=assignment,
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        dest="overrides",
+        help="set a scenario field by its path (YAML value), e.g. controller.gains.k_p=150; "
+        "repeatable (with --controller: set on the scenario it is derived from)",
+    )
+    add_plugin_argument(parser)
     arm = parser.add_argument_group(
         "any arm without a config file (instead of CONFIG); with CONFIG, --mode, --q0, "
         "--target and --gravity change its scenario and the others are refused"
@@ -198,16 +220,29 @@ def scenario_from_arguments(args: argparse.Namespace) -> tuple[Scenario, str]:
         UsageError: neither CONFIG nor ``--urdf``/``--robot``, both, arm options missing,
             or an arm option that cannot apply to CONFIG.
         InvalidParameterError: ``--q0`` does not give one value per joint.
-        ConfigError: ``--controller`` on a scenario whose controller is not SP-ID.
+        ConfigError: ``--controller`` on a scenario whose controller is not SP-ID, or a
+            ``--set`` value that does not suit its field (the error names the path).
+        ScenarioPathError: a ``--set`` path that is malformed or cannot be followed.
     """
     from rled_control.scenario import scenario_for
 
     scenario, name = _chosen_scenario(args)
+    overrides = dict(getattr(args, "overrides", None) or [])
+    if overrides:
+        from rled_control.scenario.paths import with_values
+
+        scenario = with_values(scenario, overrides, source=_set_source(args))
     chosen = getattr(args, "controller", None)
     if chosen is not None and chosen != scenario.controller.type:
         scenario = scenario_for(scenario, chosen)
         name = f"{name}_{chosen}"
     return scenario, name
+
+
+def _set_source(args: argparse.Namespace) -> str:
+    """What the ``--set`` values changed, for their errors."""
+    what = str(args.config) if args.config is not None else "the arm's scenario"
+    return f"{what} with --set"
 
 
 def _chosen_scenario(args: argparse.Namespace) -> tuple[Scenario, str]:

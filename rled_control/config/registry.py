@@ -37,6 +37,7 @@ it imports neither (the built-in list is imported by name, at the first look-up)
 from __future__ import annotations
 
 import importlib
+import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Generic, Literal, TypeVar
@@ -162,6 +163,41 @@ def _load_builtins() -> None:
     importlib.import_module(BUILTIN_MODULE)
 
 
+#: Whether the entry points of installed plug-ins are loaded: ``"pending"``, ``"loading"``
+#: (while they import: their own registrations must not load them again) or ``"done"``.
+_entry_points = "pending"
+
+
+def _load_all() -> None:
+    """The built-in controllers, then (once per process) the installed plug-ins' entry points.
+
+    An entry point's value is a module whose import registers its controllers, or a
+    :class:`ControllerType`, registered here
+    (:data:`rled_control.config.plugins.ENTRY_POINT_GROUP`). A broken entry point raises
+    :class:`~rled_control.config.plugins.PluginError` naming it, at every look-up until it
+    is fixed (it is never skipped silently).
+    """
+    global _entry_points
+    _load_builtins()
+    if _entry_points != "pending":
+        return
+    from rled_control.config.plugins import PluginError, entry_point_values
+
+    _entry_points = "loading"
+    try:
+        for shown, value in entry_point_values():
+            if isinstance(value, ControllerType):
+                register_controller(value)
+            elif not isinstance(value, types.ModuleType):
+                raise PluginError(
+                    shown, f"names a {type(value).__name__}: give a module or a ControllerType"
+                )
+    except BaseException:
+        _entry_points = "pending"
+        raise
+    _entry_points = "done"
+
+
 def register_controller(
     entry: ControllerType[SectionT, SettingsT],
 ) -> ControllerType[SectionT, SettingsT]:
@@ -194,8 +230,9 @@ def controller_type(name: str) -> ControllerType[Any, Any]:
 
     Raises:
         UnknownControllerError: no such type (a ``KeyError``; lists the registered ones).
+        PluginError: an installed plug-in's entry point fails to load.
     """
-    _load_builtins()
+    _load_all()
     try:
         return _REGISTRY[name]
     except KeyError:
@@ -203,8 +240,12 @@ def controller_type(name: str) -> ControllerType[Any, Any]:
 
 
 def controller_types() -> tuple[ControllerType[Any, Any], ...]:
-    """Every registered controller type, in registration order."""
-    _load_builtins()
+    """Every registered controller type, in registration order (plug-ins' after the built-ins).
+
+    Raises:
+        PluginError: an installed plug-in's entry point fails to load.
+    """
+    _load_all()
     return tuple(_REGISTRY.values())
 
 

@@ -17,7 +17,7 @@ none of them and the package's modules import one way.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal, get_args
 
@@ -505,6 +505,20 @@ class Scenario(ConfigSection):
         from rled_control.scenario.loading import scenario_from_data
 
         return scenario_from_data(data, base_dir=base_dir, source=source)
+
+    def with_values(self, values: Mapping[str, Any]) -> Scenario:
+        """The scenario with fields set by path, validated: ``{"controller.gains.alpha": 10}``.
+
+        The paths of the sweeps (:mod:`rled_control.scenario.paths`); see
+        :func:`rled_control.scenario.paths.with_values`.
+
+        Raises:
+            ScenarioPathError: a malformed path, or one that cannot be followed.
+            ConfigError: the changed scenario is invalid (the error names the path).
+        """
+        from rled_control.scenario.paths import with_values
+
+        return with_values(self, values)
 
     def to_yaml(self, *, base_dir: str | os.PathLike[str] | None = None) -> str:
         """The scenario as YAML text that :meth:`from_yaml_text` reads back to an equal one.
