@@ -90,12 +90,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rled_control.config.plugins import load_plugins
     from rled_control.errors import RLEDControlError
 
-    try:
+    try:  # a plug-in (named, or an installed one's entry point) that fails: one line, exit 2
         load_plugins(_plugins_named(argv))
+        parser = build_parser()
     except RLEDControlError as error:
         print(f"rled-control: error: {error}", file=sys.stderr)
         return 2
-    parser = build_parser()
     args = parser.parse_args(argv)
     restore = stop_on_sigterm()
     try:

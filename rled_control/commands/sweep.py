@@ -9,7 +9,9 @@ Three ways to say what to sweep:
   ``--package-dir``, ``--q0``).
 
 and the axes of the common case: ``--seeds N`` (seeds 1..N), ``--kinematic-error E [E ...]``,
-``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``; fixed changes
+``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``,
+``--controllers NAME [NAME ...]`` (each derived from the SP-ID base after the error redraw, as
+``compare`` does; ``--plugin PATH_OR_MODULE`` imports a plug-in here and on every worker); fixed changes
 with ``--horizon H``, ``--time-limit S`` (``simulation.max_wall_time``) and
 ``--set PATH=VALUE`` (any scenario field, e.g. ``controller.gains.k_p=150``); ``--no-collisions``
 skips the self-collision check. Options given with a spec replace the spec's values.
@@ -30,6 +32,7 @@ from typing import Any
 
 import yaml
 
+from rled_control.commands.argument_types import add_plugin_argument
 from rled_control.commands.arm_options import (
     DEFAULT_GRAVITY,
     DEFAULT_TASK_AXES,
@@ -39,7 +42,15 @@ from rled_control.errors import RLEDControlError
 from rled_control.safe_yaml import YAMLAliasError, load_yaml
 
 #: The spec fields the axis options set.
-_AXIS_OPTIONS = ("seeds", "kinematic_error", "actuator_error", "targets", "targets_seed", "mode")
+_AXIS_OPTIONS = (
+    "seeds",
+    "kinematic_error",
+    "actuator_error",
+    "targets",
+    "targets_seed",
+    "mode",
+    "controllers",
+)
 
 
 class SweepUsageError(RLEDControlError, ValueError):
@@ -86,6 +97,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     axes.add_argument(
         "--mode", nargs="+", choices=("continuous", "sampled"), default=None, help="modes"
     )
+    axes.add_argument(
+        "--controllers", nargs="+", default=None, metavar="NAME",
+        help="run each controller on every point, derived from the SP-ID base after the error "
+        "axes redraw its estimates (as compare does)",
+    )  # fmt: skip
+    add_plugin_argument(parser)
     parser.add_argument("--horizon", type=float, default=None, help="horizon of every run [s]")
     parser.add_argument(
         "--set", type=_assignment, action="append", default=[], metavar="PATH=VALUE",
@@ -173,6 +190,8 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
     for name in _AXIS_OPTIONS:
         if getattr(args, name) is not None:
             data[name] = getattr(args, name)
+    if args.plugins:
+        data["plugins"] = [*data.get("plugins", ()), *args.plugins]
     overrides = dict(data.get("overrides") or {})
     if args.horizon is not None:
         overrides["horizon"] = args.horizon

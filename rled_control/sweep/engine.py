@@ -139,12 +139,28 @@ def local_cluster(workers: int | None = None) -> Any:
     )
 
 
-def check_workers(client: Client, timeout: float = SCHEDULER_TIMEOUT) -> int:
+def _import_plugins(plugins: tuple[str, ...]) -> str | None:
+    """On a worker: import the plug-ins; ``None``, or what went wrong (a row would say it too)."""
+    from rled_control.config.plugins import load_plugins
+
+    try:
+        load_plugins(plugins)
+    except RLEDControlError as error:
+        return str(error)
+    return None
+
+
+def check_workers(
+    client: Client, timeout: float = SCHEDULER_TIMEOUT, plugins: tuple[str, ...] = ()
+) -> int:
     """The cluster's worker threads, after checking every worker has this rled-control.
 
+    With ``plugins``, every worker also imports them now (each run imports them again before
+    it is built, a no-op once done, so a worker that joins later has them too).
+
     Raises:
-        WorkerEnvironmentError: no worker joined within ``timeout``, or a worker lacks
-            rled-control or has another version.
+        WorkerEnvironmentError: no worker joined within ``timeout``, a worker lacks
+            rled-control or has another version, or cannot import a plug-in.
     """
     try:
         client.wait_for_workers(1, timeout=timeout)
@@ -165,6 +181,17 @@ def check_workers(client: Client, timeout: float = SCHEDULER_TIMEOUT) -> int:
     }
     if problems:
         raise WorkerEnvironmentError(problems)
+    if plugins:
+        imported = client.run(_import_plugins, tuple(plugins), on_error="return")
+        failed = {
+            worker: f"{type(outcome).__name__}: {outcome}"
+            if isinstance(outcome, BaseException)
+            else str(outcome)
+            for worker, outcome in imported.items()
+            if outcome is not None
+        }
+        if failed:
+            raise WorkerEnvironmentError(failed)
     return sum(client.nthreads().values())
 
 
@@ -243,7 +270,9 @@ def _run_on_cluster(
 ) -> None:
     from distributed import as_completed
 
-    threads = check_workers(client)
+    queue_runs = list(runs)
+    threads = check_workers(client, plugins=queue_runs[0].plugins if queue_runs else ())
+    runs = queue_runs
     queue: Iterator[PlannedRun] = iter(runs)
     in_flight: dict[str, tuple[PlannedRun, Any]] = {}
     completed = as_completed()

@@ -4,8 +4,8 @@
 base *before anything runs* (each path value is set on the base scenario and validated with
 :meth:`rled_control.scenario.Scenario.from_dict`, so a typo names its path and the valid
 keys), and lists the runs: every combination of base, target, ``kinematic_error``,
-``actuator_error``, ``mode``, grid point, random draw and seed, in that order (the seed
-varies fastest).
+``actuator_error``, ``mode``, grid point, controller, random draw and seed, in that order (the
+seed varies fastest).
 
 A run's id is a hash of everything that makes the run: the base (its name and its scenario
 data or arm), the named inputs, the path values (by the scenario's own path, so
@@ -65,6 +65,7 @@ class PlannedRun:
         columns: ``(column, value)`` of the run's input columns, in the table's order.
         tolerance: error band of the settling time.  # [m]
         collisions: whether the row checks the run for self-collisions.
+        plugins: the plug-ins the worker imports before building the run (the spec's).
     """
 
     run_id: str
@@ -76,6 +77,7 @@ class PlannedRun:
     columns: tuple[tuple[str, Any], ...]
     tolerance: float
     collisions: bool = True
+    plugins: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -126,10 +128,13 @@ def run_id(
 ) -> str:
     """The stable id of a run: a hash of its inputs (see the module docstring)."""
     paths = sorted((ScenarioPath.parse(path).name, value) for path, value in overrides)
+    named = dataclasses.asdict(inputs)
+    if named.get("controller") is None:  # the ids of sweeps without a controllers axis
+        named.pop("controller")
     payload = {
         "base": base,
         "recipe": dataclasses.asdict(recipe),
-        "inputs": dataclasses.asdict(inputs),
+        "inputs": named,
         "overrides": [[path, value] for path, value in paths],
         "tolerance": tolerance,
         "collisions": collisions,
@@ -269,7 +274,7 @@ def _check_paths(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
     """
     named = [
         name
-        for name in ("kinematic_error", "actuator_error", "targets", "mode", "seeds")
+        for name in ("kinematic_error", "actuator_error", "targets", "mode", "seeds", "controllers")
         if getattr(spec, name) is not None
     ]
     keys = {path: f"overrides[{path!r}]" for path in spec.overrides}
@@ -322,6 +327,43 @@ def _check_seeds(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
         )
 
 
+def _load_plugins(spec: SweepSpec) -> None:
+    """Import the spec's plug-ins here, before anything is checked against the registry."""
+    from rled_control.config.plugins import PluginError, load_plugin
+
+    for index, source in enumerate(spec.plugins):
+        try:
+            load_plugin(source)
+        except PluginError as error:
+            raise SweepSpecError(f"plugins[{index}]", str(error)) from None
+
+
+def _check_controllers(spec: SweepSpec, bases: Sequence[_LoadedBase]) -> None:
+    """Every controller of the axis is registered and derives from each base (its rule).
+
+    Raises:
+        SweepSpecError: ``controllers[i]`` names no registered type (the registered ones are
+            listed), or its rule fails on a base (no ``from_spid``, or not an SP-ID base).
+    """
+    if spec.controllers is None:
+        return
+    from rled_control.config.registry import UnknownControllerError, controller_type
+    from rled_control.scenario import Scenario, scenario_for
+
+    for index, name in enumerate(spec.controllers):
+        try:
+            controller_type(name)
+        except UnknownControllerError as error:
+            raise SweepSpecError(f"controllers[{index}]", str(error)) from None
+        for base in bases:
+            try:
+                scenario_for(Scenario.from_dict(base.data), name)
+            except ConfigError as error:
+                raise SweepSpecError(
+                    f"controllers[{index}]", f"{name!r} on base {base.label!r}: {error}"
+                ) from None
+
+
 # ---------------------------------------------------------------------------- the plan
 def plan_sweep(spec: SweepSpec) -> SweepPlan:
     """Every run of ``spec``, after checking the spec against its bases.
@@ -331,9 +373,11 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
             or value is invalid for a base (the error names the spec key and the scenario
             path), a path clashes with a named axis, or the seeds vary nothing.
     """
+    _load_plugins(spec)
     bases = [_load_base(i, base, spec) for i, base in enumerate(spec.bases)]
     _check_paths(spec, bases)
     _check_seeds(spec, bases)
+    _check_controllers(spec, bases)
     draws: list[tuple[int | None, Mapping[str, Any]]] = [(None, {})]
     if spec.random is not None:
         draws = list(enumerate(spec.random.draws()))
@@ -344,6 +388,7 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
             spec.actuator_error or (None,),
             spec.mode or (None,),
             *(spec.grid[path] for path in grid_paths),
+            spec.controllers or (None,),
         )
     )
     runs: list[PlannedRun] = []
@@ -352,8 +397,8 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
         for (target_index, target), point, (draw_index, draw), seed in itertools.product(
             enumerate(_targets(base, spec)), points, draws, spec.seed_levels or (None,)
         ):
-            kinematic, actuator, mode, *grid_values = point
-            inputs = RunInputs(seed, kinematic, actuator, target, mode)
+            kinematic, actuator, mode, *grid_values, controller = point
+            inputs = RunInputs(seed, kinematic, actuator, target, mode, controller)
             values = {**spec.overrides, **dict(zip(grid_paths, grid_values, strict=True))}
             overrides = tuple(sorted({**values, **draw}.items()))
             row: dict[str, Any] = {"base": base.label}
@@ -362,7 +407,12 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
                 row.update(
                     {f"target_{a}": x for a, x in zip(base.arm.task_axes, target, strict=True)}
                 )
-            named = {"kinematic_error": kinematic, "actuator_error": actuator, "mode": mode}
+            named = {
+                "kinematic_error": kinematic,
+                "actuator_error": actuator,
+                "mode": mode,
+                "controller": controller,
+            }
             row.update({name: level for name, level in named.items() if level is not None})
             row.update({path: _cell(v) for path, v in zip(grid_paths, grid_values, strict=True)})
             if draw_index is not None:
@@ -385,6 +435,7 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
                     columns=tuple(row.items()),
                     tolerance=spec.tolerance,
                     collisions=spec.collisions,
+                    plugins=spec.plugins,
                 )
             )
     axes = tuple(

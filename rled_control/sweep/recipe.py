@@ -35,7 +35,10 @@ on a base whose controller's type does not declare them (``spid_estimates``, see
 :func:`redrawn_controllers`) the error axes are refused. An estimate group whose error is
 not an axis keeps the scenario's values: a sweep of ``kinematic_error`` over
 ``paper_case2.yaml`` keeps that case's wrong motor estimates. The scenario's gains and
-``theta_K_min`` are kept. With measurement noise (``simulation.noise``), ``seed`` also seeds
+``theta_K_min`` are kept. **Controllers axis**: a run's ``controller`` input then derives
+that controller's section from the run's SP-ID scenario (estimates already redrawn) by the
+controller's rule, as ``rled-control compare`` does (:func:`scenario_for_run`), so the error
+axes reach every controller with a ``from_spid`` rule, plug-ins included. With measurement noise (``simulation.noise``), ``seed`` also seeds
 the noise. :data:`NAMED_FIELDS` lists the fields each named input sets; a spec path on one of
 them is refused.
 """
@@ -74,6 +77,7 @@ NAMED_FIELDS: Mapping[str, tuple[str, ...]] = {
     "targets": ("target",),
     "mode": ("simulation.mode",),
     "seeds": ("simulation.noise.seed",),
+    "controllers": ("controller.type",),
 }
 
 
@@ -121,6 +125,8 @@ class RunInputs:
         actuator_error: relative error of the initial L̂, R̂, K̂_E, K̂_N.
         target: X_d, one value per task axis.  # [m]
         mode: ``continuous`` or ``sampled``.
+        controller: the controller type the run derives from its SP-ID scenario (the
+            ``controllers`` axis), or ``None``: the scenario's own.
     """
 
     seed: int | None = None
@@ -128,6 +134,7 @@ class RunInputs:
     actuator_error: float | None = None
     target: tuple[float, ...] | None = None
     mode: str | None = None
+    controller: str | None = None
 
 
 @dataclass(frozen=True)
@@ -338,10 +345,17 @@ def scenario_for_run(
 ) -> Scenario:
     """The validated scenario of a run.
 
+    With a ``controller`` input, the scenario (SP-ID's, its estimates redrawn) is turned into
+    that controller's by its rule (:func:`rled_control.scenario.scenario_for`).
+
     Raises:
-        ConfigError: the changed scenario is invalid (``error.path`` names the field).
+        ConfigError: the changed scenario is invalid (``error.path`` names the field), or
+            the controller has no rule from SP-ID.
         ScenarioPathError, RLEDControlError: as :func:`scenario_data`.
     """
-    from rled_control.scenario import Scenario
+    from rled_control.scenario import Scenario, scenario_for
 
-    return Scenario.from_dict(scenario_data(recipe, inputs, overrides))
+    scenario = Scenario.from_dict(scenario_data(recipe, inputs, overrides))
+    if inputs.controller is not None:
+        return scenario_for(scenario, inputs.controller)
+    return scenario

@@ -285,8 +285,11 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     from rled_control.scenario import simulate
     from rled_control.sweep.recipe import scenario_for_run
 
+    from rled_control.config.plugins import load_plugins
+
     start = time.perf_counter()
     try:
+        load_plugins(run.plugins)  # once per process: the worker's registry has them too
         scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
         result = simulate(scenario.resolve(), progress=False)
         summary = summarize(result, run.tolerance, collisions=run.collisions).to_dict()

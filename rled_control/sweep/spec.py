@@ -14,6 +14,8 @@ whose ``path`` names the offending key (``grid['controller.gains.kp']``, ``bases
     actuator_error: [0.3]              # ... of the initial L̂, R̂, K̂_E, K̂_N
     targets: 5                         # 5 reachable targets drawn per base (or a list)
     mode: [continuous, sampled]
+    controllers: [spid, ta_pd, task_space_pd]   # each derived from the SP-ID base (column controller)
+    plugins: [../examples/task_space_pd.py]     # imported first, here and on every worker
     grid:                              # any scenario field, every combination
       controller.gains.k_p: [100.0, 200.0]
       simulation.sample_rate: [500.0, 1000.0]
@@ -43,7 +45,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from rled_control.config.values import absolute_path
@@ -90,7 +92,12 @@ class SweepSpec(SpecSection):
     Attributes:
         name: the sweep's name (default: the bases' names joined by ``+``).
         description: free text.
+        plugins: plug-ins to import first, here and on every worker (files, relative to the
+            spec's folder, or module names; :mod:`rled_control.config.plugins`).
         bases: the base scenarios (column ``base``).
+        controllers: registered controller types, each run on every point (column
+            ``controller``): each derived from the SP-ID base, after the error axes redraw
+            its estimates, by its rule (``from_spid``, as ``rled-control compare`` does).
         seeds: ``N`` for seeds 1..N, or a list of seeds (column ``seed``).
         kinematic_error: relative error levels of the initial θ̂_J (column of that name).
         actuator_error: relative error levels of the initial L̂, R̂, K̂_E, K̂_N.
@@ -111,7 +118,9 @@ class SweepSpec(SpecSection):
 
     name: str | None = None
     description: str | None = None
+    plugins: tuple[str, ...] = ()
     bases: tuple[Base, ...]
+    controllers: tuple[str, ...] | None = None
     seeds: int | tuple[int, ...] | None = None
     kinematic_error: tuple[RelativeError, ...] | None = None
     actuator_error: tuple[RelativeError, ...] | None = None
@@ -126,6 +135,29 @@ class SweepSpec(SpecSection):
     out: Path | None = None
 
     _absolute_out = field_validator("out", mode="before")(absolute_path)
+
+    @field_validator("plugins", mode="before")
+    @classmethod
+    def _plugin_sources(cls, plugins: Any, info: ValidationInfo) -> Any:
+        from rled_control.config.plugins import plugin_source
+
+        if isinstance(plugins, str):
+            plugins = [plugins]
+        if not isinstance(plugins, list | tuple) or not all(isinstance(p, str) for p in plugins):
+            raise PydanticCustomError(
+                "plugins", "expected a list of plug-ins (.py files or module names)"
+            )
+        base_dir = (info.context or {}).get("base_dir")
+        return tuple(plugin_source(p, Path(base_dir) if base_dir else None) for p in plugins)
+
+    @field_validator("controllers")
+    @classmethod
+    def _controller_levels(cls, controllers: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        if controllers is not None:
+            if not controllers:
+                raise PydanticCustomError("controllers", "name at least one controller")
+            check_levels(controllers, "controller")
+        return controllers
 
     @field_validator("bases")
     @classmethod
