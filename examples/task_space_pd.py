@@ -40,10 +40,10 @@ class TaskSpacePD(rc.CascadeController):
         return torque / self.theta_K, jacobian.T @ pull
 
 
-def from_spid(spid):  # SP-ID's stiffness k_p + αD (D = K_v/Λ: v ≈ y/Λ), half its damping, αK_I
+def from_spid(spid):  # SP-ID: k_p + α·median(D) (D = K_v/Λ: v ≈ y/Λ), D/2, αK_I
     damping = spid.K_v / spid.Lambda
     return {
-        "K_p": spid.k_p + spid.alpha * np.min(damping),
+        "K_p": spid.k_p + spid.alpha * np.median(damping),
         "K_d": damping / 2,
         "K_i": spid.alpha * spid.K_I,
     }

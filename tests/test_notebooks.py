@@ -184,3 +184,44 @@ def test_comparison_notebook_shows_the_comparison_figures(
     )
     spid = next(line for line in printed.splitlines() if line.startswith("spid "))
     assert "reached True" in spid
+
+
+@pytest.fixture(scope="module")
+def your_controller_notebook() -> nbformat.NotebookNode:
+    """notebooks/05_your_controller.ipynb, executed once."""
+    return execute(REPO / "notebooks" / "05_your_controller.ipynb")
+
+
+@pytest.mark.slow
+def test_your_controller_notebook_runs_the_plugin_everywhere(
+    your_controller_notebook: nbformat.NotebookNode,
+) -> None:
+    """The tutorial runs without error: its plug-in on the paper case, a UR5 and a sweep.
+
+    The controller of ``examples/task_space_pd.py`` appears in both comparisons (which show
+    the error figure) and in every row of the sweep, beside SP-ID; the file stays small.
+    """
+    images = 0
+    markdown = []
+    for cell in your_controller_notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        for output in cell.get("outputs", []):
+            assert output["output_type"] != "error", output
+            data = output.get("data", {})
+            images += "image/png" in data
+            if "text/markdown" in data:
+                markdown.append(data["text/markdown"])
+    assert images == 1
+    assert len(markdown) == 3 and all("task_space_pd" in text for text in markdown)
+    printed = "\n".join(
+        _text(cell) for cell in your_controller_notebook.cells if cell.cell_type == "code"
+    )
+    assert "8 runs: {'ok': 8}" in printed
+    lines = int(printed.split("task_space_pd.py: ")[1].split(" ")[0])
+    assert lines <= 45
+    for case in ("paper", "ur5"):
+        pd_line = next(
+            line for line in printed.splitlines() if line.startswith(f"{case} task_space_pd")
+        )
+        assert "reached True" in pd_line

@@ -13,7 +13,6 @@ import json
 import os
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -23,7 +22,7 @@ REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
 CLI = [sys.executable, "-m", "rled_control.cli"]
 
-PLUGIN = '''
+PLUGIN = """
 from typing import Literal
 
 import numpy as np
@@ -61,12 +60,16 @@ def from_spid(spid):
 
 
 rc.register_controller(
-    rc.cascade_controller_type(MyLawConfig, MyLaw, summary="a test plug-in", gains_from_spid=from_spid)
+    rc.cascade_controller_type(
+        MyLawConfig, MyLaw, summary="a test plug-in", gains_from_spid=from_spid
+    )
 )
-'''
+"""
 
 
-def _cli(*args: str, env: dict[str, str] | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+def _cli(
+    *args: str, env: dict[str, str] | None = None, cwd: Path | None = None
+) -> subprocess.CompletedProcess[str]:
     environment = {**os.environ, "PYTHONPATH": str(REPO), **(env or {})}
     return subprocess.run(
         [*CLI, *args], capture_output=True, text=True, env=environment, cwd=cwd, timeout=300
@@ -149,13 +152,18 @@ def test_compare_a_plugin_with_spid(tmp_path: Path, plugin: Path) -> None:
     assert "| spid |" in table and "| my_law |" in table
     own = yaml.safe_load((out / "my_law" / "scenario.yaml").read_text())["controller"]
     assert own["type"] == "my_law" and own["gains"] == {"K_p": 600.0, "K_d": 40.0, "K_i": 1300.0}
-    assert own["estimates"]["theta_J"]["joint2.x"] == 0.5 and own["estimates"]["K_N_hat"] == [15.0, 12.0]
+    assert own["estimates"]["theta_J"]["joint2.x"] == 0.5 and own["estimates"]["K_N_hat"] == [
+        15.0,
+        12.0,
+    ]
 
 
 def test_a_missing_or_broken_plugin_is_a_clear_error(tmp_path: Path) -> None:
     """A plug-in file that does not exist, or raises on import, is exit 2 naming it."""
     missing = _cli("check", str(CASE1), "--plugin", str(tmp_path / "nope.py"))
-    assert missing.returncode == 2 and "nope.py" in missing.stderr and "no such file" in missing.stderr
+    assert (
+        missing.returncode == 2 and "nope.py" in missing.stderr and "no such file" in missing.stderr
+    )
     broken = tmp_path / "broken.py"
     broken.write_text("raise RuntimeError('half-written law')\n")
     failed = _cli("check", str(CASE1), "--plugin", str(broken))

@@ -73,7 +73,11 @@ def port(text: str) -> int:
 
 
 def assignment(text: str) -> tuple[str, object]:
-    """``PATH=VALUE`` of ``--set``: a scenario path and a YAML value (``controller.gains.k_p=150``)."""
+    """``PATH=VALUE`` of ``--set``: a scenario path and a YAML value (``controller.gains.k_p=1``).
+
+    Raises:
+        argparse.ArgumentTypeError: no ``=``, an empty path, or a value that is not YAML.
+    """
     import yaml
 
     from rled_control.safe_yaml import load_yaml

@@ -11,8 +11,8 @@ Three ways to say what to sweep:
 and the axes of the common case: ``--seeds N`` (seeds 1..N), ``--kinematic-error E [E ...]``,
 ``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``,
 ``--controllers NAME [NAME ...]`` (each derived from the SP-ID base after the error redraw, as
-``compare`` does; ``--plugin PATH_OR_MODULE`` imports a plug-in here and on every worker); fixed changes
-with ``--horizon H``, ``--time-limit S`` (``simulation.max_wall_time``) and
+``compare`` does; ``--plugin PATH_OR_MODULE`` imports a plug-in here and on every worker);
+fixed changes with ``--horizon H``, ``--time-limit S`` (``simulation.max_wall_time``) and
 ``--set PATH=VALUE`` (any scenario field, e.g. ``controller.gains.k_p=150``); ``--no-collisions``
 skips the self-collision check. Options given with a spec replace the spec's values.
 

@@ -222,12 +222,12 @@ class CascadeController(CurrentLoopCascade):
 
     @property
     def theta_J(self) -> np.ndarray:
-        """θ̂_J (l,), read-only. [m]"""
+        """θ̂_J (l,), read-only [m]."""
         return self._theta_J
 
     @property
     def theta_K(self) -> np.ndarray:
-        """Diagonal of K̂_N (n,), read-only. [N·m/A]"""
+        """Diagonal of K̂_N (n,), read-only [N·m/A]."""
         return self._theta_K
 
     @property
@@ -251,15 +251,15 @@ class CascadeController(CurrentLoopCascade):
         return self._m
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """The estimated Jacobian Ĵ(q, θ̂_J) (m, n). [m/rad]"""
+        """The estimated Jacobian Ĵ(q, θ̂_J) (m, n) [m/rad]."""
         return self._regressor.jacobian(q, self._theta_J)
 
     def believed_position(self, q: np.ndarray) -> np.ndarray:
-        """The tip the controller believes, h(q, θ̂_J) (m,). [m]"""
+        """The tip the controller believes, h(q, θ̂_J) (m,) [m]."""
         return self._regressor.position(q, self._theta_J)
 
     def error(self, measurement: Measurement) -> np.ndarray:
-        """e = X − X_d (m,). [m]"""
+        """The error e = X − X_d (m,) [m]."""
         return measurement.X - self._target_array
 
     # ------------------------------------------------------------------ the cascade's side

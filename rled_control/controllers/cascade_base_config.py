@@ -221,13 +221,18 @@ def cascade_controller_type(
         def from_spid(resolved: ResolvedScenario) -> CascadeSection:
             spid, settings = spid_parts(resolved)
             gains = {key: _config_value(value) for key, value in rule(settings.gains).items()}
-            return section(
-                gains=gains_section.model_validate(gains)
+            validated = (
+                gains_section.model_validate(gains)
                 if isinstance(gains_section, type) and issubclass(gains_section, ConfigSection)
-                else gains,
-                current_loop=current_loop_from_spid(settings),
-                estimates=cascade_estimates_from_spid(resolved),
-                saturation=spid.saturation,
+                else gains
+            )
+            return section.model_validate(
+                {
+                    "gains": validated,
+                    "current_loop": current_loop_from_spid(settings),
+                    "estimates": cascade_estimates_from_spid(resolved),
+                    "saturation": spid.saturation,
+                }
             )
 
     return ControllerType(

@@ -38,9 +38,9 @@ not an axis keeps the scenario's values: a sweep of ``kinematic_error`` over
 ``theta_K_min`` are kept. **Controllers axis**: a run's ``controller`` input then derives
 that controller's section from the run's SP-ID scenario (estimates already redrawn) by the
 controller's rule, as ``rled-control compare`` does (:func:`scenario_for_run`), so the error
-axes reach every controller with a ``from_spid`` rule, plug-ins included. With measurement noise (``simulation.noise``), ``seed`` also seeds
-the noise. :data:`NAMED_FIELDS` lists the fields each named input sets; a spec path on one of
-them is refused.
+axes reach every controller with a ``from_spid`` rule, plug-ins included. With measurement
+noise (``simulation.noise``), ``seed`` also seeds the noise. :data:`NAMED_FIELDS` lists the
+fields each named input sets; a spec path on one of them is refused.
 """
 
 from __future__ import annotations

@@ -281,11 +281,10 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     ``KeyboardInterrupt`` and the other exceptions outside ``Exception`` pass through: an
     interrupted run has no row.
     """
+    from rled_control.config.plugins import load_plugins
     from rled_control.results.summary import summarize
     from rled_control.scenario import simulate
     from rled_control.sweep.recipe import scenario_for_run
-
-    from rled_control.config.plugins import load_plugins
 
     start = time.perf_counter()
     try:

@@ -14,8 +14,8 @@ whose ``path`` names the offending key (``grid['controller.gains.kp']``, ``bases
     actuator_error: [0.3]              # ... of the initial L̂, R̂, K̂_E, K̂_N
     targets: 5                         # 5 reachable targets drawn per base (or a list)
     mode: [continuous, sampled]
-    controllers: [spid, ta_pd, task_space_pd]   # each derived from the SP-ID base (column controller)
-    plugins: [../examples/task_space_pd.py]     # imported first, here and on every worker
+    controllers: [spid, ta_pd, task_space_pd]  # each derived from the SP-ID base (column)
+    plugins: [../examples/task_space_pd.py]    # imported first, here and on every worker
     grid:                              # any scenario field, every combination
       controller.gains.k_p: [100.0, 200.0]
       simulation.sample_rate: [500.0, 1000.0]
