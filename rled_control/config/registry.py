@@ -30,6 +30,9 @@ SP-ID's, for ``rled-control compare`` and ``Scenario.from_arm(controller=...)``)
 declared attributes tell the commands what the type supports (``compared``,
 ``stability_result``, ``spid_estimates``), so no command names a controller.
 
+Installed plug-ins register through the entry-point group ``rled_control.controllers``
+(:mod:`rled_control.config.plugins`), loaded after the built-ins at the first look-up.
+
 This module sits below both the controllers' ``config`` modules and :mod:`rled_control.scenario`;
 it imports neither (the built-in list is imported by name, at the first look-up).
 """
