@@ -24,11 +24,14 @@ ROOT = Path(__file__).resolve().parent.parent / "rled_control"
 PACKAGE = ROOT / "scenario"
 #: The stages, in the order they may import each other.
 ORDER = (
+    "plant_section",
     "true_system",
     "initial_state",
     "simulation_config",
     "schema",
     "loading",
+    "paths",
+    "engine",
     "resolution",
     "derivation",
     "running",

@@ -283,12 +283,14 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     :class:`~rled_control.errors.RLEDControlError`) and the other exceptions outside
     ``Exception`` pass through: an interrupted run has no row.
     """
+    from rled_control.config.plugins import load_plugins
     from rled_control.results.summary import summarize
     from rled_control.scenario import simulate
     from rled_control.sweep.recipe import scenario_for_run
 
     start = time.perf_counter()
     try:
+        load_plugins(run.plugins)  # once per process: the worker's registry has them too
         scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
         result = simulate(scenario.resolve(), progress=False)
         summary = summarize(result, run.tolerance, collisions=run.collisions).to_dict()
