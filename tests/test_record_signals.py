@@ -25,7 +25,7 @@ from pathlib import Path
 import pytest
 
 from rled_control.results.result import SimulationResult
-from rled_control.simulation import RECORD_BATCH
+from rled_control.simulation.continuous import RECORD_BATCH
 
 REPO = Path(__file__).resolve().parent.parent
 CASE1 = REPO / "configs" / "paper_case1.yaml"
