@@ -84,3 +84,41 @@ def test_42c_margin_and_report_lines() -> None:
     report = check_stability(load_scenario(CASE1), samples=16)
     text = report.format()
     assert "LOWER BOUNDS" in text and "sampled →" in text and "(42c)" in text
+
+
+COMPOSITE = CASE1.parent / "paper_case1_composite.yaml"
+
+
+def test_33c_refined_margins_and_report_lines() -> None:
+    """Γ > 0: c_Γ refined ≥ sampled, (33c) and (33c + 42c) from the refined constants.
+
+    Both are in the report; at Γ = 0 (case 1) neither the constant nor (33c) appears.
+    """
+    resolved = load_scenario(COMPOSITE).resolve()
+    plant, controller = resolved.plant(), resolved.controller()
+    law = controller.desired_current_law  # type: ignore[attr-defined]
+    assert law.composite
+    found = sufficient_conditions(plant, law, samples=32)
+    refined = refine_conditions(plant, law, found, damping_gain=controller.gains.K_D)  # type: ignore[attr-defined]
+    constants = {constant.name: constant for constant in refined.constants}
+    c_Gamma = constants["c_Γ"]
+    assert c_Gamma.sampled == found.constants.c_Gamma > 0.0
+    assert c_Gamma.refined >= c_Gamma.sampled
+    values = {name: constant.refined for name, constant in constants.items()}
+    c_0 = values["c_0'"] + 0.5 * values["β"]
+    k_p, alpha, damping, electrical = 200.0, 5.0, 1.0, 15.0 + 300.0
+    margins = {condition.equation: condition.margin for condition in refined.refined}
+    assert margins["33c"] == 4 * k_p * (damping - alpha * c_0) - alpha**2 * values["c_Γ"] ** 2
+    joint = (
+        damping
+        - alpha * c_0
+        - values["c_3"] ** 2 / (4 * electrical)
+        - alpha**2 * values["c_Γ"] ** 2 / (4 * k_p)
+    )
+    assert np.isclose(margins["33c + 42c"], joint, rtol=1e-12)
+    text = check_stability(load_scenario(COMPOSITE), samples=16).format()
+    assert "(33c)  4 k_p (λ_min[B] − α c_0) − α² c_Γ² > 0  margin" in text
+    assert "c_Γ  sup" in text and "(33c + 42c)" in text
+    plain = _refined()
+    assert "c_Γ" not in {constant.name for constant in plain.constants}
+    assert not any("33c" in condition.equation for condition in plain.refined)

@@ -167,11 +167,11 @@ def test_the_speed_bound_is_stated_and_can_be_given() -> None:
     assert given.sample.speed_bound == (1.0, 2.0) and given.sample.speed_source == "given"
 
 
-def test_dissipation_terms_use_the_composite_rate_when_gamma_is_positive() -> None:
-    """With Γ > 0, T_1's dĴ/dt uses the law's own θ̂̇_J, composite part included.
+def test_dissipation_terms_split_the_composite_rate_when_gamma_is_positive() -> None:
+    """With Γ > 0, T_1 uses law (12)'s θ̂̇_J and T_1 + T_Γ the law's own (composite) θ̂̇_J.
 
-    The rate is taken from the controller's step at the measurement X = h(q) (an
-    independent path from conditions.py's), and T_1 rebuilt from it.
+    The law's rate is taken from the controller's step at the measurement X = h(q) (an
+    independent path from conditions.py's), and both sums rebuilt from it.
     """
     plant = paper.plant()
     controller = paper.controller(1, Gamma=15.6)
@@ -186,13 +186,104 @@ def test_dissipation_terms_use_the_composite_rate_when_gamma_is_positive() -> No
         state = controller.initial_state().copy()
         state[sl.theta_J] = theta
         out = controller.step(plant.measure(plant.pack_state(q, qd, np.zeros(2))), state)
-        theta_dot = out.state_derivative[sl.theta_J]
+        own_rate = out.state_derivative[sl.theta_J]
         s = law.saturation.s(arm.position(q) - law.target)
+        paper_rate = regressor.Y(q, qd).T @ s  # (12), L_1 = 1, interior
         J_hat = regressor.jacobian(q, theta)
         mass, coriolis = arm.mass_matrix(q), arm.coriolis_matrix(q, qd)
-        J_hat_dot = regressor.jacobian_dot(q, qd, theta, theta_dot)
-        expected = s @ J_hat @ (plant.damping - coriolis.T) @ qd - s @ J_hat_dot @ mass @ qd
+
+        base = s @ J_hat @ (plant.damping - coriolis.T) @ qd
+        t_1 = {
+            name: float(base - s @ regressor.jacobian_dot(q, qd, theta, rate) @ mass @ qd)
+            for name, rate in (("paper", paper_rate), ("own", own_rate))
+        }
         terms = dissipation_terms(
             plant, law, q, qd, theta, np.ones(3), paper.BOUNDS.theta_J_min, paper.BOUNDS.theta_J_max
         )
-        assert terms.rest == pytest.approx(float(expected), rel=1e-10, abs=1e-10)
+        assert terms.rest == pytest.approx(t_1["paper"], rel=1e-10, abs=1e-10)
+        assert terms.rest + terms.composite == pytest.approx(t_1["own"], rel=1e-10, abs=1e-10)
+        assert abs(terms.composite) > 1e-6  # the composite part is there
+
+
+def _composite_gain_by_hand(plant: RLEDPlant, law: object, q: np.ndarray) -> float:
+    """‖Γ^½ Y_h L₁ B_s‖₂ with Y_h and ∂Ĵ/∂θ_k by central differences in θ.
+
+    (Not the kernels' Y_h and jacobian_dot that composite_cross_gain uses.)
+    """
+    regressor, arm = law.regressor, plant.arm  # type: ignore[attr-defined]
+    gains = law.gains()  # type: ignore[attr-defined]
+    theta = law.initial_head[law.slices.theta_J]  # type: ignore[attr-defined]
+    s = law.saturation.s(arm.position(q) - law.target)  # type: ignore[attr-defined]
+    mass, h = arm.mass_matrix(q), 1e-6
+    Y_h = np.empty((regressor.m, regressor.l))
+    rows = np.empty((regressor.l, arm.n))
+    for k in range(regressor.l):
+        step = np.zeros(regressor.l)
+        step[k] = h
+        Y_h[:, k] = (regressor.position(q, theta + step) - regressor.position(q, theta - step)) / (
+            2 * h
+        )
+        dJ = (regressor.jacobian(q, theta + step) - regressor.jacobian(q, theta - step)) / (2 * h)
+        rows[k] = s @ dJ @ mass
+    N = np.diag(np.sqrt(gains.Gamma)) @ Y_h @ np.diag(gains.L_1) @ rows
+    return float(np.linalg.svd(N, compute_uv=False)[0])
+
+
+def test_33c_constant_and_margin_by_hand() -> None:
+    """c_Γ and (33c)'s margin recomputed by hand, and c_Γ bounds T_Γ at random states.
+
+    At each of the sample's configurations ‖Γ^½ Y_h L₁ B_s‖ by finite differences in θ equals
+    composite_cross_gain; c_Γ is their maximum; (33c)'s margin is 4 k_p (λ_min[B] − α c_0) −
+    α² c_Γ² with law (12)'s c_0; at 200 random (θ̂_J, q̇) at those q, |T_Γ| ≤ c_Γ(q) ‖q̇‖ ‖Γ^½ε‖
+    and the ratio comes within 10 % of c_Γ(q) (the bound is the supremum, not loose).
+    """
+    plant = paper.plant()
+    gamma = np.array([15.6, 4.0])
+    law = paper.controller(1, Gamma=gamma).desired_current_law
+    found = sufficient_conditions(plant, law, samples=8, seed=3)
+    assert found.values is not None and found.values.composite_gains is not None
+    by_hand = [_composite_gain_by_hand(plant, law, q) for q in found.values.configurations]
+    np.testing.assert_allclose(found.values.composite_gains, by_hand, rtol=1e-6)
+    c_Gamma = max(by_hand)
+    assert found.constants.c_Gamma == pytest.approx(c_Gamma, rel=1e-6)
+    # c_0 is law (12)'s: the same as with Γ = 0 on the same draws
+    plain = sufficient_conditions(plant, paper.controller(1).desired_current_law, samples=8, seed=3)
+    assert found.constants.c_0 == plain.constants.c_0
+    margin = next(c.margin for c in found.conditions if c.equation == "33c")
+    expected = 4 * 200.0 * (1.0 - 5.0 * found.constants.c_0) - 25.0 * c_Gamma**2
+    assert margin == pytest.approx(expected, rel=1e-6)
+    rng = np.random.default_rng(5)
+    lower, upper = paper.BOUNDS.theta_J_min, paper.BOUNDS.theta_J_max
+    for q, bound in zip(found.values.configurations[:3], by_hand[:3], strict=True):
+        ratios = []
+        for _ in range(200):
+            theta, qd = rng.uniform(lower + 0.01, upper - 0.01), rng.uniform(-10.0, 10.0, 2)
+            terms = dissipation_terms(plant, law, q, qd, theta, np.ones(3), lower, upper)
+            epsilon = law.regressor.position(q, theta) - plant.arm.position(q)
+            scale = np.linalg.norm(qd) * np.linalg.norm(np.sqrt(gamma) * epsilon)
+            ratios.append(abs(terms.composite) / scale)
+        assert max(ratios) <= bound * (1 + 1e-9)
+        assert max(ratios) >= 0.9 * bound
+
+
+def test_33c_is_absent_at_gamma_zero() -> None:
+    """Γ = 0: no (33c), c_Γ = 0, T_Γ = 0 (the paper's law has no composite part)."""
+    plant = paper.plant()
+    law = paper.controller(1).desired_current_law
+    assert not law.composite
+    found = sufficient_conditions(plant, law, samples=8)
+    assert [c.equation for c in found.conditions] == ["20", "33", "34"]
+    assert found.constants.c_Gamma == 0.0
+    assert found.values is not None and found.values.composite_gains is None
+    lower, upper = paper.BOUNDS.theta_J_min, paper.BOUNDS.theta_J_max
+    terms = dissipation_terms(
+        plant,
+        law,
+        np.array([0.3, 1.2]),
+        np.array([2.0, -1.0]),
+        paper.estimates(1).theta_J,
+        np.ones(3),
+        lower,
+        upper,
+    )
+    assert terms.composite == 0.0

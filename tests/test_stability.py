@@ -89,11 +89,15 @@ def test_oracle_and_cascades_are_checked_too() -> None:
 
 
 def test_any_arm_scenario_is_checked() -> None:
-    """A scenario built by the default rules for an arm gets both tests."""
+    """A scenario built by the default rules for an arm gets both tests.
+
+    The rules switch the composite term on, so (33c) is among the conditions.
+    """
     arm = load_scenario(CASE1).resolve().arm
     scenario = scenario_from_arm(arm, [0.5, 0.55], kinematic_error=0.2, seed=1)
     report = check_stability(scenario, samples=16)
-    assert report.conditions is not None and len(report.conditions.conditions) == 3
+    assert report.conditions is not None
+    assert [c.equation for c in report.conditions.conditions] == ["20", "33", "34", "33c"]
     assert report.local.modes and report.verdict == "stable"  # the rules damp the design loop
 
 

@@ -25,6 +25,19 @@ inequality splits it between :math:`\tilde I^T(R + K_D)\tilde I` and the (33) pa
 .. math::
 
     4\,\lambda_{\min}[R + K_D]\,(\lambda_{\min}[B] - \alpha c_0) - c_3^2 > 0. \qquad (42c)
+
+With the composite term (Γ > 0) the constant :math:`c_\Gamma` of (33c)
+(:func:`rled_control.analysis.conditions.composite_cross_gain`, a supremum over q) is refined
+the same way and (33c) is printed with both margins. (33c) and (42c) each spend the same
+:math:`(\lambda_{\min}[B] - \alpha c_0)\|\dot q\|^2`, so for the Theorem with Γ > 0 they must
+hold together, with one Young split each:
+
+.. math::
+
+    \lambda_{\min}[B] - \alpha c_0 - \frac{c_3^2}{4\lambda_{\min}[R + K_D]}
+        - \frac{\alpha^2 c_\Gamma^2}{4 k_p} > 0, \qquad (33c + 42c)
+
+which is printed too (it implies both; neither alone implies it).
 """
 
 from __future__ import annotations
@@ -43,6 +56,8 @@ from rled_control.analysis.conditions import (
     _box,
     _product_margin,
     _speed_bound,
+    composite_condition,
+    composite_cross_gain,
     dissipation_terms,
 )
 from rled_control.errors import InvalidParameterError
@@ -85,8 +100,9 @@ class RefinedConditions:
     """The conditions with sampled and refined constants (module docstring).
 
     Attributes:
-        constants: λ_m, c_0', β, c_3, each sampled and refined.
-        sampled: (20), (33), (34), (42c) from the sampled constants.
+        constants: λ_m, c_0', β, c_3 (and c_Γ when Γ > 0), each sampled and refined.
+        sampled: (20), (33), (34), (42c) from the sampled constants (and, when Γ > 0,
+            (33c) and (33c + 42c)).
         refined: the same from the refined constants.
     """
 
@@ -107,11 +123,13 @@ class RefinedConditions:
                 f"  refined {constant.refined:>10.4g}"
             )
         width = max(len(condition.statement) for condition in self.refined)
+        label = max(len(condition.equation) for condition in self.refined) + 2
         lines.append("  margins, sampled → refined:")
         for before, after in zip(self.sampled, self.refined, strict=True):
             status = "holds" if after.holds else "FAILED"
             lines.append(
-                f"    ({after.equation}) {after.statement:<{width}}  {before.margin:>11.4g} → "
+                f"    {'(' + after.equation + ')':<{label}} {after.statement:<{width}}  "
+                f"{before.margin:>11.4g} → "
                 f"{after.margin:>11.4g}  {status}"
             )
         return lines
@@ -153,7 +171,7 @@ def refine_conditions(
     damping_gain: ArrayLike | None,
     speed_bound: ArrayLike | None = None,
 ) -> RefinedConditions:
-    """Maximise each supremum locally from its worst samples; evaluate (42c) (module docs).
+    """Maximise each supremum locally from its worst samples; (42c), (33c) (module docs).
 
     Args:
         plant: the true plant.
@@ -274,6 +292,21 @@ def refine_conditions(
         ),
     )
 
+    # c_Γ of (33c) over q (N(q) depends on q only)
+    gamma_values = values.composite_gains
+    c_Gamma_sampled = c_Gamma = 0.0
+    if law.composite and gamma_values is not None:
+        c_Gamma_sampled = float(np.max(gamma_values))
+        c_Gamma = max(
+            c_Gamma_sampled,
+            _maximise(
+                lambda q: composite_cross_gain(plant, law, q),
+                [values.configurations[i] for i in _worst(gamma_values)],
+                joint_lower,
+                joint_upper,
+            ),
+        )
+
     constants = found.constants
     damping_min = constants.damping_min
     electrical = (
@@ -285,9 +318,23 @@ def refine_conditions(
     )
 
     def conditions(
-        lambda_m: float, c_0q_: float, beta_: float, c_3_: float
+        lambda_m: float, c_0q_: float, beta_: float, c_3_: float, c_Gamma_: float
     ) -> tuple[Condition, ...]:
         c_0, c_1 = c_0q_ + 0.5 * beta_, 0.5 * beta_
+        composite: tuple[Condition, ...] = ()
+        if law.composite:
+            composite = (composite_condition(k_p, alpha, damping_min, c_0, c_Gamma_),)
+            if damping_gain is not None:
+                composite += (
+                    Condition(
+                        "33c + 42c",
+                        "λ_min[B] − α c_0 − c_3²/(4 λ_min[R + K_D]) − α² c_Γ²/(4 k_p) > 0",
+                        damping_min
+                        - alpha * c_0
+                        - c_3_**2 / (4.0 * electrical)
+                        - alpha**2 * c_Gamma_**2 / (4.0 * k_p),
+                    ),
+                )
         paper = (
             Condition(
                 "20", "½ k_p ĉ − α² λ_m > 0", 0.5 * k_p * constants.c_hat - alpha**2 * lambda_m
@@ -300,9 +347,9 @@ def refine_conditions(
                 4.0 * electrical * (damping_min - alpha * c_0) - c_3_**2,
             ),
         )
-        return paper if damping_gain is not None else paper[:3]
+        return (paper if damping_gain is not None else paper[:3]) + composite
 
-    refined = (
+    refined: tuple[RefinedConstant, ...] = (
         RefinedConstant(
             "λ_m", "max λ_max[Ĵ M Ĵᵀ] (20)", float(np.max(values.lambda_values)), lambda_refined
         ),
@@ -310,8 +357,16 @@ def refine_conditions(
         RefinedConstant("β", "sup −T_1/(‖s‖‖q̇‖) (25)", beta_sampled, beta),
         RefinedConstant("c_3", "sup ‖L K̂_N⁻¹ k_p Ĵᵀ diag(s')(J − Ĵ)‖ (42c)", c_3_sampled, c_3),
     )
+    if law.composite:
+        refined += (
+            RefinedConstant(
+                "c_Γ", "sup ‖Γ^½ Y_h L₁ B_s‖, composite dĴ/dt (33c)", c_Gamma_sampled, c_Gamma
+            ),
+        )
     return RefinedConditions(
         constants=refined,
-        sampled=conditions(refined[0].sampled, c_0q_sampled, beta_sampled, c_3_sampled),
-        refined=conditions(lambda_refined, c_0q, beta, c_3),
+        sampled=conditions(
+            refined[0].sampled, c_0q_sampled, beta_sampled, c_3_sampled, c_Gamma_sampled
+        ),
+        refined=conditions(lambda_refined, c_0q, beta, c_3, c_Gamma),
     )

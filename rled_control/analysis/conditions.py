@@ -54,10 +54,32 @@ against c_1); the split here is stated and fixed:
 
 So :math:`c_0 = c_0' + \beta/2` and :math:`c_1 = \beta/2`. The joint-limit barrier (an
 extension of the law) is not part of the paper's conditions and is left out. With the
-composite term (Γ > 0), :math:`\dot{\hat\theta}_J` in :math:`\dot{\hat J}` includes its part
-:math:`-L_1 Y_h^T\Gamma\varepsilon`, :math:`\varepsilon = h(q, \hat\theta_J) - h(q)`: it carries
-the factor s and q̇ and a bounded ε, so it goes into β (docs/DESIGN.md section 5 bounds it
-apart instead, by (33c)).
+composite term (Γ > 0), the constants of (25) are those of law (12) (:math:`\dot{\hat\theta}_J`
+in :math:`\dot{\hat J}` from :math:`L_1 Y_J^T s` alone, as in the paper), and the composite part
+of :math:`\dot{\hat\theta}_J`, :math:`-L_1 Y_h^T\Gamma\varepsilon` with
+:math:`\varepsilon = h(q, \hat\theta_J) - h(q)`, is bounded apart (docs/DESIGN.md sections 5
+and 11). It adds to T the term
+
+.. math::
+
+    T_\Gamma = s^T \frac{\partial\hat J}{\partial\theta_J}[L_1 Y_h^T\Gamma\varepsilon]\, M\dot q
+             = \eta^T N(q)\,\dot q, \qquad \eta = \Gamma^{1/2}\varepsilon, \qquad
+    N(q) = \Gamma^{1/2} Y_h(q)\, L_1\, B_s(q),
+
+where the rows of :math:`B_s` are :math:`s^T (\partial\hat J/\partial\theta_k) M(q)` (Ĵ is
+affine in θ̂_J, so N depends on q only), hence :math:`|T_\Gamma| \le c_\Gamma \|\dot q\|\|\eta\|`
+with :math:`c_\Gamma = \sup_q \|N(q)\|_2` (:func:`composite_cross_gain`; for θ_J inside the box
+every direction of η in the range of :math:`\Gamma^{1/2}Y_h` is reached by some θ̂_J, so this is
+the supremum over θ̂_J and q̇ too; inside the box, Φ₁ = I, as for the other constants). W₁
+holds :math:`\alpha T_\Gamma` beside the composite term's :math:`k_p\varepsilon^T\Gamma\varepsilon`,
+and Young's inequality splits it between that and the (33) part
+:math:`(\lambda_{\min}[B] - \alpha c_0)\|\dot q\|^2`; a split exists iff
+
+.. math::
+
+    4 k_p (\lambda_{\min}[B] - \alpha c_0) - \alpha^2 c_\Gamma^2 > 0. \qquad (33c)
+
+(33c) is reported only when Γ > 0 (at Γ = 0, :math:`T_\Gamma \equiv 0`).
 
 **Every supremum here is a sample maximum, a lower bound of the supremum the condition
 needs**: the margins are optimistic. :attr:`SufficientConditions.values` keeps every sample's
@@ -92,6 +114,8 @@ __all__ = [
     "ConditionSample",
     "DissipationTerms",
     "SufficientConditions",
+    "composite_condition",
+    "composite_cross_gain",
     "dissipation_terms",
     "saturation_constant",
     "sufficient_conditions",
@@ -147,6 +171,8 @@ class ConditionConstants:
         c_0: c_0 = c_0' + β/2 of (25).
         c_1: c_1 = β/2 of (25).
         damping_min: λ_min[B] of the true damping. [N·m·s/rad]
+        c_Gamma: c_Γ of (33c), sup_q ‖Γ^½ Y_h L₁ B_s‖₂, the bound of the composite part of
+            dĴ/dt (0 when Γ = 0).
     """
 
     c_hat: float
@@ -158,6 +184,7 @@ class ConditionConstants:
     c_0: float
     c_1: float
     damping_min: float
+    c_Gamma: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -192,6 +219,7 @@ class SampleValues(NamedTuple):
         speeds: the q̇ drawn for (25) (N, n).
         c_0_ratios: −T_0/‖q̇‖² (N,).
         beta_ratios: −T_1/(‖s‖‖q̇‖) (N,) (``nan`` where s = 0).
+        composite_gains: ‖N(q)‖₂ of (33c) at each q (N,), ``None`` when Γ = 0.
     """
 
     configurations: np.ndarray
@@ -201,6 +229,7 @@ class SampleValues(NamedTuple):
     speeds: np.ndarray
     c_0_ratios: np.ndarray
     beta_ratios: np.ndarray
+    composite_gains: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -208,7 +237,7 @@ class SufficientConditions:
     """The conditions (20), (33), (34) for a step-1 law's gains, and what they were built from.
 
     Attributes:
-        conditions: (20), (33), (34).
+        conditions: (20), (33), (34), and (33c) when Γ > 0.
         constants: the sampled constants.
         sample: the sets sampled.
         gains: k_p and α used.
@@ -287,7 +316,7 @@ def sufficient_conditions(
     samples: int = SAMPLE_COUNT,
     seed: int = 0,
 ) -> SufficientConditions:
-    """Estimate the constants and evaluate (20), (33), (34) (module docstring).
+    """Estimate the constants and evaluate (20), (33), (34), (33c) if Γ > 0 (module docstring).
 
     Args:
         plant: the true plant (its M, C, g, B, K_N and J enter the constants).
@@ -383,6 +412,12 @@ def sufficient_conditions(
     c_0 = c_0_quadratic + 0.5 * beta
     c_1 = 0.5 * beta
     damping_min = float(np.linalg.eigvalsh(0.5 * (damping + damping.T))[0])
+    composite_gains = (
+        np.array([composite_cross_gain(plant, law, q) for q in configurations])
+        if law.composite
+        else None
+    )
+    c_Gamma = 0.0 if composite_gains is None else float(np.max(composite_gains))
     constants = ConditionConstants(
         c_hat=c_hat,
         lambda_m=lambda_m,
@@ -393,12 +428,15 @@ def sufficient_conditions(
         c_0=c_0,
         c_1=c_1,
         damping_min=damping_min,
+        c_Gamma=c_Gamma,
     )
-    conditions = (
+    conditions: tuple[Condition, ...] = (
         Condition("20", "½ k_p ĉ − α² λ_m > 0", 0.5 * k_p * c_hat - alpha**2 * lambda_m),
         Condition("33", "λ_min[B] − α c_0 > 0", damping_min - alpha * c_0),
         Condition("34", "k_0 + k_0 k_p − c_1 > 0", _product_margin(k_0, k_p, c_1)),
     )
+    if law.composite:
+        conditions += (composite_condition(k_p, alpha, damping_min, c_0, c_Gamma),)
     sample = ConditionSample(
         count=samples,
         seed=seed,
@@ -411,7 +449,14 @@ def sufficient_conditions(
         speed_source=source,
     )
     values = SampleValues(
-        configurations, lambda_values, lambda_vertices, thetas, speeds, c_0_ratios, beta_ratios
+        configurations,
+        lambda_values,
+        lambda_vertices,
+        thetas,
+        speeds,
+        c_0_ratios,
+        beta_ratios,
+        composite_gains,
     )
     return SufficientConditions(conditions, constants, sample, {"k_p": k_p, "alpha": alpha}, values)
 
@@ -421,13 +466,16 @@ class DissipationTerms(NamedTuple):
 
     Attributes:
         quadratic: T_0 = −ṡᵀ Ĵ M q̇ (no factor s).
-        rest: T_1 = sᵀ Ĵ (B − Ṁ + C) q̇ − sᵀ (dĴ/dt) M q̇.
+        rest: T_1 = sᵀ Ĵ (B − Ṁ + C) q̇ − sᵀ (dĴ/dt) M q̇, dĴ/dt with θ̂̇_J of law (12).
         s: s(e) at the sample (m,).
+        composite: T_Γ, what the composite part of θ̂̇_J adds to −sᵀ (dĴ/dt) M q̇ (the law's
+            own T_1 is ``rest + composite``; 0 when Γ = 0), bounded by (33c).
     """
 
     quadratic: float
     rest: float
     s: np.ndarray
+    composite: float = 0.0
 
 
 def dissipation_terms(
@@ -440,7 +488,10 @@ def dissipation_terms(
     theta_lower: np.ndarray,
     theta_upper: np.ndarray,
 ) -> DissipationTerms:
-    """T_0 and T_1 of (25) at (q, q̇, θ̂_J) (module docstring), θ̂̇_J by (12), (14).
+    """T_0, T_1 of (25) and T_Γ of (33c) at (q, q̇, θ̂_J) (module docstring).
+
+    T_1's θ̂̇_J is law (12)'s, projected by (14); T_Γ is the difference the law's own rate
+    (the composite raw rate, projected) makes to −sᵀ (dĴ/dt) M q̇.
 
     Args:
         plant: the true plant (M, C, B, the true tip and J).
@@ -459,9 +510,6 @@ def dissipation_terms(
     mass, coriolis = arm.mass_matrix(q), arm.coriolis_matrix(q, qd)
     mass_dot = coriolis + coriolis.T  # Ṁ = C + Cᵀ (Christoffel C, Property 3)
     raw = s @ regressor.Y(q, qd)
-    if law.composite:  # the composite part −Y_hᵀ Γ ε, ε = h(q, θ̂_J) − h(q) (true tip)
-        epsilon = regressor.position(q, theta) - arm.position(q)
-        raw = raw - (law.gains().Gamma * epsilon) @ regressor.Y_h(q)
     theta_dot = (
         project_kinematic(theta, L_1 * raw, theta_lower, theta_upper)
         if law.adapt
@@ -471,7 +519,57 @@ def dissipation_terms(
     s_dot = s_prime * (arm.jacobian(q) @ qd)
     quadratic = -float(s_dot @ J_hat @ mass @ qd)
     rest = float(s @ J_hat @ (plant.damping - mass_dot + coriolis) @ qd - s @ J_hat_dot @ mass @ qd)
-    return DissipationTerms(quadratic, rest, np.asarray(s))
+    composite = 0.0
+    if law.composite:  # the composite part −Y_hᵀ Γ ε, ε = h(q, θ̂_J) − h(q) (true tip)
+        epsilon = regressor.position(q, theta) - arm.position(q)
+        own = project_kinematic(
+            theta,
+            L_1 * (raw - (law.gains().Gamma * epsilon) @ regressor.Y_h(q)),
+            theta_lower,
+            theta_upper,
+        )
+        extra = regressor.jacobian_dot(q, np.zeros_like(qd), theta, own - theta_dot)
+        composite = -float(s @ extra @ mass @ qd)
+    return DissipationTerms(quadratic, rest, np.asarray(s), composite)
+
+
+def composite_cross_gain(plant: RLEDPlant, law: DesiredCurrentLaw, q: np.ndarray) -> float:
+    """‖N(q)‖₂ = ‖Γ^½ Y_h(q) L₁ B_s(q)‖₂ of (33c) (module docstring); 0 when Γ = 0.
+
+    The rows of B_s are sᵀ (∂Ĵ/∂θ_k) M(q), s = s(e) at the true tip, so that the composite
+    part of −sᵀ (dĴ/dt) M q̇ is (Γ^½ ε)ᵀ N(q) q̇ inside θ̂_J's box.
+
+    Args:
+        plant: the true plant (M and the true tip).
+        law: the step-1 law (Ĵ, Y_h, Γ, L₁, s, X_d).
+        q: joint positions (n,).
+    """
+    if not law.composite:
+        return 0.0
+    arm, regressor = plant.arm, law.regressor
+    gains = law.gains()
+    assert gains.L_1 is not None  # a composite law adapts
+    s = law.saturation.s(arm.position(q) - law.target)
+    mass = arm.mass_matrix(q)
+    zero_speed, theta = np.zeros(arm.n), law.initial_head[law.slices.theta_J]
+    unit = np.eye(regressor.l)
+    # ∂Ĵ/∂θ_k = the θ-part of dĴ/dt along θ̂̇ = e_k (Ĵ is affine in θ̂_J)
+    rows = np.array(
+        [s @ regressor.jacobian_dot(q, zero_speed, theta, unit[k]) @ mass for k in range(len(unit))]
+    )
+    matrix = np.sqrt(np.asarray(gains.Gamma))[:, None] * (regressor.Y_h(q) * gains.L_1) @ rows
+    return float(np.linalg.norm(matrix, 2))
+
+
+def composite_condition(
+    k_p: float, alpha: float, damping_min: float, c_0: float, c_Gamma: float
+) -> Condition:
+    """(33c): 4 k_p (λ_min[B] − α c_0) − α² c_Γ² > 0 (module docstring)."""
+    return Condition(
+        "33c",
+        "4 k_p (λ_min[B] − α c_0) − α² c_Γ² > 0",
+        4.0 * k_p * (damping_min - alpha * c_0) - alpha**2 * c_Gamma**2,
+    )
 
 
 def _product_margin(k_0: float, k_p: float, c_1: float) -> float:

@@ -2,7 +2,8 @@
 
 :func:`check_stability` evaluates, for a scenario's controller and gains,
 
-1. the paper's sufficient conditions (20), (33), (34) on samples
+1. the paper's sufficient conditions (20), (33), (34) on samples, and (33c) with the
+   composite term (Γ > 0)
    (:func:`rled_control.analysis.conditions.sufficient_conditions`; for the laws built on the
    paper's step 1: ``spid`` and the two cascades, whose Lemma assumes Ĩ = 0), each with its
    margin, and the sample they were estimated on;
@@ -121,6 +122,8 @@ class StabilityReport:
             if adapts
             else f"θ̂_J = {_numbers([low for low, _ in sample.theta_J_ranges])} m (not adapted)"
         )
+        if any(condition.equation == "33c" for condition in found.conditions):
+            head += " and, for the composite term (Γ > 0), (33c)"
         lines = [
             f"{head}: SAMPLED ESTIMATES of constants the paper only asserts exist.",
             f"  {self._which()}",
@@ -139,12 +142,19 @@ class StabilityReport:
             "split is stated in rled_control/conditions.py)",
             f"  gains: k_p = {found.gains['k_p']:g}, α = {found.gains['alpha']:g}",
         ]
+        if any(condition.equation == "33c" for condition in found.conditions):
+            lines.insert(
+                -1,
+                f"             c_Γ = {constants.c_Gamma:.4g} (max_q ‖Γ^½ Y_h L₁ B_s‖: the "
+                "composite part of dĴ/dt, bounded apart by (33c); c_0, c_1 are law (12)'s)",
+            )
         width = max(len(condition.statement) for condition in found.conditions)
+        label = max(len(condition.equation) for condition in found.conditions) + 2
         for condition in found.conditions:
             status = "holds" if condition.holds else "FAILED"
             lines.append(
-                f"  ({condition.equation})  {condition.statement:<{width}}  margin "
-                f"{condition.margin:>11.4g}  {status}"
+                f"  {'(' + condition.equation + ')':<{label}}  "
+                f"{condition.statement:<{width}}  margin {condition.margin:>11.4g}  {status}"
             )
         held = sum(condition.holds for condition in found.conditions)
         lines.append(
