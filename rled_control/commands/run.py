@@ -186,6 +186,53 @@ def _backend(summary: dict[str, Any]) -> str:
     return f"{path} ({summary.get('backend_reason')})"
 
 
+def _engine_rows(engine: dict[str, Any]) -> list[tuple[str, str]]:
+    """The rows of what a plant engine other than Pinocchio adds (``summary["engine"]``)."""
+    effects = ", ".join(engine.get("effects") or []) or "none"
+    rows = [
+        (
+            "plant engine",
+            f"{engine.get('engine')} (step {_format(engine.get('timestep'))} s, "
+            f"{engine.get('integrator')}; unmodelled effects: {effects})",
+        )
+    ]
+    first = engine.get("first_contact")
+    if isinstance(first, dict):
+        pairs = "; ".join(" and ".join(pair) for pair in first.get("pairs", []))
+        final = engine.get("final_contact")
+        end = (
+            "in contact at the end ("
+            + "; ".join(" and ".join(pair) for pair in final.get("pairs", []))
+            + f", {_format(final.get('normal_force'))} N)"
+            if isinstance(final, dict)
+            else "free at the end"
+        )
+        depth = 1e3 * float(engine.get("max_penetration") or 0.0)
+        tolerance = 1e3 * float(engine.get("penetration_tolerance") or 0.0)
+        verdict = "INTERPENETRATION" if engine.get("interpenetration") else "no interpenetration"
+        rows.append(
+            (
+                "CONTACT",
+                f"{pairs} at t = {_format(first.get('time'))} s; peak "
+                f"{_format(engine.get('peak_contact_force'))} N, deepest {depth:.3g} mm "
+                f"({verdict}: tolerance {tolerance:g} mm); {end}",
+            )
+        )
+    elif engine.get("contacts") and engine.get("contact_pairs"):
+        rows.append(("contact", f"none ({engine['contact_pairs']} geom pairs watched)"))
+    elif engine.get("contacts"):
+        rows.append(("contact", "none possible (the URDF has no <collision> geometry)"))
+    if "peak_temperature_rise" in engine:
+        rows.append(
+            (
+                "winding temperature",
+                f"peak rise {_format(engine['peak_temperature_rise'])} K, at the end "
+                f"{_format(engine.get('final_temperature_rise'))} K",
+            )
+        )
+    return rows
+
+
 def format_summary(summary: dict[str, Any]) -> str:
     """A two-column text table of :func:`run_summary`'s figures, units included.
 
@@ -201,6 +248,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             f" (wall time {_format(summary.get('wall_time'))} s)",
         ),
         ("computed by", _backend(summary)),
+        *(_engine_rows(summary["engine"]) if isinstance(summary.get("engine"), dict) else []),
         (
             "final |e|",
             f"{_format(summary.get('final_error_norm'))} m  "
@@ -255,7 +303,11 @@ def format_summary(summary: dict[str, Any]) -> str:
     collision = summary.get("self_collision")
     if isinstance(collision, dict):
         pair = " and ".join(collision["pair"])
-        rows.append(("SELF-COLLISION", f"{pair} at t = {_format(collision['time'])} s"))
+        text = f"{pair} at t = {_format(collision['time'])} s"
+        engine = summary.get("engine")
+        if isinstance(engine, dict) and engine.get("first_contact"):
+            text += " (the geometries overlap: on this engine, the CONTACT above)"
+        rows.append(("SELF-COLLISION", text))
     elif isinstance(collision, str):
         rows.append(("self-collision", collision))
     interrupted = summary.get("interrupted")

@@ -33,7 +33,10 @@ MuJoCo's defaults, and why:
 * **Self-contact.** With ``contacts`` on, the URDF's ``<collision>`` geometry collides except
   on the same body or between adjacent bodies (one moving joint apart), the rule of
   :mod:`rled_control.arm.collision`, and except the ``ignored_pairs`` (URDF link names).
-  With contacts off, no collision geometry is loaded at all.
+  With contacts off, no collision geometry is loaded at all. Each geom is named
+  ``<link>#<index>`` (its URDF link: the importer merges fixed links' geoms into one body), so
+  that a contact is reported by the URDF links that touch. Contacts are stiffer than MuJoCo's
+  defaults (:data:`CONTACT_TIMECONST`, :data:`CONTACT_IMPEDANCE`), for the plant's fine step.
 
 Unmodelled motor effects (:class:`MotorEffects`, each off unless given): cogging, thermal
 resistance drift, LuGre friction, rotor inertia (armature) and a gear ratio. With a gear ratio
@@ -60,6 +63,9 @@ if TYPE_CHECKING:
     from rled_control.plant.actuators import Actuators
 
 __all__ = [
+    "CONTACT_IMPEDANCE",
+    "CONTACT_TIMECONST",
+    "GEOM_NAME_SEPARATOR",
     "INTEGRATORS",
     "Cogging",
     "LuGre",
@@ -73,6 +79,18 @@ __all__ = [
 
 #: MuJoCo's integrators by the name a scenario gives (``plant.integrator``).
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+#: Time constant of MuJoCo's soft contact (``solref``, critically damped) [s]. MuJoCo's default,
+#: 0.02 s, suits its 2 ms step; the plant steps at 0.1 ms and an arm driven into itself by its
+#: motors sank 19 mm into the other link with it (tests/test_mujoco_contacts.py's scenario). At 1
+#: ms the deepest penetration there is 1.0 mm, most of it during the impact, and the contact
+#: stays stable. MuJoCo lengthens it to 2 time steps when the step is longer than 0.5 ms.
+CONTACT_TIMECONST = 1e-3
+#: MuJoCo's contact impedance (``solimp``: d from 0.99 to 0.999 over the first 1 mm of
+#: penetration): the fraction of the constraint force that is not softened; MuJoCo's default
+#: (0.9, 0.95, 0.001) lets a contact yield five to ten times as much under a steady push.
+CONTACT_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
+#: Between a geom's URDF link name and its index in the link (the geom names MuJoCo gets).
+GEOM_NAME_SEPARATOR = "#"
 
 
 class MuJoCoUnavailableError(RLEDControlError, ImportError):
@@ -293,10 +311,13 @@ def _prepared_urdf(arm: ArmModel, contacts: bool) -> str:
     for link in root.findall("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
-        for collision in link.findall("collision"):
+        for index, collision in enumerate(link.findall("collision")):
             if not contacts:
                 link.remove(collision)
                 continue
+            # the geom's name says its URDF link (the importer merges fixed links' geoms
+            # into one body); unique, as link names are
+            collision.set("name", f"{link.get('name')}{GEOM_NAME_SEPARATOR}{index}")
             for mesh in collision.findall("geometry/mesh"):
                 uri = mesh.get("filename", "")
                 path = resolve_mesh_uri(uri, urdf_dir, arm.package_dirs)
@@ -495,6 +516,9 @@ def build_mujoco_model(
             actuator.armature = float(effects.armature[k])
     if contacts:
         _exclude_pairs(spec, arm, ignored_pairs)
+        for geom in spec.geoms:
+            geom.solref = [CONTACT_TIMECONST, 1.0]
+            geom.solimp = list(CONTACT_IMPEDANCE)
     try:
         model = spec.compile()
     except ValueError as error:
@@ -523,11 +547,17 @@ def build_mujoco_model(
         current_scale=scale,
         stripped_effort_limits=stripped,
         contact_pairs=_contact_pairs(model) if contacts else 0,
-        geom_links=tuple(
-            str(model.body(int(model.geom_bodyid[g])).name) for g in range(model.ngeom)
-        ),
+        geom_links=tuple(_geom_link(model, g) for g in range(model.ngeom)),
         effects=effects,
     )
+
+
+def _geom_link(model: Any, geom: int) -> str:
+    """The URDF link of a geom: from its name (:func:`_prepared_urdf`), else its body's."""
+    name = str(model.geom(geom).name)
+    if GEOM_NAME_SEPARATOR in name:
+        return name.rsplit(GEOM_NAME_SEPARATOR, 1)[0]
+    return str(model.body(int(model.geom_bodyid[geom])).name)
 
 
 def _moving_parent(body: Any, moving: set[str]) -> str:

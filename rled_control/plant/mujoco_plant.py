@@ -48,12 +48,18 @@ if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
     from rled_control.plant.actuators import Actuators
 
-__all__ = ["DEFAULT_TIMESTEP", "DERIVATIVE_TIMESTEP", "MuJoCoPlant"]
+__all__ = ["DEFAULT_TIMESTEP", "DERIVATIVE_TIMESTEP", "PENETRATION_TOLERANCE", "MuJoCoPlant"]
 
 #: MuJoCo's time step unless the scenario gives one (``plant.timestep``) [s].
 DEFAULT_TIMESTEP = 1e-4
 #: The time step of :meth:`MuJoCoPlant.derivative`'s model copy [s] (see the module docstring).
 DERIVATIVE_TIMESTEP = 1e-12
+#: The deepest penetration of two links that still counts as contact, not interpenetration [m].
+#: MuJoCo's contacts are soft: bodies pressed together overlap a little (about 1 mm at the
+#: impact of an arm driven into itself, :data:`~rled_control.plant.mujoco_model.CONTACT_TIMECONST`),
+#: while a link passing through another overlaps by its thickness (centimetres). The report's
+#: ``interpenetration`` is ``max_penetration > PENETRATION_TOLERANCE``.
+PENETRATION_TOLERANCE = 3e-3
 
 
 class MuJoCoPlant(RLEDPlant):
@@ -162,7 +168,8 @@ class MuJoCoPlant(RLEDPlant):
         self._first_contact: dict[str, Any] | None = None
         self._peak_force = 0.0
         self._deepest = 0.0
-        self._contact_steps = 0
+        self._contact_step_time = 0.0
+        self._last_contact: dict[str, Any] | None = None
         self._steps = 0
         self._peak_temperature = np.zeros(self.n)
 
@@ -223,6 +230,8 @@ class MuJoCoPlant(RLEDPlant):
             if odd:
                 model.opt.timestep = self.timestep
         self._steps += steps
+        if self.contacts:
+            self._last_contact = self._contact_now() if data.ncon else None
         if self._thermal:
             temperature = data.act[self._thermal]
             np.maximum(self._peak_temperature, temperature, out=self._peak_temperature)
@@ -230,7 +239,8 @@ class MuJoCoPlant(RLEDPlant):
         self._last = result.copy()
         return result
 
-    def _observe_contacts(self, step: float) -> None:
+    def _contacts(self) -> tuple[float, float, list[tuple[str, str]]]:
+        """The total normal force [N], the deepest penetration [m] and the link pairs now."""
         mujoco, model, data = self._mujoco, self._model, self._data
         total = 0.0
         deepest = 0.0
@@ -243,7 +253,20 @@ class MuJoCoPlant(RLEDPlant):
             links = (self.built.geom_links[contact.geom1], self.built.geom_links[contact.geom2])
             if links not in pairs:
                 pairs.append(links)
-        self._contact_steps += 1
+        return total, deepest, pairs
+
+    def _contact_now(self) -> dict[str, Any]:
+        total, deepest, pairs = self._contacts()
+        return {
+            "time": float(self._data.time),
+            "pairs": [list(pair) for pair in pairs],
+            "normal_force": total,
+            "penetration": deepest,
+        }
+
+    def _observe_contacts(self, step: float) -> None:
+        data = self._data
+        total, deepest, pairs = self._contacts()
         self._peak_force = max(self._peak_force, total)
         self._deepest = max(self._deepest, deepest)
         if self._first_contact is None:
@@ -252,6 +275,7 @@ class MuJoCoPlant(RLEDPlant):
                 "pairs": [list(pair) for pair in pairs],
                 "normal_force": total,
             }
+        self._contact_step_time += step
 
     # ------------------------------------------------------------------ what MuJoCo adds
     def report(self) -> dict[str, Any]:
@@ -260,9 +284,12 @@ class MuJoCoPlant(RLEDPlant):
         Keys: ``engine``, ``timestep`` [s], ``integrator``, ``limits``, ``contacts``,
         ``contact_pairs`` (geom pairs that may collide), ``effects`` (names),
         ``stripped_effort_limits`` ({joint: N·m}), ``first_contact`` (``None`` or {time [s],
-        pairs of URDF links (MuJoCo bodies), normal_force [N]}), ``peak_contact_force`` [N],
-        ``max_penetration`` [m], ``contact_time`` [s] and, with the thermal effect,
-        ``peak_temperature_rise`` and ``final_temperature_rise`` [K] per joint.
+        pairs of URDF links, normal_force [N]}), ``final_contact`` (the contact at the end of
+        the run: ``None`` or {time, pairs, normal_force, penetration [m]}),
+        ``peak_contact_force`` [N], ``max_penetration`` [m], ``penetration_tolerance`` [m]
+        (:data:`PENETRATION_TOLERANCE`), ``interpenetration`` (``max_penetration`` above it),
+        ``contact_time`` [s] and, with the thermal effect, ``peak_temperature_rise`` and
+        ``final_temperature_rise`` [K] per joint.
         """
         report: dict[str, Any] = {
             "engine": self.engine,
@@ -274,9 +301,12 @@ class MuJoCoPlant(RLEDPlant):
             "effects": list(self.effects.names),
             "stripped_effort_limits": dict(self.built.stripped_effort_limits),
             "first_contact": self._first_contact,
+            "final_contact": self._last_contact,
             "peak_contact_force": self._peak_force,
             "max_penetration": self._deepest,
-            "contact_time": self._contact_steps * self.timestep,
+            "penetration_tolerance": PENETRATION_TOLERANCE,
+            "interpenetration": self._deepest > PENETRATION_TOLERANCE,
+            "contact_time": self._contact_step_time,
         }
         if self._thermal:
             report["peak_temperature_rise"] = self._peak_temperature.tolist()
