@@ -35,6 +35,7 @@ __all__ = [
     "PositiveReal",
     "PositiveVector",
     "Real",
+    "RealVector",
     "Vector",
     "absolute_path",
     "config_value_error",
@@ -171,6 +172,13 @@ PositiveVector = Annotated[
 NonNegativeVector = Annotated[
     float | tuple[float, ...],
     PlainValidator(lambda v: _to_vector(v, positive=False, scalar=True, nonnegative=True)),
+    _SERIALIZER,
+    WithJsonSchema({"anyOf": [_NUMBER_SCHEMA, _VECTOR_SCHEMA]}),
+]
+#: A finite number (of any sign) used for every joint, or one per joint.
+RealVector = Annotated[
+    float | tuple[float, ...],
+    PlainValidator(lambda v: _to_vector(v, positive=False, scalar=True)),
     _SERIALIZER,
     WithJsonSchema({"anyOf": [_NUMBER_SCHEMA, _VECTOR_SCHEMA]}),
 ]

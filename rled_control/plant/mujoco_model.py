@@ -63,7 +63,10 @@ if TYPE_CHECKING:
     from rled_control.plant.actuators import Actuators
 
 __all__ = [
+    "AMBIENT_TEMPERATURE",
     "CONTACT_IMPEDANCE",
+    "COPPER_TEMPERATURE_COEFFICIENT",
+    "REFERENCE_TEMPERATURE",
     "CONTACT_TIMECONST",
     "GEOM_NAME_SEPARATOR",
     "INTEGRATORS",
@@ -89,6 +92,12 @@ CONTACT_TIMECONST = 1e-3
 #: penetration): the fraction of the constraint force that is not softened; MuJoCo's default
 #: (0.9, 0.95, 0.001) lets a contact yield five to ten times as much under a steady push.
 CONTACT_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
+#: Temperature coefficient of copper's resistance near 20 °C, the windings' default [1/K].
+COPPER_TEMPERATURE_COEFFICIENT = 0.0039
+#: The temperature at which the scenario's R holds, by default [°C].
+REFERENCE_TEMPERATURE = 25.0
+#: The ambient (and initial winding) temperature, by default [°C].
+AMBIENT_TEMPERATURE = 25.0
 #: Between a geom's URDF link name and its index in the link (the geom names MuJoCo gets).
 GEOM_NAME_SEPARATOR = "#"
 
@@ -126,11 +135,34 @@ def _joint_vector(name: str, value: Any, n: int, *, positive: bool, allow_zero: 
     if array.ndim == 0:
         array = np.full(n, float(array))
     if array.shape != (n,) or not np.all(np.isfinite(array)):
-        raise InvalidParameterError(name, value, f"must be a finite number or {n} of them")
+        raise InvalidParameterError(
+            name,
+            value,
+            f"must be a finite number (for every joint) or {n} of them, one per joint; got "
+            f"{array.size} value(s)",
+        )
     if positive and not (np.all(array >= 0.0) if allow_zero else np.all(array > 0.0)):
         bound = ">= 0" if allow_zero else "> 0"
         raise InvalidParameterError(name, value, f"every entry must be {bound}")
     return array
+
+
+def _given(values: dict[str, Any], key: str, default: Any) -> Any:
+    """``values[key]``, or ``default`` when it is absent or ``None``."""
+    value = values.get(key)
+    return default if value is None else value
+
+
+def _temperature(name: str, value: Any, default: float) -> float:
+    if value is None:
+        return default
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number):
+        raise InvalidParameterError(name, value, "must be a finite temperature in °C")
+    return number
 
 
 @dataclass(frozen=True)
@@ -166,8 +198,8 @@ class Thermal:
     resistance: np.ndarray
     capacitance: np.ndarray
     coefficient: np.ndarray
-    reference: float = 25.0
-    ambient: float = 25.0
+    reference: float = REFERENCE_TEMPERATURE
+    ambient: float = AMBIENT_TEMPERATURE
 
 
 @dataclass(frozen=True)
@@ -223,7 +255,11 @@ class MotorEffects:
         Args:
             values: ``{cogging: {amplitude, poles, phase}, thermal: {resistance, capacitance,
                 coefficient, reference, ambient}, lugre: {stiffness, damping, coulomb, static,
-                stribeck}, armature: J, gear_ratio: N}``, any subset.
+                stribeck}, armature: J, gear_ratio: N}``, any subset. Optional, with their
+                defaults: ``cogging.phase`` (0), ``thermal.coefficient``
+                (:data:`COPPER_TEMPERATURE_COEFFICIENT`), ``thermal.reference``
+                (:data:`REFERENCE_TEMPERATURE`), ``thermal.ambient``
+                (:data:`AMBIENT_TEMPERATURE`), ``lugre.damping`` (0); ``None`` is the default.
             n: the number of joints.
 
         Raises:
@@ -239,9 +275,13 @@ class MotorEffects:
             c = values["cogging"]
             poles = vector("cogging.poles", c["poles"])
             if not np.all(poles == np.round(poles)):
-                raise InvalidParameterError("effects.cogging.poles", c["poles"], "integers > 0")
+                raise InvalidParameterError(
+                    "effects.cogging.poles",
+                    c["poles"],
+                    "must be whole numbers > 0 (cogging periods per motor turn)",
+                )
             phase = _joint_vector(
-                "effects.cogging.phase", c.get("phase", 0.0), n, positive=False, allow_zero=True
+                "effects.cogging.phase", _given(c, "phase", 0.0), n, positive=False, allow_zero=True
             )
             cogging = Cogging(vector("cogging.amplitude", c["amplitude"]), poles, phase)
         if values.get("thermal") is not None:
@@ -249,22 +289,28 @@ class MotorEffects:
             thermal = Thermal(
                 vector("thermal.resistance", t["resistance"]),
                 vector("thermal.capacitance", t["capacitance"]),
-                vector("thermal.coefficient", t["coefficient"]),
-                float(t.get("reference", 25.0)),
-                float(t.get("ambient", 25.0)),
+                vector(
+                    "thermal.coefficient",
+                    _given(t, "coefficient", COPPER_TEMPERATURE_COEFFICIENT),
+                ),
+                _temperature("thermal.reference", t.get("reference"), REFERENCE_TEMPERATURE),
+                _temperature("thermal.ambient", t.get("ambient"), AMBIENT_TEMPERATURE),
             )
         if values.get("lugre") is not None:
             f = values["lugre"]
             lugre = LuGre(
                 vector("lugre.stiffness", f["stiffness"]),
-                vector("lugre.damping", f.get("damping", 0.0), allow_zero=True),
+                vector("lugre.damping", _given(f, "damping", 0.0), allow_zero=True),
                 vector("lugre.coulomb", f["coulomb"], allow_zero=True),
                 vector("lugre.static", f["static"], allow_zero=True),
                 vector("lugre.stribeck", f["stribeck"]),
             )
             if np.any(lugre.static < lugre.coulomb):
                 raise InvalidParameterError(
-                    "effects.lugre.static", f["static"], "must be >= effects.lugre.coulomb"
+                    "effects.lugre.static",
+                    f["static"],
+                    f"the breakaway friction must be >= the Coulomb friction (coulomb = "
+                    f"{lugre.coulomb.tolist()} N·m) on every joint",
                 )
         armature = (
             None if values.get("armature") is None else vector("armature", values["armature"])

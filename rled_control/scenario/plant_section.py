@@ -19,8 +19,13 @@ from rled_control.config.values import (
     PositiveReal,
     PositiveVector,
     Real,
-    Vector,
+    RealVector,
     config_value_error,
+)
+from rled_control.plant.mujoco_model import (
+    AMBIENT_TEMPERATURE,
+    COPPER_TEMPERATURE_COEFFICIENT,
+    REFERENCE_TEMPERATURE,
 )
 
 __all__ = [
@@ -43,7 +48,7 @@ class CoggingConfig(ConfigSection):
 
     amplitude: PositiveVector  # [N·m]
     poles: PositiveVector
-    phase: Vector | Real = 0.0  # [rad]
+    phase: RealVector = 0.0  # [rad]
 
 
 class ThermalConfig(ConfigSection):
@@ -52,16 +57,17 @@ class ThermalConfig(ConfigSection):
     Attributes:
         resistance: thermal resistance winding to ambient.  # [K/W]
         capacitance: thermal capacitance of the winding.  # [J/K]
-        coefficient: temperature coefficient of the resistance (copper: 0.0039).  # [1/K]
-        reference: the temperature at which R is ``actuators.R``.  # [°C]
-        ambient: the ambient and initial temperature.  # [°C]
+        coefficient: temperature coefficient of the resistance; default copper's
+            (:data:`~rled_control.plant.mujoco_model.COPPER_TEMPERATURE_COEFFICIENT`).  # [1/K]
+        reference: the temperature at which R is ``actuators.R`` (default 25).  # [°C]
+        ambient: the ambient and initial temperature (default 25).  # [°C]
     """
 
     resistance: PositiveVector  # [K/W]
     capacitance: PositiveVector  # [J/K]
-    coefficient: PositiveVector = 0.0039  # [1/K]
-    reference: Real = 25.0  # [°C]
-    ambient: Real = 25.0  # [°C]
+    coefficient: PositiveVector = COPPER_TEMPERATURE_COEFFICIENT  # [1/K]
+    reference: Real = REFERENCE_TEMPERATURE  # [°C]
+    ambient: Real = AMBIENT_TEMPERATURE  # [°C]
 
 
 class LuGreConfig(ConfigSection):
