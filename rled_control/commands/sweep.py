@@ -9,7 +9,8 @@ Three ways to say what to sweep:
   ``--package-dir``, ``--q0``).
 
 and the axes of the common case: ``--seeds N`` (seeds 1..N), ``--kinematic-error E [E ...]``,
-``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``; fixed changes
+``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``, ``--engine
+pinocchio mujoco`` (the grid axis ``plant.engine``); fixed changes
 with ``--horizon H``, ``--time-limit S`` (``simulation.max_wall_time``) and
 ``--set PATH=VALUE`` (any scenario field, e.g. ``controller.gains.k_p=150``); ``--no-collisions``
 skips the self-collision check. Options given with a spec replace the spec's values.
@@ -86,6 +87,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     axes.add_argument(
         "--mode", nargs="+", choices=("continuous", "sampled"), default=None, help="modes"
     )
+    axes.add_argument(
+        "--engine", nargs="+", choices=("pinocchio", "mujoco"), default=None,
+        help="plant engines (the grid axis plant.engine; a mujoco run of a continuous-mode "
+        "scenario is sampled, as with `run --engine mujoco`, unless --mode says otherwise)",
+    )  # fmt: skip
     parser.add_argument("--horizon", type=float, default=None, help="horizon of every run [s]")
     parser.add_argument(
         "--set", type=_assignment, action="append", default=[], metavar="PATH=VALUE",
@@ -173,6 +179,8 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
     for name in _AXIS_OPTIONS:
         if getattr(args, name) is not None:
             data[name] = getattr(args, name)
+    if args.engine is not None:  # an axis of the grid (the spec's grid: plant.engine)
+        data["grid"] = {**dict(data.get("grid") or {}), "plant.engine": list(args.engine)}
     overrides = dict(data.get("overrides") or {})
     if args.horizon is not None:
         overrides["horizon"] = args.horizon

@@ -38,6 +38,11 @@ not an axis keeps the scenario's values: a sweep of ``kinematic_error`` over
 ``theta_K_min`` are kept. With measurement noise (``simulation.noise``), ``seed`` also seeds
 the noise. :data:`NAMED_FIELDS` lists the fields each named input sets; a spec path on one of
 them is refused.
+
+**The plant engine.** ``plant.engine`` is a path like any other (``grid: {plant.engine:
+[pinocchio, mujoco]}``, ``--engine`` on the command line). A run on ``mujoco`` whose mode is
+continuous is switched to the sampled mode (MuJoCo's only one), as ``run --engine mujoco``
+does, unless the run sets the mode itself (a ``mode`` axis, or a path on ``simulation.mode``).
 """
 
 from __future__ import annotations
@@ -320,7 +325,8 @@ def scenario_data(
             composite=recipe.composite,
             example_robot_data=recipe.robot,
         )  # the call of `rled-control run --robot/--urdf` (commands.run.scenario_from_arguments)
-        return _seed_noise(_apply(built.model_dump(mode="json"), overrides), inputs.seed)
+        data = _apply(built.model_dump(mode="json"), overrides)
+        return _seed_noise(_engine_mode(data, inputs, overrides), inputs.seed)
     data = _apply(json.loads(recipe.data), overrides)
     redraw = inputs.kinematic_error is not None or inputs.actuator_error is not None
     truth = _truth(json.dumps(data, sort_keys=True)) if redraw else None
@@ -330,7 +336,31 @@ def scenario_data(
         data = set_path(data, ScenarioPath.parse("simulation.mode"), inputs.mode)
     if truth is not None:
         data = _redraw_estimates(data, inputs, truth)
-    return _seed_noise(data, inputs.seed)
+    return _seed_noise(_engine_mode(data, inputs, overrides), inputs.seed)
+
+
+def _engine_mode(
+    data: dict[str, Any], inputs: RunInputs, overrides: Sequence[tuple[str, Any]]
+) -> dict[str, Any]:
+    """A MuJoCo run in the sampled mode, unless the run itself sets the mode.
+
+    ``plant.engine: mujoco`` runs in sampled mode only; as ``run --engine mujoco`` does, a
+    scenario in the continuous mode is switched to it (:func:`rled_control.scenario.engine.
+    with_engine`). A ``mode`` axis or a path on ``simulation.mode`` is kept as given, and a
+    continuous MuJoCo run is then refused by its path.
+    """
+    plant = data.get("plant")
+    if not (isinstance(plant, dict) and plant.get("engine") == "mujoco"):
+        return data
+    given = inputs.mode is not None or any(
+        ScenarioPath.parse(path).overlaps(ScenarioPath.parse("simulation.mode"))
+        for path, _ in overrides
+    )
+    if given:
+        return data
+    from rled_control.scenario.engine import with_engine
+
+    return with_engine(data, "mujoco")
 
 
 def scenario_for_run(

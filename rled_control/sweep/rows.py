@@ -98,6 +98,23 @@ def _collision_pair(value: Any) -> str | None:
     return ",".join(value["pair"]) if isinstance(value, Mapping) else None
 
 
+def _engine_figure(name: str) -> Callable[[Any], Any]:
+    """The figure ``name`` of a plant engine's report (``summary["engine"]``), if any."""
+
+    def convert(engine: Any) -> float | None:
+        if not isinstance(engine, Mapping):
+            return None
+        if name == "first_contact_time":
+            first = engine.get("first_contact")
+            return float(first["time"]) if isinstance(first, Mapping) else None
+        if name == "peak_temperature_rise":
+            rise = engine.get(name)
+            return None if rise is None else float(max(rise, default=0.0))
+        return _number(engine.get(name))
+
+    return convert
+
+
 class OutcomeColumn(NamedTuple):
     """A column read from a run's summary.
 
@@ -222,6 +239,34 @@ OUTCOME_COLUMNS: tuple[OutcomeColumn, ...] = (
         "self_collision_time", "self_collision", _collision_time, "float", "first collision [s]"
     ),
     OutcomeColumn("self_collision_pair", "self_collision", _collision_pair, "str", "the two links"),
+    OutcomeColumn(
+        "first_contact_time",
+        "engine",
+        _engine_figure("first_contact_time"),
+        "float",
+        "MuJoCo: first self-contact (none: no contact, or the Pinocchio plant) [s]",
+    ),
+    OutcomeColumn(
+        "peak_contact_force",
+        "engine",
+        _engine_figure("peak_contact_force"),
+        "float",
+        "MuJoCo: largest total normal contact force [N]",
+    ),
+    OutcomeColumn(
+        "max_penetration",
+        "engine",
+        _engine_figure("max_penetration"),
+        "float",
+        "MuJoCo: deepest penetration of two links (the report's tolerance: 3 mm) [m]",
+    ),
+    OutcomeColumn(
+        "peak_temperature_rise",
+        "engine",
+        _engine_figure("peak_temperature_rise"),
+        "float",
+        "MuJoCo thermal effect: largest winding temperature rise [K]",
+    ),
     OutcomeColumn("horizon", "horizon", _number, "float", "requested horizon [s]"),
     OutcomeColumn("simulated_time", "simulated_time", _number, "float", "time simulated [s]"),
     OutcomeColumn("wall_time", "wall_time", _number, "float", "wall time of the simulation [s]"),
