@@ -127,6 +127,8 @@ class MuJoCoPlant(RLEDPlant):
             for k in range(self._model.nu)
             if self.effects.thermal is not None
         ]
+        # each step is watched for contact only where a pair of geoms may touch
+        self._watch_contacts = self.contacts and self.built.contact_pairs > 0
         self._last: np.ndarray | None = None
         self._force = np.zeros(6)
         self.begin(np.zeros(3 * self.n))
@@ -222,15 +224,18 @@ class MuJoCoPlant(RLEDPlant):
         if odd:
             model.opt.timestep = step
         try:
-            for _ in range(steps):
-                mujoco.mj_step(model, data)
-                if data.ncon:
-                    self._observe_contacts(step)
+            if self._watch_contacts:
+                for _ in range(steps):
+                    mujoco.mj_step(model, data)
+                    if data.ncon:
+                        self._observe_contacts(step)
+            else:  # nothing can touch: MuJoCo takes the steps in one call
+                mujoco.mj_step(model, data, steps)
         finally:
             if odd:
                 model.opt.timestep = self.timestep
         self._steps += steps
-        if self.contacts:
+        if self._watch_contacts:
             self._last_contact = self._contact_now() if data.ncon else None
         if self._thermal:
             temperature = data.act[self._thermal]
