@@ -9,7 +9,8 @@ Three ways to say what to sweep:
   ``--package-dir``, ``--q0``).
 
 and the axes of the common case: ``--seeds N`` (seeds 1..N), ``--kinematic-error E [E ...]``,
-``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``,
+``--actuator-error E [E ...]``, ``--targets K``, ``--mode continuous sampled``, ``--engine
+pinocchio mujoco`` (the grid axis ``plant.engine``),
 ``--controllers NAME [NAME ...]`` (each derived from the SP-ID base after the error redraw, as
 ``compare`` does; ``--plugin PATH_OR_MODULE`` imports a plug-in here and on every worker);
 fixed changes with ``--horizon H``, ``--time-limit S`` (``simulation.max_wall_time``) and
@@ -103,6 +104,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "axes redraw its estimates (as compare does)",
     )  # fmt: skip
     add_plugin_argument(parser)
+    parser.add_argument(
+        "--engine", nargs="+", choices=("pinocchio", "mujoco"), default=None,
+        help="plant engines (the grid axis plant.engine; a mujoco run of a continuous-mode "
+        "scenario is sampled, as with `run --engine mujoco`, unless --mode says otherwise)",
+    )  # fmt: skip
     parser.add_argument("--horizon", type=float, default=None, help="horizon of every run [s]")
     parser.add_argument(
         "--set", type=_assignment, action="append", default=[], metavar="PATH=VALUE",
@@ -192,6 +198,8 @@ def spec_from_arguments(args: argparse.Namespace) -> Any:
             data[name] = getattr(args, name)
     if args.plugins:
         data["plugins"] = [*data.get("plugins", ()), *args.plugins]
+    if args.engine is not None:  # an axis of the grid (the spec's grid: plant.engine)
+        data["grid"] = {**dict(data.get("grid") or {}), "plant.engine": list(args.engine)}
     overrides = dict(data.get("overrides") or {})
     if args.horizon is not None:
         overrides["horizon"] = args.horizon

@@ -33,7 +33,10 @@ MuJoCo's defaults, and why:
 * **Self-contact.** With ``contacts`` on, the URDF's ``<collision>`` geometry collides except
   on the same body or between adjacent bodies (one moving joint apart), the rule of
   :mod:`rled_control.arm.collision`, and except the ``ignored_pairs`` (URDF link names).
-  With contacts off, no collision geometry is loaded at all.
+  With contacts off, no collision geometry is loaded at all. Each geom is named
+  ``<link>#<index>`` (its URDF link: the importer merges fixed links' geoms into one body), so
+  that a contact is reported by the URDF links that touch. Contacts are stiffer than MuJoCo's
+  defaults (:data:`CONTACT_TIMECONST`, :data:`CONTACT_IMPEDANCE`), for the plant's fine step.
 
 Unmodelled motor effects (:class:`MotorEffects`, each off unless given): cogging, thermal
 resistance drift, LuGre friction, rotor inertia (armature) and a gear ratio. With a gear ratio
@@ -60,6 +63,12 @@ if TYPE_CHECKING:
     from rled_control.plant.actuators import Actuators
 
 __all__ = [
+    "AMBIENT_TEMPERATURE",
+    "CONTACT_IMPEDANCE",
+    "COPPER_TEMPERATURE_COEFFICIENT",
+    "REFERENCE_TEMPERATURE",
+    "CONTACT_TIMECONST",
+    "GEOM_NAME_SEPARATOR",
     "INTEGRATORS",
     "Cogging",
     "LuGre",
@@ -73,6 +82,24 @@ __all__ = [
 
 #: MuJoCo's integrators by the name a scenario gives (``plant.integrator``).
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+#: Time constant of MuJoCo's soft contact (``solref``, critically damped) [s]. MuJoCo's default,
+#: 0.02 s, suits its 2 ms step; the plant steps at 0.1 ms and an arm driven into itself by its
+#: motors sank 19 mm into the other link with it (tests/test_mujoco_contacts.py's scenario). At 1
+#: ms the deepest penetration there is 1.0 mm, most of it during the impact, and the contact
+#: stays stable. MuJoCo lengthens it to 2 time steps when the step is longer than 0.5 ms.
+CONTACT_TIMECONST = 1e-3
+#: MuJoCo's contact impedance (``solimp``: d from 0.99 to 0.999 over the first 1 mm of
+#: penetration): the fraction of the constraint force that is not softened; MuJoCo's default
+#: (0.9, 0.95, 0.001) lets a contact yield five to ten times as much under a steady push.
+CONTACT_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
+#: Temperature coefficient of copper's resistance near 20 °C, the windings' default [1/K].
+COPPER_TEMPERATURE_COEFFICIENT = 0.0039
+#: The temperature at which the scenario's R holds, by default [°C].
+REFERENCE_TEMPERATURE = 25.0
+#: The ambient (and initial winding) temperature, by default [°C].
+AMBIENT_TEMPERATURE = 25.0
+#: Between a geom's URDF link name and its index in the link (the geom names MuJoCo gets).
+GEOM_NAME_SEPARATOR = "#"
 
 
 class MuJoCoUnavailableError(RLEDControlError, ImportError):
@@ -108,11 +135,34 @@ def _joint_vector(name: str, value: Any, n: int, *, positive: bool, allow_zero: 
     if array.ndim == 0:
         array = np.full(n, float(array))
     if array.shape != (n,) or not np.all(np.isfinite(array)):
-        raise InvalidParameterError(name, value, f"must be a finite number or {n} of them")
+        raise InvalidParameterError(
+            name,
+            value,
+            f"must be a finite number (for every joint) or {n} of them, one per joint; got "
+            f"{array.size} value(s)",
+        )
     if positive and not (np.all(array >= 0.0) if allow_zero else np.all(array > 0.0)):
         bound = ">= 0" if allow_zero else "> 0"
         raise InvalidParameterError(name, value, f"every entry must be {bound}")
     return array
+
+
+def _given(values: dict[str, Any], key: str, default: Any) -> Any:
+    """``values[key]``, or ``default`` when it is absent or ``None``."""
+    value = values.get(key)
+    return default if value is None else value
+
+
+def _temperature(name: str, value: Any, default: float) -> float:
+    if value is None:
+        return default
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number):
+        raise InvalidParameterError(name, value, "must be a finite temperature in °C")
+    return number
 
 
 @dataclass(frozen=True)
@@ -148,8 +198,8 @@ class Thermal:
     resistance: np.ndarray
     capacitance: np.ndarray
     coefficient: np.ndarray
-    reference: float = 25.0
-    ambient: float = 25.0
+    reference: float = REFERENCE_TEMPERATURE
+    ambient: float = AMBIENT_TEMPERATURE
 
 
 @dataclass(frozen=True)
@@ -205,7 +255,11 @@ class MotorEffects:
         Args:
             values: ``{cogging: {amplitude, poles, phase}, thermal: {resistance, capacitance,
                 coefficient, reference, ambient}, lugre: {stiffness, damping, coulomb, static,
-                stribeck}, armature: J, gear_ratio: N}``, any subset.
+                stribeck}, armature: J, gear_ratio: N}``, any subset. Optional, with their
+                defaults: ``cogging.phase`` (0), ``thermal.coefficient``
+                (:data:`COPPER_TEMPERATURE_COEFFICIENT`), ``thermal.reference``
+                (:data:`REFERENCE_TEMPERATURE`), ``thermal.ambient``
+                (:data:`AMBIENT_TEMPERATURE`), ``lugre.damping`` (0); ``None`` is the default.
             n: the number of joints.
 
         Raises:
@@ -221,9 +275,13 @@ class MotorEffects:
             c = values["cogging"]
             poles = vector("cogging.poles", c["poles"])
             if not np.all(poles == np.round(poles)):
-                raise InvalidParameterError("effects.cogging.poles", c["poles"], "integers > 0")
+                raise InvalidParameterError(
+                    "effects.cogging.poles",
+                    c["poles"],
+                    "must be whole numbers > 0 (cogging periods per motor turn)",
+                )
             phase = _joint_vector(
-                "effects.cogging.phase", c.get("phase", 0.0), n, positive=False, allow_zero=True
+                "effects.cogging.phase", _given(c, "phase", 0.0), n, positive=False, allow_zero=True
             )
             cogging = Cogging(vector("cogging.amplitude", c["amplitude"]), poles, phase)
         if values.get("thermal") is not None:
@@ -231,22 +289,28 @@ class MotorEffects:
             thermal = Thermal(
                 vector("thermal.resistance", t["resistance"]),
                 vector("thermal.capacitance", t["capacitance"]),
-                vector("thermal.coefficient", t["coefficient"]),
-                float(t.get("reference", 25.0)),
-                float(t.get("ambient", 25.0)),
+                vector(
+                    "thermal.coefficient",
+                    _given(t, "coefficient", COPPER_TEMPERATURE_COEFFICIENT),
+                ),
+                _temperature("thermal.reference", t.get("reference"), REFERENCE_TEMPERATURE),
+                _temperature("thermal.ambient", t.get("ambient"), AMBIENT_TEMPERATURE),
             )
         if values.get("lugre") is not None:
             f = values["lugre"]
             lugre = LuGre(
                 vector("lugre.stiffness", f["stiffness"]),
-                vector("lugre.damping", f.get("damping", 0.0), allow_zero=True),
+                vector("lugre.damping", _given(f, "damping", 0.0), allow_zero=True),
                 vector("lugre.coulomb", f["coulomb"], allow_zero=True),
                 vector("lugre.static", f["static"], allow_zero=True),
                 vector("lugre.stribeck", f["stribeck"]),
             )
             if np.any(lugre.static < lugre.coulomb):
                 raise InvalidParameterError(
-                    "effects.lugre.static", f["static"], "must be >= effects.lugre.coulomb"
+                    "effects.lugre.static",
+                    f["static"],
+                    f"the breakaway friction must be >= the Coulomb friction (coulomb = "
+                    f"{lugre.coulomb.tolist()} N·m) on every joint",
                 )
         armature = (
             None if values.get("armature") is None else vector("armature", values["armature"])
@@ -293,10 +357,13 @@ def _prepared_urdf(arm: ArmModel, contacts: bool) -> str:
     for link in root.findall("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
-        for collision in link.findall("collision"):
+        for index, collision in enumerate(link.findall("collision")):
             if not contacts:
                 link.remove(collision)
                 continue
+            # the geom's name says its URDF link (the importer merges fixed links' geoms
+            # into one body); unique, as link names are
+            collision.set("name", f"{link.get('name')}{GEOM_NAME_SEPARATOR}{index}")
             for mesh in collision.findall("geometry/mesh"):
                 uri = mesh.get("filename", "")
                 path = resolve_mesh_uri(uri, urdf_dir, arm.package_dirs)
@@ -495,6 +562,9 @@ def build_mujoco_model(
             actuator.armature = float(effects.armature[k])
     if contacts:
         _exclude_pairs(spec, arm, ignored_pairs)
+        for geom in spec.geoms:
+            geom.solref = [CONTACT_TIMECONST, 1.0]
+            geom.solimp = list(CONTACT_IMPEDANCE)
     try:
         model = spec.compile()
     except ValueError as error:
@@ -523,11 +593,17 @@ def build_mujoco_model(
         current_scale=scale,
         stripped_effort_limits=stripped,
         contact_pairs=_contact_pairs(model) if contacts else 0,
-        geom_links=tuple(
-            str(model.body(int(model.geom_bodyid[g])).name) for g in range(model.ngeom)
-        ),
+        geom_links=tuple(_geom_link(model, g) for g in range(model.ngeom)),
         effects=effects,
     )
+
+
+def _geom_link(model: Any, geom: int) -> str:
+    """The URDF link of a geom: from its name (:func:`_prepared_urdf`), else its body's."""
+    name = str(model.geom(geom).name)
+    if GEOM_NAME_SEPARATOR in name:
+        return name.rsplit(GEOM_NAME_SEPARATOR, 1)[0]
+    return str(model.body(int(model.geom_bodyid[geom])).name)
 
 
 def _moving_parent(body: Any, moving: set[str]) -> str:
