@@ -25,7 +25,11 @@ class WrappedController(Controller):
 
     def __init__(self, inner: SPIDController) -> None:
         self.inner = inner
-        self.parameter_names = inner.parameter_names
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """The inner controller's kinematic parameter names."""
+        return self.inner.parameter_names
 
     @property
     def target(self) -> np.ndarray:

@@ -55,17 +55,20 @@ def engine_plant(
     damping: np.ndarray,
     stops: JointStops | None,
     source: str | None = None,
-) -> Callable[[], RLEDPlant]:
+) -> Callable[[], RLEDPlant] | None:
     """The builder of the scenario's true plant, after checking its engine settings.
+
+    ``None`` for the Pinocchio plant: :meth:`ResolvedScenario.plant
+    <rled_control.scenario.resolution.ResolvedScenario.plant>` builds it from its own fields,
+    so a resolved scenario whose motors or damping are replaced
+    (``dataclasses.replace(resolved, actuators=...)``) simulates those.
 
     Raises:
         ConfigError: an engine setting the engine cannot take (module docstring), by path.
     """
-    from rled_control.plant.rled_plant import RLEDPlant
-
     section = scenario.plant
     if section is None or section.engine == "pinocchio":
-        return lambda: RLEDPlant(arm, actuators, damping, stops=stops)
+        return None
     from rled_control.plant.mujoco_model import MotorEffects, MuJoCoUnavailableError, import_mujoco
     from rled_control.plant.mujoco_plant import DEFAULT_TIMESTEP, MuJoCoPlant
 
