@@ -56,6 +56,16 @@ from typing import Any
 import numpy as np
 
 from rled_control.controllers.base import EstimateInfo
+from rled_control.controllers.desired_current.batch import evaluate_many
+from rled_control.controllers.desired_current.bounds import (
+    check_theta_J,
+    check_theta_K,
+    interior_box,
+    project_in_place,
+    project_state,
+    projected,
+)
+from rled_control.controllers.desired_current.step import evaluate
 from rled_control.controllers.desired_current.values import (
     TORQUE_ADAPTATIONS,
     DesiredCurrent,
@@ -70,14 +80,13 @@ from rled_control.controllers.parts.parameters import (
     sized,
     vector,
 )
-from rled_control.controllers.parts.projection import project_kinematic, project_positive
 from rled_control.controllers.parts.saturation import SaturationFunction, Tanh
 from rled_control.controllers.protocols import (
     KinematicRegressorLike,
     ProjectionBounds,
     StepOneGainsLike,
 )
-from rled_control.errors import InvalidParameterError, OutsideBoundsError
+from rled_control.errors import InvalidParameterError
 from rled_control.measurement import Measurement
 
 __all__ = [
@@ -213,35 +222,9 @@ class DesiredCurrentLaw:
             raise InvalidParameterError(
                 "theta_J", theta_J0.tolist(), f"must have {l} entries ({params})"
             )
-        outside = (theta_J0 < bounds.theta_J_min) | (theta_J0 > bounds.theta_J_max)
-        if np.any(outside):
-            names = [p for p, o in zip(self._parameter_names, outside, strict=True) if o]
-            index = int(np.flatnonzero(outside)[0])
-            below = bool(theta_J0[index] < bounds.theta_J_min[index])
-            raise OutsideBoundsError(
-                "theta_J",
-                theta_J0.tolist(),
-                f"initial estimate outside its projection bounds for {names}: "
-                f"[{bounds.theta_J_min.tolist()}, {bounds.theta_J_max.tolist()}]",
-                index=index,
-                entry=self._parameter_names[index],
-                entry_value=float(theta_J0[index]),
-                bound_name="theta_J_min" if below else "theta_J_max",
-                bound=float((bounds.theta_J_min if below else bounds.theta_J_max)[index]),
-            )
+        check_theta_J(theta_J0, bounds, self._parameter_names)
         theta_K0 = sized("theta_K", np.asarray(theta_K, dtype=float), n, joints)
-        if np.any(theta_K0 < bounds.theta_K_min):
-            index = int(np.flatnonzero(theta_K0 < bounds.theta_K_min)[0])
-            raise OutsideBoundsError(
-                "theta_K",
-                theta_K0.tolist(),
-                f"must be >= theta_K_min = {bounds.theta_K_min}",
-                index=index,
-                entry=None,
-                entry_value=float(theta_K0[index]),
-                bound_name="theta_K_min",
-                bound=float(bounds.theta_K_min),
-            )
+        check_theta_K(theta_K0, bounds)
         # (13c)'s gain: the paper's Lyapunov weight k_p/(θ̂_K L₂) of Δθ_K at θ̂_K(0)
         self._L_2_complete = self._L_2 * theta_K0 / self._k_p
         self._L_2_complete.setflags(write=False)
@@ -264,19 +247,10 @@ class DesiredCurrentLaw:
         self._s_and_prime = saturation.s_and_prime
         self._KvKI = np.hstack((np.diag(self._K_v), np.diag(self._K_I)))  # (n, 2n)
         self._neg_L_2 = -self._L_2
-        # Hot-path test "θ̂_J and θ̂_K strictly inside their bounds" as |θ̂ − mid| < half on the
-        # contiguous block [θ̂_J, θ̂_K], conservative (it may send an interior estimate
-        # through the exact projections, never the reverse): infinite bounds are replaced by
-        # finite surrogates 1e6 beyond the other bound (θ̂_K: [θ_K,min, θ_K,min + 2e6]).
-        lower = np.concatenate((self._theta_J_min, np.full(n, self._theta_K_min)))
-        upper = np.concatenate((self._theta_J_max, np.full(n, np.inf)))
-        other = np.where(np.isfinite(upper), upper, np.where(np.isfinite(lower), lower, 0.0))
-        lower_s = np.where(np.isfinite(lower), lower, other - 1e6)
-        other = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper, 0.0))
-        upper_s = np.where(np.isfinite(upper), upper, other + 2e6)
+        # Hot-path test "θ̂_J and θ̂_K strictly inside their bounds": |θ̂ − mid| < half on the
+        # contiguous block [θ̂_J, θ̂_K] (conservative; see interior_box)
         self._JK = slice(self._slices.theta_J.start, self._slices.theta_K.stop)
-        self._JK_mid = 0.5 * (lower_s + upper_s)
-        self._JK_half = 0.5 * (upper_s - lower_s) * (1.0 - 1e-12)
+        self._JK_mid, self._JK_half = interior_box(bounds, n)
         self._zero_l = np.zeros(l)
         self._zero_l.setflags(write=False)
         self._zero_n = np.zeros(n)
@@ -412,7 +386,8 @@ class DesiredCurrentLaw:
     ) -> DesiredCurrent:
         """Evaluate (9)-(15) at a measurement; write the head's rates into ``derivative``.
 
-        The hot path of a simulation (few NumPy calls, no validation). Without adaptation
+        The hot path of a simulation (few NumPy calls, no validation;
+        :func:`~rled_control.controllers.desired_current.step.evaluate`). Without adaptation
         every entry of ``derivative`` from θ̂_J's on is set to zero: the caller writes its own
         blocks after this call.
 
@@ -425,91 +400,7 @@ class DesiredCurrentLaw:
         Returns:
             :class:`DesiredCurrent`.
         """
-        n = self._n
-        n2 = 2 * n
-        sl = self._slices
-        q = measurement.q
-        qd = measurement.qd
-        theta_J = x[sl.theta_J]
-        theta_K = x[sl.theta_K]
-        # Near a bound (hot-path test), the estimate is the projection of the integrator's
-        # state onto the box: an ODE solver's step may cross a bound by its tolerance.
-        near_bound = bool(np.count_nonzero(np.abs(x[self._JK] - self._JK_mid) >= self._JK_half))
-        if near_bound:
-            theta_J = np.clip(theta_J, self._theta_J_min, self._theta_J_max)
-            theta_K = np.maximum(theta_K, self._theta_K_min)
-
-        error = measurement.X - self._target
-        s, s_prime = self._s_and_prime(error)  # s(e), s'(e)
-        J = self._jacobian(q, theta_J)  # Ĵ (m, n)
-        JTs = s.dot(J)  # Ĵᵀ s(e)   (s.dot(J) == J.T @ s)
-        barrier_curvature = None
-        if self._barrier is not None and self._barrier.inside_zone(q):
-            # extension: p = Ĵᵀ s(e) + ∇𝓑(q) replaces Ĵᵀ s(e) in (9)-(11), (13)
-            barrier = self._barrier.terms(q)
-            JTs = JTs + barrier.gradient
-            barrier_curvature = barrier.curvature
-
-        y = derivative[n:n2]  # ż = y  (9)
-        np.multiply(JTs, self._alpha, out=y)
-        y += qd  # y = q̇ + α Ĵᵀ s(e)  (11)
-        v_dot = derivative[:n]
-        np.multiply(self._Lambda, x[:n], out=v_dot)
-        np.subtract(y, v_dot, out=v_dot)  # v̇ = −Λ v + y  (10)
-
-        if self._adapt:
-            theta_J_dot = derivative[sl.theta_J]  # L₁ Y_Jᵀ s(e)  (12)
-            rate_J = s.dot(self._Y(q, qd))
-            if self._composite:  # − L₁ Y_hᵀ Γ ε,  ε = h(q, θ̂_J) − X
-                epsilon = self._position(q, theta_J) - measurement.X
-                rate_J -= (self._Gamma * epsilon).dot(self._Y_h(q))
-            np.multiply(self._L_1, rate_J, out=theta_J_dot)
-            theta_K_dot = derivative[sl.theta_K]  # −L₂ diag(q̇) Ĵᵀ s(e)  (13)
-            if not self._complete:  # (13c) needs I_d: below
-                np.multiply(self._neg_L_2, qd, out=theta_K_dot)
-                theta_K_dot *= JTs
-            # Φ₁ (14), Φ₂ (15): only needed when θ̂_J or θ̂_K touches a bound
-            if near_bound:
-                derivative[sl.theta_J] = project_kinematic(
-                    theta_J, theta_J_dot, self._theta_J_min, self._theta_J_max
-                )
-                if not self._complete:
-                    derivative[sl.theta_K] = project_positive(
-                        theta_K, theta_K_dot, self._theta_K_min
-                    )
-        else:
-            theta_J_dot = self._zero_l
-            theta_K_dot = self._zero_n
-            derivative[sl.theta_J.start :] = 0.0
-
-        # w = Ĵᵀ k_p s(e) + K_v v + K_I z,  I_d = −w / θ̂_K  (9)
-        w = self._KvKI.dot(x[:n2])
-        w += self._k_p * JTs
-        minus_inverse_K = np.divide(-1.0, theta_K)
-        I_d = np.multiply(w, minus_inverse_K)  # [A]
-        if self._complete:  # (13c): θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d
-            np.multiply(self._L_2_complete * y, I_d, out=theta_K_dot)
-            if near_bound:
-                derivative[sl.theta_K] = project_positive(theta_K, theta_K_dot, self._theta_K_min)
-        if not rate:
-            return DesiredCurrent(I_d, None, y, error)
-
-        # ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ Ĵ q̇) + K_v v̇ + K_I y,  with (v̇, y) = derivative[:2n]
-        J_dot = self._jacobian_dot(q, qd, theta_J, theta_J_dot)
-        w_dot = s.dot(J_dot)
-        w_dot += (s_prime * J.dot(qd)).dot(J)
-        if barrier_curvature is not None:  # d/dt ∇𝓑 = diag(∇²𝓑) q̇
-            w_dot += barrier_curvature * qd
-        w_dot *= self._k_p
-        w_dot += self._KvKI.dot(derivative[:n2])
-        # İ_d = −ẇ/θ̂_K + w θ̂̇_K/θ̂_K² = −(ẇ + I_d θ̂̇_K)/θ̂_K  [A/s]
-        if self._adapt:
-            I_d_dot = np.multiply(I_d, theta_K_dot)
-            I_d_dot += w_dot
-            I_d_dot *= minus_inverse_K
-        else:
-            I_d_dot = np.multiply(w_dot, minus_inverse_K)
-        return DesiredCurrent(I_d, I_d_dot, y, error)
+        return evaluate(self, measurement, x, derivative, rate)
 
     def evaluate_many(
         self,
@@ -534,59 +425,7 @@ class DesiredCurrentLaw:
             theta_K: θ̂_K (N, n), already projected. [N·m/A]
             rate: also compute İ_d.
         """
-        count = q.shape[0]
-        e = X - self._target
-        s = self._saturation.s(e)
-        s_prime = self._saturation.s_prime(e)
-        J = np.array([self._jacobian(q[i], theta_J[i]) for i in range(count)])
-        J = J.reshape(count, self._m, self._n)
-        JTs = np.einsum("kmn,km->kn", J, s)  # Ĵᵀ s(e)
-        barrier_rate = np.zeros_like(qd)
-        if self._barrier is not None:  # extension: p = Ĵᵀ s(e) + ∇𝓑(q)
-            barrier = self._barrier.terms(q)
-            JTs = JTs + barrier.gradient
-            barrier_rate = barrier.curvature * qd
-        y = qd + self._alpha * JTs  # (11)
-        v_dot = -self._Lambda * v + y  # (10)
-        if self._adapt:
-            Y = np.array([self._Y(q[i], qd[i]) for i in range(count)])
-            Y = Y.reshape(count, self._m, self._l)
-            raw_J = np.einsum("kml,km->kl", Y, s)  # Y_Jᵀ s(e)
-            if self._composite:  # − Y_hᵀ Γ ε, ε = h(q, θ̂_J) − X
-                believed = np.array([self._position(q[i], theta_J[i]) for i in range(count)])
-                epsilon = believed.reshape(X.shape) - X
-                Y_h = np.array([self._Y_h(q[i]) for i in range(count)])
-                Y_h = Y_h.reshape(count, self._m, self._l)
-                raw_J = raw_J - np.einsum("kml,km->kl", Y_h, self._Gamma * epsilon)
-            theta_J_dot = project_kinematic(  # (12), (14)
-                theta_J, self._L_1 * raw_J, self._theta_J_min, self._theta_J_max
-            )
-            if not self._complete:
-                theta_K_dot = project_positive(  # (13), (15)
-                    theta_K, -self._L_2 * qd * JTs, self._theta_K_min
-                )
-        else:
-            theta_J_dot = np.zeros((count, self._l))
-            theta_K_dot = np.zeros((count, self._n))
-        w = self._k_p * JTs + self._K_v * v + self._K_I * z
-        I_d = -w / theta_K  # (9)
-        if self._complete:  # (13c), (15)
-            theta_K_dot = project_positive(theta_K, self._L_2_complete * y * I_d, self._theta_K_min)
-        if not rate:
-            return DesiredCurrentBatch(e, I_d, None, y, v_dot, theta_J_dot, theta_K_dot)
-        J_dot = np.array(
-            [self._jacobian_dot(q[i], qd[i], theta_J[i], theta_J_dot[i]) for i in range(count)]
-        ).reshape(count, self._m, self._n)
-        e_dot_hat = np.einsum("kmn,kn->km", J, qd)  # Ĵ q̇
-        w_dot = (
-            self._k_p * np.einsum("kmn,km->kn", J_dot, s)
-            + self._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)
-            + self._k_p * barrier_rate
-            + self._K_v * v_dot
-            + self._K_I * y
-        )
-        I_d_dot = -w_dot / theta_K + w * theta_K_dot / theta_K**2
-        return DesiredCurrentBatch(e, I_d, I_d_dot, y, v_dot, theta_J_dot, theta_K_dot)
+        return evaluate_many(self, X, q, qd, v, z, theta_J, theta_K, rate)
 
     def projected(
         self,
@@ -596,12 +435,9 @@ class DesiredCurrentLaw:
         """θ̂_J and θ̂_K (any leading axes) projected onto their bounds, as the law uses them.
 
         An ODE solver may step the integrator's state past a bound by its tolerance; the
-        law then uses the projection.
+        law then uses the projection (:func:`~.desired_current.bounds.projected`).
         """
-        return (
-            np.clip(theta_J, self._theta_J_min, self._theta_J_max),
-            np.maximum(theta_K, self._theta_K_min),
-        )
+        return projected(theta_J, theta_K, self._bounds)
 
     def project_state(
         self,
@@ -614,60 +450,15 @@ class DesiredCurrentLaw:
 
         With ``rate`` (the state's derivative), an estimate less than ``atol + rtol·|bound|``
         inside a bound whose rate pushes it out through the bound is moved onto it as well
-        (why: :meth:`rled_control.controllers.base.Controller.project_state`).
+        (why: :meth:`rled_control.controllers.base.Controller.project_state`;
+        :func:`~.desired_current.bounds.project_state`).
         """
-        sl = self._slices
-        theta_J = state[sl.theta_J]
-        theta_K = state[sl.theta_K]
-        inside = (
-            np.all(theta_J >= self._theta_J_min)
-            and np.all(theta_J <= self._theta_J_max)
-            and np.all(theta_K >= self._theta_K_min)
-        )
-        lower_K = np.broadcast_to(self._theta_K_min, theta_K.shape)
-        rate_J = np.zeros_like(theta_J) if rate is None else rate[sl.theta_J]
-        rate_K = np.zeros_like(theta_K) if rate is None else rate[sl.theta_K]
-        rising = _about_to_cross(theta_J, rate_J, self._theta_J_max, 1.0, rtol, atol)
-        falling = _about_to_cross(theta_J, rate_J, self._theta_J_min, -1.0, rtol, atol)
-        falling_K = _about_to_cross(theta_K, rate_K, lower_K, -1.0, rtol, atol)
-        near = bool(rising.any() or falling.any() or falling_K.any())
-        if inside and not near:
-            return state
-        projected = np.array(state, dtype=float)
-        self.project_in_place(projected)
-        projected_J = projected[sl.theta_J]
-        projected_J[rising] = self._theta_J_max[rising]
-        projected_J[falling] = self._theta_J_min[falling]
-        projected[sl.theta_K][falling_K] = lower_K[falling_K]
-        return projected
+        return project_state(state, self._slices, self._bounds, rate, rtol, atol)
 
     def project_in_place(self, state: np.ndarray) -> None:
         """Clip θ̂_J into [θ_min, θ_max] and θ̂_K to ≥ theta_K_min in a state vector.
 
-        The discrete counterpart of (14)-(15) after a forward-Euler step.
+        The discrete counterpart of (14)-(15) after a forward-Euler step
+        (:func:`~.desired_current.bounds.project_in_place`).
         """
-        sl = self._slices
-        theta_J = state[sl.theta_J]
-        np.minimum(theta_J, self._theta_J_max, out=theta_J)
-        np.maximum(theta_J, self._theta_J_min, out=theta_J)
-        theta_K = state[sl.theta_K]
-        np.maximum(theta_K, self._theta_K_min, out=theta_K)
-
-
-def _about_to_cross(
-    theta: np.ndarray,
-    rate: np.ndarray,
-    bound: np.ndarray,
-    side: float,
-    rtol: float,
-    atol: float,
-) -> np.ndarray:
-    """Estimates inside a finite bound by at most ``atol + rtol·|bound|``, pushed out through it.
-
-    ``side`` is +1 for an upper bound, −1 for a lower one; a zero ``rate`` pushes nothing.
-    """
-    bound = np.asarray(bound, dtype=float)
-    finite = np.isfinite(bound)
-    band = atol + rtol * np.abs(np.where(finite, bound, 0.0))
-    gap = side * (np.where(finite, bound, 0.0) - theta)  # > 0 inside
-    return np.asarray(finite & (gap > 0.0) & (gap <= band) & (side * rate > 0.0))
+        project_in_place(state, self._slices, self._bounds)

@@ -1,0 +1,108 @@
+r"""Step 1, (9)-(15), on a batch of N samples, written plainly: the batch form of the law.
+
+:meth:`DesiredCurrentLaw.evaluate_many
+<rled_control.controllers.desired_current.law.DesiredCurrentLaw.evaluate_many>` delegates
+here. The step form (:mod:`~rled_control.controllers.desired_current.step`) is optimised for
+one sample; this one is written equation by equation over a leading batch axis, and records
+the outputs of a continuous-time run in one pass. The two are checked
+against each other and against the plain reference
+(:mod:`rled_control.controllers.desired_current.reference`); the compiled kernel is a third
+form (``tests/test_spid_reference.py`` compares them to the bit, so the order of the
+arithmetic below is part of the contract).
+
+It reads the law's own sized gains, bounds and regressor shortcuts (the attributes its
+constructor validated): it is the law's batch method, kept in its own module.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from rled_control.controllers.desired_current.values import DesiredCurrentBatch
+from rled_control.controllers.parts.projection import project_kinematic, project_positive
+
+if TYPE_CHECKING:
+    from rled_control.controllers.desired_current.law import DesiredCurrentLaw
+
+__all__ = ["evaluate_many"]
+
+
+def evaluate_many(
+    law: DesiredCurrentLaw,
+    X: np.ndarray,  # noqa: N803 (paper symbol)
+    q: np.ndarray,
+    qd: np.ndarray,
+    v: np.ndarray,
+    z: np.ndarray,
+    theta_J: np.ndarray,
+    theta_K: np.ndarray,
+    rate: bool = True,
+) -> DesiredCurrentBatch:
+    """The law of :meth:`DesiredCurrentLaw.evaluate` on a batch of N samples, written plainly.
+
+    Args:
+        law: the step-1 law (its gains, target, saturation, barrier, bounds, regressor).
+        X: task positions (N, m). [m]
+        q: joint positions (N, n).
+        qd: joint velocities (N, n).
+        v: filter states (N, n).
+        z: integrals (N, n).
+        theta_J: θ̂_J (N, l), already projected onto its bounds. [m]
+        theta_K: θ̂_K (N, n), already projected. [N·m/A]
+        rate: also compute İ_d.
+    """
+    count = q.shape[0]
+    e = X - law._target
+    s = law._saturation.s(e)
+    s_prime = law._saturation.s_prime(e)
+    J = np.array([law._jacobian(q[i], theta_J[i]) for i in range(count)])
+    J = J.reshape(count, law._m, law._n)
+    JTs = np.einsum("kmn,km->kn", J, s)  # Ĵᵀ s(e)
+    barrier_rate = np.zeros_like(qd)
+    if law._barrier is not None:  # extension: p = Ĵᵀ s(e) + ∇𝓑(q)
+        barrier = law._barrier.terms(q)
+        JTs = JTs + barrier.gradient
+        barrier_rate = barrier.curvature * qd
+    y = qd + law._alpha * JTs  # (11)
+    v_dot = -law._Lambda * v + y  # (10)
+    if law._adapt:
+        Y = np.array([law._Y(q[i], qd[i]) for i in range(count)])
+        Y = Y.reshape(count, law._m, law._l)
+        raw_J = np.einsum("kml,km->kl", Y, s)  # Y_Jᵀ s(e)
+        if law._composite:  # − Y_hᵀ Γ ε, ε = h(q, θ̂_J) − X
+            believed = np.array([law._position(q[i], theta_J[i]) for i in range(count)])
+            epsilon = believed.reshape(X.shape) - X
+            Y_h = np.array([law._Y_h(q[i]) for i in range(count)])
+            Y_h = Y_h.reshape(count, law._m, law._l)
+            raw_J = raw_J - np.einsum("kml,km->kl", Y_h, law._Gamma * epsilon)
+        theta_J_dot = project_kinematic(  # (12), (14)
+            theta_J, law._L_1 * raw_J, law._theta_J_min, law._theta_J_max
+        )
+        if not law._complete:
+            theta_K_dot = project_positive(  # (13), (15)
+                theta_K, -law._L_2 * qd * JTs, law._theta_K_min
+            )
+    else:
+        theta_J_dot = np.zeros((count, law._l))
+        theta_K_dot = np.zeros((count, law._n))
+    w = law._k_p * JTs + law._K_v * v + law._K_I * z
+    I_d = -w / theta_K  # (9)
+    if law._complete:  # (13c), (15)
+        theta_K_dot = project_positive(theta_K, law._L_2_complete * y * I_d, law._theta_K_min)
+    if not rate:
+        return DesiredCurrentBatch(e, I_d, None, y, v_dot, theta_J_dot, theta_K_dot)
+    J_dot = np.array(
+        [law._jacobian_dot(q[i], qd[i], theta_J[i], theta_J_dot[i]) for i in range(count)]
+    ).reshape(count, law._m, law._n)
+    e_dot_hat = np.einsum("kmn,kn->km", J, qd)  # Ĵ q̇
+    w_dot = (
+        law._k_p * np.einsum("kmn,km->kn", J_dot, s)
+        + law._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)
+        + law._k_p * barrier_rate
+        + law._K_v * v_dot
+        + law._K_I * y
+    )
+    I_d_dot = -w_dot / theta_K + w * theta_K_dot / theta_K**2
+    return DesiredCurrentBatch(e, I_d, I_d_dot, y, v_dot, theta_J_dot, theta_K_dot)
