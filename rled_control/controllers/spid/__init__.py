@@ -3,8 +3,10 @@
 * :mod:`~rled_control.controllers.spid.values` — :class:`SPIDGains` (the gain list, declared
   once: :data:`SPID_GAINS`), :class:`SPIDEstimates`, :class:`SPIDBounds`;
 * :mod:`~rled_control.controllers.spid.state` — :class:`SPIDState`, :class:`SPIDOutput`, the
-  estimates' descriptions;
-* :mod:`~rled_control.controllers.spid.law` — :class:`SPIDController` (step and batch forms);
+  state's layout and unpacking, the estimates' descriptions;
+* :mod:`~rled_control.controllers.spid.law` — :class:`SPIDController`, the public face, whose
+  methods delegate to :mod:`~rled_control.controllers.spid.step` (the step form, the hot path)
+  and :mod:`~rled_control.controllers.spid.batch` (the batch form);
 * :mod:`~rled_control.controllers.spid.reference` — the law written plainly, the oracle;
 * :mod:`~rled_control.controllers.spid.config` — its scenario section and ``ControllerType``.
 """

@@ -71,12 +71,16 @@ from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.parts.parameters import sized as _sized
 from rled_control.controllers.parts.saturation import SaturationFunction
 from rled_control.controllers.protocols import KinematicRegressorLike
+from rled_control.controllers.spid.batch import evaluate_many, prediction_error_many
 from rled_control.controllers.spid.state import (
     SPIDOutput,
     SPIDState,
-    StateSlices,
     spid_estimate_info,
+    spid_slices,
+    unpack_state,
+    unpack_state_many,
 )
+from rled_control.controllers.spid.step import step
 from rled_control.controllers.spid.values import SPIDBounds, SPIDEstimates, SPIDGains
 from rled_control.errors import InvalidParameterError
 from rled_control.measurement import Measurement
@@ -188,19 +192,7 @@ class SPIDController(Controller):
         )
         self._initial_state = np.concatenate(blocks)
         self._initial_state.setflags(write=False)
-        head = self._desired.slices
-        edges = np.cumsum([head.size] + [b.size for b in blocks[1:]]).tolist()
-        actuator = {
-            name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields[4:])
-        }
-        self._slices = StateSlices(
-            v=head.v,
-            z=head.z,
-            theta_J=head.theta_J,
-            theta_K=head.theta_K,
-            size=edges[-1],
-            **actuator,
-        )
+        self._slices = spid_slices(self._desired.slices, n)
         self._jacobian = regressor.jacobian
         self._state_shape = (self._slices.size,)
         self._signs_4 = np.array([1.0, 1.0, 1.0, -1.0])  # u = L̂İ_d + R̂I_d + K̂_E q̇ − K̂'_N y
@@ -368,22 +360,7 @@ class SPIDController(Controller):
         Raises:
             InvalidParameterError: wrong shape.
         """
-        x = np.asarray(state, dtype=float)
-        if x.shape != (self._slices.size,):
-            raise InvalidParameterError(
-                "state", state, f"controller state must have shape ({self._slices.size},)"
-            )
-        sl = self._slices
-        return SPIDState(
-            x[sl.v],
-            x[sl.z],
-            x[sl.theta_J],
-            x[sl.theta_K],
-            x[sl.theta_L],
-            x[sl.theta_R],
-            x[sl.theta_KE],
-            x[sl.theta_KN_prime],
-        )
+        return unpack_state(self._slices, state)
 
     def step(self, measurement: Measurement, state: np.ndarray) -> SPIDOutput:
         """Evaluate eqs. (9)-(15) and (36)-(40) on a measurement and the controller state.
@@ -404,32 +381,7 @@ class SPIDController(Controller):
         Raises:
             InvalidParameterError: ``state`` has the wrong shape.
         """
-        x = state
-        if x.shape != self._state_shape:
-            raise InvalidParameterError(
-                "state", state, f"controller state must have shape {self._state_shape}"
-            )
-        n = self._n
-        # step 1, (9)-(15): I_d, İ_d, y and the rates of v, z, θ̂_J, θ̂_K (into derivative)
-        derivative = np.empty(self._slices.size)
-        step_one = self._desired.evaluate(measurement, x, derivative)
-        signals = np.empty((4, n))  # rows İ_d, I_d, q̇, y: the regressors of (36)-(40)
-        signals[0] = step_one.desired_current_rate
-        signals[1] = step_one.desired_current
-        signals[2] = measurement.qd
-        signals[3] = step_one.y
-        I_d = signals[1]
-
-        I_tilde = measurement.I - I_d  # Ĩ [A]
-        # u = L̂ İ_d + R̂ I_d + K̂_E q̇ − diag(y) θ̂_K'N − K_D Ĩ  (36) [V]
-        u = self._signs_4.dot(x[self._actuator_start :].reshape(4, n) * signals)
-        u -= self._K_D * I_tilde
-        if self._adapt:
-            # (37)-(40): rates = (−L_L, −L_R, −L_E, +L_N) ⊙ (İ_d, I_d, q̇, y) ⊙ Ĩ
-            rates = derivative[self._actuator_start :].reshape(4, n)
-            np.multiply(signals, I_tilde, out=rates)
-            rates *= self._actuator_gains
-        return SPIDOutput(u, derivative, I_d, signals[0], step_one.error, step_one.y)
+        return step(self, measurement, state)
 
     def evaluate_many(
         self,
@@ -454,59 +406,11 @@ class SPIDController(Controller):
         Returns:
             :class:`SPIDOutput` with a leading batch axis on every field.
         """
-        X = np.asarray(X, dtype=float)
-        q = np.asarray(q, dtype=float)
-        qd = np.asarray(qd, dtype=float)
-        current = np.asarray(I, dtype=float)
-        x = np.asarray(states, dtype=float)
-        if x.ndim != 2 or x.shape[1] != self.state_size:
-            raise InvalidParameterError(
-                "states", x.shape, f"must have shape (N, {self.state_size})"
-            )
-        blocks = self.estimates_many(x)
-        batch = self._desired.evaluate_many(  # step 1, (9)-(15)
-            X, q, qd, blocks.v, blocks.z, blocks.theta_J, blocks.theta_K
-        )
-        e, I_d, I_d_dot, y = batch.error, batch.desired_current, batch.desired_current_rate, batch.y
-        if I_d_dot is None:  # rate=True (the default) always gives it
-            raise RuntimeError("the desired-current step returned no rate")
-        count = x.shape[0]
-        I_tilde = current - I_d
-        u = (  # (36)
-            blocks.theta_L * I_d_dot
-            + blocks.theta_R * I_d
-            + blocks.theta_KE * qd
-            - self._K_D * I_tilde
-            - y * blocks.theta_KN_prime
-        )
-        if self._adapt:
-            rates = [
-                -self._L_L * I_d_dot * I_tilde,  # (37)
-                -self._L_R * I_d * I_tilde,  # (38)
-                -self._L_E * qd * I_tilde,  # (39)
-                self._L_N * y * I_tilde,  # (40)
-            ]
-        else:
-            rates = [np.zeros((count, self._n))] * 4
-        derivative = np.concatenate(
-            (batch.v_dot, y, batch.theta_J_dot, batch.theta_K_dot, *rates), axis=1
-        )
-        return SPIDOutput(u, derivative, I_d, I_d_dot, e, y)
+        return evaluate_many(self, X, q, qd, I, states)
 
     def unpack_state_many(self, states: np.ndarray) -> SPIDState:
         """Split a batch of states (N, state_size) into (N, ·) views of the blocks."""
-        sl = self._slices
-        x = np.asarray(states, dtype=float)
-        return SPIDState(
-            x[:, sl.v],
-            x[:, sl.z],
-            x[:, sl.theta_J],
-            x[:, sl.theta_K],
-            x[:, sl.theta_L],
-            x[:, sl.theta_R],
-            x[:, sl.theta_KE],
-            x[:, sl.theta_KN_prime],
-        )
+        return unpack_state_many(self._slices, states)
 
     def estimates_many(self, states: np.ndarray) -> SPIDState:
         """The estimates the controller uses, for a batch of states (N, state_size).
@@ -556,12 +460,7 @@ class SPIDController(Controller):
         Returns:
             ε (N, m). [m]
         """
-        X = np.asarray(X, dtype=float)
-        q = np.asarray(q, dtype=float)
-        theta = np.clip(np.asarray(theta_J, dtype=float), self._theta_J_min, self._theta_J_max)
-        position = self._regressor.position
-        believed = np.array([position(q[i], theta[i]) for i in range(len(theta))])
-        return believed.reshape(X.shape) - X
+        return prediction_error_many(self._regressor, self._bounds, X, q, theta_J)
 
     def project_state(
         self,

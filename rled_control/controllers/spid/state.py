@@ -1,4 +1,10 @@
-"""The SP-ID controller's state and output: named blocks, and its estimates' descriptions."""
+"""The SP-ID controller's state and output: named blocks, their layout, and the estimates.
+
+:class:`SPIDState` and :class:`SPIDOutput` (named arrays), :class:`StateSlices` and
+:func:`spid_slices` (where each block lies in the state vector), :func:`unpack_state` and
+:func:`unpack_state_many` (a state, a batch of states, split into views of its blocks), and
+:func:`spid_estimate_info` (the estimates as the record describes them).
+"""
 
 from __future__ import annotations
 
@@ -9,9 +15,19 @@ import numpy as np
 
 from rled_control.controllers.base import EstimateInfo, TrueQuantity
 from rled_control.controllers.desired_current.law import step_one_estimate_info
+from rled_control.controllers.desired_current.values import StepOneSlices
 from rled_control.controllers.spid.values import SPIDBounds
+from rled_control.errors import InvalidParameterError
 
-__all__ = ["SPIDOutput", "SPIDState", "StateSlices", "spid_estimate_info"]
+__all__ = [
+    "SPIDOutput",
+    "SPIDState",
+    "StateSlices",
+    "spid_estimate_info",
+    "spid_slices",
+    "unpack_state",
+    "unpack_state_many",
+]
 
 
 class SPIDState(NamedTuple):
@@ -106,3 +122,65 @@ class StateSlices:
     theta_KE: slice
     theta_KN_prime: slice
     size: int
+
+
+def spid_slices(head: StepOneSlices, n: int) -> StateSlices:
+    """The layout of the state: step 1's head ``[v, z, θ̂_J, θ̂_K]``, then the actuator blocks.
+
+    The actuator blocks θ̂_L, θ̂_R, θ̂_KE, θ̂_K'N follow the head, n entries each, in the
+    order of :class:`SPIDState`.
+
+    Args:
+        head: where step 1's blocks lie (the desired-current law's slices).
+        n: number of joints.
+    """
+    edges = np.cumsum([head.size] + [n] * 4).tolist()
+    actuator = {name: slice(edges[i], edges[i + 1]) for i, name in enumerate(SPIDState._fields[4:])}
+    return StateSlices(
+        v=head.v,
+        z=head.z,
+        theta_J=head.theta_J,
+        theta_K=head.theta_K,
+        size=edges[-1],
+        **actuator,
+    )
+
+
+def unpack_state(slices: StateSlices, state: np.ndarray) -> SPIDState:
+    """Split a controller state (state_size,) into views of its blocks at ``slices``.
+
+    Raises:
+        InvalidParameterError: wrong shape.
+    """
+    x = np.asarray(state, dtype=float)
+    if x.shape != (slices.size,):
+        raise InvalidParameterError(
+            "state", state, f"controller state must have shape ({slices.size},)"
+        )
+    sl = slices
+    return SPIDState(
+        x[sl.v],
+        x[sl.z],
+        x[sl.theta_J],
+        x[sl.theta_K],
+        x[sl.theta_L],
+        x[sl.theta_R],
+        x[sl.theta_KE],
+        x[sl.theta_KN_prime],
+    )
+
+
+def unpack_state_many(slices: StateSlices, states: np.ndarray) -> SPIDState:
+    """Split a batch of states (N, state_size) into (N, ·) views of the blocks at ``slices``."""
+    sl = slices
+    x = np.asarray(states, dtype=float)
+    return SPIDState(
+        x[:, sl.v],
+        x[:, sl.z],
+        x[:, sl.theta_J],
+        x[:, sl.theta_K],
+        x[:, sl.theta_L],
+        x[:, sl.theta_R],
+        x[:, sl.theta_KE],
+        x[:, sl.theta_KN_prime],
+    )
