@@ -7,8 +7,7 @@ Whatever the kernel does not implement is refused with the reason, by
 (:mod:`rled_control.compiled.selection`), never computing something else:
 
 * the plant must be an :class:`~rled_control.plant.rled_plant.RLEDPlant` (not a subclass), its
-methods
-  not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF chain
+  methods not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF chain
   (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
   :class:`~rled_control.controllers.spid.law.SPIDController` with the settings, gains (the
