@@ -72,7 +72,18 @@ myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 
 # --- HTML
-html_theme = "furo"
+# alabaster, Sphinx's own theme: Furo rendered the whole navigation tree (160 pages) into every
+# page and took 154 s against 45 s for the same build (about.md)
+html_theme = "alabaster"
+html_theme_options = {
+    "description": "SP-ID control of RLED arms",
+    "fixed_sidebar": True,
+    "sidebar_collapse": True,
+    "show_relbars": True,
+    "page_width": "1180px",
+    "sidebar_width": "260px",
+}
+html_sidebars = {"**": ["about.html", "searchfield.html", "navigation.html", "relations.html"]}
 html_title = f"rled-control {release}"
 html_static_path = ["_static"]
 html_show_sourcelink = False

@@ -135,3 +135,20 @@ def test_home_page_equation_and_navigation(browser: Any, site: Path) -> None:  #
         assert not home.aborted, f"requests outside the site: {home.aborted}"
     finally:
         home.context.close()
+
+
+def test_tutorial_page_joins_the_navigation_when_its_file_exists(tmp_path: Path) -> None:
+    """``docs/your_controller.md`` is listed with the notebooks if, and only if, it exists."""
+    extension = _extension()
+    notebooks, srcdir = tmp_path / "notebooks", tmp_path / "docs"
+    notebooks.mkdir()
+    srcdir.mkdir()
+    (notebooks / "05_your_controller.ipynb").write_text("{}")
+    folder = srcdir / "_generated" / "notebooks"
+    assert extension.copy_notebooks(notebooks, folder, srcdir) == ["05_your_controller"]
+    without = (folder.parent / "tutorials.md").read_text()
+    assert "notebooks/05_your_controller" in without and "/your_controller\n" not in without
+    (srcdir / "your_controller.md").write_text("# Write your own controller\n")
+    extension.copy_notebooks(notebooks, folder, srcdir)
+    listed = (folder.parent / "tutorials.md").read_text()
+    assert listed.index("/your_controller\n") < listed.index("notebooks/05_your_controller")
