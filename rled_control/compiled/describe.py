@@ -9,8 +9,8 @@ the run falls back to the Python path and says why (:mod:`rled_control.compiled.
 never computing something else:
 
 * the plant must be an :class:`~rled_control.plant.rled_plant.RLEDPlant` (not a subclass), its
-  methods not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF
-  chain (revolute, continuous, prismatic; aligned or not);
+  methods not replaced on the instance, its joints of the kinds Pinocchio builds from a URDF chain
+  (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
   :class:`~rled_control.controllers.spid.law.SPIDController` with the settings, gains (the
   composite term's Γ among them), saturations and barrier it knows), its methods not
