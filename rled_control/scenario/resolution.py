@@ -281,7 +281,12 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     from rled_control.scenario.engine import engine_plant
 
     plant = engine_plant(scenario, arm, actuators, damping, stops, source)
-    inputs = _inputs(entry, regressor, target, plant)
+    inputs = _inputs(
+        entry,
+        regressor,
+        target,
+        plant if plant is not None else lambda: RLEDPlant(arm, actuators, damping, stops=stops),
+    )
     settings = entry.resolve(scenario.controller, check.within("controller", inputs))
     return ResolvedScenario(
         scenario=scenario,
