@@ -56,30 +56,8 @@ So :math:`c_0 = c_0' + \beta/2` and :math:`c_1 = \beta/2`. The joint-limit barri
 extension of the law) is not part of the paper's conditions and is left out. With the
 composite term (Γ > 0), the constants of (25) are those of law (12) (:math:`\dot{\hat\theta}_J`
 in :math:`\dot{\hat J}` from :math:`L_1 Y_J^T s` alone, as in the paper), and the composite part
-of :math:`\dot{\hat\theta}_J`, :math:`-L_1 Y_h^T\Gamma\varepsilon` with
-:math:`\varepsilon = h(q, \hat\theta_J) - h(q)`, is bounded apart (docs/DESIGN.md sections 5
-and 11). It adds to T the term
-
-.. math::
-
-    T_\Gamma = s^T \frac{\partial\hat J}{\partial\theta_J}[L_1 Y_h^T\Gamma\varepsilon]\, M\dot q
-             = \eta^T N(q)\,\dot q, \qquad \eta = \Gamma^{1/2}\varepsilon, \qquad
-    N(q) = \Gamma^{1/2} Y_h(q)\, L_1\, B_s(q),
-
-where the rows of :math:`B_s` are :math:`s^T (\partial\hat J/\partial\theta_k) M(q)` (Ĵ is
-affine in θ̂_J, so N depends on q only), hence :math:`|T_\Gamma| \le c_\Gamma \|\dot q\|\|\eta\|`
-with :math:`c_\Gamma = \sup_q \|N(q)\|_2` (:func:`composite_cross_gain`; for θ_J inside the box
-every direction of η in the range of :math:`\Gamma^{1/2}Y_h` is reached by some θ̂_J, so this is
-the supremum over θ̂_J and q̇ too; inside the box, Φ₁ = I, as for the other constants). W₁
-holds :math:`\alpha T_\Gamma` beside the composite term's :math:`k_p\varepsilon^T\Gamma\varepsilon`,
-and Young's inequality splits it between that and the (33) part
-:math:`(\lambda_{\min}[B] - \alpha c_0)\|\dot q\|^2`; a split exists iff
-
-.. math::
-
-    4 k_p (\lambda_{\min}[B] - \alpha c_0) - \alpha^2 c_\Gamma^2 > 0. \qquad (33c)
-
-(33c) is reported only when Γ > 0 (at Γ = 0, :math:`T_\Gamma \equiv 0`).
+of :math:`\dot{\hat\theta}_J` is bounded apart by the condition (33c), reported only when
+Γ > 0 (:mod:`rled_control.analysis.composite_condition`).
 
 **Every supremum here is a sample maximum, a lower bound of the supremum the condition
 needs**: the margins are optimistic. :attr:`SufficientConditions.values` keeps every sample's
@@ -91,12 +69,19 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rled_control.analysis.composite_condition import composite_condition, composite_cross_gain
+from rled_control.analysis.condition_values import (
+    Condition,
+    ConditionConstants,
+    ConditionSample,
+    SampleValues,
+    SufficientConditions,
+)
 from rled_control.controllers.desired_current.law import DesiredCurrentLaw
 from rled_control.controllers.parts.projection import project_kinematic
 from rled_control.errors import InvalidParameterError
@@ -127,133 +112,6 @@ SAMPLE_COUNT = 512
 MAX_VERTICES = 256
 #: |Ĵ g| below this fraction of |g|·|Ĵ| counts as zero in (24) [-].
 GRAVITY_ZERO = 1e-12
-
-
-@dataclass(frozen=True)
-class ConditionSample:
-    """The sets the constants were estimated over (the report prints them).
-
-    Attributes:
-        count: number of sampled configurations (and of (24)-(25) samples).
-        seed: the seed of the draws.
-        joint_ranges: the configuration box, ``(lower, upper)`` per joint. [rad or m]
-        theta_J_ranges: θ̂_J's box ``(lower, upper)`` per parameter, or its one value when
-            the law does not adapt it (lower = upper). [m]
-        vertices: number of θ̂_J vertices evaluated for (20) at each configuration.
-        all_vertices: whether those are all 2^l vertices.
-        theta_K: the θ̂_K used (its initial value). [N·m/A]
-        speed_bound: ω_j, the joint-speed bound. [rad/s or m/s]
-        speed_source: where it comes from (``"URDF velocity limits"`` or ``"given"``).
-    """
-
-    count: int
-    seed: int
-    joint_ranges: tuple[tuple[float, float], ...]
-    theta_J_ranges: tuple[tuple[float, float], ...]
-    vertices: int
-    all_vertices: bool
-    theta_K: tuple[float, ...]
-    speed_bound: tuple[float, ...]
-    speed_source: str
-
-
-@dataclass(frozen=True)
-class ConditionConstants:
-    """The sampled estimates of the paper's constants (module docstring).
-
-    Attributes:
-        c_hat: ĉ of (16), inf S(e)/s(e)².
-        lambda_m: λ_m of (20).
-        k_0: k_0 of (24) (``-inf`` under gravity).
-        k_0_reason: why k_0 is what it is, in one sentence.
-        c_0_quadratic: c_0', the part of c_0 from −ṡᵀĴMq̇.
-        beta: β, the bound of the terms with a factor s.
-        c_0: c_0 = c_0' + β/2 of (25).
-        c_1: c_1 = β/2 of (25).
-        damping_min: λ_min[B] of the true damping. [N·m·s/rad]
-        c_Gamma: c_Γ of (33c), sup_q ‖Γ^½ Y_h L₁ B_s‖₂, the bound of the composite part of
-            dĴ/dt (0 when Γ = 0).
-    """
-
-    c_hat: float
-    lambda_m: float
-    k_0: float
-    k_0_reason: str
-    c_0_quadratic: float
-    beta: float
-    c_0: float
-    c_1: float
-    damping_min: float
-    c_Gamma: float = 0.0
-
-
-@dataclass(frozen=True)
-class Condition:
-    """One of the paper's conditions with its margin (the left side, which must be > 0).
-
-    Attributes:
-        equation: its number, e.g. ``"20"``.
-        statement: the inequality, e.g. ``"½ k_p ĉ − α² λ_m > 0"``.
-        margin: the left side's value (negative: failed).
-        holds: margin > 0.
-    """
-
-    equation: str
-    statement: str
-    margin: float
-
-    @property
-    def holds(self) -> bool:
-        """Whether the margin is positive."""
-        return bool(self.margin > 0.0)
-
-
-class SampleValues(NamedTuple):
-    """Every sample's point and value, for the local refinement of the suprema.
-
-    Attributes:
-        configurations: the sampled q (N, n).
-        lambda_values: max over the vertices of λ_max[Ĵ M Ĵᵀ] at each q (N,).
-        lambda_vertices: the vertex θ̂_J that gave it (N, l).
-        thetas: the θ̂_J drawn for (24)-(25) (N, l).
-        speeds: the q̇ drawn for (25) (N, n).
-        c_0_ratios: −T_0/‖q̇‖² (N,).
-        beta_ratios: −T_1/(‖s‖‖q̇‖) (N,) (``nan`` where s = 0).
-        composite_gains: ‖N(q)‖₂ of (33c) at each q (N,), ``None`` when Γ = 0.
-    """
-
-    configurations: np.ndarray
-    lambda_values: np.ndarray
-    lambda_vertices: np.ndarray
-    thetas: np.ndarray
-    speeds: np.ndarray
-    c_0_ratios: np.ndarray
-    beta_ratios: np.ndarray
-    composite_gains: np.ndarray | None = None
-
-
-@dataclass(frozen=True)
-class SufficientConditions:
-    """The conditions (20), (33), (34) for a step-1 law's gains, and what they were built from.
-
-    Attributes:
-        conditions: (20), (33), (34), and (33c) when Γ > 0.
-        constants: the sampled constants.
-        sample: the sets sampled.
-        gains: k_p and α used.
-        values: every sample's point and value (``None`` if not kept).
-    """
-
-    conditions: tuple[Condition, ...]
-    constants: ConditionConstants
-    sample: ConditionSample
-    gains: dict[str, float]
-    values: SampleValues | None = None
-
-    @property
-    def hold(self) -> bool:
-        """Whether every condition holds on the sample."""
-        return all(condition.holds for condition in self.conditions)
 
 
 def saturation_constant(saturation: SaturationFunction) -> float:
@@ -531,45 +389,6 @@ def dissipation_terms(
         extra = regressor.jacobian_dot(q, np.zeros_like(qd), theta, own - theta_dot)
         composite = -float(s @ extra @ mass @ qd)
     return DissipationTerms(quadratic, rest, np.asarray(s), composite)
-
-
-def composite_cross_gain(plant: RLEDPlant, law: DesiredCurrentLaw, q: np.ndarray) -> float:
-    """‖N(q)‖₂ = ‖Γ^½ Y_h(q) L₁ B_s(q)‖₂ of (33c) (module docstring); 0 when Γ = 0.
-
-    The rows of B_s are sᵀ (∂Ĵ/∂θ_k) M(q), s = s(e) at the true tip, so that the composite
-    part of −sᵀ (dĴ/dt) M q̇ is (Γ^½ ε)ᵀ N(q) q̇ inside θ̂_J's box.
-
-    Args:
-        plant: the true plant (M and the true tip).
-        law: the step-1 law (Ĵ, Y_h, Γ, L₁, s, X_d).
-        q: joint positions (n,).
-    """
-    if not law.composite:
-        return 0.0
-    arm, regressor = plant.arm, law.regressor
-    gains = law.gains()
-    assert gains.L_1 is not None  # a composite law adapts
-    s = law.saturation.s(arm.position(q) - law.target)
-    mass = arm.mass_matrix(q)
-    zero_speed, theta = np.zeros(arm.n), law.initial_head[law.slices.theta_J]
-    unit = np.eye(regressor.l)
-    # ∂Ĵ/∂θ_k = the θ-part of dĴ/dt along θ̂̇ = e_k (Ĵ is affine in θ̂_J)
-    rows = np.array(
-        [s @ regressor.jacobian_dot(q, zero_speed, theta, unit[k]) @ mass for k in range(len(unit))]
-    )
-    matrix = np.sqrt(np.asarray(gains.Gamma))[:, None] * (regressor.Y_h(q) * gains.L_1) @ rows
-    return float(np.linalg.norm(matrix, 2))
-
-
-def composite_condition(
-    k_p: float, alpha: float, damping_min: float, c_0: float, c_Gamma: float
-) -> Condition:
-    """(33c): 4 k_p (λ_min[B] − α c_0) − α² c_Γ² > 0 (module docstring)."""
-    return Condition(
-        "33c",
-        "4 k_p (λ_min[B] − α c_0) − α² c_Γ² > 0",
-        4.0 * k_p * (damping_min - alpha * c_0) - alpha**2 * c_Gamma**2,
-    )
 
 
 def _product_margin(k_0: float, k_p: float, c_1: float) -> float:

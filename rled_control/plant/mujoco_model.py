@@ -31,19 +31,14 @@ MuJoCo's defaults, and why:
 * **Joint limits** are MuJoCo limit constraints at the URDF's finite limits when the plant
   has stops (``joint_limits.stops``), none otherwise (the paper's model).
 * **Self-contact.** With ``contacts`` on, the URDF's ``<collision>`` geometry collides except
-  on the same body or between adjacent bodies (one moving joint apart), the rule of
-  :mod:`rled_control.arm.collision`, and except the ``ignored_pairs`` (URDF link names).
-  With contacts off, no collision geometry is loaded at all. Each geom is named
-  ``<link>#<index>`` (its URDF link: the importer merges fixed links' geoms into one body), so
-  that a contact is reported by the URDF links that touch. Contacts are stiffer than MuJoCo's
-  defaults (:data:`CONTACT_TIMECONST`, :data:`CONTACT_IMPEDANCE`), for the plant's fine step.
+  on the same body or between adjacent bodies, and except the ``ignored_pairs``; with contacts
+  off, no collision geometry is loaded at all (the rules, the geom names and the contact
+  settings: :mod:`rled_control.plant.mujoco_contacts`).
+* **Motor effects.** The unmodelled motor effects (cogging, thermal drift, LuGre friction,
+  armature, gear ratio: :mod:`rled_control.plant.mujoco_effects`) are options of each joint's
+  ``dcmotor``.
 
-Unmodelled motor effects (:class:`MotorEffects`, each off unless given): cogging, thermal
-resistance drift, LuGre friction, rotor inertia (armature) and a gear ratio. With a gear ratio
-:math:`N` the scenario's constants stay those seen at the joint (the motor-side constant is
-:math:`K/N`); the ratio sets the side on which the other effects act: cogging has ``poles``
-periods per *motor* turn (:math:`N q`), LuGre friction acts on the motor shaft (:math:`N`
-times at the joint), and the rotor inertia is reflected as :math:`N^2 J`.
+The names of those two modules are re-exported here.
 """
 
 from __future__ import annotations
@@ -57,6 +52,23 @@ from xml.etree import ElementTree
 import numpy as np
 
 from rled_control.errors import InvalidParameterError, RLEDControlError
+from rled_control.plant.mujoco_contacts import (
+    CONTACT_IMPEDANCE,
+    CONTACT_TIMECONST,
+    GEOM_NAME_SEPARATOR,
+    _contact_pairs,
+    _exclude_pairs,
+    _geom_link,
+)
+from rled_control.plant.mujoco_effects import (
+    AMBIENT_TEMPERATURE,
+    COPPER_TEMPERATURE_COEFFICIENT,
+    REFERENCE_TEMPERATURE,
+    Cogging,
+    LuGre,
+    MotorEffects,
+    Thermal,
+)
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -82,24 +94,6 @@ __all__ = [
 
 #: MuJoCo's integrators by the name a scenario gives (``plant.integrator``).
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
-#: Time constant of MuJoCo's soft contact (``solref``, critically damped) [s]. MuJoCo's default,
-#: 0.02 s, suits its 2 ms step; the plant steps at 0.1 ms and an arm driven into itself by its
-#: motors sank 19 mm into the other link with it (tests/test_mujoco_contacts.py's scenario). At 1
-#: ms the deepest penetration there is 1.0 mm, most of it during the impact, and the contact
-#: stays stable. MuJoCo lengthens it to 2 time steps when the step is longer than 0.5 ms.
-CONTACT_TIMECONST = 1e-3
-#: MuJoCo's contact impedance (``solimp``: d from 0.99 to 0.999 over the first 1 mm of
-#: penetration): the fraction of the constraint force that is not softened; MuJoCo's default
-#: (0.9, 0.95, 0.001) lets a contact yield five to ten times as much under a steady push.
-CONTACT_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
-#: Temperature coefficient of copper's resistance near 20 °C, the windings' default [1/K].
-COPPER_TEMPERATURE_COEFFICIENT = 0.0039
-#: The temperature at which the scenario's R holds, by default [°C].
-REFERENCE_TEMPERATURE = 25.0
-#: The ambient (and initial winding) temperature, by default [°C].
-AMBIENT_TEMPERATURE = 25.0
-#: Between a geom's URDF link name and its index in the link (the geom names MuJoCo gets).
-GEOM_NAME_SEPARATOR = "#"
 
 
 class MuJoCoUnavailableError(RLEDControlError, ImportError):
@@ -128,197 +122,6 @@ def import_mujoco() -> Any:
     except ImportError as error:
         raise MuJoCoUnavailableError(str(error)) from None
     return mujoco
-
-
-def _joint_vector(name: str, value: Any, n: int, *, positive: bool, allow_zero: bool) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    if array.ndim == 0:
-        array = np.full(n, float(array))
-    if array.shape != (n,) or not np.all(np.isfinite(array)):
-        raise InvalidParameterError(
-            name,
-            value,
-            f"must be a finite number (for every joint) or {n} of them, one per joint; got "
-            f"{array.size} value(s)",
-        )
-    if positive and not (np.all(array >= 0.0) if allow_zero else np.all(array > 0.0)):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InvalidParameterError(name, value, f"every entry must be {bound}")
-    return array
-
-
-def _given(values: dict[str, Any], key: str, default: Any) -> Any:
-    """``values[key]``, or ``default`` when it is absent or ``None``."""
-    value = values.get(key)
-    return default if value is None else value
-
-
-def _temperature(name: str, value: Any, default: float) -> float:
-    if value is None:
-        return default
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
-    if not math.isfinite(number):
-        raise InvalidParameterError(name, value, "must be a finite temperature in °C")
-    return number
-
-
-@dataclass(frozen=True)
-class Cogging:
-    """Cogging torque ``amplitude sin(poles θ + phase)``, θ the motor angle (N q).
-
-    Attributes:
-        amplitude: per joint, at the motor shaft.  # [N·m]
-        poles: periods per motor turn, per joint (positive integers).
-        phase: per joint.  # [rad]
-    """
-
-    amplitude: np.ndarray
-    poles: np.ndarray
-    phase: np.ndarray
-
-
-@dataclass(frozen=True)
-class Thermal:
-    r"""Winding temperature and the resistance drift it causes.
-
-    :math:`R(T) = R\,(1 + \alpha (T - T_{ref}))`, :math:`C \dot T = R(T) I^2 - (T - T_a)/R_{th}`;
-    the winding starts at the ambient temperature.
-
-    Attributes:
-        resistance: thermal resistance winding to ambient :math:`R_{th}`.  # [K/W]
-        capacitance: thermal capacitance :math:`C`.  # [J/K]
-        coefficient: temperature coefficient of the resistance :math:`\alpha`.  # [1/K]
-        reference: the temperature at which R is the scenario's.  # [°C]
-        ambient: the ambient (and initial) temperature.  # [°C]
-    """
-
-    resistance: np.ndarray
-    capacitance: np.ndarray
-    coefficient: np.ndarray
-    reference: float = REFERENCE_TEMPERATURE
-    ambient: float = AMBIENT_TEMPERATURE
-
-
-@dataclass(frozen=True)
-class LuGre:
-    """LuGre friction on the motor shaft (MuJoCo's ``dcmotor lugre``), per joint.
-
-    Attributes:
-        stiffness: bristle stiffness σ₀.  # [N·m/rad]
-        damping: bristle damping σ₁.  # [N·m·s/rad]
-        coulomb: Coulomb friction.  # [N·m]
-        static: static (breakaway) friction, >= coulomb.  # [N·m]
-        stribeck: Stribeck velocity.  # [rad/s]
-    """
-
-    stiffness: np.ndarray
-    damping: np.ndarray
-    coulomb: np.ndarray
-    static: np.ndarray
-    stribeck: np.ndarray
-
-
-@dataclass(frozen=True)
-class MotorEffects:
-    """The motor effects the RLED model leaves out, each ``None`` (off) unless given.
-
-    Attributes:
-        cogging: cogging torque.
-        thermal: thermal resistance drift.
-        lugre: LuGre friction.
-        armature: rotor inertia J at the motor shaft, per joint (reflected as N² J).  # [kg·m²]
-        gear_ratio: motor turns per joint turn N, per joint (default 1).
-    """
-
-    cogging: Cogging | None = None
-    thermal: Thermal | None = None
-    lugre: LuGre | None = None
-    armature: np.ndarray | None = None
-    gear_ratio: np.ndarray | None = None
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """The effects that are on."""
-        return tuple(
-            name
-            for name in ("cogging", "thermal", "lugre", "armature", "gear_ratio")
-            if getattr(self, name) is not None
-        )
-
-    @classmethod
-    def from_values(cls, values: dict[str, Any], n: int) -> MotorEffects:
-        """Effects from plain values (scalars apply to every joint).
-
-        Args:
-            values: ``{cogging: {amplitude, poles, phase}, thermal: {resistance, capacitance,
-                coefficient, reference, ambient}, lugre: {stiffness, damping, coulomb, static,
-                stribeck}, armature: J, gear_ratio: N}``, any subset. Optional, with their
-                defaults: ``cogging.phase`` (0), ``thermal.coefficient``
-                (:data:`COPPER_TEMPERATURE_COEFFICIENT`), ``thermal.reference``
-                (:data:`REFERENCE_TEMPERATURE`), ``thermal.ambient``
-                (:data:`AMBIENT_TEMPERATURE`), ``lugre.damping`` (0); ``None`` is the default.
-            n: the number of joints.
-
-        Raises:
-            InvalidParameterError: a value of the wrong length or sign (its name says which,
-                e.g. ``effects.thermal.capacitance``).
-        """
-
-        def vector(path: str, value: Any, allow_zero: bool = False) -> np.ndarray:
-            return _joint_vector(f"effects.{path}", value, n, positive=True, allow_zero=allow_zero)
-
-        cogging = thermal = lugre = None
-        if values.get("cogging") is not None:
-            c = values["cogging"]
-            poles = vector("cogging.poles", c["poles"])
-            if not np.all(poles == np.round(poles)):
-                raise InvalidParameterError(
-                    "effects.cogging.poles",
-                    c["poles"],
-                    "must be whole numbers > 0 (cogging periods per motor turn)",
-                )
-            phase = _joint_vector(
-                "effects.cogging.phase", _given(c, "phase", 0.0), n, positive=False, allow_zero=True
-            )
-            cogging = Cogging(vector("cogging.amplitude", c["amplitude"]), poles, phase)
-        if values.get("thermal") is not None:
-            t = values["thermal"]
-            thermal = Thermal(
-                vector("thermal.resistance", t["resistance"]),
-                vector("thermal.capacitance", t["capacitance"]),
-                vector(
-                    "thermal.coefficient",
-                    _given(t, "coefficient", COPPER_TEMPERATURE_COEFFICIENT),
-                ),
-                _temperature("thermal.reference", t.get("reference"), REFERENCE_TEMPERATURE),
-                _temperature("thermal.ambient", t.get("ambient"), AMBIENT_TEMPERATURE),
-            )
-        if values.get("lugre") is not None:
-            f = values["lugre"]
-            lugre = LuGre(
-                vector("lugre.stiffness", f["stiffness"]),
-                vector("lugre.damping", _given(f, "damping", 0.0), allow_zero=True),
-                vector("lugre.coulomb", f["coulomb"], allow_zero=True),
-                vector("lugre.static", f["static"], allow_zero=True),
-                vector("lugre.stribeck", f["stribeck"]),
-            )
-            if np.any(lugre.static < lugre.coulomb):
-                raise InvalidParameterError(
-                    "effects.lugre.static",
-                    f["static"],
-                    f"the breakaway friction must be >= the Coulomb friction (coulomb = "
-                    f"{lugre.coulomb.tolist()} N·m) on every joint",
-                )
-        armature = (
-            None if values.get("armature") is None else vector("armature", values["armature"])
-        )
-        gear = (
-            None if values.get("gear_ratio") is None else vector("gear_ratio", values["gear_ratio"])
-        )
-        return cls(cogging, thermal, lugre, armature, gear)
 
 
 @dataclass(frozen=True, eq=False)
@@ -596,69 +399,3 @@ def build_mujoco_model(
         geom_links=tuple(_geom_link(model, g) for g in range(model.ngeom)),
         effects=effects,
     )
-
-
-def _geom_link(model: Any, geom: int) -> str:
-    """The URDF link of a geom: from its name (:func:`_prepared_urdf`), else its body's."""
-    name = str(model.geom(geom).name)
-    if GEOM_NAME_SEPARATOR in name:
-        return name.rsplit(GEOM_NAME_SEPARATOR, 1)[0]
-    return str(model.body(int(model.geom_bodyid[geom])).name)
-
-
-def _moving_parent(body: Any, moving: set[str]) -> str:
-    """The nearest ancestor of ``body`` with a moving joint, or ``world`` (after merging)."""
-    parent = body.parent
-    while parent.name != "world" and not any(j.name in moving for j in parent.joints):
-        parent = parent.parent
-    return str(parent.name)
-
-
-def _exclude_pairs(spec: Any, arm: ArmModel, ignored_pairs: tuple[tuple[str, str], ...]) -> None:
-    """Exclude adjacent bodies (a moving body and its moving parent) and ``ignored_pairs``.
-
-    MuJoCo never collides geoms of one body (the fixed links merged into it) and its parent
-    filter leaves out a body and its parent; the explicit ``exclude`` also covers the bodies
-    hanging from the world, which that filter does not.
-    """
-    moving = set(arm.joint_names)
-    body_of_joint = {0: "world"}
-    excluded: set[frozenset[str]] = set()
-    for joint in spec.joints:
-        if joint.name not in moving:
-            continue
-        body = joint.parent
-        body_of_joint[arm.joint_names.index(joint.name) + 1] = str(body.name)
-        parent = _moving_parent(body, moving)
-        excluded.add(frozenset((parent, str(body.name))))
-        spec.add_exclude(bodyname1=parent, bodyname2=body.name)
-    link_joint = {
-        frame.name: int(frame.parentJoint)
-        for frame in arm.pinocchio_model.frames
-        if frame.name != "universe"
-    }
-    for first, second in ignored_pairs:
-        a = body_of_joint.get(link_joint.get(first, -1))
-        b = body_of_joint.get(link_joint.get(second, -1))
-        if a is not None and b is not None and a != b and frozenset((a, b)) not in excluded:
-            spec.add_exclude(bodyname1=a, bodyname2=b)
-            excluded.add(frozenset((a, b)))
-
-
-def _contact_pairs(model: Any) -> int:
-    """The geom pairs of different, non-adjacent, non-excluded bodies that may collide."""
-    excluded = {int(signature) for signature in model.exclude_signature}
-    colliding = [
-        g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]
-    ]
-    count = 0
-    for i, first in enumerate(colliding):
-        for second in colliding[i + 1 :]:
-            a, b = int(model.geom_bodyid[first]), int(model.geom_bodyid[second])
-            if a == b or model.body_parentid[a] == b or model.body_parentid[b] == a:
-                continue
-            low, high = min(a, b), max(a, b)
-            if (low << 16) + high in excluded:
-                continue
-            count += 1
-    return count
