@@ -209,7 +209,7 @@ class Comparison:
             f"{_numbers(base.target)} m, horizon {base.horizon:g} s, solver "
             f"{base.simulation.method} ({base.simulation.mode}), and initial estimates for "
             "every controller; each one's gains by its rule from the SP-ID scenario's "
-            "(rled_control/scenario/<controller>.py).",
+            "(rled_control/controllers/<controller>/config.py).",
             "",
             "| controller | reached | why | settling to "
             f"{1e3 * self.tolerance:g} mm [s] | final ‖e‖ [mm] | overshoot [mm] | "

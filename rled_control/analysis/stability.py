@@ -139,7 +139,7 @@ class StabilityReport:
             f"             k_0 = {constants.k_0:.4g}: {constants.k_0_reason}",
             f"             c_0 = {constants.c_0:.4g} (= {constants.c_0_quadratic:.4g} from "
             f"−ṡᵀĴMq̇ + β/2), c_1 = {constants.c_1:.4g} (= β/2, β = {constants.beta:.4g}; the "
-            "split is stated in rled_control/conditions.py)",
+            "split is stated in rled_control/analysis/conditions.py)",
             f"  gains: k_p = {found.gains['k_p']:g}, α = {found.gains['alpha']:g}",
         ]
         if any(condition.equation == "33c" for condition in found.conditions):
