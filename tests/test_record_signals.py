@@ -133,7 +133,10 @@ def test_sigint_while_the_python_path_records_keeps_the_batches_recorded(tmp_pat
     has ended); the record loads, is truncated between 0 and the horizon on a batch boundary
     (whole batches of RECORD_BATCH samples), and is marked interrupted by SIGINT.
     """
-    horizon = 10.0  # 100,001 samples at 10 kHz: seconds of recording on the Python path
+    # 400,001 samples at 10 kHz: about 9 s of recording on the Python path, so the recording's
+    # bar (shown once the run has taken PROGRESS_DELAY) appears on a fast, idle machine too (at
+    # 100,001 samples the whole run ended within the delay there and no bar was ever drawn)
+    horizon = 40.0
     child = _Child(
         _config(tmp_path, backend="python", output_rate=10_000.0), tmp_path / "o", horizon
     )
