@@ -324,6 +324,10 @@ def build_mujoco_model(
         if limits and math.isfinite(lower) and math.isfinite(upper):
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
             joint.range = [lower, upper]
+            # as stiff as the contacts (MuJoCo's default limit gives way by tens of mrad under
+            # a motor's stall torque on a light wrist joint)
+            joint.solref_limit = [CONTACT_TIMECONST, 1.0]
+            joint.solimp_limit = list(CONTACT_IMPEDANCE)
         else:
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
         actuator = spec.add_actuator()
