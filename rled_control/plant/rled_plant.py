@@ -19,7 +19,7 @@ A controller never sees this object: it receives only the :class:`Measurement` r
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -32,7 +32,7 @@ from rled_control.plant.joint_stops import JointStops
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
 
-__all__ = ["Measurement", "PlantState", "RLEDPlant"]
+__all__ = ["Measurement", "PlantState", "RLEDPlant", "SelfSteppingPlant"]
 
 
 class PlantState(NamedTuple):
@@ -97,6 +97,28 @@ def _damping_matrix(damping: ArrayLike, n: int) -> tuple[np.ndarray, np.ndarray 
     )
 
 
+@runtime_checkable
+class SelfSteppingPlant(Protocol):
+    """A plant another engine steps between controller samples (MuJoCo's), not an ODE.
+
+    The sampled loop hands it the held voltage for each period (:meth:`advance`) instead of
+    integrating :meth:`RLEDPlant.derivative` by RK4, and records what the engine adds
+    (:meth:`report`).
+    """
+
+    def begin(self, state: ArrayLike) -> None:
+        """Start a run at ``state`` ``[q, q̇, I]``."""
+        ...
+
+    def advance(self, t: float, state: ArrayLike, u: ArrayLike, duration: float) -> np.ndarray:
+        """The state after ``duration`` seconds with the voltage ``u`` held."""
+        ...
+
+    def report(self) -> dict[str, Any]:
+        """What the engine adds to the run's record (contacts, temperatures)."""
+        ...
+
+
 class RLEDPlant:
     r"""The RLED arm (paper eqs. 4-5): rigid-body dynamics driven by DC motors.
 
@@ -126,6 +148,9 @@ class RLEDPlant:
             joints, ``damping`` has the wrong shape or is not positive definite, or
             ``stops`` is not a :class:`JointStops` for ``arm.n`` joints.
     """
+
+    #: which engine computes the plant (``plant.engine`` of a scenario)
+    engine: str = "pinocchio"
 
     def __init__(
         self,

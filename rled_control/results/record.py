@@ -325,7 +325,7 @@ class RunRecord:
                 type=controller.name or type(controller).__name__,
                 settings=controller.settings(),
                 estimates=controller.estimate_info,
-                parameter_names=tuple(getattr(controller, "parameter_names", ())),
+                parameter_names=tuple(controller.parameter_names),
             ),
             simulation=settings,
             target=_floats(controller.target),

@@ -76,7 +76,7 @@ from rled_control.integration.settings import (
     check_sample_counts,
     require_horizon,
 )
-from rled_control.plant.rled_plant import RLEDPlant
+from rled_control.plant.rled_plant import RLEDPlant, SelfSteppingPlant
 from rled_control.results.record import BackendRecord, RunRecord, ScenarioRecord
 from rled_control.results.record_size import (
     RecordSize,
@@ -223,7 +223,7 @@ def run_closed_loop(
         size, horizon=horizon, output_rate=settings.output_rate, available=available_memory()
     )
 
-    engine = getattr(plant, "engine", "pinocchio")
+    engine = plant.engine
     if engine != "pinocchio":
         backend = _engine_backend(engine, settings)
     else:
@@ -264,8 +264,8 @@ def run_closed_loop(
     clock = time.perf_counter()
 
     def finish(divergence: Divergence | None = None) -> SimulationResult:
-        if engine != "pinocchio":  # what the engine adds (contacts, temperatures)
-            notes["engine"] = plant.report()  # type: ignore[attr-defined]
+        if isinstance(plant, SelfSteppingPlant):  # what the engine adds (contacts, temperatures)
+            notes["engine"] = plant.report()
         return recorder.result(record, notes, time.perf_counter() - clock, divergence)
 
     mode = settings.mode

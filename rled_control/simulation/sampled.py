@@ -19,12 +19,14 @@ from collections.abc import Callable
 import numpy as np
 
 from rled_control.compiled import drive as compiled
+from rled_control.controllers.base import BelievesVelocity
 from rled_control.integration.early_stop import Interrupted as _Interrupted
 from rled_control.integration.early_stop import Stalled as _Stalled
 from rled_control.integration.early_stop import check_state as _check
 from rled_control.integration.settings import MeasurementNoise
 from rled_control.measurement import Measurement
 from rled_control.plant.camera import CameraFeed
+from rled_control.plant.rled_plant import SelfSteppingPlant
 from rled_control.simulation.closed_loop import ClosedLoop
 from rled_control.support.interrupts import hold_from_here
 
@@ -85,7 +87,9 @@ def run_sampled(loop: ClosedLoop) -> None:
     rng = None if noise is None else np.random.default_rng(noise.seed)
     camera = None
     if settings.camera is not None:  # X from the camera's precomputed schedule
-        believed = getattr(controller, "believed_velocity", None)
+        believed = (
+            controller.believed_velocity if isinstance(controller, BelievesVelocity) else None
+        )
         camera = CameraFeed(settings.camera, sample_rate, count, plant.m, believed)
     progress_every = max(1, count // 100)
     screen = min(max_state, max_joint_velocity) ** 2
@@ -104,9 +108,9 @@ def run_sampled(loop: ClosedLoop) -> None:
     xp = plant_state0.copy()
     xc = controller_state0.copy()
     # a plant another engine steps (MuJoCo) advances itself over each sample period
-    advance_plant = getattr(plant, "advance", None)
-    if advance_plant is not None:
-        plant.begin(xp)  # type: ignore[attr-defined]
+    advance_plant = plant.advance if isinstance(plant, SelfSteppingPlant) else None
+    if isinstance(plant, SelfSteppingPlant):
+        plant.begin(xp)
     try:
         _check(0.0, np.concatenate((xp, xc)), n, max_state, max_joint_velocity)
         for k in range(count + 1):
