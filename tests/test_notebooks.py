@@ -32,6 +32,18 @@ def execute(path: Path) -> nbformat.NotebookNode:
     return notebook
 
 
+def _displayed(notebook: nbformat.NotebookNode) -> list[dict]:
+    """The data of every output of the code cells (asserting that none is an error)."""
+    shown = []
+    for cell in notebook.cells:
+        if cell.cell_type != "code":
+            continue
+        for output in cell.get("outputs", []):
+            assert output["output_type"] != "error", output
+            shown.append(output.get("data", {}))
+    return shown
+
+
 def _text(cell: nbformat.NotebookNode) -> str:
     return "".join(
         output.get("text", "")
@@ -60,14 +72,7 @@ def test_paper_notebook_runs_in_this_interpreter(paper_notebook: nbformat.Notebo
 @pytest.mark.slow
 def test_paper_notebook_shows_all_figures(paper_notebook: nbformat.NotebookNode) -> None:
     """Every code cell ran without error, and Figs. 3-6 plus 4 estimate figures are images."""
-    images = 0
-    for cell in paper_notebook.cells:
-        if cell.cell_type != "code":
-            continue
-        for output in cell.get("outputs", []):
-            assert output["output_type"] != "error", output
-            if "image/png" in output.get("data", {}):
-                images += 1
+    images = sum("image/png" in data for data in _displayed(paper_notebook))
     assert images == 8
 
 
@@ -94,17 +99,9 @@ def test_any_urdf_notebook_regulates_and_embeds_the_playback(
     Three figures are PNG outputs; the last cell's output is an HTML iframe holding the
     self-contained meshcat page (the same one ``to_html`` writes).
     """
-    images = 0
-    html = []
-    for cell in any_urdf_notebook.cells:
-        if cell.cell_type != "code":
-            continue
-        for output in cell.get("outputs", []):
-            assert output["output_type"] != "error", output
-            data = output.get("data", {})
-            images += "image/png" in data
-            if "text/html" in data:
-                html.append(data["text/html"])
+    shown = _displayed(any_urdf_notebook)
+    images = sum("image/png" in data for data in shown)
+    html = [data["text/html"] for data in shown if "text/html" in data]
     assert images == 3
     assert html and "<iframe srcdoc=" in html[-1] and "meshcat" in html[-1].lower()
     printed = "\n".join(_text(cell) for cell in any_urdf_notebook.cells if cell.cell_type == "code")
@@ -124,13 +121,7 @@ def test_sweep_notebook_runs_and_shows_the_report_figures(
     sweep_notebook: nbformat.NotebookNode,
 ) -> None:
     """The sweep notebook runs without error, prints the table and shows three figures."""
-    images = 0
-    for cell in sweep_notebook.cells:
-        if cell.cell_type != "code":
-            continue
-        for output in cell.get("outputs", []):
-            assert output["output_type"] != "error", output
-            images += "image/png" in output.get("data", {})
+    images = sum("image/png" in data for data in _displayed(sweep_notebook))
     assert images == 3
     printed = "\n".join(_text(cell) for cell in sweep_notebook.cells if cell.cell_type == "code")
     assert "24 runs: {'ok': 24}" in printed
@@ -166,17 +157,9 @@ def test_comparison_notebook_shows_the_comparison_figures(
 
     The tables mark the oracle; on the slow-motor arm SP-ID reaches the target.
     """
-    images = 0
-    markdown = []
-    for cell in comparison_notebook.cells:
-        if cell.cell_type != "code":
-            continue
-        for output in cell.get("outputs", []):
-            assert output["output_type"] != "error", output
-            data = output.get("data", {})
-            images += "image/png" in data
-            if "text/markdown" in data:
-                markdown.append(data["text/markdown"])
+    shown = _displayed(comparison_notebook)
+    images = sum("image/png" in data for data in shown)
+    markdown = [data["text/markdown"] for data in shown if "text/markdown" in data]
     assert images == 3
     assert len(markdown) == 2 and all("ta_pd (ORACLE: reads the true model)" in t for t in markdown)
     printed = "\n".join(
@@ -201,17 +184,9 @@ def test_your_controller_notebook_runs_the_plugin_everywhere(
     The controller of ``examples/task_space_pd.py`` appears in both comparisons (which show
     the error figure) and in every row of the sweep, beside SP-ID; the file stays small.
     """
-    images = 0
-    markdown = []
-    for cell in your_controller_notebook.cells:
-        if cell.cell_type != "code":
-            continue
-        for output in cell.get("outputs", []):
-            assert output["output_type"] != "error", output
-            data = output.get("data", {})
-            images += "image/png" in data
-            if "text/markdown" in data:
-                markdown.append(data["text/markdown"])
+    shown = _displayed(your_controller_notebook)
+    images = sum("image/png" in data for data in shown)
+    markdown = [data["text/markdown"] for data in shown if "text/markdown" in data]
     assert images == 1
     assert len(markdown) == 3 and all("task_space_pd" in text for text in markdown)
     printed = "\n".join(
