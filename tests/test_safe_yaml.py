@@ -161,15 +161,15 @@ def test_the_cli_refuses_a_billion_laughs_with_exit_2_quickly(
 
 def test_sweep_set_values_are_read_with_the_bounded_loader() -> None:
     """A ``sweep --set`` value is parsed by the bounded loader: a bomb there is a usage error."""
-    from rled_control.commands.sweep import _assignment
+    from rled_control.commands.argument_types import assignment
 
-    assert _assignment("controller.gains.k_p=150") == ("controller.gains.k_p", 150)
+    assert assignment("controller.gains.k_p=150") == ("controller.gains.k_p", 150)
     nine = ", ".join(["1"] * 9)
     value = f"[&a0 [{nine}]"
     for level in range(1, 9):
         value += f", &a{level} [{', '.join([f'*a{level - 1}'] * 9)}]"
     with pytest.raises(argparse.ArgumentTypeError, match="aliases"):
-        _assignment(f"x={value}]")
+        assignment(f"x={value}]")
 
 
 def test_every_yaml_read_of_the_package_goes_through_the_bounded_loader() -> None:

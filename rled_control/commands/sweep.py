@@ -33,7 +33,7 @@ from typing import Any
 
 import yaml
 
-from rled_control.commands.argument_types import add_plugin_argument
+from rled_control.commands.argument_types import add_plugin_argument, assignment
 from rled_control.commands.arm_options import (
     DEFAULT_GRAVITY,
     DEFAULT_TASK_AXES,
@@ -56,18 +56,6 @@ _AXIS_OPTIONS = (
 
 class SweepUsageError(RLEDControlError, ValueError):
     """The command line names no base, or mixes a spec with bases, or a --set is malformed."""
-
-
-def _assignment(text: str) -> tuple[str, Any]:
-    path, separator, value = text.partition("=")
-    if not separator or not path.strip():
-        raise argparse.ArgumentTypeError(
-            f"expected PATH=VALUE (e.g. controller.gains.k_p=150), got {text!r}"
-        )
-    try:
-        return path.strip(), load_yaml(value)
-    except yaml.YAMLError as error:
-        raise argparse.ArgumentTypeError(f"the value of {text!r} is not YAML: {error}") from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -111,7 +99,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     parser.add_argument("--horizon", type=float, default=None, help="horizon of every run [s]")
     parser.add_argument(
-        "--set", type=_assignment, action="append", default=[], metavar="PATH=VALUE",
+        "--set", type=assignment, action="append", default=[], metavar="PATH=VALUE",
         dest="overrides", help="set a scenario field in every run (YAML value), repeatable",
     )  # fmt: skip
     parser.add_argument(
