@@ -80,6 +80,7 @@ from rled_control.controllers.parts.parameters import (
     sized,
     vector,
 )
+from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import SaturationFunction, Tanh
 from rled_control.controllers.protocols import (
     KinematicRegressorLike,
@@ -152,8 +153,15 @@ class DesiredCurrentLaw:
         limit_avoidance: LimitAvoidance | None = None,
         Gamma: Any = None,
         torque_adaptation: str = "paper",
+        reference_path: ReferencePath | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
+        if reference_path is not None:
+            # the oracle (reference.py) has it; the optimised forms are being written
+            raise InvalidParameterError(
+                "reference_path", reference_path, "not yet evaluated by this law's step"
+            )
+        self._reference_path = reference_path
         if limit_avoidance is not None and (
             not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
         ):
@@ -326,6 +334,11 @@ class DesiredCurrentLaw:
     def limit_avoidance(self) -> LimitAvoidance | None:
         """The joint-limit barrier, or ``None``."""
         return self._barrier
+
+    @property
+    def reference_path(self) -> ReferencePath | None:
+        """The moving set-point on a believed path (an extension), or ``None``: X_d constant."""
+        return self._reference_path
 
     @property
     def torque_adaptation(self) -> str:

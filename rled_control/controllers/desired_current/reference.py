@@ -74,6 +74,7 @@ def desired_current_reference(
     z: np.ndarray,
     theta_J: np.ndarray,  # noqa: N803
     theta_K: np.ndarray,  # noqa: N803
+    tau: float | None = None,
 ) -> StepOneReference:
     """Step 1, (9)-(15), of ``law`` at one sample (module docstring).
 
@@ -86,6 +87,9 @@ def desired_current_reference(
         z: integral (n,).
         theta_J: θ̂_J (l,) as the integrator holds it (projected here). [m]
         theta_K: θ̂_K (n,) as the integrator holds it (projected here). [N·m/A]
+        tau: the controller's clock τ, needed when the law has a reference path
+            (:class:`~rled_control.controllers.parts.reference_path.ReferencePath`: the moving
+            set-point X_r(τ), its feed-forward and the null-space term); ignored otherwise.
 
     Returns:
         The :class:`StepOneReference`.
@@ -99,7 +103,20 @@ def desired_current_reference(
     theta_J = np.clip(theta_J, bounds.theta_J_min, bounds.theta_J_max)
     theta_K = np.maximum(theta_K, bounds.theta_K_min)
 
-    e = X - law.target
+    path = law.reference_path
+    X_r, X_r_dot = law.target, np.zeros_like(law.target)  # the paper: X_d, constant
+    q_p, q_p_dot, c = np.zeros(n), np.zeros(n), 0.0
+    if path is not None:  # the moving set-point (reference_path.py)
+        if tau is None:
+            raise ValueError("a law with a reference path needs the clock tau")
+        q_p, q_p_dot = path.trajectory.evaluate(tau)
+        q_end, _ = path.trajectory.evaluate(path.end_time)
+        X_r = law.target + (
+            regressor.position(q_p, path.theta_J) - regressor.position(q_end, path.theta_J)
+        )
+        X_r_dot = regressor.jacobian(q_p, path.theta_J) @ q_p_dot
+        c = 1.0 if tau < path.end_time else 0.0
+    e = X - X_r
     s = law.saturation.s(e)
     s_prime = law.saturation.s_prime(e)
     J_hat = regressor.jacobian(q, theta_J)  # Ĵ(q, θ̂_J) (m, n)
@@ -112,6 +129,13 @@ def desired_current_reference(
         barrier_rate = terms.curvature * qd
 
     y = qd + alpha * p  # (11)
+    if path is not None:
+        if path.feed_forward:
+            y = y - q_p_dot
+        if path.null_space_gain > 0.0 and n > len(X) and c > 0.0:
+            # exact projector onto the null space of Ĵ: I − Ĵᵀ(ĴĴᵀ)⁻¹Ĵ
+            projector = np.eye(n) - J_hat.T @ np.linalg.solve(J_hat @ J_hat.T, J_hat)
+            y = y + alpha * path.null_space_gain * c * (projector @ (q - q_p))
     v_dot = -Lambda * v + y  # (10)
     w = k_p * p + K_v * v + K_I * z
     I_d = -w / theta_K  # (9), K̂_N = diag(θ̂_K)
@@ -137,7 +161,7 @@ def desired_current_reference(
         theta_K_dot = np.zeros(n)
 
     J_hat_dot = regressor.jacobian_dot(q, qd, theta_J, theta_J_dot)  # dĴ/dt
-    e_dot_hat = J_hat @ qd  # ê̇ = Ĵ q̇
+    e_dot_hat = J_hat @ qd - X_r_dot  # ê̇ = Ĵ q̇ − Ẋ_r (Ẋ_r = 0 without a reference path)
     p_dot = J_hat_dot.T @ s + J_hat.T @ (s_prime * e_dot_hat) + barrier_rate
     w_dot = k_p * p_dot + K_v * v_dot + K_I * y
     I_d_dot = -w_dot / theta_K + w * theta_K_dot / theta_K**2
