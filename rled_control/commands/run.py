@@ -23,9 +23,10 @@ Writes, under ``--out`` (default ``out/<config stem>/`` or ``out/<robot>_<tip>/`
 * the PNG figures of :func:`rled_control.results.figures.save_figures`.
 
 ``--html FILE`` also exports a self-contained HTML playback and ``--view`` plays the run in a
-live meshcat viewer (both from :mod:`rled_control.viz`). If the closed loop diverges (or
-the solver stalls), the time and state are printed, the partial trajectory and its figures
-are still written, and the exit code is 1.
+live meshcat viewer (both from :mod:`rled_control.viz`; when the controller follows a planned
+joint path, both draw it as a ghost arm, :mod:`rled_control.viz.planned_path`). If the closed
+loop diverges (or the solver stalls), the time and state are printed, the partial trajectory
+and its figures are still written, and the exit code is 1.
 
 With CONFIG, ``--mode``, ``--q0``, ``--target`` and ``--gravity`` change the config's scenario
 (simulation mode, start joints, X_d, the true arm's gravity) and the written
@@ -331,11 +332,16 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         status = NOT_REACHED
+    planned_path = None
+    if args.html is not None or args.view:
+        from rled_control.viz import planned_path_of
+
+        planned_path = planned_path_of(resolved.controller())  # None: no path to draw
     if args.html is not None:
         from rled_control.viz import to_html
 
         try:
-            to_html(result, args.html)
+            to_html(result, args.html, planned_path=planned_path)
         except OSError as error:
             raise OutputPathError(
                 args.html, "HTML file (--html)", error.strerror or str(error)
@@ -344,5 +350,5 @@ def run(args: argparse.Namespace) -> int:
     if args.view:
         from rled_control.viz import play
 
-        play(result, host=args.host)
+        play(result, host=args.host, planned_path=planned_path)
     return status

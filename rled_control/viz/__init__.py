@@ -12,6 +12,9 @@ kinematics from the result's record unless they are given).
 
 The animation shows the robot's visual geometry moving, the target X_d, the true tip and its
 path drawn as it goes, and the tip the controller believes in, h(q, θ̂_J(t)), with its path.
+Given a ``planned_path`` (the joint path q_p(τ) a controller follows, see
+:func:`planned_path_of`), it also shows a ghost arm moving along it and the planned tip path
+(:mod:`rled_control.viz.planned_path`); without one the page is exactly as before.
 It lasts the simulated horizon divided by ``speed``, sampled at ``fps`` frames per second.
 For task spaces of fewer than three axes the markers' remaining coordinates are the true
 tip's (see :mod:`rled_control.viz.animation`). The viewer is meshcat-python's, patched so
@@ -44,10 +47,12 @@ from rled_control.viz.live import (
     check_host,
 )
 from rled_control.viz.meshcat import SceneRecording, html_document, record_scene
+from rled_control.viz.planned_path import planned_path_frames, planned_path_of
 from rled_control.viz.viewer_patch import ViewerPatchError
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
+    from rled_control.controllers.parts.reference_path import JointTrajectory
 
 __all__ = [
     "BrowserTimeoutError",
@@ -61,6 +66,7 @@ __all__ = [
     "export_html",
     "html",
     "notebook",
+    "planned_path_of",
     "play",
     "record",
     "sample_playback",
@@ -96,6 +102,7 @@ def record(
     speed: float = 1.0,
     arm: ArmModel | None = None,
     tip_model: TipModel | None = None,
+    planned_path: JointTrajectory | None = None,
 ) -> SceneRecording:
     """Record ``result`` as meshcat commands (scene, markers, camera, animation).
 
@@ -106,15 +113,19 @@ def record(
         arm: the arm; default rebuilt from ``result.record``.
         tip_model: the believed kinematics h(q, θ); default the kinematic regressor of
             ``arm`` with the result's parameters.
+        planned_path: the joint path q_p(τ) the run's controller followed (τ = t - t_0), drawn
+            as a ghost arm and its tip path; ``None`` (default): not drawn.
 
     Raises:
-        InvalidParameterError: bad fps/speed, or a result inconsistent with the arm.
+        InvalidParameterError: bad fps/speed, a result inconsistent with the arm, or a
+            planned path whose joints are not the arm's.
         MeshNotFoundError: a visual mesh cannot be found (pass the URDF's package dirs).
     """
     arm = arm if arm is not None else arm_from_result(result)
     tip_model = tip_model if tip_model is not None else believed_kinematics(result, arm)
     playback = sample_playback(result, arm, tip_model, fps=fps, speed=speed)
-    return record_scene(arm, playback, title=_title(result, float(speed)))
+    planned = None if planned_path is None else planned_path_frames(planned_path, arm, playback)
+    return record_scene(arm, playback, title=_title(result, float(speed)), planned_path=planned)
 
 
 def html(
@@ -124,9 +135,14 @@ def html(
     speed: float = 1.0,
     arm: ArmModel | None = None,
     tip_model: TipModel | None = None,
+    planned_path: JointTrajectory | None = None,
 ) -> str:
     """The self-contained HTML page of the playback (see :func:`to_html`)."""
-    return html_document(record(result, fps=fps, speed=speed, arm=arm, tip_model=tip_model))
+    return html_document(
+        record(
+            result, fps=fps, speed=speed, arm=arm, tip_model=tip_model, planned_path=planned_path
+        )
+    )
 
 
 def to_html(
@@ -137,6 +153,7 @@ def to_html(
     speed: float = 1.0,
     arm: ArmModel | None = None,
     tip_model: TipModel | None = None,
+    planned_path: JointTrajectory | None = None,
 ) -> Path:
     """Write the playback as one self-contained HTML file; return its path.
 
@@ -144,7 +161,9 @@ def to_html(
     animation with meshcat's play/pause/reset/time controls and loads nothing else.
     Parent folders are created. Arguments as for :func:`record`.
     """
-    page = html(result, fps=fps, speed=speed, arm=arm, tip_model=tip_model)
+    page = html(
+        result, fps=fps, speed=speed, arm=arm, tip_model=tip_model, planned_path=planned_path
+    )
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(page, encoding="utf-8")
@@ -163,6 +182,7 @@ def notebook(
     speed: float = 1.0,
     arm: ArmModel | None = None,
     tip_model: TipModel | None = None,
+    planned_path: JointTrajectory | None = None,
 ) -> Any:
     """The playback embedded inline in a notebook cell (an ``IPython.display.HTML``).
 
@@ -171,7 +191,9 @@ def notebook(
     """
     from IPython.display import HTML
 
-    page = html(result, fps=fps, speed=speed, arm=arm, tip_model=tip_model)
+    page = html(
+        result, fps=fps, speed=speed, arm=arm, tip_model=tip_model, planned_path=planned_path
+    )
     escaped = page.replace("&", "&amp;").replace('"', "&quot;")
     return HTML(
         f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
@@ -193,6 +215,7 @@ def play(
     arm: ArmModel | None = None,
     tip_model: TipModel | None = None,
     out: TextIO | None = None,
+    planned_path: JointTrajectory | None = None,
 ) -> None:
     """Serve the playback live: start a meshcat server, print its URL, stop it on exit.
 
@@ -214,6 +237,7 @@ def play(
         once: return after a browser has opened the page and the animation has played once.
         browser_timeout: with ``once``, how long to wait for a browser [s] (``None``: forever).
         out: where the URL is printed (default ``sys.stdout``).
+        planned_path: as for :func:`record`.
 
     Raises:
         HostUnavailableError: nothing can listen on ``host``.
@@ -223,7 +247,9 @@ def play(
     """
     stream = out if out is not None else sys.stdout
     check_host(host)  # before the recording, which can take a while
-    recording = record(result, fps=fps, speed=speed, arm=arm, tip_model=tip_model)
+    recording = record(
+        result, fps=fps, speed=speed, arm=arm, tip_model=tip_model, planned_path=planned_path
+    )
     with LiveViewer(port=port, host=host, title=recording.title) as viewer:
         if viewer.busy_ports:
             busy = ", ".join(str(p) for p in viewer.busy_ports)

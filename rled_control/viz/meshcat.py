@@ -17,7 +17,9 @@ Scene layout (meshcat paths):
 - ``/meshcat/markers/believed_tip``: the tip the controller believes in, h(q, θ̂_J) (magenta);
 - ``/meshcat/trails/tip/<k>``, ``/meshcat/trails/believed_tip/<k>``: the two paths, cut in
   consecutive pieces that appear (animated ``visible``) when the tip has passed them, so each
-  path is drawn as it goes.
+  path is drawn as it goes;
+- ``/meshcat/planned_path/...``: with a planned joint path, the ghost arm moving along it and
+  the planned tip path (:mod:`rled_control.viz.planned_path`).
 
 Everything under ``/meshcat`` (and the grid and axes) is shifted so that the centre of the
 motion sits at the origin the viewer's camera orbits around; the camera looks at a planar task
@@ -47,10 +49,12 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports a pyzmq module deprecat
     from meshcat.path import Path as MeshcatPath
 
 from rled_control.viz.animation import Playback
+from rled_control.viz.planned_path import GHOST_COLOR, record_planned_path
 from rled_control.viz.viewer_patch import patched_viewer_js
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
+    from rled_control.viz.planned_path import PlannedPathFrames
 
 Array = NDArray[np.float64]
 
@@ -106,11 +110,13 @@ class SceneRecording:
         commands: the meshcat commands; the ``set_animation`` one comes last.
         duration: length of the animation [s] (simulated horizon / speed).
         title: a one-line description (robot, horizon, speed) for page titles.
+        planned_path: whether the scene draws a planned path (the legend names it).
     """
 
     commands: tuple[RecordedCommand, ...]
     duration: float
     title: str
+    planned_path: bool = False
 
 
 @dataclass(frozen=True)
@@ -261,7 +267,11 @@ def _pose_clip(positions: Array, quaternions: Array | None, frames: Array, fps: 
 
 
 def record_scene(
-    arm: ArmModel, playback: Playback, title: str = "rled-control playback"
+    arm: ArmModel,
+    playback: Playback,
+    title: str = "rled-control playback",
+    *,
+    planned_path: PlannedPathFrames | None = None,
 ) -> SceneRecording:
     """Record the robot, markers, paths, camera and animation of ``playback``.
 
@@ -270,6 +280,9 @@ def record_scene(
             a URDF without any visual is drawn as a stick figure, see :func:`skeleton_model`).
         playback: the sampled frames (:func:`rled_control.viz.animation.sample_playback`).
         title: a one-line description kept with the recording.
+        planned_path: the planned joint path at the playback's frames, drawn as a ghost arm
+            and a tip path (:mod:`.planned_path`); ``None`` (default): the scene is exactly
+            the one without.
 
     A DAE mesh's texture images are embedded only from the URDF's own folders, and only as
     images; other references are dropped with a warning (see :mod:`.mesh_resources`).
@@ -308,6 +321,12 @@ def record_scene(
     points = np.vstack(
         [positions.reshape(-1, 3), playback.tip, playback.believed_tip, playback.target[None]]
     )
+    ghost_clips: dict[MeshcatPath, AnimationClip] = {}
+    if planned_path is not None:
+        ghost_clips, ghost_points = record_planned_path(
+            vis, arm, visual_model, planned_path, playback
+        )
+        points = np.vstack([points, ghost_points])
     view = _view(arm, points)
     frames = playback.frame_time * playback.fps
     fps, duration = playback.fps, playback.duration
@@ -344,6 +363,7 @@ def record_scene(
         clips[vis["markers/believed_tip"].path] = _pose_clip(
             playback.believed_tip, None, frames, fps
         )
+        clips.update(ghost_clips)
 
     # Centre the motion on the origin the camera orbits around; aim the camera.
     shift = _translation(-view.center)
@@ -362,7 +382,12 @@ def record_scene(
 
     if animated:
         vis.set_animation(Animation(clips=clips, default_framerate=fps), play=True, repetitions=1)
-    return SceneRecording(commands=recorder.commands, duration=duration, title=title)
+    return SceneRecording(
+        commands=recorder.commands,
+        duration=duration,
+        title=title,
+        planned_path=planned_path is not None,
+    )
 
 
 _PAGE_STYLE = """
@@ -375,7 +400,7 @@ body { margin: 0; font-family: sans-serif; }
 """
 
 
-def _legend(title: str) -> str:
+def _legend(title: str, planned_path: bool = False) -> str:
     def entry(color: int, text: str) -> str:
         return f'<div><span class="dot" style="background:#{color:06x}"></span>{text}</div>'
 
@@ -385,6 +410,11 @@ def _legend(title: str) -> str:
         + entry(TARGET_COLOR, "target X<sub>d</sub>")
         + entry(TIP_COLOR, "true tip h(q) and its path")
         + entry(BELIEVED_TIP_COLOR, "believed tip h(q, &theta;&#770;<sub>J</sub>) and its path")
+        + (
+            entry(GHOST_COLOR, "planned path q<sub>p</sub>(t): ghost arm, tip path")
+            if planned_path
+            else ""
+        )
         + "</div>"
     )
 
@@ -430,7 +460,7 @@ def html_document(
 </head>
 <body>
 <div id="meshcat-pane"></div>
-{_legend(heading)}
+{_legend(heading, recording is not None and recording.planned_path)}
 <script>
 {viewer_js}
 </script>
