@@ -156,11 +156,14 @@ def test_divergence_saves_the_partial_record_and_exits_1(
 def test_html_option_calls_the_viz_exporter(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """--html FILE hands the simulated result and FILE to rled_control.viz.to_html."""
-    calls: list[tuple[Any, Path]] = []
+    """--html FILE hands the simulated result and FILE to rled_control.viz.to_html.
 
-    def fake_to_html(result: SimulationResult, path: Path) -> None:
-        calls.append((result, path))
+    The planned path it passes is the controller's (none for the paper's).
+    """
+    calls: list[tuple[Any, Path, Any]] = []
+
+    def fake_to_html(result: SimulationResult, path: Path, *, planned_path: Any = None) -> None:
+        calls.append((result, path, planned_path))
 
     monkeypatch.setattr("rled_control.viz.to_html", fake_to_html, raising=False)
     html = tmp_path / "run.html"
@@ -178,6 +181,7 @@ def test_html_option_calls_the_viz_exporter(
     assert code == NOT_REACHED  # 0.1 s does not reach the target; the HTML is still written
     assert len(calls) == 1 and calls[0][1] == html
     assert calls[0][0].t[-1] == pytest.approx(0.1)
+    assert calls[0][2] is None
 
 
 # ---------------------------------------------------------------------- any arm, no config
