@@ -190,6 +190,7 @@ def test_constructor_takes_no_plant_or_arm() -> None:
         "adapt",
         "limit_avoidance",
         "torque_adaptation",
+        "reference_path",
     ]
 
 

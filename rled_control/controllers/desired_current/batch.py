@@ -11,7 +11,9 @@ form (``tests/test_spid_reference.py`` compares them to the bit, so the order of
 arithmetic below is part of the contract).
 
 It reads the law's own sized gains, bounds and regressor shortcuts (the attributes its
-constructor validated): it is the law's batch method, kept in its own module.
+constructor validated): it is the law's batch method, kept in its own module. With a
+reference path it takes the clock τ (N,) and changes e, y and ê̇ on the rows before T* only
+(:mod:`~rled_control.controllers.desired_current.moving_setpoint`).
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ def evaluate_many(
     theta_J: np.ndarray,
     theta_K: np.ndarray,
     rate: bool = True,
+    tau: np.ndarray | None = None,
 ) -> DesiredCurrentBatch:
     """The law of :meth:`DesiredCurrentLaw.evaluate` on a batch of N samples, written plainly.
 
@@ -52,9 +55,19 @@ def evaluate_many(
         theta_J: θ̂_J (N, l), already projected onto its bounds. [m]
         theta_K: θ̂_K (N, n), already projected. [N·m/A]
         rate: also compute İ_d.
+        tau: the clock τ (N,), needed when the law has a reference path (ignored otherwise).
+
+    Raises:
+        ValueError: a law with a reference path and no ``tau``.
     """
     count = q.shape[0]
     e = X - law._target
+    path = law._path if law._reference_path is not None else None
+    if path is not None:  # the moving set-point: rows before T* only (moving_setpoint.py)
+        if tau is None:
+            raise ValueError("a law with a reference path needs the clock tau (N,)")
+        before, setpoint = path.many(tau)
+        e[before] = X[before] - setpoint.position  # e = X − X_r(τ)
     s = law._saturation.s(e)
     s_prime = law._saturation.s_prime(e)
     J = np.array([law._jacobian(q[i], theta_J[i]) for i in range(count)])
@@ -66,6 +79,12 @@ def evaluate_many(
         JTs = JTs + barrier.gradient
         barrier_rate = barrier.curvature * qd
     y = qd + law._alpha * JTs  # (11)
+    if path is not None:  # y = q̇ − φ q̇_p + α (p + p_N), before T*
+        if path.feed_forward:
+            y[before] = y[before] - setpoint.joint_rates
+        if path.null_space_gain > 0.0:
+            pull = path.null_space_pull(J[before], q[before], setpoint.joints)
+            y[before] = y[before] + law._alpha * pull
     v_dot = -law._Lambda * v + y  # (10)
     if law._adapt:
         Y = np.array([law._Y(q[i], qd[i]) for i in range(count)])
@@ -97,6 +116,8 @@ def evaluate_many(
         [law._jacobian_dot(q[i], qd[i], theta_J[i], theta_J_dot[i]) for i in range(count)]
     ).reshape(count, law._m, law._n)
     e_dot_hat = np.einsum("kmn,kn->km", J, qd)  # Ĵ q̇
+    if path is not None:  # ê̇ = Ĵ q̇ − Ẋ_r(τ), before T*
+        e_dot_hat[before] = e_dot_hat[before] - setpoint.velocity
     w_dot = (
         law._k_p * np.einsum("kmn,km->kn", J_dot, s)
         + law._k_p * np.einsum("kmn,km->kn", J, s_prime * e_dot_hat)

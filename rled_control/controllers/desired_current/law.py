@@ -38,6 +38,10 @@ The optional joint-limit barrier (:mod:`rled_control.controllers.parts.limit_avo
 extension) replaces
 :math:`\hat J^T s(e)` by :math:`\hat J^T s(e) + \nabla\mathcal B(q)` in (9)-(11) and (13).
 
+The optional reference path (:mod:`rled_control.controllers.parts.reference_path`, an
+extension) replaces X_d by the moving set-point X_r(τ) in e, adds its feed-forward and a
+null-space term to y and −Ẋ_r to ê̇; its clock τ ends the head; X_r = X_d exactly from T* on.
+
 :class:`DesiredCurrentLaw` is this step alone, shared by the controllers that use it: the
 SP-ID law (:mod:`rled_control.controllers.spid.law`, which adds the voltage (36)-(40)) and the
 cascades that track :math:`I_d` with a PI current loop instead
@@ -64,6 +68,10 @@ from rled_control.controllers.desired_current.bounds import (
     project_in_place,
     project_state,
     projected,
+)
+from rled_control.controllers.desired_current.moving_setpoint import (
+    MovingSetpoint,
+    check_reference_path,
 )
 from rled_control.controllers.desired_current.step import evaluate
 from rled_control.controllers.desired_current.values import (
@@ -125,11 +133,16 @@ class DesiredCurrentLaw:
         torque_adaptation: ``"paper"`` (default), θ̂_K by (13); ``"complete"``, by (13c),
             θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d, L₂ᶜ = L₂ θ̂_K(0)/k_p (DESIGN.md section 11: with it
             V̇₁ = −W₁ holds exactly, for constant weights).
+        reference_path: the moving set-point X_r(τ) on a believed path, its feed-forward and
+            null-space term (an extension,
+            :mod:`rled_control.controllers.parts.reference_path`); the head then ends with the
+            clock τ. ``None`` (default): X_d constant, the paper's law exactly.
 
     Raises:
         InvalidParameterError: wrong target shape, a gain of the wrong size or a negative Γ,
             an adaptation
-            gain missing with ``adapt``, or sizes that do not match the regressor.
+            gain missing with ``adapt``, sizes that do not match the regressor, or a reference
+            path for another number of joints or parameters.
         OutsideBoundsError: θ̂_J(0) outside its bounds, θ̂_K(0) below theta_K_min.
     """
 
@@ -156,11 +169,7 @@ class DesiredCurrentLaw:
         reference_path: ReferencePath | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
-        if reference_path is not None:
-            # the oracle (reference.py) has it; the optimised forms are being written
-            raise InvalidParameterError(
-                "reference_path", reference_path, "not yet evaluated by this law's step"
-            )
+        check_reference_path(reference_path, n, l)
         self._reference_path = reference_path
         if limit_avoidance is not None and (
             not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
@@ -236,15 +245,20 @@ class DesiredCurrentLaw:
         # (13c)'s gain: the paper's Lyapunov weight k_p/(θ̂_K L₂) of Δθ_K at θ̂_K(0)
         self._L_2_complete = self._L_2 * theta_K0 / self._k_p
         self._L_2_complete.setflags(write=False)
-        self._initial_head = np.concatenate((np.zeros(2 * n), theta_J0, theta_K0))
+        clock = np.zeros(0 if reference_path is None else 1)  # τ(0) = 0, with a path only
+        self._initial_head = np.concatenate((np.zeros(2 * n), theta_J0, theta_K0, clock))
         self._initial_head.setflags(write=False)
         self._slices = StepOneSlices(
             v=slice(0, n),
             z=slice(n, 2 * n),
             theta_J=slice(2 * n, 2 * n + l),
             theta_K=slice(2 * n + l, 3 * n + l),
-            size=3 * n + l,
+            size=3 * n + l + clock.size,
+            tau=None if reference_path is None else slice(3 * n + l, 3 * n + l + 1),
         )
+        if reference_path is not None:  # the moving set-point's shortcuts (moving_setpoint.py)
+            self._path = MovingSetpoint(reference_path, regressor, self._target)
+            self._tau_index = 3 * n + l
         # Hot-path shortcuts (bound methods of the regressor and the saturation).
         self._jacobian = regressor.jacobian
         self._Y = regressor.Y
@@ -278,6 +292,7 @@ class DesiredCurrentLaw:
         adapt: bool = True,
         limit_avoidance: LimitAvoidance | None = None,
         torque_adaptation: str = "paper",
+        reference_path: ReferencePath | None = None,
     ) -> DesiredCurrentLaw:
         """The law with the step-1 gains of ``gains`` (an SPIDGains or a DesiredCurrentGains).
 
@@ -301,6 +316,7 @@ class DesiredCurrentLaw:
             limit_avoidance=limit_avoidance,
             Gamma=gains.Gamma,
             torque_adaptation=torque_adaptation,
+            reference_path=reference_path,
         )
 
     # ---------------------------------------------------------------------------- values
@@ -357,7 +373,7 @@ class DesiredCurrentLaw:
 
     @property
     def initial_head(self) -> np.ndarray:
-        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0)]`` (3n + l,), read-only."""
+        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0)]`` (3n + l,), and τ(0) = 0 with a path; read-only."""
         return self._initial_head
 
     @property
@@ -406,7 +422,7 @@ class DesiredCurrentLaw:
 
         Args:
             measurement: X (m,), q, q̇, I (n,).
-            x: the controller state, whose head is ``[v, z, θ̂_J, θ̂_K]``.
+            x: the controller state, whose head is ``[v, z, θ̂_J, θ̂_K]`` (then τ with a path).
             derivative: the controller's state-derivative buffer (same length as ``x``).
             rate: also compute İ_d (which needs dĴ/dt).
 
@@ -425,6 +441,7 @@ class DesiredCurrentLaw:
         theta_J: np.ndarray,
         theta_K: np.ndarray,
         rate: bool = True,
+        tau: np.ndarray | None = None,
     ) -> DesiredCurrentBatch:
         """The law of :meth:`evaluate` on a batch of N samples, written plainly.
 
@@ -437,8 +454,9 @@ class DesiredCurrentLaw:
             theta_J: θ̂_J (N, l), already projected onto its bounds. [m]
             theta_K: θ̂_K (N, n), already projected. [N·m/A]
             rate: also compute İ_d.
+            tau: the clock τ (N,), needed with a reference path.
         """
-        return evaluate_many(self, X, q, qd, v, z, theta_J, theta_K, rate)
+        return evaluate_many(self, X, q, qd, v, z, theta_J, theta_K, rate, tau)
 
     def projected(
         self,

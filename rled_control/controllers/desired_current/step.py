@@ -13,6 +13,10 @@ arithmetic below is part of the contract).
 It reads the law's own sized gains, bounds, hot-path test box and regressor shortcuts (the
 attributes its constructor validated and precomputed): it is the law's step method, kept in
 its own module.
+
+With a reference path (:mod:`~rled_control.controllers.desired_current.moving_setpoint`),
+before T*: e = X − X_r(τ), y gets −q̇_p (feed-forward) then + α p_N (null space) after
+q̇ + α p, ê̇ = Ĵq̇ − Ẋ_r in ẇ, and τ̇ = 1 is written; from T* on only τ̇ = 1 differs.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ def evaluate(
     Args:
         law: the step-1 law (its gains, target, saturation, barrier, bounds, regressor).
         measurement: X (m,), q, q̇, I (n,).
-        x: the controller state, whose head is ``[v, z, θ̂_J, θ̂_K]``.
+        x: the controller state, whose head is ``[v, z, θ̂_J, θ̂_K]`` (then τ with a path).
         derivative: the controller's state-derivative buffer (same length as ``x``).
         rate: also compute İ_d (which needs dĴ/dt).
 
@@ -67,7 +71,13 @@ def evaluate(
         theta_J = np.clip(theta_J, law._theta_J_min, law._theta_J_max)
         theta_K = np.maximum(theta_K, law._theta_K_min)
 
-    error = measurement.X - law._target
+    # the moving set-point (an extension, moving_setpoint.py): None without a path or at τ ≥ T*,
+    # where everything below is the paper's arithmetic unchanged
+    setpoint = None if sl.tau is None else law._path.at(x[law._tau_index])
+    if setpoint is None:
+        error = measurement.X - law._target
+    else:
+        error = measurement.X - setpoint.position  # e = X − X_r(τ)
     s, s_prime = law._s_and_prime(error)  # s(e), s'(e)
     J = law._jacobian(q, theta_J)  # Ĵ (m, n)
     JTs = s.dot(J)  # Ĵᵀ s(e)   (s.dot(J) == J.T @ s)
@@ -81,6 +91,11 @@ def evaluate(
     y = derivative[n:n2]  # ż = y  (9)
     np.multiply(JTs, law._alpha, out=y)
     y += qd  # y = q̇ + α Ĵᵀ s(e)  (11)
+    if setpoint is not None:  # y = q̇ − φ q̇_p + α (p + p_N)
+        if law._path.feed_forward:
+            y -= setpoint.joint_rates
+        if law._path.null_space_gain > 0.0:
+            y += law._alpha * law._path.null_space_pull(J, q, setpoint.joints)
     v_dot = derivative[:n]
     np.multiply(law._Lambda, x[:n], out=v_dot)
     np.subtract(y, v_dot, out=v_dot)  # v̇ = −Λ v + y  (10)
@@ -107,6 +122,8 @@ def evaluate(
         theta_J_dot = law._zero_l
         theta_K_dot = law._zero_n
         derivative[sl.theta_J.start :] = 0.0
+    if sl.tau is not None:
+        derivative[law._tau_index] = 1.0  # τ̇ = 1
 
     # w = Ĵᵀ k_p s(e) + K_v v + K_I z,  I_d = −w / θ̂_K  (9)
     w = law._KvKI.dot(x[:n2])
@@ -123,7 +140,10 @@ def evaluate(
     # ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ Ĵ q̇) + K_v v̇ + K_I y,  with (v̇, y) = derivative[:2n]
     J_dot = law._jacobian_dot(q, qd, theta_J, theta_J_dot)
     w_dot = s.dot(J_dot)
-    w_dot += (s_prime * J.dot(qd)).dot(J)
+    if setpoint is None:
+        w_dot += (s_prime * J.dot(qd)).dot(J)
+    else:  # ê̇ = Ĵ q̇ − Ẋ_r(τ)
+        w_dot += (s_prime * (J.dot(qd) - setpoint.velocity)).dot(J)
     if barrier_curvature is not None:  # d/dt ∇𝓑 = diag(∇²𝓑) q̇
         w_dot += barrier_curvature * qd
     w_dot *= law._k_p

@@ -142,12 +142,18 @@ class DesiredCurrentBatch(NamedTuple):
 class StepOneSlices:
     """Where step 1's blocks lie at the head of the controller state.
 
+    The head is ``[v (n), z (n), θ̂_J (l), θ̂_K (n)]``, and with a reference path
+    (:class:`~rled_control.controllers.parts.reference_path.ReferencePath`) the controller's
+    clock τ (1) last: ``[v, z, θ̂_J, θ̂_K, τ]``, τ(0) = 0, τ̇ = 1 (the compiled kernel reads
+    this layout).
+
     Attributes:
         v: filtered velocity of (10).
         z: integral of (9).
         theta_J: kinematic estimate θ̂_J.
         theta_K: diagonal of K̂_N.
-        size: 3n + l, the length of the head.
+        size: the length of the head: 3n + l, or 3n + l + 1 with the clock.
+        tau: the clock τ (one entry), or ``None`` without a reference path.
     """
 
     v: slice
@@ -155,6 +161,7 @@ class StepOneSlices:
     theta_J: slice
     theta_K: slice
     size: int
+    tau: slice | None = None
 
 
 def step_one_estimate_info(

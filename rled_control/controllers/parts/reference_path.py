@@ -189,3 +189,12 @@ class ReferencePath:
     def end_time(self) -> float:
         """T*, in s."""
         return self.trajectory.end_time
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain lists (for YAML and JSON), the keys of the scenario's ``reference_path``."""
+        return {
+            "knots": self.trajectory.to_dict(),
+            "theta_J": self.theta_J.tolist(),
+            "feed_forward": self.feed_forward,
+            "null_space_gain": self.null_space_gain,
+        }

@@ -65,8 +65,10 @@ def evaluate_many(
             "states", x.shape, f"must have shape (N, {controller.state_size})"
         )
     blocks = controller.estimates_many(x)
+    clock = controller._slices.tau  # τ, with a reference path (None without)
+    tau = None if clock is None else x[:, clock.start]
     batch = controller._desired.evaluate_many(  # step 1, (9)-(15)
-        X, q, qd, blocks.v, blocks.z, blocks.theta_J, blocks.theta_K
+        X, q, qd, blocks.v, blocks.z, blocks.theta_J, blocks.theta_K, tau=tau
     )
     e, I_d, I_d_dot, y = batch.error, batch.desired_current, batch.desired_current_rate, batch.y
     if I_d_dot is None:  # rate=True (the default) always gives it
@@ -89,8 +91,9 @@ def evaluate_many(
         ]
     else:
         rates = [np.zeros((count, controller._n))] * 4
+    tau_dot = np.ones((count, 0 if clock is None else 1))  # τ̇ = 1
     derivative = np.concatenate(
-        (batch.v_dot, y, batch.theta_J_dot, batch.theta_K_dot, *rates), axis=1
+        (batch.v_dot, y, batch.theta_J_dot, batch.theta_K_dot, tau_dot, *rates), axis=1
     )
     return SPIDOutput(u, derivative, I_d, I_d_dot, e, y)
 

@@ -69,6 +69,7 @@ from rled_control.controllers.base import Controller, EstimateInfo
 from rled_control.controllers.desired_current.law import DesiredCurrentLaw
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.parts.parameters import sized as _sized
+from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import SaturationFunction
 from rled_control.controllers.protocols import KinematicRegressorLike
 from rled_control.controllers.spid.batch import evaluate_many, prediction_error_many
@@ -82,6 +83,7 @@ from rled_control.controllers.spid.state import (
 )
 from rled_control.controllers.spid.step import step
 from rled_control.controllers.spid.values import SPIDBounds, SPIDEstimates, SPIDGains
+from rled_control.controllers.spid.variants import frozen, retargeted, with_gains
 from rled_control.errors import InvalidParameterError
 from rled_control.measurement import Measurement
 
@@ -101,7 +103,8 @@ class SPIDController(Controller):
     """Task-space SP-ID regulation of an RLED arm with uncertain kinematics and actuators.
 
     State layout (length 7n + l): ``[v, z, theta_J, theta_K, theta_L, theta_R, theta_KE,
-    theta_KN_prime]`` (see :class:`SPIDState`).
+    theta_KN_prime]`` (see :class:`SPIDState`); with a reference path the clock τ follows
+    θ̂_K (length 7n + l + 1, :func:`~rled_control.controllers.spid.state.spid_slices`).
 
     Args:
         regressor: the kinematic regressor of the arm (Ĵ, Y_J, dĴ/dt); it carries the chain
@@ -120,6 +123,10 @@ class SPIDController(Controller):
             **extension**: θ̂_K by (13c) of DESIGN.md section 11 (θ̂̇_K = Φ₂ L₂ᶜ diag(y) I_d,
             L₂ᶜ = L₂ θ̂_K(0)/k_p), whose Lyapunov argument has no missing term. The compiled
             kernel refuses it (Python path).
+        reference_path: an **extension**: the moving set-point X_r(τ) on a path planned on
+            the believed model, its feed-forward and null-space term
+            (:mod:`rled_control.controllers.parts.reference_path`); ``None`` (default) is the
+            paper's law exactly. The compiled kernel refuses it (Python path).
 
     Raises:
         InvalidParameterError: wrong target shape or non-finite target, wrong gain sizes
@@ -138,6 +145,7 @@ class SPIDController(Controller):
         adapt: bool = True,
         limit_avoidance: LimitAvoidance | None = None,
         torque_adaptation: str = "paper",
+        reference_path: ReferencePath | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
         if not isinstance(gains, SPIDGains):
@@ -161,6 +169,7 @@ class SPIDController(Controller):
             adapt=adapt,
             limit_avoidance=limit_avoidance,
             torque_adaptation=torque_adaptation,
+            reference_path=reference_path,
         )
         self._torque_adaptation = torque_adaptation
         self._barrier = limit_avoidance
@@ -184,7 +193,7 @@ class SPIDController(Controller):
         self._theta_K_min = bounds.theta_K_min
         self._initial_estimates = est
         blocks = (
-            self._desired.initial_head,  # v = 0, z = 0, θ̂_J(0), θ̂_K(0)
+            self._desired.initial_head,  # v = 0, z = 0, θ̂_J(0), θ̂_K(0) (, τ = 0)
             _sized("theta_L", est.theta_L, n, joints),
             _sized("theta_R", est.theta_R, n, joints),
             _sized("theta_KE", est.theta_KE, n, joints),
@@ -211,13 +220,16 @@ class SPIDController(Controller):
     def settings(self) -> dict[str, Any]:
         """Gains, initial estimates, bounds, saturation, ``adapt`` and the barrier, JSON-able.
 
-        ``torque_adaptation`` is listed only when it is not the paper's (13).
+        ``torque_adaptation`` is listed only when it is not the paper's (13), and
+        ``reference_path`` (its knots, θ_p and switches) only when there is one.
         """
-        extra = (
+        extra: dict[str, Any] = (
             {}
             if self._torque_adaptation == "paper"
             else {"torque_adaptation": self._torque_adaptation}
         )
+        if self.reference_path is not None:
+            extra["reference_path"] = self.reference_path.to_dict()
         return {
             "gains": self._gains.to_dict(),
             "initial_estimates": self._initial_estimates.to_dict(),
@@ -229,18 +241,11 @@ class SPIDController(Controller):
         }
 
     def frozen(self) -> SPIDController:
-        """The same law with every adaptation rate zero (``adapt=False``)."""
-        return SPIDController(
-            self._regressor,
-            self._target,
-            self._gains,
-            self._initial_estimates,
-            self._bounds,
-            saturation=self._saturation,
-            adapt=False,
-            limit_avoidance=self._barrier,
-            torque_adaptation=self._torque_adaptation,
-        )
+        """The same law with every adaptation rate zero (``adapt=False``), without a path.
+
+        A reference path is dropped (:mod:`~rled_control.controllers.spid.variants` says why).
+        """
+        return frozen(self)
 
     @property
     def desired_current_law(self) -> DesiredCurrentLaw:
@@ -283,6 +288,11 @@ class SPIDController(Controller):
         return self._barrier
 
     @property
+    def reference_path(self) -> ReferencePath | None:
+        """The moving set-point on a believed path (an extension), or ``None``."""
+        return self._desired.reference_path
+
+    @property
     def torque_adaptation(self) -> str:
         """The law of θ̂_K: ``"paper"`` (13) or ``"complete"`` (13c, an extension)."""
         return self._torque_adaptation
@@ -314,44 +324,32 @@ class SPIDController(Controller):
 
     @property
     def state_size(self) -> int:
-        """7n + l."""
+        """7n + l (7n + l + 1 with a reference path: the clock τ)."""
         return self._slices.size
 
     def retargeted(self, target: ArrayLike) -> SPIDController:
         """This controller for another target X_d (same regressor, gains, estimates, bounds).
 
-        The saturation, ``adapt`` and the joint-limit barrier are kept too. With
+        The saturation, ``adapt`` and the joint-limit barrier are kept too; a reference
+        path is dropped (it leads to the old target; the result's state has no clock τ). With
         ``run_closed_loop(..., controller_state0=...)`` a run continues from where the last
         ended towards a new set-point (:func:`rled_control.simulation.setpoints.run_setpoints`).
 
         Raises:
             InvalidParameterError: a target of the wrong shape or not finite.
         """
-        return self._rebuilt(target, self._gains)
+        return retargeted(self, target)
 
     def with_gains(self, gains: SPIDGains) -> SPIDController:
-        """This controller with other gains (e.g. ``dataclasses.replace(c.gains, Gamma=...)``).
+        """This controller (its reference path too) with other gains, e.g. another Γ.
 
         Raises:
             InvalidParameterError: gains of the wrong sizes (see the constructor).
         """
-        return self._rebuilt(self._target, gains)
-
-    def _rebuilt(self, target: ArrayLike, gains: SPIDGains) -> SPIDController:
-        return SPIDController(
-            self._regressor,
-            target,
-            gains,
-            self._initial_estimates,
-            self._bounds,
-            saturation=self._saturation,
-            adapt=self._adapt,
-            limit_avoidance=self._barrier,
-            torque_adaptation=self._torque_adaptation,
-        )
+        return with_gains(self, gains)
 
     def initial_state(self) -> np.ndarray:
-        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0), L̂(0), R̂(0), K̂_E(0), K̂'_N(0)]`` (DESIGN A9)."""
+        """``[v = 0, z = 0, θ̂_J(0), θ̂_K(0), (τ = 0,) L̂(0), R̂(0), K̂_E(0), K̂'_N(0)]`` (A9)."""
         return self._initial_state.copy()
 
     def unpack_state(self, state: np.ndarray) -> SPIDState:
@@ -495,5 +493,6 @@ class SPIDController(Controller):
         return (
             f"SPIDController(n={self._n}, m={self._m}, l={self._l}, "
             f"target={self._target.tolist()}, saturation={self._saturation!r}, "
-            f"adapt={self._adapt}, limit_avoidance={self._barrier!r})"
+            f"adapt={self._adapt}, limit_avoidance={self._barrier!r}"
+            f"{'' if self.reference_path is None else ', reference_path=...'})"
         )

@@ -19,7 +19,8 @@ with :math:`\tilde I = I - I_d`,
     \dot{\hat\theta}_{K'_N} = L_N \operatorname{diag}(y)\tilde I \quad (40)
 
 (the rates zero when the controller does not adapt). The extensions the law has are in step
-1: the joint-limit barrier and the composite term Γ.
+1: the joint-limit barrier, the composite term Γ and the reference path (whose clock τ,
+read from the state, it passes to step 1).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ class SPIDReference(NamedTuple):
     Attributes:
         voltage: u of (36) (n,). [V]
         state_derivative: the controller state's rate, laid out as the state
-            ``[v̇, ż = y, θ̂̇_J, θ̂̇_K, θ̂̇_L, θ̂̇_R, θ̂̇_KE, θ̂̇_K'N]``.
+            ``[v̇, ż = y, θ̂̇_J, θ̂̇_K, θ̂̇_L, θ̂̇_R, θ̂̇_KE, θ̂̇_K'N]`` (with τ̇ = 1 after θ̂̇_K
+            when there is a reference path).
         desired_current: I_d of (9) (n,). [A]
         desired_current_rate: İ_d (n,). [A/s]
         error: e = X − X_d (m,). [m]
@@ -70,7 +72,10 @@ def spid_reference(
     Returns:
         The :class:`SPIDReference`.
     """
-    blocks = controller.unpack_state(np.asarray(state, dtype=float))
+    state = np.asarray(state, dtype=float)
+    blocks = controller.unpack_state(state)
+    clock = controller.desired_current_law.slices.tau  # τ, with a reference path
+    tau = None if clock is None else float(state[clock][0])
     gains = controller.gains
     n = len(measurement.q)
     step_one = desired_current_reference(
@@ -82,6 +87,7 @@ def spid_reference(
         blocks.z,
         blocks.theta_J,
         blocks.theta_K,
+        tau=tau,
     )
     I_d, I_d_dot, y = step_one.desired_current, step_one.desired_current_rate, step_one.y
     qd = measurement.qd
@@ -106,7 +112,8 @@ def spid_reference(
         ]
     else:
         actuator_rates = [np.zeros(n)] * 4
+    tau_dot = np.ones(0 if clock is None else 1)  # τ̇ = 1, the clock of a reference path
     derivative = np.concatenate(
-        (step_one.v_dot, y, step_one.theta_J_dot, step_one.theta_K_dot, *actuator_rates)
+        (step_one.v_dot, y, step_one.theta_J_dot, step_one.theta_K_dot, tau_dot, *actuator_rates)
     )
     return SPIDReference(u, derivative, I_d, I_d_dot, step_one.error, y)

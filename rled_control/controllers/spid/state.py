@@ -111,7 +111,11 @@ def spid_estimate_info(n: int, l: int, bounds: SPIDBounds) -> tuple[EstimateInfo
 
 @dataclass(frozen=True)
 class StateSlices:
-    """Where each block of :class:`SPIDState` lies in the state vector."""
+    """Where each block of :class:`SPIDState` lies in the state vector.
+
+    ``tau`` is the clock τ of a reference path (the last entry of step 1's head, before the
+    actuator blocks), ``None`` without one.
+    """
 
     v: slice
     z: slice
@@ -122,13 +126,15 @@ class StateSlices:
     theta_KE: slice
     theta_KN_prime: slice
     size: int
+    tau: slice | None = None
 
 
 def spid_slices(head: StepOneSlices, n: int) -> StateSlices:
     """The layout of the state: step 1's head ``[v, z, θ̂_J, θ̂_K]``, then the actuator blocks.
 
     The actuator blocks θ̂_L, θ̂_R, θ̂_KE, θ̂_K'N follow the head, n entries each, in the
-    order of :class:`SPIDState`.
+    order of :class:`SPIDState`. With a reference path the head ends with the clock τ:
+    ``[v, z, θ̂_J, θ̂_K, τ, θ̂_L, θ̂_R, θ̂_KE, θ̂_K'N]`` (7n + l + 1).
 
     Args:
         head: where step 1's blocks lie (the desired-current law's slices).
@@ -142,6 +148,7 @@ def spid_slices(head: StepOneSlices, n: int) -> StateSlices:
         theta_J=head.theta_J,
         theta_K=head.theta_K,
         size=edges[-1],
+        tau=head.tau,
         **actuator,
     )
 
