@@ -224,13 +224,18 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
 
     Raises:
         NotCompiledError: settings or gains the kernel does not know (one added to SP-ID after
-            the kernel, say), a saturation or barrier of another kind, or a regressor without the
-            C backend.
+            the kernel, say), a reference path, a saturation or barrier of another kind, or a
+            regressor without the C backend.
     """
     if getattr(controller, "torque_adaptation", "paper") != "paper":
         raise NotCompiledError(
             f"the torque-constant law torque_adaptation = {controller.torque_adaptation!r} "
             "((13c), DESIGN.md section 11) is not compiled (compiled: the paper's (13))"
+        )
+    if getattr(controller, "reference_path", None) is not None:
+        raise NotCompiledError(
+            "the reference path (the moving set-point X_r(τ) with its feed-forward and "
+            "null-space term) is not compiled yet (compiled: a constant X_d)"
         )
     unknown = sorted(set(controller.settings()) - SPID_SETTINGS)
     if unknown:

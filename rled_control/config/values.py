@@ -29,6 +29,7 @@ from pydantic_core import PydanticCustomError
 __all__ = [
     "ConfigSection",
     "Damping",
+    "Matrix",
     "NonNegativeReal",
     "NonNegativeVector",
     "ParameterVector",
@@ -190,6 +191,34 @@ ParameterVector = Annotated[
     WithJsonSchema(
         {"anyOf": [_VECTOR_SCHEMA, {"type": "object", "additionalProperties": _NUMBER_SCHEMA}]}
     ),
+]
+
+
+def _to_matrix(value: Any) -> tuple[tuple[float, ...], ...]:
+    if not (isinstance(value, list | tuple) and value):
+        raise config_value_error(
+            "matrix_type", f"expected a non-empty list of rows of numbers, got {show(value)}"
+        )
+    rows = []
+    for i, row in enumerate(value):
+        if not (isinstance(row, list | tuple) and row):
+            raise config_value_error(
+                "matrix_type", f"expected a non-empty list of numbers, got {show(row)}", f"[{i}]"
+            )
+        rows.append(tuple(_to_float(x, f"[{i}][{j}]") for j, x in enumerate(row)))
+    if len({len(row) for row in rows}) != 1:
+        lengths = [len(row) for row in rows]
+        raise config_value_error("matrix_rows", f"rows of different lengths {lengths}")
+    return tuple(rows)
+
+
+#: A non-empty list of rows of finite numbers, all rows of one length (their sizes are checked
+#: against the model when resolving).
+Matrix = Annotated[
+    tuple[tuple[float, ...], ...],
+    PlainValidator(_to_matrix),
+    _SERIALIZER,
+    WithJsonSchema({"type": "array", "items": _VECTOR_SCHEMA, "minItems": 1}),
 ]
 
 

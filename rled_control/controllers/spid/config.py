@@ -42,7 +42,9 @@ The true motor constants are ``actuators: {L, R, K_E, K_N}`` in YAML and
 ``torque_constant`` in the code (:data:`rled_control.scenario.schema.ACTUATOR_FIELDS`).
 
 The sections (``gains``, ``estimates``, ``bounds``, ``saturation``, ``limit_avoidance``) and
-their resolution are in :mod:`rled_control.controllers.spid.sections` (re-exported here).
+their resolution are in :mod:`rled_control.controllers.spid.sections` (re-exported here);
+the optional ``reference_path`` (the moving set-point, an extension) in
+:mod:`rled_control.controllers.spid.path_section`.
 The domain objects own their rules and those functions map their errors to paths:
 :class:`~rled_control.controllers.spid.law.SPIDGains` (signs, K_I = 0 only with
 ``allow_zero_integral``), :class:`~rled_control.controllers.spid.law.SPIDBounds` (each lower bound
@@ -52,9 +54,9 @@ below its upper one) and the controller itself (initial estimates inside their b
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, SerializerFunctionWrapHandler, model_serializer
 
 from rled_control.config.registry import (
     ControllerConfig,
@@ -62,12 +64,17 @@ from rled_control.config.registry import (
     ControllerType,
 )
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import SaturationFunction
 from rled_control.controllers.spid.law import (
     SPIDBounds,
     SPIDController,
     SPIDEstimates,
     SPIDGains,
+)
+from rled_control.controllers.spid.path_section import (
+    ReferencePathConfig,
+    resolve_reference_path,
 )
 from rled_control.controllers.spid.sections import (
     ESTIMATE_SYMBOLS,
@@ -98,6 +105,7 @@ __all__ = [
     "EstimatesConfig",
     "GainsConfig",
     "LimitAvoidanceConfig",
+    "ReferencePathConfig",
     "SPIDConfig",
     "SPIDSettings",
     "SaturationConfig",
@@ -126,6 +134,9 @@ class SPIDConfig(ControllerConfig):
         torque_adaptation: ``paper`` (default), θ̂_K by (13); ``complete``, by (13c), the
             law whose Lyapunov argument has no missing term (an extension, DESIGN.md
             section 11; Python path only).
+        reference_path: the moving set-point on a path planned on the believed model (an
+            extension, :mod:`~rled_control.controllers.spid.path_section`; Python path only),
+            or ``None`` (default, and then not written): X_d constant, the paper's law.
     """
 
     type: Literal["spid"] = "spid"
@@ -136,6 +147,15 @@ class SPIDConfig(ControllerConfig):
     adapt: bool = True
     limit_avoidance: LimitAvoidanceConfig | None = None
     torque_adaptation: Literal["paper", "complete"] = "paper"
+    reference_path: ReferencePathConfig | None = None
+
+    @model_serializer(mode="wrap")
+    def _without_absent_path(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The section as written; ``reference_path`` only when given (paper YAML unchanged)."""
+        data: dict[str, Any] = handler(self)
+        if data.get("reference_path", True) is None:
+            data.pop("reference_path")
+        return data
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +170,7 @@ class SPIDSettings:
         adapt: whether the estimates adapt.
         limit_avoidance: the joint-limit barrier (an extension), or ``None``.
         torque_adaptation: ``"paper"`` (13) or ``"complete"`` (13c).
+        reference_path: the moving set-point (an extension), or ``None``.
     """
 
     gains: SPIDGains
@@ -159,6 +180,7 @@ class SPIDSettings:
     adapt: bool = True
     limit_avoidance: LimitAvoidance | None = None
     torque_adaptation: str = "paper"
+    reference_path: ReferencePath | None = None
 
 
 def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDController:
@@ -173,6 +195,7 @@ def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDControll
         adapt=settings.adapt,
         limit_avoidance=settings.limit_avoidance,
         torque_adaptation=settings.torque_adaptation,
+        reference_path=settings.reference_path,
     )
 
 
@@ -204,6 +227,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
     sized = resolve_gains(section.gains, context)
     saturation = resolve_saturation(section.saturation, context)
     barrier = resolve_limit_avoidance(section.limit_avoidance, context)
+    path = resolve_reference_path(section.reference_path, context, estimates.theta_J)
     try:
         settings = SPIDSettings(
             gains=SPIDGains(**sized),
@@ -213,6 +237,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             adapt=section.adapt,
             limit_avoidance=barrier,
             torque_adaptation=section.torque_adaptation,
+            reference_path=path,
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:
