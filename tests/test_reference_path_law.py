@@ -306,3 +306,53 @@ def test_paper_yaml_has_no_path_and_a_section_round_trips() -> None:
     data["controller"]["reference_path"]["knots"]["positions"][1] = [0.1]
     with pytest.raises(ValueError, match=r"reference_path\.knots\.positions"):
         Scenario.from_yaml_text(yaml.safe_dump(data)).resolve()
+
+
+@pytest.mark.parametrize("mode", ["sampled", "continuous"])
+def test_paper_case_run_with_a_path_past_its_end_is_the_paper_run(mode: str) -> None:
+    """Paper case 1 with a path whose clock starts at T* runs as the paper's law.
+
+    The law is the paper's bit for bit from T* on: in the sampled mode the whole trajectory is
+    equal to the bit; in the continuous mode the solver's error norm also counts the clock
+    (a state whose error is zero), so its steps may differ: equal to the solver's tolerance.
+    """
+    from rled_control.scenario import load_scenario
+    from rled_control.simulation.run import run_closed_loop
+
+    repo = Path(__file__).resolve().parent.parent
+    paper = load_scenario(repo / "configs" / "paper_case1.yaml").with_values(
+        {"simulation.mode": mode, "simulation.backend": "python"}
+    )
+    resolved = paper.resolve()
+    plain = resolved.controller()
+    assert isinstance(plain, SPIDController)
+    knots = quintic_knots(resolved.q0, resolved.q0 + 0.3, 0.5)
+    path = ReferencePath(JointTrajectory.from_dict(knots), plain.initial_estimates.theta_J)
+    with_path = SPIDController(
+        plain.regressor,
+        plain.target,
+        plain.gains,
+        plain.initial_estimates,
+        plain.bounds,
+        saturation=plain.saturation,
+        reference_path=path,
+    )
+    state0 = np.insert(plain.initial_state(), with_path.desired_current_law.slices.tau.start, 0.5)  # type: ignore[union-attr]
+    runs = [
+        run_closed_loop(
+            resolved.plant(),
+            c,
+            resolved.q0,
+            0.3,
+            resolved.simulation,
+            progress=False,
+            controller_state0=x0,
+        )
+        for c, x0 in ((plain, None), (with_path, state0))
+    ]
+    for field in ("q", "qd", "I", "u"):
+        a, b = getattr(runs[0], field), getattr(runs[1], field)
+        if mode == "sampled":
+            assert np.array_equal(a, b), field
+        else:
+            np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6, err_msg=field)
