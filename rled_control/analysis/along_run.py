@@ -28,6 +28,7 @@ from rled_control.analysis.lyapunov import (
     lyapunov_values,
     terms_at,
 )
+from rled_control.analysis.lyapunov_path import PATH_TERMS
 from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -105,6 +106,8 @@ class AlongRun:
         V2_dot_trajectory: np.gradient of V₂ over the times (N,). [W]
         complete: whether the law is the complete-argument one (no item-1 term).
         rest: the rest (q*, z*) V is centred at (item 2), or ``None`` (the paper's origin).
+        path: whether the law has a reference path (its terms join the identities,
+            :mod:`rled_control.analysis.lyapunov_path`; they are 0 from T* on).
     """
 
     times: Array
@@ -114,6 +117,7 @@ class AlongRun:
     V2_dot_trajectory: Array
     complete: bool
     rest: tuple[Array, Array] | None = None
+    path: bool = False
 
     def pull_minimum(self, fraction: float = 0.25) -> float:
         """Min of (24)'s ratio over the last ``fraction`` of the states (``nan``: none)."""
@@ -147,13 +151,15 @@ class AlongRun:
 
     @property
     def V2_terms(self) -> tuple[str, ...]:
-        """The named terms of dV₂/dt (module docstring)."""
-        return ("gain_weight", "rate_approximation", "stops", "voltage_limit", "actuator_cross")
+        """The named terms of dV₂/dt (module docstring; with a path, its terms too)."""
+        terms = ("gain_weight", "rate_approximation", "stops", "voltage_limit", "actuator_cross")
+        return terms + (*PATH_TERMS, "path_current") if self.path else terms
 
     @property
     def V1_terms(self) -> tuple[str, ...]:
-        """The named terms of dV₁/dt."""
-        return ("gain_weight", "current_coupling", "stops")
+        """The named terms of dV₁/dt (with a path, its terms but path_current too)."""
+        terms = ("gain_weight", "current_coupling", "stops")
+        return terms + PATH_TERMS if self.path else terms
 
     @property
     def trajectory_agreement(self) -> float:
@@ -192,6 +198,7 @@ class AlongRun:
             f"    where W₂ > 0, the item-1 term exceeds it at {self.reverses('gain_weight')} "
             f"and the item-3 term at {self.reverses('rate_approximation')} of the "
             f"{self.times.size} states",
+            *_path_lines(self),
             f"  residual of dV₂/dt = −W₂ as (45) states it: {self.residual():.3g}",
             f"  residual with the item-1 term: {self.residual('gain_weight'):.3g}",
             f"  residual with the item-1 and item-3 terms: "
@@ -228,6 +235,18 @@ class AlongRun:
                 + (f": {shown}{more} s" if intervals else "")
             )
         return "\n".join(lines)
+
+
+def _path_lines(run: AlongRun) -> list[str]:
+    """The reference path's lines of :meth:`AlongRun.format` (none without a path)."""
+    if not run.path:
+        return []
+    sizes = ", ".join(f"{name} {run.size(name):.3g}" for name in (*PATH_TERMS, "path_current"))
+    others = tuple(name for name in run.V2_terms if name not in PATH_TERMS + ("path_current",))
+    return [
+        f"    reference path (DESIGN.md section 12; 0 from T* on): {sizes}",
+        f"  residual with every term but the path's: {run.residual(*others):.3g}",
+    ]
 
 
 def negative_intervals(times: Array, values: Array) -> list[tuple[float, float]]:
@@ -301,4 +320,5 @@ def along_run(
     rest = None
     if model.rest_q is not None and model.rest_z is not None:
         rest = (model.rest_q, model.rest_z)
-    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete, rest)
+    path = controller.desired_current_law.reference_path is not None
+    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete, rest, path)

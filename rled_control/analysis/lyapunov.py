@@ -54,6 +54,13 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rled_control.analysis.lyapunov_path import (
+    NO_PATH_TERMS,
+    PathSetPoint,
+    path_offsets,
+    path_set_point,
+    path_terms,
+)
 from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -93,6 +100,9 @@ class LyapunovTerms(NamedTuple):
         stops: yᵀ τ_stop. [W]
         voltage_limit: Ĩᵀ (u_applied − u). [W]
         actuator_cross: the terms (37)-(40) cancel. [W]
+        path_reference, path_cross, path_feed_forward, path_null_space, path_current: the
+            terms of a reference path (:mod:`rled_control.analysis.lyapunov_path`; 0 without
+            one). [W]
         pull_ratio: (24)'s left side over (k_p + 1)‖s‖², [k_p pᵀK_N K̂_N⁻¹p + pᵀg]/((k_p +
             1)‖s‖²) (K_N K̂_N⁻¹ → I for the complete law, g → g − g(q*) centred at the rest;
             ``nan`` at s = 0): a k_0 > 0 of (24) needs it ≥ k_0 everywhere.
@@ -109,6 +119,11 @@ class LyapunovTerms(NamedTuple):
     voltage_limit: float
     actuator_cross: float
     pull_ratio: float
+    path_reference: float = 0.0
+    path_cross: float = 0.0
+    path_feed_forward: float = 0.0
+    path_null_space: float = 0.0
+    path_current: float = 0.0
 
 
 def _vector(value: ArrayLike, size: int) -> Array:
@@ -151,7 +166,8 @@ def _parts(model: LyapunovModel, x: Array) -> dict[str, object]:
     blocks = controller.unpack_state(x[split:])
     theta_J, theta_K = law.projected(blocks.theta_J, blocks.theta_K)
     measurement = plant.measure(x[:split])
-    error = measurement.X - controller.target
+    set_point = path_set_point(controller, x[split:])  # a moving X_r(τ), or None: X_d
+    error = measurement.X - (controller.target if set_point is None else set_point.X_r)
     saturation = controller.saturation
     s, s_prime = saturation.s(error), saturation.s_prime(error)
     J_hat = regressor.jacobian(q, theta_J)
@@ -179,6 +195,7 @@ def _parts(model: LyapunovModel, x: Array) -> dict[str, object]:
         "p": p,
         "barrier": barrier,
         "curvature": curvature,
+        "set_point": set_point,
     }
 
 
@@ -321,6 +338,11 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
     sl = controller.desired_current_law.slices
     theta_J_dot, theta_K_dot = derivative[sl.theta_J], derivative[sl.theta_K]
     y, I_d, I_d_dot_used = out.y, out.desired_current, out.desired_current_rate
+    set_point, offsets = part["set_point"], None
+    y0 = y  # V₁'s q̇ + αp, the law's y without a path
+    if isinstance(set_point, PathSetPoint):  # y = y₀ + δ_ff + δ_N (lyapunov_path)
+        offsets = path_offsets(set_point, J_hat, q, alpha)
+        y0 = y - offsets[0] - offsets[1]
 
     mass = arm.mass_matrix(q)
     coriolis = arm.coriolis_matrix(q, qd)
@@ -348,7 +370,7 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
             common
             + float(np.sum(gains["K_v"] * gains["Lambda"] * v * v))
             + alpha * p @ (k_p * p + gravity)
-            + float(np.sum(delta_K * y * w / theta_K))
+            + float(np.sum(delta_K * y0 * w / theta_K))
             + float(np.sum(delta_K * theta_K_dot / gains["L_2_complete"]))
         )
         gain_weight = 0.0
@@ -385,13 +407,13 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
     # İ_d − İ_d,used = −K̂_N⁻¹ k_p Ĵᵀ (s' ⊙ (J − Ĵ) q̇)
     rate_error = -k_p * (J_hat.T @ (s_prime * ((J - J_hat) @ qd))) / theta_K
     rate_approximation = float(np.sum(I_tilde * inductance * (-rate_error)))
-    coupling = float(y @ (K_N * I_tilde))
+    coupling = float(y0 @ (K_N * I_tilde))
     stop_torque = None if plant.stops is None else plant.stops.torque(q, qd)
-    stops = 0.0 if stop_torque is None else float(y @ stop_torque)
+    stops = 0.0 if stop_torque is None else float(y0 @ stop_torque)
     voltage = out.voltage
     applied = voltage if actuators.voltage_limit is None else actuators.clip_voltage(voltage)
     voltage_limit = float(I_tilde @ (applied - voltage))
-    rates = {name: derivative[sl.size :] for name in ("all",)}["all"].reshape(4, n)
+    rates = derivative[-4 * n :].reshape(4, n)  # the last four blocks
     # state order after the head: θ̂_L, θ̂_R, θ̂_KE, θ̂_K'N
     estimates = (
         blocks.theta_L,  # type: ignore[attr-defined]
@@ -408,6 +430,9 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
     ):
         error = estimate - truth
         cross += float(np.sum(I_tilde * signal * error)) + float(np.sum(error * rate / gain))
+    extra = NO_PATH_TERMS
+    if isinstance(set_point, PathSetPoint) and offsets is not None:
+        extra = path_terms(model, part, set_point, offsets, mass=mass, I_tilde=I_tilde)
     V1, V2 = lyapunov_values(model, x)
     return LyapunovTerms(
         V1=V1,
@@ -421,6 +446,7 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
         voltage_limit=voltage_limit,
         actuator_cross=cross,
         pull_ratio=pull_ratio,
+        **extra._asdict(),
     )
 
 
