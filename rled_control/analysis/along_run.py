@@ -28,7 +28,7 @@ from rled_control.analysis.lyapunov import (
     lyapunov_values,
     terms_at,
 )
-from rled_control.analysis.lyapunov_path import PATH_TERMS
+from rled_control.analysis.lyapunov_path import PATH_TERMS, near_a_knot
 from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -310,10 +310,15 @@ def along_run(
     terms = {name: np.array([getattr(row, name) for row in rows]) for name in LyapunovTerms._fields}
     V1_dot, V2_dot = np.empty(t.size), np.empty(t.size)
     weights = ((1.0, -2.0), (-8.0, -1.0), (8.0, 1.0), (-1.0, 2.0))  # (weight, offset)
+    # one-sided (forward, fourth order) where the centred stencil would straddle a knot of a
+    # reference path: V is C¹ but not C² in τ there (lyapunov_path.near_a_knot)
+    forward = ((-25.0, 0.0), (48.0, 1.0), (-36.0, 2.0), (16.0, 3.0), (-3.0, 4.0))
     for index, state in enumerate(x):
         direction = rhs(state)
         total = np.zeros(2)
-        for weight, offset in weights:
+        split = plant.state_size
+        one_sided = near_a_knot(controller, state[split:], 2.5 * step)
+        for weight, offset in forward if one_sided else weights:
             total += weight * np.array(lyapunov_values(model, state + offset * step * direction))
         V1_dot[index], V2_dot[index] = total / (12.0 * step)
     trajectory = np.gradient(terms["V2"], t)

@@ -52,6 +52,7 @@ __all__ = [
     "PATH_TERMS",
     "PathSetPoint",
     "PathTerms",
+    "near_a_knot",
     "path_clock",
     "path_offsets",
     "path_set_point",
@@ -136,6 +137,19 @@ def path_set_point(controller: SPIDController, state: Array) -> PathSetPoint | N
     X_r_dot = regressor.jacobian(q_p, path.theta_J) @ q_p_dot
     active = 1.0 if tau < path.end_time else 0.0
     return PathSetPoint(tau, X_r, X_r_dot, q_p, q_p_dot, active, path)
+
+
+def near_a_knot(controller: SPIDController, state: Array, reach: float) -> bool:
+    """Whether τ lies within ``reach`` of a knot of the path (q̈_p jumps there; 0 at τ = 0, T*).
+
+    V is C¹ in τ but not C² at a knot, so a centred difference of V along the right-hand
+    side that straddles one errs by O(step × the jump); a one-sided one does not.
+    """
+    path = controller.desired_current_law.reference_path
+    if path is None:
+        return False
+    tau = path_clock(controller, state)
+    return bool(np.any(np.abs(path.trajectory.times - tau) < reach))
 
 
 def path_offsets(
