@@ -5,8 +5,8 @@ redundant arm with the null-space term), dV₁/dt and dV₂/dt along the closed-
 side equal −W plus section 11's named terms plus the path's (analysis.lyapunov_path) to
 round-off; each path term is needed (dropped or with its sign flipped the identity fails);
 from T* on every path term is exactly 0 and the terms are the path-free law's. The law with a
-path is evaluated here by the oracle (controllers.desired_current.reference), the equations
-as they read; the check computes X_r, Ẋ_r and the offsets of y itself.
+path is its own step and, for an independent form, the oracle (controllers.spid.reference);
+the check computes X_r, Ẋ_r and the offsets of y from the equations itself.
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from rled_control import ArmModel
 from rled_control.analysis.along_run import AlongRun, along_run, closed_loop_states
 from rled_control.analysis.lyapunov import lyapunov_terms
 from rled_control.analysis.lyapunov_path import PATH_TERMS
-from rled_control.controllers.desired_current.reference import desired_current_reference
 from rled_control.controllers.parts.reference_path import JointTrajectory, ReferencePath
 from rled_control.controllers.spid import SPIDController
-from rled_control.controllers.spid.state import SPIDOutput, StateSlices
+from rled_control.controllers.spid.reference import spid_reference
+from rled_control.controllers.spid.state import SPIDOutput
 from rled_control.design.from_arm import scenario_from_arm
 from rled_control.measurement import Measurement
 from rled_control.scenario import ResolvedScenario
@@ -51,71 +51,44 @@ def _redundant() -> ResolvedScenario:
     return scenario.resolve()
 
 
-class OraclePathController(SPIDController):
-    """SP-ID with a reference path, each sample by the oracle; clock τ after θ̂_K."""
+def _controller(
+    resolved: ResolvedScenario,
+    path: ReferencePath,
+    *,
+    oracle: bool = False,
+    torque_adaptation: str = "paper",
+) -> SPIDController:
+    """SP-ID with the path: its own step, or (``oracle``) every sample by spid_reference."""
+    settings = resolved.controller_settings
+    kind = OracleController if oracle else SPIDController
+    return kind(
+        resolved.regressor,
+        resolved.target,
+        settings.gains,
+        settings.estimates,
+        settings.bounds,
+        saturation=settings.saturation,
+        adapt=settings.adapt,
+        limit_avoidance=settings.limit_avoidance,
+        torque_adaptation=torque_adaptation,
+        reference_path=path,
+    )
 
-    def __init__(self, resolved: ResolvedScenario, path: ReferencePath) -> None:
-        settings = resolved.controller_settings
-        super().__init__(
-            resolved.regressor,
-            resolved.target,
-            settings.gains,
-            settings.estimates,
-            settings.bounds,
-            saturation=settings.saturation,
-            adapt=settings.adapt,
-            limit_avoidance=settings.limit_avoidance,
-        )
-        self._desired._reference_path = path  # the law's own step refuses a path (for now)
-        n, head = self.n, self.desired_current_law.slices.size
-        edges = [head + 1 + k * n for k in range(5)]
-        blocks = {
-            name: slice(edges[k], edges[k + 1])
-            for k, name in enumerate(("theta_L", "theta_R", "theta_KE", "theta_KN_prime"))
-        }
-        old = self._slices
-        self._slices = StateSlices(old.v, old.z, old.theta_J, old.theta_K, size=edges[-1], **blocks)
-        self._initial_state = np.insert(self._initial_state, head, 0.0)
-        self._state_shape = (edges[-1],)
+
+class OracleController(SPIDController):
+    """SP-ID whose step is the oracle, the equations as they read (spid_reference)."""
 
     def step(self, measurement: Measurement, state: np.ndarray) -> SPIDOutput:
-        """(9)-(15) with the path by the oracle, then (36)-(40) as spid_reference has them."""
-        blocks = self.unpack_state(state)
-        tau = float(state[_tau_index(self)])
-        one = desired_current_reference(
-            self.desired_current_law,
-            measurement.X,
-            measurement.q,
-            measurement.qd,
-            blocks.v,
-            blocks.z,
-            blocks.theta_J,
-            blocks.theta_K,
-            tau,
-        )
-        gains, n = self.gains, self.n
-        I_d, I_d_dot, y, qd = one.desired_current, one.desired_current_rate, one.y, measurement.qd
-        I_tilde = measurement.I - I_d
-        u = (
-            blocks.theta_L * I_d_dot
-            + blocks.theta_R * I_d
-            + blocks.theta_KE * qd
-            - np.broadcast_to(gains.K_D, (n,)) * I_tilde
-            - y * blocks.theta_KN_prime
-        )
-        L_L, L_R, L_E, L_N = (
-            np.broadcast_to(g, (n,)) for g in (gains.L_L, gains.L_R, gains.L_E, gains.L_N)
-        )
-        rates = (-L_L * I_d_dot * I_tilde, -L_R * I_d * I_tilde, -L_E * qd * I_tilde)
-        derivative = np.concatenate(
-            (one.v_dot, y, one.theta_J_dot, one.theta_K_dot, [1.0], *rates, L_N * y * I_tilde)
-        )
-        return SPIDOutput(u, derivative, I_d, I_d_dot, one.error, y)
+        """(9)-(15) with the path, (36)-(40), by :func:`spid_reference`."""
+        out = spid_reference(self, measurement, state)
+        return SPIDOutput(*(getattr(out, name) for name in SPIDOutput._fields))
 
 
 def _tau_index(controller: SPIDController) -> int:
     """Where the clock τ lies in the controller state (right after θ̂_K)."""
-    return controller.desired_current_law.slices.theta_K.stop
+    clock = controller.desired_current_law.slices.tau
+    assert clock is not None
+    return int(clock.start)
 
 
 def _path(resolved: ResolvedScenario, *, feed_forward: bool, gain: float = 0.0) -> ReferencePath:
@@ -191,11 +164,23 @@ def _assert_each_term_needed(run: AlongRun, names: tuple[str, ...]) -> None:
 BEFORE = [0.05, 0.13, 0.22, 0.37, 0.41, 0.52]  # [s], away from the knots 0, 0.3, 0.6
 
 
-@pytest.mark.parametrize("feed_forward", [True, False])
-def test_identities_before_T_star(feed_forward: bool) -> None:
-    """Paper arm, before T*: dV/dt = −W + section 11's terms + the path's, to round-off."""
+@pytest.mark.parametrize(
+    ("feed_forward", "oracle", "torque_adaptation"),
+    [
+        (True, False, "paper"),
+        (False, False, "paper"),
+        (True, True, "paper"),
+        (True, False, "complete"),
+    ],
+)
+def test_identities_before_T_star(feed_forward: bool, oracle: bool, torque_adaptation: str) -> None:
+    """Paper arm, before T*: dV/dt = −W + section 11's terms + the path's, to round-off.
+
+    The law's step and the oracle alike; (13c) too (its Δθ_K part of the feed-forward term).
+    """
     resolved = _paper()
-    controller = OraclePathController(resolved, _path(resolved, feed_forward=feed_forward))
+    path = _path(resolved, feed_forward=feed_forward)
+    controller = _controller(resolved, path, oracle=oracle, torque_adaptation=torque_adaptation)
     run = _run_at(resolved, controller, _states(resolved, controller, BEFORE, seed=3))
     _assert_identities(run)
     assert np.all(run.terms["path_null_space"] == 0.0)  # n = m: no null space
@@ -210,8 +195,14 @@ def test_identities_before_T_star(feed_forward: bool) -> None:
 def test_null_space_term_on_a_redundant_arm() -> None:
     """A redundant arm (m = 1 < n = 2), k_N > 0: the null-space term, accounted for."""
     resolved = _redundant()
-    controller = OraclePathController(resolved, _path(resolved, feed_forward=True, gain=2.0))
-    run = _run_at(resolved, controller, _states(resolved, controller, BEFORE, seed=5))
+    path = _path(resolved, feed_forward=True, gain=2.0)
+    for oracle in (False, True):
+        controller = _controller(resolved, path, oracle=oracle)
+        run = _run_at(resolved, controller, _states(resolved, controller, BEFORE, seed=5))
+        _assert_identities(run)
+        _assert_each_term_needed(run, ALL_PATH)
+    controller = _controller(resolved, path, torque_adaptation="complete")
+    run = _run_at(resolved, controller, _states(resolved, controller, BEFORE, seed=6))
     _assert_identities(run)
     _assert_each_term_needed(run, ALL_PATH)
 
@@ -219,7 +210,7 @@ def test_null_space_term_on_a_redundant_arm() -> None:
 def test_after_T_star_the_terms_are_the_paper_laws() -> None:
     """From T* on every path term is exactly 0, and V, W, the terms are the path-free law's."""
     resolved = _redundant()
-    controller = OraclePathController(resolved, _path(resolved, feed_forward=True, gain=2.0))
+    controller = _controller(resolved, _path(resolved, feed_forward=True, gain=2.0))
     states = _states(resolved, controller, [T_STAR, T_STAR + 0.01, 3.0, 50.0], seed=7)
     run = _run_at(resolved, controller, states[1:])  # the stencil would straddle T* at T*
     _assert_identities(run)
@@ -243,9 +234,9 @@ def test_after_T_star_the_terms_are_the_paper_laws() -> None:
 
 
 def test_along_a_run_with_a_path() -> None:
-    """A run through T* (oracle law): the identity along it, the path lines in the report."""
+    """A run through T* (the law's step): the identity along it, the path lines in the report."""
     resolved = _paper()
-    controller = OraclePathController(resolved, _path(resolved, feed_forward=True))
+    controller = _controller(resolved, _path(resolved, feed_forward=True))
     plant = resolved.plant()
     times, states = closed_loop_states(plant, controller, resolved.q0, 0.8, rate=50.0)
     assert np.any(np.isclose(times, 0.3)) and np.any(np.isclose(times, T_STAR))  # knots

@@ -370,7 +370,7 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
             common
             + float(np.sum(gains["K_v"] * gains["Lambda"] * v * v))
             + alpha * p @ (k_p * p + gravity)
-            + float(np.sum(delta_K * y0 * w / theta_K))
+            + float(np.sum(delta_K * y * w / theta_K))
             + float(np.sum(delta_K * theta_K_dot / gains["L_2_complete"]))
         )
         gain_weight = 0.0

@@ -11,10 +11,11 @@ null-space term in y:
     \delta_N = \alpha k_N c(\tau) (I - \hat J^{+}\hat J)(q - q_p(\tau)).
 
 :math:`V_1` (18), :math:`V_2` (43) and :math:`W_1` (23) keep their form
-(:mod:`rled_control.analysis.lyapunov`), evaluated at the moving e, with :math:`y_0` (the
-combination :math:`\dot q + \alpha p` that V₁'s kinetic and cross terms produce) where the
-paper's y stood in them; the current coupling and the stops' term are :math:`y_0^T K_N\tilde I`
-and :math:`y_0^T\tau_{\mathrm{stop}}`. Differentiating along the closed loop then gives, besides
+(:mod:`rled_control.analysis.lyapunov`), evaluated at the moving e (W₁ of (13c) keeps the law's
+y in its two Δθ_K terms, which then still cancel each other); the current coupling and the
+stops' term become :math:`y_0^T K_N\tilde I` and :math:`y_0^T\tau_{\mathrm{stop}}`, with
+:math:`y_0` the combination :math:`\dot q + \alpha p` that V₁'s kinetic and cross terms
+produce (the law's y without a path). Differentiating along the closed loop then gives, besides
 the terms of :mod:`~rled_control.analysis.lyapunov`, exactly these (:class:`PathTerms`):
 
 * ``path_reference``, from :math:`\dot e = J\dot q - \dot X_r` in :math:`k_p\sum S_i(e_i)`:
