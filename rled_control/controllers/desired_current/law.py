@@ -156,11 +156,6 @@ class DesiredCurrentLaw:
         reference_path: ReferencePath | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
-        if reference_path is not None:
-            # the oracle (reference.py) has it; the optimised forms are being written
-            raise InvalidParameterError(
-                "reference_path", reference_path, "not yet evaluated by this law's step"
-            )
         self._reference_path = reference_path
         if limit_avoidance is not None and (
             not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
