@@ -35,7 +35,13 @@ from tests import spid_setup
 from tests.browser import in_ci
 
 REPO = Path(__file__).resolve().parent.parent
-DIMENSIONS = (Dimensions(2, 2, 3), Dimensions(7, 3, 30), Dimensions(1, 1, 0), Dimensions(6, 3, 0))
+DIMENSIONS = (
+    Dimensions(2, 2, 3),
+    Dimensions(7, 3, 30),
+    Dimensions(1, 1, 0),
+    Dimensions(6, 3, 0),
+    Dimensions(3, 2, 4, 5),  # a reference path of 5 knots
+)
 
 
 @pytest.fixture(scope="module")
@@ -234,7 +240,7 @@ def test_the_compiled_kernel_computes_the_declared_spans(kernel: Any) -> None:
             for name, offset, count in fields:
                 assert slice(offset, offset + count) == spans[name]
     with pytest.raises(KeyError, match="Nothing"):
-        kernel.layout("Nothing", 1, 1, 1)
+        kernel.layout("Nothing", 1, 1, 1, 0)
 
 
 def _swapped(layout: Layout, first: str, second: str) -> Layout:

@@ -13,7 +13,9 @@ never computing something else:
   (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
   :class:`~rled_control.controllers.spid.law.SPIDController` with the settings, gains (the
-  composite term's Γ among them), saturations and barrier it knows), its methods not
+  composite term's Γ among them), saturations, barrier and reference path it knows: the
+  moving set-point, its feed-forward and the null-space term, with τ last in step 1's
+  head of the state), its methods not
   replaced on the instance, and a regressor with the C backend (whose compiled functions the
   kernel calls).
 
@@ -34,6 +36,7 @@ from rled_control.compiled import packing
 from rled_control.compiled.layout import Dimensions
 from rled_control.controllers.base import Controller
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
+from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import LinearSaturation, Tanh
 from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import RLEDControlError
@@ -76,7 +79,15 @@ SATURATION_CODES: dict[type, int] = {Tanh: 0, LinearSaturation: 1}
 SPID_CODE = 0
 #: The SP-ID settings (``SPIDController.settings()``) and gains the kernel implements.
 SPID_SETTINGS = frozenset(
-    {"gains", "initial_estimates", "bounds", "saturation", "adapt", "limit_avoidance"}
+    {
+        "gains",
+        "initial_estimates",
+        "bounds",
+        "saturation",
+        "adapt",
+        "limit_avoidance",
+        "reference_path",
+    }
 )
 #: The SP-ID gains the kernel implements (their sizes and order: rled_control.compiled.packing):
 #: a gain added to SPIDGains later is refused until the kernel implements it.
@@ -220,7 +231,9 @@ class ControllerDescription:
 def describe_spid(controller: SPIDController) -> ControllerDescription:
     """An SP-ID controller as the kernel reads it (``SPID`` in ``kernel/spid.hpp``).
 
-    Its floats are :data:`~rled_control.compiled.packing.SPID_FLOATS`.
+    Its floats are :data:`~rled_control.compiled.packing.SPID_FLOATS` at k = the reference
+    path's knots (0 without a path), its integers n, m, l, adapt, the saturation's code, the
+    barrier and composite flags and k.
 
     Raises:
         NotCompiledError: settings or gains the kernel does not know (one added to SP-ID after
@@ -254,9 +267,14 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
             "the regressor evaluates in Python (no C functions for the kernel to call)"
         )
     n, m, l = controller.n, controller.m, controller.l  # noqa: E741
-    if controller.state_size != 7 * n + l:
-        raise NotCompiledError(f"the SP-ID state has {controller.state_size} entries, not 7n + l")
     law = controller.desired_current_law
+    path = law.reference_path
+    clock = 0 if path is None else 1  # τ, the path's clock, ends step 1's head
+    if controller.state_size != 7 * n + l + clock:
+        expected = "7n + l" if path is None else "7n + l + 1 (τ with the reference path)"
+        raise NotCompiledError(
+            f"the SP-ID state has {controller.state_size} entries, not {expected}"
+        )
     composite = law.composite  # adapting with some Γ entry > 0 (DesiredCurrentLaw)
     if composite and "position_regressor" not in addresses:
         raise NotCompiledError("the regressor has no compiled Y_h (the composite term needs it)")
@@ -280,9 +298,11 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
         "barrier_lower_edge": zeros if barrier is None else barrier.lower + barrier.width,
         "barrier_inverse_width": zeros if barrier is None else 1.0 / barrier.width,
         "barrier_strength": zeros if barrier is None else barrier.strength,
+        **_path_values(path, n, l),
     }
+    knots = 0 if path is None else len(path.trajectory.times)
     integers = [n, m, l, int(controller.adapt), SATURATION_CODES[type(saturation)]]
-    integers += [int(barrier is not None), int(composite)]
+    integers += [int(barrier is not None), int(composite), knots]
     names = ("position", "jacobian", "regressor", "jacobian_dot")
     pointers = [addresses[name] for name in names]
     pointers.append(addresses.get("position_regressor", 0) if composite else 0)
@@ -290,8 +310,39 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
         code=SPID_CODE,
         integers=_integers(integers),
         pointers=_integers(pointers),
-        floats=packing.SPID_FLOATS.pack(values, Dimensions(n, m, l)),
+        floats=packing.SPID_FLOATS.pack(values, Dimensions(n, m, l, knots)),
     )
+
+
+def _path_values(path: ReferencePath | None, n: int, l: int) -> dict[str, Any]:  # noqa: E741
+    """The reference path's fields of :data:`~rled_control.compiled.packing.PATH_FIELDS`.
+
+    Raises:
+        NotCompiledError: a path planned for another number of joints or parameters.
+    """
+    if path is None:
+        return {
+            "path_feed_forward": 0.0,
+            "path_null_space_gain": 0.0,
+            "path_theta_J": np.zeros(l),
+            "path_times": np.zeros(0),
+            "path_positions": np.zeros(0),
+            "path_velocities": np.zeros(0),
+        }
+    trajectory = path.trajectory
+    if trajectory.dof != n or path.theta_J.size != l:
+        raise NotCompiledError(
+            f"the reference path has {trajectory.dof} joints and {path.theta_J.size} lengths "
+            f"for n = {n}, l = {l}"
+        )
+    return {
+        "path_feed_forward": 1.0 if path.feed_forward else 0.0,
+        "path_null_space_gain": path.null_space_gain,
+        "path_theta_J": path.theta_J,
+        "path_times": trajectory.times,
+        "path_positions": trajectory.positions,
+        "path_velocities": trajectory.velocities,
+    }
 
 
 #: The describer of each controller type the kernel implements (exact types).

@@ -5,7 +5,8 @@
 by (``layout.hpp``, :func:`kernel_header`) is generated from the same declarations when the
 kernel is built. Every field is always present: a part the run does not have (the stops, a
 voltage limit, the barrier) packs zeros behind its flag, so each field's offset depends on
-(n, m, l) only.
+(n, m, l) only, and on k, the reference path's knots, after the path's own fields (the last
+of SP-ID's; k = 0 without a path: the knot fields are empty).
 
 The SP-ID gains are laid out in the order of :class:`~rled_control.controllers.spid.law.SPIDGains`'
 fields, each with the size :data:`SPID_GAIN_SIZES` gives it. A gain added to ``SPIDGains``
@@ -24,6 +25,7 @@ from rled_control.controllers.spid.law import SPIDGains
 __all__ = [
     "ARM_FLOATS",
     "KERNEL_LAYOUTS",
+    "PATH_FIELDS",
     "PLANT_FLOATS",
     "SPID_FLOATS",
     "SPID_GAIN_SIZES",
@@ -105,9 +107,22 @@ def _gain_meanings() -> dict[str, str]:
     return meanings
 
 
-def spid_floats() -> Layout:
-    """The SP-ID floats' layout: saturation, gains in SPIDGains' order, bounds, target, barrier.
+#: The reference path of step 1 (ReferencePath, an extension; zeros and k = 0 knots without
+#: one): its switches, the lengths it was planned on, and its cubic Hermite knots.
+PATH_FIELDS = (
+    Field("path_feed_forward", "1", "phi: 1 when y subtracts the path's rate q_p_dot, else 0"),
+    Field("path_null_space_gain", "1", "k_N, the pull toward q_p in the null space of J (n > m)"),
+    Field("path_theta_J", "l", "theta_p, the believed lengths the path was planned on [m]"),
+    Field("path_times", "k", "the knot times t_k, from 0 to T* [s]"),
+    Field("path_positions", "k*n", "the knot positions q_k (row-major, a row a knot) [rad or m]"),
+    Field("path_velocities", "k*n", "the knot rates q_dot_k (row-major) [rad/s or m/s]"),
+)
 
+
+def spid_floats() -> Layout:
+    """The SP-ID floats' layout: saturation, gains, bounds, target, barrier, reference path.
+
+    The gains are in SPIDGains' order, the reference path's fields (:data:`PATH_FIELDS`) last.
     Built from :class:`SPIDGains`' fields each time it is called (module constant
     :data:`SPID_FLOATS`); the gains without a size in :data:`SPID_GAIN_SIZES` are left out.
     """
@@ -132,6 +147,7 @@ def spid_floats() -> Layout:
             Field("barrier_lower_edge", "n", "where the barrier's lower zone starts [rad or m]"),
             Field("barrier_inverse_width", "n", "1/width of the barrier's zones (0: no barrier)"),
             Field("barrier_strength", "n", "the barrier's strength (0: no barrier)"),
+            *PATH_FIELDS,
         ),
     )
 

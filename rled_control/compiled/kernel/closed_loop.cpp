@@ -11,6 +11,7 @@
  *   plant.hpp        plant derivative, voltage limit  rled_control/plant/rled_plant.py
  *   stops.hpp        hard stops                       rled_control/plant/joint_stops.py
  *   spid.hpp         SP-ID step / advance             rled_control/controllers/spid/law.py
+ *   reference_path.hpp  the moving set-point         rled_control/controllers/parts/reference_path.py
  *   saturation.hpp   Tanh, LinearSaturation           rled_control/controllers/parts/saturation.py
  *   barrier.hpp      the joint-limit barrier          rled_control/controllers/parts/limit_avoidance.py
  *   projection.hpp   the estimates' projections       rled_control/controllers/parts/projection.py
@@ -383,17 +384,17 @@ PyObject *sampled(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
   return Py_BuildValue("(LLi)", k, recorded, status);
 }
 
-/* layout(name, n, m, l) -> (size, ((field, offset, count), ...)): the spans the compiled
- * layout.hpp gives the float layout `name` at (n, m, l) */
+/* layout(name, n, m, l, k) -> (size, ((field, offset, count), ...)): the spans the compiled
+ * layout.hpp gives the float layout `name` at (n, m, l, k) */
 PyObject *layout(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
-  if (!arguments(nargs, 4, "layout")) return NULL;
+  if (!arguments(nargs, 5, "layout")) return NULL;
   const char *name = PyUnicode_AsUTF8(args[0]);
   if (!name) return NULL;
   long long n = PyLong_AsLongLong(args[1]), m = PyLong_AsLongLong(args[2]);
-  long long l = PyLong_AsLongLong(args[3]);
+  long long l = PyLong_AsLongLong(args[3]), k = PyLong_AsLongLong(args[4]);
   if (PyErr_Occurred()) return NULL;
   std::vector<std::pair<const char *, rled::Span>> spans;
-  std::ptrdiff_t size = rled::layout::named_spans(name, n, m, l, spans);
+  std::ptrdiff_t size = rled::layout::named_spans(name, n, m, l, k, spans);
   if (size < 0) {
     PyErr_Format(PyExc_KeyError, "no float layout %R in the kernel", args[0]);
     return NULL;

@@ -1,13 +1,15 @@
 /* The SP-ID law (rled_control/controllers/spid/law.py, SPIDController.step and .advance):
  * the task-space PID with its filtered velocity (9)-(11), the kinematic and torque-constant
  * adaptation (12)-(15) with the composite term, the desired current's rate, and the voltage
- * law (36) with the actuator adaptation (37)-(40). The saturation, the barrier and the
- * projections are their own parts (saturation.hpp, barrier.hpp, projection.hpp). */
+ * law (36) with the actuator adaptation (37)-(40). The saturation, the barrier, the
+ * projections and the reference path are their own parts (saturation.hpp, barrier.hpp,
+ * projection.hpp, reference_path.hpp). */
 #pragma once
 
 #include "barrier.hpp"
 #include "controller.hpp"
 #include "projection.hpp"
+#include "reference_path.hpp"
 #include "saturation.hpp"
 
 namespace rled {
@@ -26,18 +28,20 @@ struct SPID : ControllerKernel {
   std::vector<double> target;
   std::vector<double> Gamma;
   Barrier barrier;
-  /* layout of the state (SPIDState) */
-  int at_v, at_z, at_J, at_K, at_L, at_R, at_E, at_N;
+  ReferencePath path;  // the moving set-point (an extension); path.present false: X_d
+  /* layout of the state (SPIDState); at_tau: the path's clock τ, after θ̂_K (with a path) */
+  int at_v, at_z, at_J, at_K, at_tau, at_L, at_R, at_E, at_N;
   /* scratch */
   std::vector<double> theta_J, theta_K, e, s, s_prime, J, JTs, Y, J_dot, w, w_dot, minus_inverse_K,
-      curvature, Jqd, gradient, believed, Y_h, weighted_error;
+      curvature, Jqd, gradient, believed, Y_h, weighted_error, null_space;
 
-  /* ints: n, m, l, adapt, saturation code, barrier flag, composite flag; pointers: position,
-   * jacobian, regressor, jacobian_dot, position_regressor. floats: layout::SPIDFloats
+  /* ints: n, m, l, adapt, saturation code, barrier flag, composite flag, the reference path's
+   * knots k (0: no path); pointers: position, jacobian, regressor, jacobian_dot,
+   * position_regressor. floats: layout::SPIDFloats at k
    * (rled_control.compiled.packing.SPID_FLOATS). */
   SPID(const long long *ints, std::ptrdiff_t int_count, const long long *pointers,
        const double *data, std::ptrdiff_t count) {
-    if (int_count != 7) throw std::runtime_error("SP-ID description: 7 integers expected");
+    if (int_count != 8) throw std::runtime_error("SP-ID description: 8 integers expected");
     n = (int)ints[0];
     m = (int)ints[1];
     l = (int)ints[2];
@@ -45,6 +49,8 @@ struct SPID : ControllerKernel {
     saturation.code = (int)ints[4];
     barrier.present = ints[5] != 0;
     composite = ints[6] != 0;
+    const int knots = (int)ints[7];
+    if (knots < 0) throw std::runtime_error("SP-ID description: a negative number of knots");
     if (saturation.code != TANH && saturation.code != LINEAR_SATURATION)
       throw std::runtime_error("SP-ID description: unknown saturation code");
     position_function = (TwoArgument)(uintptr_t)pointers[0];
@@ -52,7 +58,7 @@ struct SPID : ControllerKernel {
     regressor_function = (TwoArgument)(uintptr_t)pointers[2];
     jacobian_dot_function = (FourArgument)(uintptr_t)pointers[3];
     position_regressor_function = (OneArgument)(uintptr_t)pointers[4];
-    const layout::SPIDFloats field(n, m, l);
+    const layout::SPIDFloats field(n, m, l, knots);
     const Floats floats(data, count, field.size, "controller description");
     saturation.gamma = floats.scalar(field.saturation_gamma);
     saturation.knee = floats.scalar(field.saturation_knee);
@@ -79,15 +85,18 @@ struct SPID : ControllerKernel {
       barrier.inverse_width = floats.vector(field.barrier_inverse_width);
       barrier.strength = floats.vector(field.barrier_strength);
     }
+    path.read(floats, field, knots, n, m, position_function, jacobian_function);
+    const int clock = path.present ? 1 : 0;
     at_v = 0;
     at_z = n;
     at_J = 2 * n;
     at_K = 2 * n + l;
-    at_L = 3 * n + l;
-    at_R = 4 * n + l;
-    at_E = 5 * n + l;
-    at_N = 6 * n + l;
-    size = 7 * n + l;
+    at_tau = 3 * n + l;  // only with a path
+    at_L = 3 * n + l + clock;
+    at_R = 4 * n + l + clock;
+    at_E = 5 * n + l + clock;
+    at_N = 6 * n + l + clock;
+    size = 7 * n + l + clock;
     theta_J.resize(l);
     theta_K.resize(n);
     e.resize(m);
@@ -106,6 +115,7 @@ struct SPID : ControllerKernel {
     believed.resize(m);
     Y_h.resize(m * l);
     weighted_error.resize(m);
+    null_space.resize(n);
   }
 
   /* SPIDController.step, eqs. (9)-(15) and (36)-(40) */
@@ -114,7 +124,13 @@ struct SPID : ControllerKernel {
             double *I_d_dot_out) override {
     // the estimates the law uses: the projection of the state onto the bounds (14)-(15)
     bounds.clip_estimates(l, n, x + at_J, x + at_K, theta_J.data(), theta_K.data());
-    for (int i = 0; i < m; ++i) e[i] = X[i] - target[i];
+    // e = X − X_r(τ); X_r = X_d without a path
+    const double *X_r = target.data();
+    if (path.present) {
+      path.evaluate(x[at_tau], target.data());
+      X_r = path.X_r.data();
+    }
+    for (int i = 0; i < m; ++i) e[i] = X[i] - X_r[i];
     saturation.apply(m, e.data(), s.data(), s_prime.data());
     jacobian_function(q, theta_J.data(), J.data());  // Ĵ (m, n)
     for (int j = 0; j < n; ++j) {  // Ĵᵀ s(e)
@@ -130,10 +146,17 @@ struct SPID : ControllerKernel {
     }
     double *v_dot = derivative + at_v;
     double *y = derivative + at_z;  // ż = y (9)
-    for (int i = 0; i < n; ++i) {
-      y[i] = JTs[i] * alpha + qd[i];                   // (11)
-      v_dot[i] = y[i] - Lambda[i] * x[at_v + i];       // (10)
+    for (int i = 0; i < n; ++i) y[i] = JTs[i] * alpha + qd[i];  // (11)
+    if (path.present) {  // y − φ q̇_p + α k_N c (I − Ĵ⁺Ĵ)(q − q_p)
+      if (path.feed_forward)
+        for (int i = 0; i < n; ++i) y[i] = y[i] - path.q_p_dot[i];
+      if (path.null_space_active()) {
+        path.null_space(J.data(), q, null_space.data());
+        const double scale = alpha * path.null_space_gain * path.c;
+        for (int i = 0; i < n; ++i) y[i] = y[i] + scale * null_space[i];
+      }
     }
+    for (int i = 0; i < n; ++i) v_dot[i] = y[i] - Lambda[i] * x[at_v + i];  // (10)
     double *theta_J_dot = derivative + at_J;
     double *theta_K_dot = derivative + at_K;
     if (adapt) {
@@ -158,6 +181,7 @@ struct SPID : ControllerKernel {
     } else {
       for (int k = at_J; k < size; ++k) derivative[k] = 0.0;
     }
+    if (path.present) derivative[at_tau] = 1.0;  // τ̇ = 1
     // w = Ĵᵀ k_p s(e) + K_v v + K_I z,  I_d = −w / θ̂_K  (9)
     for (int i = 0; i < n; ++i) {
       w[i] = K_v[i] * x[at_v + i] + K_I[i] * x[at_z + i];
@@ -165,11 +189,12 @@ struct SPID : ControllerKernel {
       minus_inverse_K[i] = -1.0 / theta_K[i];
       I_d[i] = w[i] * minus_inverse_K[i];
     }
-    // ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ Ĵ q̇) + K_v v̇ + K_I y
+    // ẇ = (dĴ/dt)ᵀ k_p s + Ĵᵀ k_p (s' ⊙ ê̇) + K_v v̇ + K_I y,  ê̇ = Ĵ q̇ − Ẋ_r
     jacobian_dot_function(q, qd, theta_J.data(), theta_J_dot, J_dot.data());
     for (int i = 0; i < m; ++i) {
       double sum = 0.0;
       for (int j = 0; j < n; ++j) sum += J[i * n + j] * qd[j];
+      if (path.present) sum = sum - path.X_r_dot[i];
       Jqd[i] = s_prime[i] * sum;
     }
     for (int j = 0; j < n; ++j) {

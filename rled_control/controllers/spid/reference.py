@@ -41,7 +41,8 @@ class SPIDReference(NamedTuple):
     Attributes:
         voltage: u of (36) (n,). [V]
         state_derivative: the controller state's rate, laid out as the state
-            ``[v̇, ż = y, θ̂̇_J, θ̂̇_K, θ̂̇_L, θ̂̇_R, θ̂̇_KE, θ̂̇_K'N]``.
+            ``[v̇, ż = y, θ̂̇_J, θ̂̇_K, θ̂̇_L, θ̂̇_R, θ̂̇_KE, θ̂̇_K'N]``, with τ̇ = 1 after θ̂̇_K
+            when the law has a reference path.
         desired_current: I_d of (9) (n,). [A]
         desired_current_rate: İ_d (n,). [A/s]
         error: e = X − X_d (m,). [m]
@@ -82,6 +83,7 @@ def spid_reference(
         blocks.z,
         blocks.theta_J,
         blocks.theta_K,
+        tau=getattr(blocks, "tau", None),  # the reference path's clock, when the state has one
     )
     I_d, I_d_dot, y = step_one.desired_current, step_one.desired_current_rate, step_one.y
     qd = measurement.qd
@@ -106,7 +108,8 @@ def spid_reference(
         ]
     else:
         actuator_rates = [np.zeros(n)] * 4
+    clock = [] if controller.desired_current_law.reference_path is None else [np.ones(1)]  # τ̇
     derivative = np.concatenate(
-        (step_one.v_dot, y, step_one.theta_J_dot, step_one.theta_K_dot, *actuator_rates)
+        (step_one.v_dot, y, step_one.theta_J_dot, step_one.theta_K_dot, *clock, *actuator_rates)
     )
     return SPIDReference(u, derivative, I_d, I_d_dot, step_one.error, y)
