@@ -395,3 +395,26 @@ def test_the_sampled_loop_runs_the_path_and_advances_its_clock(kernel: Any) -> N
             xp = rk4(plant.derivative, t + j * h, xp, out.voltage, h)
         xc = controller.advance(xc, out.state_derivative, dt)
     assert worst <= 1e-9, worst
+
+
+def test_the_continuous_right_hand_side_runs_the_path(kernel: Any) -> None:
+    """The kernel's closed-loop derivative with a path is the plant's under the oracle's u.
+
+    At seeded plant and controller states before and after T* on the Panda: the plant part
+    equals the plant's derivative under spid_reference's voltage, the controller part its
+    state derivative (τ̇ = 1 among it), to the module's tolerance.
+    """
+    rng = np.random.default_rng(11)
+    plant, base, q0 = _setup("panda")
+    theta_p = np.asarray(base.initial_estimates.theta_J, dtype=float)
+    controller = PathController(base, _path(q0, theta_p, True, 4.0, rng))
+    loop = _loop(kernel, plant, controller)
+    for measurement, state in _states(controller, q0, rng, [0.2, 0.8, T_STAR + 0.1]):
+        xp = np.concatenate((measurement.q, measurement.qd, measurement.I))
+        expected = spid_reference(controller, plant.measure(xp), state)  # type: ignore[arg-type]
+        voltage = plant.actuators.clip_voltage(expected.voltage)
+        dx = np.empty(loop.size)
+        assert loop.rhs(0.0, np.concatenate((xp, state)), dx)
+        split = plant.state_size
+        assert _difference(dx[:split], plant.derivative(0.0, xp, voltage)) <= TOLERANCE
+        assert _difference(dx[split:], expected.state_derivative) <= TOLERANCE
