@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from rled_control import ArmModel
-from rled_control.compiled.describe import NotCompiledError, describe_spid
+from rled_control.compiled.describe import describe_spid
 from rled_control.controllers import SPIDController
 from rled_control.controllers.parts.reference_path import JointTrajectory, ReferencePath
 from rled_control.controllers.spid.reference import spid_reference
@@ -175,7 +175,7 @@ def test_from_T_star_on_the_law_is_the_paper_law_to_the_bit(name: str, adapt: bo
 
 
 def test_variants_and_the_compiled_kernel_with_a_path() -> None:
-    """with_gains keeps the path; retargeted and frozen drop it; the kernel refuses it by name."""
+    """with_gains keeps the path; retargeted and frozen drop it; the kernel describes it."""
     r = rig("paper")
     controller = r.controller(reference_path=_path(r))
     assert controller.with_gains(r.gains).reference_path is controller.reference_path
@@ -184,8 +184,8 @@ def test_variants_and_the_compiled_kernel_with_a_path() -> None:
         assert variant.state_size == controller.state_size - 1
     assert controller.settings()["reference_path"] == controller.reference_path.to_dict()  # type: ignore[union-attr]
     assert "reference_path" not in r.controller().settings()
-    with pytest.raises(NotCompiledError, match="reference path"):
-        describe_spid(controller)
+    description = describe_spid(controller)  # the kernel has the path's knots (k > 0)
+    assert description.integers[-1] == len(controller.reference_path.trajectory.times)  # type: ignore[union-attr]
 
 
 # ------------------------------------------------------------------- closed loop, YAML
@@ -219,7 +219,7 @@ Q0, Q1 = np.array([0.3, 0.9, 0.6]), np.array([1.4, 0.5, 0.3])
 PATH_TIME = 1.0  # T* of the closed-loop path [s]
 
 
-def _planar_scenario(tmp_path: Path, mode: str, path: bool) -> Scenario:
+def _planar_scenario(tmp_path: Path, mode: str, path: bool, backend: str = "python") -> Scenario:
     urdf = tmp_path / "planar3.urdf"
     urdf.write_text(_planar_urdf())
     arm = ArmModel.from_urdf(urdf, tip="tip", task_axes="xy")
@@ -227,7 +227,7 @@ def _planar_scenario(tmp_path: Path, mode: str, path: bool) -> Scenario:
         arm, arm.position(Q1), q0=Q0, kinematic_error=0.1, horizon=2.5, mode=mode
     )
     data = yaml.safe_load(base.to_yaml())
-    data["simulation"]["backend"] = "auto"  # the kernel refuses the path: Python, with reason
+    data["simulation"]["backend"] = backend
     if path:
         data["controller"]["reference_path"] = {
             "knots": quintic_knots(Q0, Q1, PATH_TIME),
@@ -258,13 +258,17 @@ def test_closed_loop_follows_the_path_and_reaches_the_target(tmp_path: Path, mod
     """A planar 3R arm on a straight-line path follows X_r(t) and ends at X_d.
 
     The path's ‖X − X_r‖ on the second half of the move is a fraction of the path-less run's
-    (whose X heads straight for X_d), the run ends within 1 mm of X_d, the kernel's refusal
-    is recorded, and the record's YAML carries the section: run again, it repeats the run
-    to the bit (sampled mode).
+    (whose X heads straight for X_d), the run ends within 1 mm of X_d, the compiled kernel
+    gives the same run (to round-off in sampled mode, within the solver's tolerance in
+    continuous mode), and the record's YAML carries the section: run again, it repeats the
+    run to the bit (sampled mode).
     """
     scenario = _planar_scenario(tmp_path, mode, path=True)
     result = simulate(scenario, progress=False)
-    assert "reference path" in result.record.backend.reason
+    compiled = simulate(_planar_scenario(tmp_path, mode, True, "compiled"), progress=False)
+    assert compiled.record.backend.name == "compiled"
+    assert compiled.t.shape == result.t.shape
+    assert np.allclose(compiled.X, result.X, rtol=0, atol=1e-9 if mode == "sampled" else 1e-5)
     plain = simulate(_planar_scenario(tmp_path, mode, path=False), progress=False)
     track, track_plain = _tracking(scenario, result), _tracking(scenario, plain)
     moving = (result.t >= 0.5 * PATH_TIME) & (result.t <= PATH_TIME)
