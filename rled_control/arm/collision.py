@@ -201,6 +201,15 @@ class SelfCollisionChecker:
             )
         )
 
+    def collides(self, q: Sequence[float] | np.ndarray) -> bool:
+        """Whether any checked pair collides at q (n,): the fast yes/no check (broad phase).
+
+        Raises:
+            CollisionCheckUnavailableError: see :attr:`available`.
+        """
+        self._require()
+        return self._collides(np.asarray(q, dtype=float))
+
     def in_collision(self, q: Sequence[float] | np.ndarray) -> tuple[LinkPair, ...]:
         """The link pairs in collision at the joint positions q (n,) [rad or m]; ``()`` if none.
 

@@ -10,7 +10,8 @@ They live by domain and are all importable from here (``from rled_control.errors
 joints, task axes, chain, reach, inertias, a start in collision),
 :mod:`~rled_control.errors.meshes` (mesh files), :mod:`~rled_control.errors.config` (parameters,
 bounds, sample counts, scenario keys), :mod:`~rled_control.errors.simulation` (a run's early
-stops, its record's size, the compiled loop) and :mod:`~rled_control.errors.cache` (the cache's
+stops, its record's size, the compiled loop), :mod:`~rled_control.errors.planning` (a path
+planning refusal) and :mod:`~rled_control.errors.cache` (the cache's
 trust). This package is the bottom layer: it imports nothing else of rled-control.
 """
 
@@ -44,6 +45,10 @@ from rled_control.errors.meshes import (
     MeshFileError,
     MeshNotFoundError,
 )
+from rled_control.errors.planning import (
+    PathPlanningError,
+    StartInCollisionError,
+)
 from rled_control.errors.simulation import (
     CompiledBackendUnavailableError,
     RecordTooLargeError,
@@ -63,6 +68,7 @@ __all__ = [
     "MeshFileError",
     "MeshNotFoundError",
     "OutsideBoundsError",
+    "PathPlanningError",
     "RLEDControlError",
     "RLEDControlWarning",
     "RecordTooLargeError",
@@ -71,6 +77,7 @@ __all__ = [
     "SimulationInterruptedError",
     "SimulationStalledError",
     "StartCollisionWarning",
+    "StartInCollisionError",
     "StationaryTipError",
     "UnknownFrameError",
     "UnknownJointError",
