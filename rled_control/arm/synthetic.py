@@ -4,6 +4,8 @@
 consistent links (uniform cylinders with their mass, centre of mass and inertia), simple
 visual geometry, joint limits, optional prismatic joints and optional ``rpy`` offsets between
 the links, and a tip frame ``tip`` on the last link. The same seed gives the same arm.
+:func:`planar_arm_urdf` writes a planar arm (joints about z) with ``<collision>`` geometry,
+whose links collide where it folds onto itself.
 """
 
 from __future__ import annotations
@@ -101,6 +103,75 @@ def serial_arm_urdf(
     parts.append(
         f'<joint name="tip_joint" type="fixed"><parent link="{parent}"/><child link="tip"/>'
         f'<origin xyz="0 0 {offset:.6f}" rpy="0 0 0"/></joint><link name="tip"/>'
+    )
+    parts.append("</robot>")
+    return "\n".join(parts) + "\n"
+
+
+def planar_arm_urdf(
+    lengths: Collection[float] = (0.4, 0.35, 0.3),
+    *,
+    limit: float = 2.8,
+    collision: bool = True,
+    radius: float = LINK_RADIUS,
+) -> str:
+    """URDF text of a planar arm: revolute joints about z, links along x, a tip frame ``tip``.
+
+    Every link is a uniform aluminium cylinder of the given length lying along its x axis in
+    the plane z = 0 (its visual and, with ``collision``, its ``<collision>`` geometry), so
+    links two or more joints apart collide where the arm folds onto itself; the base carries a
+    post of radius 2 × ``radius`` at the origin (``<collision>`` too), which the second link
+    and beyond hit when they fold back over it. Gravity along z does no work on it.
+
+    Args:
+        lengths: the link lengths [m] (one per joint, at least one).
+        limit: each joint's limits are ±limit [rad].
+        collision: give the links and the base ``<collision>`` geometry.
+        radius: the links' radius [m].
+
+    Raises:
+        ValueError: no link, or a length or radius that is not > 0.
+    """
+    sizes = [float(length) for length in lengths]
+    if not sizes or min(sizes) <= 0.0 or radius <= 0.0:
+        raise ValueError(f"give at least one link length > 0 and a radius > 0, got {sizes}")
+    post = (
+        f'<geometry><cylinder radius="{2 * radius:.4f}" length="{4 * radius:.4f}"/></geometry>'
+    )
+    parts = [
+        f'<robot name="planar_{len(sizes)}link">',
+        f'<link name="base_link"><visual>{post}</visual>'
+        + (f"<collision>{post}</collision>" if collision else "")
+        + "</link>",
+    ]
+    parent, offset = "base_link", 0.0
+    for k, length in enumerate(sizes):
+        link = f"link{k + 1}"
+        mass = DENSITY * np.pi * radius**2 * length
+        across = mass * (3 * radius**2 + length**2) / 12.0
+        along = mass * radius**2 / 2.0
+        shape = (
+            f'<origin xyz="{length / 2:.6f} 0 0" rpy="0 1.5707963267948966 0"/><geometry>'
+            f'<cylinder radius="{radius:.4f}" length="{length:.6f}"/></geometry>'
+        )
+        parts.append(
+            f'<joint name="joint{k + 1}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{link}"/><origin xyz="{offset:.6f} 0 0" rpy="0 0 0"/>'
+            f'<axis xyz="0 0 1"/><limit lower="{-limit:.6f}" upper="{limit:.6f}" '
+            'effort="200" velocity="5"/></joint>'
+        )
+        parts.append(
+            f'<link name="{link}"><inertial><origin xyz="{length / 2:.6f} 0 0" rpy="0 0 0"/>'
+            f'<mass value="{mass:.6f}"/><inertia ixx="{along:.6e}" ixy="0" ixz="0" '
+            f'iyy="{across:.6e}" iyz="0" izz="{across:.6e}"/></inertial>'
+            f"<visual>{shape}</visual>"
+            + (f"<collision>{shape}</collision>" if collision else "")
+            + "</link>"
+        )
+        parent, offset = link, length
+    parts.append(
+        f'<joint name="tip_joint" type="fixed"><parent link="{parent}"/><child link="tip"/>'
+        f'<origin xyz="{offset:.6f} 0 0" rpy="0 0 0"/></joint><link name="tip"/>'
     )
     parts.append("</robot>")
     return "\n".join(parts) + "\n"

@@ -231,7 +231,7 @@ def goal_candidates(
         target,
         valid=(
             "choose a target the believed arm h(q, θ̂_J(0)) reaches with every limited joint "
-            f"at least {1.0 + box.margin:g} barrier-zone widths inside its limits"
-            f" (closest configuration found: {np.round(best_q, 3).tolist()})"
+            f"at least {1.0 + box.margin:g} barrier-zone widths inside its limits, or a smaller "
+            f"limit_margin (closest configuration found: {np.round(best_q, 3).tolist()})"
         ),
     )

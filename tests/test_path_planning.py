@@ -1,0 +1,229 @@
+"""The path planner on the believed model: goal, path, timing, refusals, reproducibility."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from rled_control import ArmModel
+from rled_control.arm.collision import SelfCollisionChecker
+from rled_control.arm.synthetic import planar_arm_urdf
+from rled_control.controllers.parts.saturation import LinearSaturation
+from rled_control.design.flow import believed_flow
+from rled_control.design.path_planning import PlannedPath, plan_path
+from rled_control.design.path_planning.timing import interpolant_rates
+from rled_control.design.path_planning.validity import RESOLUTION
+from rled_control.design.reference_limits import default_limit_avoidance
+from rled_control.errors import PathPlanningError, StartInCollisionError
+from rled_control.kinematics import KinematicRegressor
+
+from .arms import load_arm
+
+# UR5 (example-robot-data): a start and a target (the believed tip at the URDF's lengths) for
+# which, with seed 0, every goal's straight line collides (found by a seeded search)
+UR5_Q0 = np.array([-3.906, 3.343, -1.334, -0.269, -2.874, 2.917])
+UR5_TARGET = np.array([0.2034, -0.0734, -0.1262])
+# a planar 3-link arm: the law's believed descent from here is held by joint 3's barrier
+# about 1 m short of the target; the target needs the elbow flipped
+PLANAR_Q0 = np.array([1.032, 0.051, 1.716])
+PLANAR_TARGET = np.array([0.1082, -0.7797])
+
+
+@cache
+def planar(tmp: str, collision: bool) -> tuple[ArmModel, KinematicRegressor]:
+    path = Path(tmp) / f"planar_{collision}.urdf"
+    path.write_text(planar_arm_urdf(collision=collision))
+    arm = ArmModel.from_urdf(path, "tip", task_axes="xy")
+    return arm, KinematicRegressor(arm)
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory: pytest.TempPathFactory) -> str:
+    return str(tmp_path_factory.mktemp("planar"))
+
+
+@pytest.fixture(scope="module")
+def ur5() -> tuple[ArmModel, KinematicRegressor]:
+    arm = load_arm("ur5")
+    return arm, KinematicRegressor(arm)
+
+
+@pytest.fixture(scope="module")
+def ur5_plan(ur5: tuple[ArmModel, KinematicRegressor]) -> PlannedPath:
+    arm, regressor = ur5
+    return plan_path(arm, regressor, regressor.theta_nominal, UR5_Q0, UR5_TARGET, seed=0)
+
+
+def dense(plan: PlannedPath, rate: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
+    """Times and the Hermite interpolant at ``rate`` samples per second (not the knots)."""
+    times = np.linspace(0.0, plan.end_time, int(plan.end_time * rate) + 2)
+    return times, plan.trajectory.evaluate_many(times)[0]
+
+
+def check_plan(arm: ArmModel, regressor: KinematicRegressor, plan: PlannedPath, q0, target):
+    """The properties every plan has (shared by the tests below)."""
+    theta = regressor.theta_nominal
+    times, q = dense(plan)
+    np.testing.assert_array_equal(q[0], q0)
+    np.testing.assert_array_equal(plan.trajectory.positions[-1], plan.goal)
+    assert np.linalg.norm(regressor.position(plan.goal, theta) - target) <= 1e-6
+    assert plan.goal_residual <= 1e-6
+    # the box from the barrier's zone widths (1.5 widths from each limit), not the planner's
+    width = default_limit_avoidance(arm, [np.zeros((arm.m, arm.n))], 1.0).width
+    goal_lower, goal_upper = arm.lower_limits + 1.5 * width, arm.upper_limits - 1.5 * width
+    assert np.all(plan.goal >= goal_lower) and np.all(plan.goal <= goal_upper)
+    path_lower, path_upper = np.minimum(goal_lower, q0), np.maximum(goal_upper, q0)
+    assert np.all(q >= path_lower - 1e-12) and np.all(q <= path_upper + 1e-12)
+    step = np.max(np.abs(np.diff(q, axis=0)))
+    assert step <= RESOLUTION  # the sample is at least as dense as the planner's own check
+    if plan.collision_checked:
+        checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
+        assert checker.collision_free(q).all()
+    velocity = np.diff(q, axis=0) / np.diff(times)[:, None]
+    acceleration = np.diff(velocity, axis=0) / np.diff(times)[1:, None]
+    assert np.all(np.abs(velocity) <= plan.limits.velocity * (1 + 1e-6))
+    assert np.all(np.abs(acceleration) <= plan.limits.acceleration * 1.01)  # FD of a kink
+    np.testing.assert_array_equal(plan.trajectory.velocities[[0, -1]], 0.0)
+
+
+def test_planned_path_on_ur5_avoids_the_collision_of_the_straight_line(ur5, ur5_plan):
+    """UR5 with meshes: the straight line to the goal collides; the planned path does not.
+
+    The plan starts at q0, ends at a goal where h(q, θ̂) = X_d within 1 µm, stays in the box
+    and collision-free along its dense interpolant, and within the rate limits.
+    """
+    arm, regressor = ur5
+    checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
+    assert ur5_plan.kind == "planned" and ur5_plan.collision_checked
+    line = UR5_Q0 + np.linspace(0.0, 1.0, 500)[:, None] * (ur5_plan.goal - UR5_Q0)
+    assert not checker.collision_free(line).all()  # the straight line would collide
+    assert len(ur5_plan.waypoints) >= 3
+    check_plan(arm, regressor, ur5_plan, UR5_Q0, UR5_TARGET)
+
+
+def test_elbow_flip_past_a_limit_held_descent(folder):
+    """A planar 3-link arm whose believed descent is held by a limit gets a path to X_d.
+
+    The law's transposed-Jacobian flow (with the default barrier) ends far from the target
+    with joint 3 in its barrier zone; the plan's joint path flips the elbow (q2 changes sign)
+    and reaches the goal inside the limits with the margin. Without collision geometry the
+    path is the straight line (a box is convex: a straight line between two points in it
+    never crosses a limit), and the plan says self-collision was not checked.
+    """
+    arm, regressor = planar(folder, False)
+    theta = regressor.theta_nominal
+    barrier = default_limit_avoidance(arm, [regressor.jacobian(PLANAR_Q0, theta)], 0.05)
+    flow = believed_flow(
+        regressor,
+        theta,
+        PLANAR_TARGET,
+        PLANAR_Q0,
+        alpha=5.0,
+        saturation=LinearSaturation(0.1),
+        barrier=barrier,
+        lower=arm.lower_limits,
+        upper=arm.upper_limits,
+        duration=20.0,
+    )
+    assert np.linalg.norm(regressor.position(flow.end, theta) - PLANAR_TARGET) > 0.5
+    assert flow.end[2] > arm.upper_limits[2] - barrier.width[2]  # held in joint 3's zone
+    plan = plan_path(arm, regressor, theta, PLANAR_Q0, PLANAR_TARGET)
+    assert plan.kind == "straight" and not plan.collision_checked
+    assert np.sign(plan.goal[1]) != np.sign(PLANAR_Q0[1])  # the elbow flipped
+    check_plan(arm, regressor, plan, PLANAR_Q0, PLANAR_TARGET)
+
+
+def test_unreachable_target_is_refused_naming_ik(folder):
+    """A target beyond the believed arm's reach: PathPlanningError, reason "ik", with data."""
+    arm, regressor = planar(folder, True)
+    with pytest.raises(PathPlanningError) as caught:
+        plan_path(arm, regressor, regressor.theta_nominal, np.zeros(3), [3.0, 0.0])
+    error = caught.value
+    assert error.reason == "ik" and isinstance(error, ValueError)
+    assert "reach" in error.blocker and error.target == (3.0, 0.0)
+    assert "no goal configuration reaches X_d" in str(error)
+
+
+def test_target_only_inside_the_barrier_zones_names_the_zones(folder):
+    """A target reached only with a joint inside its barrier zone: the blocker says so.
+
+    A planar 2-link arm (two IK branches, q2 = ±2.7 here, both in the zone 2.3-2.8 of the
+    ±2.8 limits) reaches it; the planner refuses it and names the zones, not the reach.
+    """
+    path = Path(folder) / "planar2.urdf"
+    path.write_text(planar_arm_urdf((0.4, 0.35), collision=False))
+    arm = ArmModel.from_urdf(path, "tip", task_axes="xy")
+    regressor = KinematicRegressor(arm)
+    theta = regressor.theta_nominal
+    target = regressor.position(np.array([0.0, 2.7]), theta)  # a tight fold
+    with pytest.raises(PathPlanningError) as caught:
+        plan_path(arm, regressor, theta, np.zeros(2), target)
+    assert caught.value.reason == "ik" and "barrier zones" in caught.value.blocker
+
+
+def test_start_in_collision_is_refused_unless_allowed(folder):
+    """q0 in self-collision: StartInCollisionError naming the pair; allowed, the plan runs."""
+    arm, regressor = planar(folder, True)
+    theta = regressor.theta_nominal
+    q0 = np.array([0.0, 2.5, 2.5])  # link 3 folded onto link 1
+    target = regressor.position(np.array([0.3, 0.5, 0.4]), theta)
+    with pytest.raises(StartInCollisionError) as caught:
+        plan_path(arm, regressor, theta, q0, target)
+    assert caught.value.pairs == (("link1", "link3"),)
+    assert isinstance(caught.value, PathPlanningError)
+    assert "allow_start_collision" in str(caught.value)
+    plan = plan_path(arm, regressor, theta, q0, target, allow_start_collision=True)
+    assert plan.ignored_pairs == (("link1", "link3"),)
+    check_plan_without_pairs(arm, plan)
+
+
+def check_plan_without_pairs(arm: ArmModel, plan: PlannedPath) -> None:
+    """The plan is free of every pair but those the start was allowed to collide with."""
+    checker = SelfCollisionChecker(arm, plan.ignored_pairs, ignore_always_colliding=True)
+    assert checker.collision_free(dense(plan)[1]).all()
+
+
+def test_no_path_within_the_budget_names_the_blocker(ur5):
+    """A budget too small for the search: reason "no_path", naming the colliding pairs."""
+    arm, regressor = ur5
+    with pytest.raises(PathPlanningError) as caught:
+        plan_path(
+            arm, regressor, regressor.theta_nominal, UR5_Q0, UR5_TARGET, seed=0, budget=1e-5
+        )
+    error = caught.value
+    assert error.reason == "no_path" and error.pairs
+    assert "self-collision of" in error.blocker and "straight line" in error.blocker
+    assert all(pair in SelfCollisionChecker(arm).pairs for pair in error.pairs)
+
+
+def test_same_seed_same_trajectory(ur5, ur5_plan):
+    """The same seed gives the identical trajectory (a planned one: OMPL's sampling)."""
+    arm, regressor = ur5
+    again = plan_path(arm, regressor, regressor.theta_nominal, UR5_Q0, UR5_TARGET, seed=0)
+    for name in ("times", "positions", "velocities"):
+        np.testing.assert_array_equal(
+            getattr(again.trajectory, name), getattr(ur5_plan.trajectory, name)
+        )
+    np.testing.assert_array_equal(again.waypoints, ur5_plan.waypoints)
+
+
+def test_yaml_round_trip(ur5_plan):
+    """to_dict → YAML → from_dict gives the same plan, to the bit."""
+    back = PlannedPath.from_dict(yaml.safe_load(yaml.safe_dump(ur5_plan.to_dict())))
+    np.testing.assert_array_equal(back.trajectory.positions, ur5_plan.trajectory.positions)
+    np.testing.assert_array_equal(back.waypoints, ur5_plan.waypoints)
+    assert back.to_dict() == ur5_plan.to_dict()
+
+
+def test_interpolant_rates_are_exact(ur5_plan):
+    """interpolant_rates equals the largest rates of a very dense sample of the interpolant."""
+    speed, acceleration = interpolant_rates(ur5_plan.trajectory)
+    times, q = dense(ur5_plan, rate=20000.0)
+    velocity = ur5_plan.trajectory.evaluate_many(times)[1]
+    np.testing.assert_allclose(np.abs(velocity).max(axis=0), speed, rtol=1e-5, atol=1e-9)
+    fd = np.diff(velocity, axis=0) / np.diff(times)[:, None]
+    np.testing.assert_allclose(np.abs(fd).max(axis=0), acceleration, rtol=2e-2, atol=1e-6)
