@@ -2,14 +2,15 @@
 
 Usage::
 
-    python benchmarks/bench_path_planning.py [--targets 20] [--seed 0] [--json FILE]
+    python benchmarks/bench_path_planning.py [--targets 20] [--seed 0] [--spread 0.2]
+        [--json FILE]
 
 For each arm (Panda and UR5 from example-robot-data, with collision meshes; a planar 3-link
 arm with collision cylinders, :func:`rled_control.arm.synthetic.planar_arm_urdf`; a generated
 4-joint chain without collision geometry, :func:`rled_control.arm.synthetic.serial_arm_urdf`)
 it draws ``--targets`` pairs (a start, a target) from one seeded generator: the start uniform
-in the joint limits less 20 % of each range and free of self-collision, the target the believed
-tip h(q, θ̂) at another such configuration, θ̂ the URDF's lengths. It plans each
+in the joint limits less ``--spread`` (20 %) of each range and free of self-collision, the
+target the believed tip h(q, θ̂) at another such configuration, θ̂ the URDF's lengths. It plans each
 (:func:`rled_control.design.path_planning.plan_path`, seed 0, default budget) on one thread
 and prints, per arm and overall, the median and 95th percentile planning time and the counts
 of straight, planned and refused plans (with the refusals' reasons).
@@ -50,14 +51,16 @@ def arms(folder: Path) -> dict[str, Any]:
         }
 
 
-def draws(arm: Any, count: int, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(q0, q_target) pairs, both inside 20 % of each range from the limits, collision-free."""
+def draws(
+    arm: Any, count: int, rng: np.random.Generator, spread: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(q0, q_target) pairs, both ``spread`` of each range inside the limits, collision-free."""
     from rled_control.arm.collision import SelfCollisionChecker
 
     checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
     lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
     upper = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
-    margin = 0.2 * (upper - lower)
+    margin = spread * (upper - lower)
     pairs: list[tuple[np.ndarray, np.ndarray]] = []
     while len(pairs) < count:
         q = rng.uniform(lower + margin, upper - margin, size=(2, arm.n))
@@ -75,6 +78,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--spread", type=float, default=0.2, help="draws this share of each range inside"
+    )
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     rows: list[dict[str, Any]] = []
@@ -83,7 +89,7 @@ def main() -> None:
             regressor = KinematicRegressor(arm)
             theta = regressor.theta_nominal
             rng = np.random.default_rng(args.seed)
-            for index, (q0, q_target) in enumerate(draws(arm, args.targets, rng)):
+            for index, (q0, q_target) in enumerate(draws(arm, args.targets, rng, args.spread)):
                 target = regressor.position(q_target, theta)
                 row: dict[str, Any] = {"arm": name, "index": index, "q0": q0.tolist()}
                 row["target"] = target.tolist()
@@ -96,8 +102,10 @@ def main() -> None:
                     row.update(kind=plan.kind, time=plan.planning_time, T=plan.end_time)
                     row["waypoints"] = len(plan.waypoints)
                 rows.append(row)
-    print(f"{'arm':<12}{'runs':>6}{'median s':>10}{'p95 s':>8}{'straight':>10}"
-          f"{'planned':>9}{'refused':>9}  reasons")
+    print(
+        f"{'arm':<12}{'runs':>6}{'median s':>10}{'p95 s':>8}{'straight':>10}"
+        f"{'planned':>9}{'refused':>9}  reasons"
+    )
     for name in [*dict.fromkeys(r["arm"] for r in rows), "all"]:
         group = [r for r in rows if name in ("all", r["arm"])]
         times = np.array([r["time"] for r in group if r["kind"] != "refused"])
@@ -105,8 +113,10 @@ def main() -> None:
         reasons = Counter(r["reason"] for r in group if r["kind"] == "refused")
         median = float(np.median(times)) if times.size else float("nan")
         p95 = float(np.percentile(times, 95)) if times.size else float("nan")
-        print(f"{name:<12}{len(group):>6}{median:>10.3f}{p95:>8.3f}{kinds['straight']:>10}"
-              f"{kinds['planned']:>9}{kinds['refused']:>9}  {dict(reasons)}")
+        print(
+            f"{name:<12}{len(group):>6}{median:>10.3f}{p95:>8.3f}{kinds['straight']:>10}"
+            f"{kinds['planned']:>9}{kinds['refused']:>9}  {dict(reasons)}"
+        )
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
 

@@ -262,3 +262,14 @@ def test_always_colliding_pairs_are_the_overlaps_of_the_urdf() -> None:
         reported = set(checker.in_collision(q))
         assert not reported & set(always)
         assert reported == set(plain.in_collision(q)) - set(always)
+
+
+def test_collides_agrees_with_in_collision():
+    """The broad-phase yes/no check equals "some pair in collision" on a seeded Panda sample."""
+    arm = load_arm("panda")
+    checker = SelfCollisionChecker(arm)
+    lower, upper = arm.lower_limits, arm.upper_limits
+    sample = np.random.default_rng(3).uniform(lower, upper, size=(60, arm.n))
+    answers = [checker.collides(q) for q in sample]
+    assert answers == [bool(checker.in_collision(q)) for q in sample]
+    assert any(answers) and not all(answers)

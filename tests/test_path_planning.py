@@ -14,9 +14,10 @@ from rled_control.arm.collision import SelfCollisionChecker
 from rled_control.arm.synthetic import planar_arm_urdf
 from rled_control.controllers.parts.saturation import LinearSaturation
 from rled_control.design.flow import believed_flow
-from rled_control.design.path_planning import PlannedPath, plan_path
+from rled_control.design.path_planning import PlannedPath, joint_box, plan_path
+from rled_control.design.path_planning.goal import goal_candidates
 from rled_control.design.path_planning.timing import interpolant_rates
-from rled_control.design.path_planning.validity import RESOLUTION
+from rled_control.design.path_planning.validity import RESOLUTION, Validity
 from rled_control.design.reference_limits import default_limit_avoidance
 from rled_control.errors import PathPlanningError, StartInCollisionError
 from rled_control.kinematics import KinematicRegressor
@@ -65,7 +66,13 @@ def dense(plan: PlannedPath, rate: float = 1000.0) -> tuple[np.ndarray, np.ndarr
 
 
 def check_plan(arm: ArmModel, regressor: KinematicRegressor, plan: PlannedPath, q0, target):
-    """The properties every plan has (shared by the tests below)."""
+    """The properties every plan has (shared by the tests below).
+
+    Starts at q0 and ends at the goal, at rest; h(q_goal, θ̂) = X_d within 1 µm; the goal in
+    the box 1.5 barrier widths inside the limits, the path in it (or no deeper than q0); the
+    dense interpolant collision-free and within the rate limits (finite differences); every
+    knot on the polyline of the waypoints (the joints move in phase along each segment).
+    """
     theta = regressor.theta_nominal
     times, q = dense(plan)
     np.testing.assert_array_equal(q[0], q0)
@@ -88,6 +95,18 @@ def check_plan(arm: ArmModel, regressor: KinematicRegressor, plan: PlannedPath, 
     assert np.all(np.abs(velocity) <= plan.limits.velocity * (1 + 1e-6))
     assert np.all(np.abs(acceleration) <= plan.limits.acceleration * 1.01)  # FD of a kink
     np.testing.assert_array_equal(plan.trajectory.velocities[[0, -1]], 0.0)
+    assert off_polyline(plan.trajectory.positions, plan.waypoints) < 1e-9
+
+
+def off_polyline(points: np.ndarray, waypoints: np.ndarray) -> float:
+    """The largest distance of the points from the polyline through the waypoints."""
+    start, end = waypoints[:-1], waypoints[1:]
+    span = end - start
+    s = np.einsum("psn,sn->ps", points[:, None, :] - start[None], span) / np.einsum(
+        "sn,sn->s", span, span
+    )
+    nearest = start[None] + np.clip(s, 0.0, 1.0)[..., None] * span[None]
+    return float(np.min(np.linalg.norm(points[:, None, :] - nearest, axis=2), axis=1).max())
 
 
 def test_planned_path_on_ur5_avoids_the_collision_of_the_straight_line(ur5, ur5_plan):
@@ -191,9 +210,7 @@ def test_no_path_within_the_budget_names_the_blocker(ur5):
     """A budget too small for the search: reason "no_path", naming the colliding pairs."""
     arm, regressor = ur5
     with pytest.raises(PathPlanningError) as caught:
-        plan_path(
-            arm, regressor, regressor.theta_nominal, UR5_Q0, UR5_TARGET, seed=0, budget=1e-5
-        )
+        plan_path(arm, regressor, regressor.theta_nominal, UR5_Q0, UR5_TARGET, seed=0, budget=1e-5)
     error = caught.value
     assert error.reason == "no_path" and error.pairs
     assert "self-collision of" in error.blocker and "straight line" in error.blocker
@@ -227,3 +244,31 @@ def test_interpolant_rates_are_exact(ur5_plan):
     np.testing.assert_allclose(np.abs(velocity).max(axis=0), speed, rtol=1e-5, atol=1e-9)
     fd = np.diff(velocity, axis=0) / np.diff(times)[:, None]
     np.testing.assert_allclose(np.abs(fd).max(axis=0), acceleration, rtol=2e-2, atol=1e-6)
+
+
+def test_continuous_joints_take_the_nearest_equivalent_angle():
+    """Kinova (continuous joints): from a start one turn away, the goal is within π of q0.
+
+    On an unlimited revolute joint every q_j + 2πk is the same pose; the goal takes the one
+    nearest q0, so the path never turns a joint more than half a turn to get there.
+    """
+    arm = load_arm("kinova")
+    regressor = KinematicRegressor(arm)
+    theta = regressor.theta_nominal
+    wrap = ~(np.isfinite(arm.lower_limits) & np.isfinite(arm.upper_limits))
+    assert wrap.sum() == 3
+    middle = np.where(
+        wrap, 0.0, 0.5 * (np.nan_to_num(arm.lower_limits) + np.nan_to_num(arm.upper_limits))
+    )
+    q0 = middle + np.where(wrap, 2.0 * np.pi + 0.3, 0.0)
+    target = regressor.position(middle + np.where(wrap, -2.5, 0.4), theta)
+    box = joint_box(arm, q0)
+    validity = Validity(box, None, arm.joint_names)
+    found = goal_candidates(
+        arm, regressor, theta, q0, target, box, validity, np.ones(arm.n), 1e-6, seed=0
+    )
+    assert len(found) > 1  # several branches, each brought to the angle nearest q0
+    assert all(np.all(np.abs(goal.q - q0)[wrap] <= np.pi) for goal in found)
+    plan = plan_path(arm, regressor, theta, q0, target)
+    assert np.all(np.abs(plan.goal - q0)[wrap] <= np.pi)
+    check_plan(arm, regressor, plan, q0, target)

@@ -135,9 +135,7 @@ def planar_arm_urdf(
     sizes = [float(length) for length in lengths]
     if not sizes or min(sizes) <= 0.0 or radius <= 0.0:
         raise ValueError(f"give at least one link length > 0 and a radius > 0, got {sizes}")
-    post = (
-        f'<geometry><cylinder radius="{2 * radius:.4f}" length="{4 * radius:.4f}"/></geometry>'
-    )
+    post = f'<geometry><cylinder radius="{2 * radius:.4f}" length="{4 * radius:.4f}"/></geometry>'
     parts = [
         f'<robot name="planar_{len(sizes)}link">',
         f'<link name="base_link"><visual>{post}</visual>'
