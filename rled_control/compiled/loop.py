@@ -149,6 +149,20 @@ class CompiledLoop:
         return seconds
 
     # ------------------------------------------------------------------ the loop
+    @property
+    def module(self) -> ModuleType:
+        """The kernel's extension module."""
+        return self._module
+
+    def new_integrator(self, horizon: float, rtol: float, atol: float, max_step: float) -> Any:
+        """The kernel's BDF integrator on this loop, to ``horizon`` (an opaque handle).
+
+        :class:`rled_control.compiled.integrate.KernelSolver` drives it.
+        """
+        return self._module.new_integrator(
+            self._handle, float(horizon), float(rtol), float(atol), float(max_step)
+        )
+
     def rhs(self, t: float, x: np.ndarray, out: np.ndarray) -> bool:
         """The closed loop's derivative at ``x`` into ``out``; False when it is not finite."""
         finite: bool = self._module.rhs(self._handle, t, x, out)

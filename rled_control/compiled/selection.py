@@ -13,10 +13,14 @@ with the first reason that failed in the run's :class:`~rled_control.results.rec
 4. its measurement, plant derivative, controller step and update agree with the Python ones on
    seeded probe states (:meth:`CompiledLoop.check_against`).
 
-The integrators are the same in both paths (SciPy's solvers in continuous mode, the same
-RK4 and Euler updates in sampled mode), so the paths give the same trajectories: to
-round-off in sampled mode, and in continuous mode within the adaptive solver's own
-amplification of round-off (docs/DESIGN.md section 10).
+In sampled mode the integrators are the same in both paths (the same RK4 and Euler
+updates), so the paths give the same trajectories to round-off. In continuous mode a compiled
+run integrates in the kernel (:mod:`rled_control.compiled.integrate`, SciPy's BDF in C++) when
+the method is BDF, Radau or LSODA and ``integrator`` is not ``scipy``: it agrees with SciPy's
+solver at the tolerance, not to the bit. With ``integrator: scipy`` it runs SciPy's solver on
+the kernel's right-hand side, and agrees with the Python path within the adaptive solver's own
+amplification of round-off (docs/DESIGN.md section 10). The record's
+:attr:`BackendRecord.integrator` says which integrated the run.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from dataclasses import dataclass, fields
 
 from rled_control.compiled.build import load_kernel
 from rled_control.compiled.describe import NotCompiledError, describe_loop
+from rled_control.compiled.integrate import integrates_in_kernel
 from rled_control.compiled.loop import CompiledLoop
 from rled_control.controllers.base import Controller
 from rled_control.errors import CompiledBackendUnavailableError
@@ -51,6 +56,7 @@ COMPILED_SETTINGS = frozenset(
         "max_evaluations_per_second",
         "max_wall_time",
         "backend",
+        "integrator",
     }
 )
 
@@ -75,17 +81,29 @@ def _unsupported_setting(settings: SimulationSettings) -> str | None:
     return None
 
 
+def _integrator(settings: SimulationSettings, compiled: bool) -> str | None:
+    """The record's name of what integrates a continuous run (None in sampled mode)."""
+    if settings.mode != "continuous":
+        return None
+    if compiled and integrates_in_kernel(settings):
+        return "kernel BDF"
+    return f"scipy {settings.method}"
+
+
 def choose_backend(
     plant: RLEDPlant, controller: Controller, settings: SimulationSettings
 ) -> BackendChoice:
     """The compiled loop for this run when it can compute it, else the Python path.
 
     Raises:
-        CompiledBackendUnavailableError: ``settings.backend`` is ``"compiled"`` and the
-            compiled loop cannot run (the reason says why).
+        CompiledBackendUnavailableError: ``settings.backend`` or ``settings.integrator`` is
+            ``"compiled"`` and the compiled loop cannot run (the reason says why).
     """
     if settings.backend == "python":
-        return BackendChoice(BackendRecord("python", "requested (backend: python)"), None)
+        return BackendChoice(
+            BackendRecord("python", "requested (backend: python)", _integrator(settings, False)),
+            None,
+        )
     try:
         unsupported = _unsupported_setting(settings)
         if unsupported is not None:
@@ -95,13 +113,18 @@ def choose_backend(
         loop = CompiledLoop(module, description)
         agreement = loop.check_against(plant, controller)
     except (NotCompiledError, CompiledBackendUnavailableError) as error:
-        if settings.backend == "compiled":
+        if settings.backend == "compiled" or (
+            settings.integrator == "compiled" and settings.mode == "continuous"
+        ):
             raise CompiledBackendUnavailableError(error.reason) from None
-        return BackendChoice(BackendRecord("python", f"not compiled: {error.reason}"), None)
+        return BackendChoice(
+            BackendRecord("python", f"not compiled: {error.reason}", _integrator(settings, False)),
+            None,
+        )
     origin = (
         f"loaded from {build.library.parent}"
         if build.from_cache
         else f"compiled on first use in {build.compile_seconds:.1f} s into {build.library.parent}"
     )
     reason = f"kernel {origin}; self-test agreement {agreement:.1e} (relative)"
-    return BackendChoice(BackendRecord("compiled", reason), loop)
+    return BackendChoice(BackendRecord("compiled", reason, _integrator(settings, True)), loop)

@@ -31,6 +31,8 @@ from rled_control.plant.camera import Camera
 
 __all__ = [
     "BACKENDS",
+    "INTEGRATORS",
+    "KERNEL_METHODS",
     "MAX_RATE",
     "MAX_SAMPLES",
     "MIN_HORIZON",
@@ -52,6 +54,18 @@ SOLVERS: dict[str, type[integrate.OdeSolver]] = {
     "RK23": integrate.RK23,
     "DOP853": integrate.DOP853,
 }
+
+#: Which integrator a compiled continuous run uses (:mod:`rled_control.compiled.integrate`):
+#: ``auto`` the kernel's own (SciPy's BDF ported to C++) when the method is one of
+#: :data:`KERNEL_METHODS`, else SciPy's; ``scipy`` SciPy's solver on the kernel's right-hand
+#: side (the reference); ``compiled`` the kernel's, or an error.
+INTEGRATORS = ("auto", "scipy", "compiled")
+
+#: The continuous-mode methods the kernel's integrator stands for: the stiff ones (the loop
+#: has a 10 ms electrical time constant, large K_D and stiff joint stops). It is SciPy's BDF
+#: at the run's rtol, atol and max_step; for Radau and LSODA it takes other steps than they
+#: would, so a run agrees with theirs at the tolerance, not to the bit.
+KERNEL_METHODS = ("BDF", "Radau", "LSODA")
 
 #: simulation modes
 MODES = ("continuous", "sampled")
@@ -194,6 +208,14 @@ class SimulationSettings:
             :class:`~rled_control.errors.CompiledBackendUnavailableError`. Both give the same
             trajectories to round-off (the same integrators, the same equations); the record
             says which ran and why (:class:`~rled_control.results.record.BackendRecord`).
+        integrator: which integrator a compiled continuous run uses, one of
+            :data:`INTEGRATORS`: ``"auto"`` (default) the kernel's (SciPy's BDF in C++, no
+            Python between output samples) for a method of :data:`KERNEL_METHODS`, else
+            SciPy's; ``"scipy"`` SciPy's solver (the reference the compiled right-hand side
+            matches to round-off); ``"compiled"`` the kernel's (the method must be one of
+            :data:`KERNEL_METHODS` and the backend not ``"python"``). The kernel's agrees with
+            SciPy's at the tolerance, not to the bit; the record's backend entry says which
+            ran. The Python backend always uses SciPy's.
 
     Raises:
         InvalidParameterError: an unknown mode or method, a rate, tolerance or bound that is
@@ -217,6 +239,7 @@ class SimulationSettings:
     max_evaluations_per_second: float = 50_000.0
     max_wall_time: float | None = None  # [s]
     backend: str = "auto"
+    integrator: str = "auto"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -225,6 +248,25 @@ class SimulationSettings:
             raise InvalidParameterError("backend", self.backend, f"must be one of {list(BACKENDS)}")
         if self.mode == "continuous" and self.method not in SOLVERS:
             raise InvalidParameterError("method", self.method, f"must be one of {list(SOLVERS)}")
+        if self.integrator not in INTEGRATORS:
+            raise InvalidParameterError(
+                "integrator", self.integrator, f"must be one of {list(INTEGRATORS)}"
+            )
+        if self.integrator == "compiled" and self.mode == "continuous":
+            if self.method not in KERNEL_METHODS:
+                raise InvalidParameterError(
+                    "integrator",
+                    self.integrator,
+                    f"the compiled integrator stands for the methods {list(KERNEL_METHODS)}, "
+                    f"not {self.method}; use integrator: scipy or auto",
+                )
+            if self.backend == "python":
+                raise InvalidParameterError(
+                    "integrator",
+                    self.integrator,
+                    "the compiled integrator needs the compiled backend (backend: auto or "
+                    "compiled), not backend: python",
+                )
         for name in (
             "rtol",
             "atol",

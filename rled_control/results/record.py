@@ -247,19 +247,31 @@ class BackendRecord:
         name: ``"compiled"`` (the closed loop in the compiled kernel) or ``"python"``.
         reason: why that one: the kernel's build (cached or compiled now, with its time) and
             its self-test, or why the compiled path was not taken.
+        integrator: what integrated a continuous run: ``"kernel BDF"`` (the kernel's own,
+            :mod:`rled_control.compiled.integrate`) or ``"scipy <method>"``; ``None`` in
+            sampled mode (and in records written before it was recorded).
     """
 
     name: str
     reason: str
+    integrator: str | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """JSON-able dictionary."""
-        return {"name": self.name, "reason": self.reason}
+        """JSON-able dictionary (``integrator`` only when there is one)."""
+        data = {"name": self.name, "reason": self.reason}
+        if self.integrator is not None:
+            data["integrator"] = self.integrator
+        return data
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> BackendRecord:
         """The record written by :meth:`to_json`."""
-        return cls(name=str(data["name"]), reason=str(data["reason"]))
+        integrator = data.get("integrator")
+        return cls(
+            name=str(data["name"]),
+            reason=str(data["reason"]),
+            integrator=None if integrator is None else str(integrator),
+        )
 
 
 @dataclass(frozen=True)

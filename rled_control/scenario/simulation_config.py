@@ -97,6 +97,9 @@ class SimulationConfig(ConfigSection):
         max_wall_time: a wall-clock stall budget, or ``None`` (none).  # [s]
         backend: ``auto`` (the compiled closed loop when available, else Python),
             ``compiled`` (required) or ``python``; the record says which ran and why.
+        integrator: ``auto`` (the kernel's integrator for BDF, Radau and LSODA on the
+            compiled backend), ``scipy`` (SciPy's solver always) or ``compiled`` (required);
+            see :attr:`~rled_control.integration.settings.SimulationSettings.integrator`.
     """
 
     mode: Literal["continuous", "sampled"] = "continuous"
@@ -110,6 +113,7 @@ class SimulationConfig(ConfigSection):
     max_evaluations_per_second: PositiveReal = 50_000.0
     max_wall_time: PositiveReal | None = None  # [s]
     backend: Literal["auto", "compiled", "python"] = "auto"
+    integrator: Literal["auto", "scipy", "compiled"] = "auto"
 
     def settings(self) -> SimulationSettings:
         """The :class:`~.simulation.settings.SimulationSettings` this section describes."""
@@ -127,6 +131,7 @@ class SimulationConfig(ConfigSection):
             max_evaluations_per_second=self.max_evaluations_per_second,
             max_wall_time=self.max_wall_time,
             backend=self.backend,
+            integrator=self.integrator,
         )
 
     @model_validator(mode="after")

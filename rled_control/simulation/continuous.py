@@ -15,7 +15,10 @@ divergence is caught with the record up to that point; the solver's evaluations 
 bound restarts it (:func:`restart_on_a_bound`). The controller outputs of the recorded states
 are computed afterwards, in batches of :data:`RECORD_BATCH` (:func:`record_outputs`). With a
 compiled kernel (:mod:`rled_control.compiled.drive`) the right-hand side and the recording are
-the kernel's, with the same checks at the same points.
+the kernel's, with the same checks at the same points; and for the stiff methods (BDF, Radau,
+LSODA) the integration too, unless ``integrator: scipy``: the kernel's BDF steps between output
+samples with no Python in the loop (:class:`rled_control.compiled.integrate.KernelSolver`,
+the same checks in the same order, the same restart at a projection bound).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from rled_control.compiled import drive as compiled
+from rled_control.compiled.integrate import KernelSolver, integrates_in_kernel
 from rled_control.compiled.loop import CompiledLoop
 from rled_control.controllers.base import Controller
 from rled_control.integration.early_stop import Diverged as _Diverged
@@ -160,49 +164,64 @@ def run_continuous(loop: ClosedLoop, times: np.ndarray) -> None:
     interrupt: KeyboardInterrupt | None = None
     try:
         _check(0.0, x0, n, max_state, max_joint_velocity)
-        solver = start_solver(0.0, x0)
-        shown = 0.0
-        while solver.status == "running":
-            message = solver.step()
-            if solver.status == "failed":
-                raise _Diverged(
-                    solver.t, np.asarray(solver.y).copy(), f"ODE solver failed: {message}"
+        if loop.kernel is not None and integrates_in_kernel(loop.settings):
+            solver = KernelSolver(loop.kernel, horizon, loop.settings, STALL_BASE_EVALUATIONS)
+
+            def restart(kernel_solver: KernelSolver) -> Any:
+                kernel_solver.extra_evaluations += 1  # restart_on_a_bound's one rhs
+                return restart_on_a_bound(
+                    kernel_solver, controller, split, kernel_solver.start, rhs, rtol, atol
                 )
-            # cheap screen, as in sampled mode: ‖y‖² ≤ bound² keeps every entry in bounds
-            if not float(solver.y.dot(solver.y)) <= screen:
-                _check(solver.t, solver.y, n, max_state, max_joint_velocity)
-            if evaluations[0] > STALL_BASE_EVALUATIONS + per_second * solver.t:
-                raise _Stalled(
-                    solver.t,
-                    np.asarray(solver.y).copy(),
-                    f"{evaluations[0]} right-hand-side evaluations for {solver.t:.4g} s "
-                    f"simulated (budget {STALL_BASE_EVALUATIONS} + {per_second:g}/s; last "
-                    f"step {solver.step_size:.3g} s)",
-                )
-            if wall_limit is not None and time.perf_counter() - started > wall_limit:
-                raise _Stalled(
-                    solver.t,
-                    np.asarray(solver.y).copy(),
-                    f"wall time above max_wall_time = {wall_limit:g} s",
-                )
-            if index < times.size and times[index] <= solver.t:
-                dense = solver.dense_output()
-                stop = int(np.searchsorted(times, solver.t, side="right"))
-                if times[stop - 1] == solver.t:
-                    states[index : stop - 1] = dense(times[index : stop - 1]).T
-                    states[stop - 1] = solver.y
-                else:
-                    states[index:stop] = dense(times[index:stop]).T
-                index = stop
-            if solver.t - shown >= 0.01 * horizon or solver.status != "running":
-                bar.update(solver.t - shown)
-                shown = solver.t
-            if solver.status == "running" and solver.step_size < crawl_step:
-                solver = restart_on_a_bound(
-                    solver, controller, split, start_solver, rhs, rtol, atol
-                )
-        states[index:] = solver.y  # the solver stopped at t_bound = horizon
-        index = times.size
+
+            try:
+                solver.start(0.0, x0)
+                solver.run(times, states, bar, restart, started, crawl_step)
+            finally:
+                index = solver.index
+        else:
+            solver = start_solver(0.0, x0)
+            shown = 0.0
+            while solver.status == "running":
+                message = solver.step()
+                if solver.status == "failed":
+                    raise _Diverged(
+                        solver.t, np.asarray(solver.y).copy(), f"ODE solver failed: {message}"
+                    )
+                # cheap screen, as in sampled mode: ‖y‖² ≤ bound² keeps every entry in bounds
+                if not float(solver.y.dot(solver.y)) <= screen:
+                    _check(solver.t, solver.y, n, max_state, max_joint_velocity)
+                if evaluations[0] > STALL_BASE_EVALUATIONS + per_second * solver.t:
+                    raise _Stalled(
+                        solver.t,
+                        np.asarray(solver.y).copy(),
+                        f"{evaluations[0]} right-hand-side evaluations for {solver.t:.4g} s "
+                        f"simulated (budget {STALL_BASE_EVALUATIONS} + {per_second:g}/s; last "
+                        f"step {solver.step_size:.3g} s)",
+                    )
+                if wall_limit is not None and time.perf_counter() - started > wall_limit:
+                    raise _Stalled(
+                        solver.t,
+                        np.asarray(solver.y).copy(),
+                        f"wall time above max_wall_time = {wall_limit:g} s",
+                    )
+                if index < times.size and times[index] <= solver.t:
+                    dense = solver.dense_output()
+                    stop = int(np.searchsorted(times, solver.t, side="right"))
+                    if times[stop - 1] == solver.t:
+                        states[index : stop - 1] = dense(times[index : stop - 1]).T
+                        states[stop - 1] = solver.y
+                    else:
+                        states[index:stop] = dense(times[index:stop]).T
+                    index = stop
+                if solver.t - shown >= 0.01 * horizon or solver.status != "running":
+                    bar.update(solver.t - shown)
+                    shown = solver.t
+                if solver.status == "running" and solver.step_size < crawl_step:
+                    solver = restart_on_a_bound(
+                        solver, controller, split, start_solver, rhs, rtol, atol
+                    )
+            states[index:] = solver.y  # the solver stopped at t_bound = horizon
+            index = times.size
     except KeyboardInterrupt as caught:
         interrupt = caught  # states[:index] are complete (index moves only after a block is stored)
     finally:

@@ -15,6 +15,9 @@
  *   barrier.hpp      the joint-limit barrier          rled_control/controllers/parts/limit_avoidance.py
  *   projection.hpp   the estimates' projections       rled_control/controllers/parts/projection.py
  *   loop.hpp         right-hand side, outputs, RK4    rled_control/simulation/run.py
+ *   bdf.hpp          the stiff integrator             scipy.integrate.BDF
+ *   continuous.hpp   the continuous loop's stretches  rled_control/simulation/continuous.py
+ *   continuous_module.hpp  the integrator's module functions (included below)
  *   this file        the module; the sampled loop     rled_control/simulation/run.py
  *
  * and layout.hpp, generated at build time from the float layouts declared once in
@@ -28,7 +31,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
-#include "loop.hpp"
+#include "continuous.hpp"
 
 #include <chrono>
 #include <cstring>
@@ -412,6 +415,8 @@ PyObject *layout(PyObject *, PyObject *const *args, Py_ssize_t nargs) {
   return Py_BuildValue("(nN)", (Py_ssize_t)size, fields);
 }
 
+#include "continuous_module.hpp"
+
 PyMethodDef methods[] = {
     {"new_loop", (PyCFunction)(void (*)(void))new_loop, METH_FASTCALL, NULL},
     {"sizes", (PyCFunction)(void (*)(void))sizes, METH_FASTCALL, NULL},
@@ -425,6 +430,7 @@ PyMethodDef methods[] = {
     {"outputs", (PyCFunction)(void (*)(void))outputs, METH_FASTCALL, NULL},
     {"sampled", (PyCFunction)(void (*)(void))sampled, METH_FASTCALL, NULL},
     {"layout", (PyCFunction)(void (*)(void))layout, METH_FASTCALL, NULL},
+    RLED_INTEGRATOR_METHODS
     {NULL, NULL, 0, NULL}};
 
 struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "rled_closed_loop", NULL, -1, methods};
