@@ -78,7 +78,14 @@ def panda(mode: str, horizon: float) -> ResolvedScenario:
 def run(
     resolved: ResolvedScenario, backend: str, horizon: float | None = None, **changes: Any
 ) -> SimulationResult:
-    """``resolved`` on ``backend`` with its settings changed by ``changes``."""
+    """``resolved`` on ``backend`` with its settings changed by ``changes``.
+
+    SciPy integrates the continuous mode on both backends (``integrator: scipy``) unless
+    ``changes`` say otherwise: these tests compare the compiled right-hand side with the
+    Python one to round-off; the kernel's own integrator is tested against SciPy at the
+    tolerance in tests/test_compiled_integrator.py.
+    """
+    changes.setdefault("integrator", "scipy")
     settings = dataclasses.replace(resolved.simulation, backend=backend, **changes)
     return run_closed_loop(
         resolved.plant(),

@@ -25,7 +25,12 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def zero_error_case1(shift_ulps: int, backend: str) -> Scenario:
-    """Case 1 with θ̂_J redrawn at zero error (seed 1), q(0) moved by ``shift_ulps`` ulp."""
+    """Case 1 with θ̂_J redrawn at zero error (seed 1), q(0) moved by ``shift_ulps`` ulp.
+
+    Integrated by SciPy (``integrator: scipy``): these tests are of the SciPy loop's restart;
+    the kernel's BDF does not crawl here (θ̂_J ends 1e-6 inside its bound, tested at the
+    tolerance in tests/test_compiled_integrator.py).
+    """
     spec = SweepSpec(
         bases=[ConfigBase(config=str(REPO / "configs" / "paper_case1.yaml"))],
         kinematic_error=[0.0, 0.2],
@@ -37,7 +42,7 @@ def zero_error_case1(shift_ulps: int, backend: str) -> Scenario:
     for _ in range(abs(shift_ulps)):
         q0 = np.nextafter(q0, np.sign(shift_ulps) * np.inf)
     state = scenario.initial_state.model_copy(update={"q0": tuple(q0.tolist()), "X0": None})
-    simulation = scenario.simulation.model_copy(update={"backend": backend})
+    simulation = scenario.simulation.model_copy(update={"backend": backend, "integrator": "scipy"})
     return scenario.model_copy(update={"initial_state": state, "simulation": simulation})
 
 
@@ -97,7 +102,7 @@ def talos_held_out_run(backend: str) -> Scenario:
         seed=203,
         example_robot_data="talos_arm",
     )
-    simulation = scenario.simulation.model_copy(update={"backend": backend})
+    simulation = scenario.simulation.model_copy(update={"backend": backend, "integrator": "scipy"})
     return scenario.model_copy(update={"simulation": simulation})
 
 
