@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from rled_control.arm.derived import DerivedCache, content_key, mesh_stamps
 from rled_control.arm.model import ArmModel
 from rled_control.errors import (
     MeshFileError,
@@ -64,6 +65,9 @@ LinkPair = tuple[str, str]
 ALWAYS_SAMPLE = 200
 #: A pair in collision at this fraction of that sample or more is always in collision [-].
 ALWAYS_FRACTION = 0.95
+#: The always-colliding pairs of each arm content (and collision mesh files) found in this
+#: process (:mod:`rled_control.arm.derived`).
+ALWAYS_COLLIDING: DerivedCache[tuple[tuple[str, str], ...]] = DerivedCache()
 
 
 class CollisionCheckUnavailableError(RLEDControlError, RuntimeError):
@@ -305,6 +309,15 @@ def always_colliding_pairs(arm: ArmModel) -> tuple[LinkPair, ...]:
     cached = getattr(arm, "_always_colliding_pairs", None)
     if cached is not None:
         return tuple(cached)
+    # an arm of the same content and mesh files: the pairs found in this process before
+    key = (content_key(arm), mesh_stamps(arm, "collision"), ALWAYS_SAMPLE, ALWAYS_FRACTION)
+    pairs = ALWAYS_COLLIDING.get(key, lambda: _sample_always_colliding(arm))
+    arm._always_colliding_pairs = pairs  # type: ignore[attr-defined]  # kept by the arm
+    return pairs
+
+
+def _sample_always_colliding(arm: ArmModel) -> tuple[LinkPair, ...]:
+    """:func:`always_colliding_pairs` computed on its seeded sample."""
     checker = SelfCollisionChecker(arm)
     pairs: tuple[LinkPair, ...] = ()
     if checker.available:
@@ -318,7 +331,6 @@ def always_colliding_pairs(arm: ArmModel) -> tuple[LinkPair, ...]:
         pairs = tuple(
             pair for pair, count in counts.items() if count >= ALWAYS_FRACTION * ALWAYS_SAMPLE
         )
-    arm._always_colliding_pairs = pairs  # type: ignore[attr-defined]  # kept by the arm
     return pairs
 
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from rled_control.arm.derived import DerivedCache, content_key, mesh_stamps
 from rled_control.arm.frames import FrameInfo, describe_frames, find_frame_id
 from rled_control.arm.geometry import default_package_dirs, reduced_geometry, resolve_mesh_uri
 from rled_control.arm.inertia import InertiaProblem, warn_about_inertias
@@ -52,6 +53,10 @@ __all__ = [
     "find_frame_id",
     "resolve_mesh_uri",
 ]
+
+#: The reduced collision geometry of each arm content (and mesh files) loaded in this process
+#: (:mod:`rled_control.arm.derived`): :meth:`ArmModel.collision_model` copies it.
+COLLISION_GEOMETRY: DerivedCache[Any] = DerivedCache()
 
 Array = np.ndarray
 
@@ -471,7 +476,13 @@ class ArmModel:
             MeshFileError: a collision mesh file is not a mesh.
         """
         if self._collision_model is None:
-            self._collision_model = self._reduced_geometry(pin.GeometryType.COLLISION)
+            # an arm of the same content (and the same mesh files) shares one loading per
+            # process (rled_control.arm.derived); each arm keeps its own copy
+            key = (content_key(self), mesh_stamps(self, "collision"))
+            shared = COLLISION_GEOMETRY.get(
+                key, lambda: self._reduced_geometry(pin.GeometryType.COLLISION)
+            )
+            self._collision_model = shared.copy()
         return self._collision_model
 
     def _reduced_geometry(self, kind: Any) -> Any:

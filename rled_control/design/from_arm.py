@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from rled_control.arm.derived import DerivedCache, content_key, mesh_stamps
 from rled_control.arm.model import ArmModel
 from rled_control.controllers.parts.saturation import LinearSaturation
 from rled_control.controllers.spid.law import SPIDBounds, SPIDEstimates
@@ -53,6 +54,9 @@ from rled_control.scenario import (
 
 #: Number of seeded configurations :func:`start_configuration` chooses from.
 START_SAMPLE_COUNT = 256
+#: The start candidates of each arm content (collision mesh files, seed) found in this
+#: process (:mod:`rled_control.arm.derived`); :func:`start_candidates` returns copies.
+START_CANDIDATES: DerivedCache[np.ndarray] = DerivedCache()
 #: Colliding pairs a :class:`StartCollisionWarning` names, most frequent first.
 START_COLLISION_PAIRS_SHOWN = 4
 #: Least distance of the default start from each joint limit, per unit of the range [-].
@@ -119,8 +123,27 @@ def start_candidates(arm: ArmModel, seed: int = 0) -> np.ndarray:
     When none of the sample is free, all of it is kept and a :class:`StartCollisionWarning`
     names the pairs that collide most often.
     The rest are sorted by their smallest singular value σ_min(J), the distance to the nearest
-    singularity, largest first.
+    singularity, largest first. The result is kept per process for the arm's content, mesh
+    files and seed (:data:`START_CANDIDATES`), and a copy returned.
     """
+    # the same arm content, mesh files and seed: the candidates found in this process before
+    key = (
+        content_key(arm),
+        mesh_stamps(arm, "collision"),
+        int(seed),
+        START_SAMPLE_COUNT,
+        START_LIMIT_MARGIN,
+    )
+    found = START_CANDIDATES.lookup(key)
+    if found is None:
+        found, all_colliding = _sample_start_candidates(arm, seed)
+        if not all_colliding:  # that case warns: sampled (and warned) again on every call
+            START_CANDIDATES.store(key, found)
+    return np.array(found)
+
+
+def _sample_start_candidates(arm: ArmModel, seed: int) -> tuple[np.ndarray, bool]:
+    """:func:`start_candidates` on its seeded sample, and whether all of it collides."""
     from rled_control.arm.collision import CollisionCheckUnavailableError, SelfCollisionChecker
 
     lower = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
@@ -133,12 +156,13 @@ def start_candidates(arm: ArmModel, seed: int = 0) -> np.ndarray:
         free = checker.collision_free(sample)
     except CollisionCheckUnavailableError:
         free = np.ones(len(sample), dtype=bool)
-    if np.any(free):
-        sample = sample[free]
-    else:
+    all_colliding = not np.any(free)
+    if all_colliding:
         _warn_start_collision(checker, sample, given=False)
+    else:
+        sample = sample[free]
     scores = np.array([np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1] for q in sample])
-    return np.asarray(sample[np.argsort(-scores, kind="stable")])
+    return np.asarray(sample[np.argsort(-scores, kind="stable")]), all_colliding
 
 
 def _warn_start_collision(checker: Any, configurations: np.ndarray, given: bool) -> None:

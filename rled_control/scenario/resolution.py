@@ -21,7 +21,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rled_control.arm.ik import inverse_kinematics
+from rled_control.arm.derived import DerivedCache, content_key
+from rled_control.arm.ik import IKSolution, inverse_kinematics
 from rled_control.config.registry import ControllerInputs, ControllerType, controller_type
 from rled_control.config.values import key_path
 from rled_control.errors import ConfigError, InvalidParameterError, RLEDControlError
@@ -45,6 +46,10 @@ if TYPE_CHECKING:
 __all__ = ["ResolutionContext", "ResolvedScenario", "resolve_scenario"]
 
 Array = np.ndarray
+
+#: The inverse kinematics of the reach check and of X0 for each arm content in this process
+#: (:mod:`rled_control.arm.derived`): the runs of a sweep share their targets and starts.
+REACH: DerivedCache[IKSolution] = DerivedCache(256)
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,7 +270,9 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     # Target and initial state, on the true model.
     axes = f"task axes '{arm.task_axes}'"
     target = check.vector("target", scenario.target, arm.m, f"one per task axis, {axes}")
-    reach = inverse_kinematics(arm, target)
+    reach = REACH.get(  # a sweep's runs share their targets: solved once per arm content
+        (content_key(arm), tuple(target.tolist())), lambda: inverse_kinematics(arm, target)
+    )
     if not reach.converged:
         raise check.fail(
             "target",
@@ -396,7 +403,13 @@ def _initial_joints(state: InitialStateConfig, arm: ArmModel, check: ResolutionC
                 path + ".joint", f"unknown joint {branch.joint!r}; moving joints: {names}"
             )
         branches.append((names.index(branch.joint), 1 if branch.sign == "positive" else -1))
-    solution = inverse_kinematics(arm, X0, seed=seed, branches=branches)
+    key = (
+        content_key(arm),
+        tuple(X0.tolist()),
+        None if seed is None else tuple(seed.tolist()),
+        tuple(branches),
+    )
+    solution = REACH.get(key, lambda: inverse_kinematics(arm, X0, seed=seed, branches=branches))
     if not solution.converged:
         wanted = ", ".join(f"{b.joint} {b.sign}" for b in state.ik_branch or ())
         where = f" with {wanted}" if wanted else ""
@@ -406,4 +419,4 @@ def _initial_joints(state: InitialStateConfig, arm: ArmModel, check: ResolutionC
             f"'{arm.tip}', task axes '{arm.task_axes}'); the closest found is "
             f"{solution.residual:.4g} m away",
         )
-    return solution.q
+    return np.array(solution.q, dtype=float)

@@ -84,6 +84,11 @@ __all__ = [
     "section_at",
 ]
 
+#: The dumper of :meth:`Scenario.to_yaml`: PyYAML's safe dumper with libyaml's emitter when
+#: PyYAML was built with it (the same text, 10-20 times faster: the record of every run holds
+#: its scenario's YAML), else the pure-Python one.
+YAML_DUMPER: type = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
 
 def _controller_section(value: Any, info: ValidationInfo) -> ControllerConfig:
     """Validate ``controller: {type: NAME, ...}`` with the section registered for NAME."""
@@ -292,7 +297,13 @@ class Scenario(ConfigSection):
             if robot.get("urdf") is not None:
                 robot["urdf"] = os.path.relpath(robot["urdf"], base)
             robot["package_dirs"] = [os.path.relpath(p, base) for p in robot["package_dirs"]]
-        return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
+        return yaml.dump(
+            data,
+            Dumper=YAML_DUMPER,
+            sort_keys=False,
+            default_flow_style=None,
+            allow_unicode=True,
+        )
 
     def resolve(self, *, source: str | None = None) -> ResolvedScenario:
         """Load the true arm and the regressor; check and convert every value against them.

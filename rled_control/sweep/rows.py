@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 from rled_control.errors import RLEDControlError, SimulationDivergedError, SimulationStalledError
 
 if TYPE_CHECKING:
+    from rled_control.arm.model import ArmModel
     from rled_control.sweep.plan import PlannedRun
 
 #: The run finished (whether or not it reached the target: see ``reached``).
@@ -334,18 +335,22 @@ def execute_run(run: PlannedRun) -> dict[str, Any]:
     from rled_control.sweep.recipe import scenario_for_run
 
     start = time.perf_counter()
+    arm: ArmModel | None = None
     try:
         load_plugins(run.plugins)  # once per process: the worker's registry has them too
-        scenario = scenario_for_run(run.recipe, run.inputs, run.overrides)
-        result = simulate(scenario.resolve(), progress=False)
-        summary = summarize(result, run.tolerance, collisions=run.collisions).to_dict()
+        resolved = scenario_for_run(run.recipe, run.inputs, run.overrides).resolve()
+        arm = resolved.arm  # the summary's arm: the recorded URDF is not loaded again
+        result = simulate(resolved, progress=False)
+        summary = summarize(result, run.tolerance, collisions=run.collisions, arm=arm).to_dict()
         row = _recorded_row(run, OK, summary, "")
     except SimulationDivergedError as error:
         status = STALLED if isinstance(error, SimulationStalledError) else DIVERGED
         partial = (
             {}
             if error.result is None
-            else summarize(error.result, run.tolerance, collisions=run.collisions).to_dict()
+            else summarize(
+                error.result, run.tolerance, collisions=run.collisions, arm=arm
+            ).to_dict()
         )
         row = _recorded_row(run, status, partial, f"at t = {error.time:.4g} s: {error.reason}")
     except KeyboardInterrupt:
