@@ -16,7 +16,10 @@ made under the same load. Rows:
   term, the joint-limit barrier and the hard stops on), both modes;
 * one SP-ID update on the Panda, timed in a tight loop (Python ``SPIDController.step``, and
   the kernel's step timed inside the kernel);
-* the paper's case against ``paper_reference.py`` (same solver, tolerances and output).
+* the paper's case against ``paper_reference.py`` (same solver, tolerances and output);
+* the any-arm default run's whole ``simulate(scenario)`` call on Panda, xArm7 and UR5 beside
+  the reference, and the 1,000-run UR5 sweep on 2 workers (``bench_any_arm_speed.py``;
+  ``--quick``: a 20-run sweep, ``--no-sweep``: none).
 
 Then the profile: right-hand sides per run, wall time per right-hand side inside the solver,
 and the right-hand side alone (Python: measure + step + plant derivative; compiled: one
@@ -44,6 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import paper_reference  # noqa: E402
 from bench_any_arm import arm_scenario, paper_scenario  # noqa: E402
+from bench_any_arm_speed import any_arm_rows, arm_sweep  # noqa: E402
 
 from rled_control.arm.model import ArmModel  # noqa: E402
 from rled_control.compiled.build import load_kernel  # noqa: E402
@@ -166,6 +170,8 @@ def main() -> int:  # noqa: PLR0915 (one table after the other)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--check", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="a 2 × 10 any-arm sweep")
+    parser.add_argument("--no-sweep", action="store_true", help="no any-arm sweep")
     args = parser.parse_args()
 
     started = time.perf_counter()
@@ -243,6 +249,15 @@ def main() -> int:  # noqa: PLR0915 (one table after the other)
             f"| {wall['python'] / counts['python'] * 1e6:.1f} "
             f"| {wall['compiled'] / counts['compiled'] * 1e6:.1f} |"
         )
+
+    print("\n## The any-arm default run, whole call, and the any-arm sweep\n")
+    lines, more = any_arm_rows(args.repeat)
+    print("\n".join(lines))
+    missed += more
+    if not args.no_sweep:
+        lines, more = arm_sweep(2 if args.quick else 10, 10 if args.quick else 100)
+        print("\n" + "\n".join(lines))
+        missed += more
 
     if missed:
         print("\nmissed: " + "; ".join(missed))
