@@ -198,6 +198,9 @@ def scenario_from_arm(
     name: str | None = None,
     example_robot_data: str | None = None,
     controller: str = "spid",
+    path: bool = True,
+    allow_start_collision: bool = False,
+    planning_budget: float | None = None,
 ) -> Scenario:
     """Build a scenario that regulates ``arm``'s tip to ``target`` with default rules.
 
@@ -226,6 +229,16 @@ def scenario_from_arm(
             and another type's from it by that type's rule
             (:func:`rled_control.scenario.scenario_for`): the same motors, damping, start,
             target and initial estimates.
+        path: plan the moving set-point's joint path on the believed model
+            (:mod:`rled_control.design.path_rules`: the planner, the null-space gain, the
+            horizon T* + the regulation's, zones narrowed for a goal inside one) and write it
+            as ``controller.reference_path``; the start is then the first of
+            :func:`start_candidates` (no search by believed flow). ``False``: no path, the
+            start searched by believed flow (the builder before the path, to the bit).
+        allow_start_collision: with a path, plan from a given q0 in self-collision (its pairs
+            left unchecked) rather than refuse it.
+        planning_budget: the planner's RRT-Connect budget; by default
+            :data:`~rled_control.design.path_planning.PLANNING_BUDGET`.  # [s]
 
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
@@ -234,6 +247,10 @@ def scenario_from_arm(
             workspace sample (J = 0: e.g. a tip on the joint axis); no controller can move it
             and the gain rules divide by σ_max(J).
         ConfigError: the target is out of reach (checked on the true model when resolved).
+        PathPlanningError: with a path, the planner's refusal (its ``reason`` and
+            ``blocker``), before anything is simulated.
+        StartInCollisionError: with a path, a given q0 in self-collision without
+            ``allow_start_collision``.
     """
     from rled_control.kinematics import KinematicRegressor
 
@@ -275,7 +292,11 @@ def scenario_from_arm(
 
     if q0 is not None:
         start = np.asarray(q0, dtype=float)
-        _check_given_start(arm, start)
+        if not path or allow_start_collision:  # with a path the planner refuses it instead
+            _check_given_start(arm, start)
+        gains = rules(start)
+    elif path:  # the path leads around what held the believed flow: the home pose
+        start = start_candidates(arm)[0]
         gains = rules(start)
     else:
         # the home pose, unless the believed flow from it is held short of the target
@@ -315,6 +336,27 @@ def scenario_from_arm(
         drawn.theta_J_min, drawn.theta_J_max, 1e-3 * float(np.min(drawn.torque_constant))
     )
     saturation = LinearSaturation(gamma=gains.gamma, knee=SATURATION_KNEE)
+    barrier, reference_path, path_time = gains.limit_avoidance, None, None
+    if path:
+        from rled_control.design.path_rules import path_section
+
+        barrier, reference_path, path_time = path_section(
+            arm,
+            regressor,
+            drawn.theta_J,
+            gains,
+            start,
+            target_vector,
+            seed=seed,
+            budget=planning_budget,
+            allow_start_collision=allow_start_collision,
+        )
+    if horizon is not None:
+        run_horizon = float(horizon)
+    elif path_time is not None:
+        run_horizon = path_time
+    else:
+        run_horizon = default_horizon(gains.predicted_settling_time)
     scenario = Scenario(
         name=name or f"{arm.urdf.robot_name}_{arm.tip}",
         description=(
@@ -340,18 +382,16 @@ def scenario_from_arm(
             saturation=SaturationConfig.from_function(saturation),
             limit_avoidance=(
                 None
-                if gains.limit_avoidance is None
+                if barrier is None
                 else LimitAvoidanceConfig(
-                    width=_floats(gains.limit_avoidance.width),
-                    strength=_floats(gains.limit_avoidance.strength),
+                    width=_floats(barrier.width), strength=_floats(barrier.strength)
                 )
             ),
+            **({} if reference_path is None else {"reference_path": reference_path}),
         ),
         initial_state=InitialStateConfig(q0=_floats(start)),
         target=_floats(target_vector),
-        horizon=(
-            default_horizon(gains.predicted_settling_time) if horizon is None else float(horizon)
-        ),
+        horizon=run_horizon,
         simulation=SimulationConfig.model_validate(
             {
                 "mode": mode,
