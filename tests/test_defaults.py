@@ -388,15 +388,23 @@ def test_estimate_draws_are_seeded_and_check_the_error() -> None:
 
 
 def test_scenario_from_arm_is_reproducible(arms: tuple[ArmModel, ArmModel]) -> None:
-    """Two builds with the same seed write the same YAML; the YAML reads back equal."""
+    """Two builds with the same seed write the same YAML; the YAML reads back equal.
+
+    Everything but the planner's note ``reference_path.planning_time`` (a wall time, which
+    the law does not read) is the same text.
+    """
+    def text(scenario: Any) -> str:
+        return re.sub(r"planning_time: \S+", "planning_time: T", scenario.to_yaml())
+
     arm = arms[0]
     target = arm.position(start_configuration(arm)) + np.array([0.2, 0.25])
     target = target.tolist()
     one = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=4)
     two = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=4)
-    assert one.to_yaml() == two.to_yaml()
+    assert one.controller.reference_path is not None
+    assert text(one) == text(two)
     other = scenario_from_arm(arm, target, kinematic_error=0.2, actuator_error=0.3, seed=5)
-    assert other.to_yaml() != one.to_yaml()
+    assert text(other) != text(one)
     assert type(one).from_yaml_text(one.to_yaml()).to_yaml() == one.to_yaml()
 
 
@@ -418,7 +426,21 @@ def test_deprecated_scenario_from_arm_warns_and_gives_the_builders_scenario(
     with pytest.warns(DeprecationWarning, match=r"use rled_control\.scenario_from_arm") as caught:
         deprecated = Scenario.from_arm(arm, target, **options)
     assert [Path(warning.filename).name for warning in caught] == ["test_defaults.py"]
-    assert deprecated == scenario_from_arm(arm, target, **options)
+    built = scenario_from_arm(arm, target, **options)
+    assert deprecated.controller.reference_path is not None  # the path's keywords pass through
+    assert same_but_planning_time(deprecated, built)
+    options["path"] = False
+    with pytest.warns(DeprecationWarning):
+        assert Scenario.from_arm(arm, target, **options) == scenario_from_arm(arm, target, **options)
+
+
+def same_but_planning_time(one: Any, two: Any) -> bool:
+    """Whether two scenarios are equal but for the planner's wall-time note."""
+    first, second = one.model_dump(mode="json"), two.model_dump(mode="json")
+    for data in (first, second):
+        if data["controller"].get("reference_path") is not None:
+            data["controller"]["reference_path"]["planning_time"] = None
+    return bool(first == second)
 
 
 def test_scenario_from_arm_carries_the_rules_gains_estimates_and_bounds(

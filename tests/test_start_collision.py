@@ -9,7 +9,7 @@ import pytest
 
 from rled_control.arm.collision import SelfCollisionChecker
 from rled_control.design.from_arm import scenario_from_arm, start_candidates
-from rled_control.errors import StartCollisionWarning
+from rled_control.errors import StartCollisionWarning, StartInCollisionError
 
 from .arms import load_arm
 
@@ -22,20 +22,30 @@ def _colliding_and_free(checker: SelfCollisionChecker, n: int) -> tuple[np.ndarr
 
 
 def test_a_given_start_in_collision_warns_with_its_pairs() -> None:
-    """The warning names exactly the pairs the checker finds at q0; a free q0 gives none."""
+    """Without a path the warning names exactly the pairs at q0; a free q0 gives none.
+
+    With the path (the default) such a start is refused with the same pairs
+    (StartInCollisionError), unless allowed: then it is warned about and planned from.
+    """
     arm = load_arm("ur5")
     checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
     colliding, free = _colliding_and_free(checker, arm.n)
     target = arm.position(free)
     with pytest.warns(StartCollisionWarning) as caught:
-        scenario_from_arm(arm, target, q0=colliding)
+        scenario_from_arm(arm, target, q0=colliding, path=False)
     (warning,) = [w.message for w in caught if isinstance(w.message, StartCollisionWarning)]
     assert warning.given
     assert {pair for pair, _ in warning.pairs} == set(checker.in_collision(colliding))
     np.testing.assert_allclose(warning.q0, colliding)
     with warnings.catch_warnings():
         warnings.simplefilter("error", StartCollisionWarning)
-        scenario_from_arm(arm, arm.position(colliding), q0=free)
+        scenario_from_arm(arm, arm.position(colliding), q0=free, path=False)
+    with pytest.raises(StartInCollisionError) as refused:
+        scenario_from_arm(arm, target, q0=colliding)
+    assert set(refused.value.pairs) == set(checker.in_collision(colliding))
+    with pytest.warns(StartCollisionWarning):
+        allowed = scenario_from_arm(arm, target, q0=colliding, allow_start_collision=True)
+    assert allowed.controller.reference_path is not None
 
 
 def test_a_default_start_warns_only_when_no_sampled_configuration_is_free() -> None:

@@ -3,6 +3,7 @@
 Starts a meshcat server (a child process), prints the URL it really listens on, and serves
 the animation until Ctrl-C, or with ``--once`` until a browser has watched it once. The
 server is stopped, by its process id, on every way out. See :func:`rled_control.viz.play`.
+A run that followed a reference path also shows it as a ghost arm (as ``export`` does).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import argparse
 from pathlib import Path
 
 from rled_control.commands.argument_types import port, positive_number
-from rled_control.commands.export import add_playback_arguments
+from rled_control.commands.export import add_playback_arguments, saved_path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -66,5 +67,6 @@ def run(args: argparse.Namespace) -> int:
         open_browser=args.open,
         once=args.once,
         browser_timeout=args.browser_timeout,
+        planned_path=saved_path(result),
     )
     return 0

@@ -61,6 +61,17 @@ def _backend(summary: dict[str, Any]) -> str:
     return f"{path} ({summary.get('backend_reason')})"
 
 
+def _path(summary: dict[str, Any]) -> str:
+    """The reference path: its kind, T* and the planner's time (``path_kind``, ...)."""
+    kind = summary.get("path_kind") or "none"
+    if kind == "none":
+        return "none (the constant set-point X_d)"
+    text = f"{kind}, arrives at X_d at T* = {_format(summary.get('path_end_time'))} s"
+    if summary.get("planning_time") is not None:
+        text += f" (planned in {_format(summary['planning_time'])} s)"
+    return text
+
+
 def _engine_rows(engine: dict[str, Any]) -> list[tuple[str, str]]:
     """The rows of what a plant engine other than Pinocchio adds (``summary["engine"]``)."""
     effects = ", ".join(engine.get("effects") or []) or "none"
@@ -123,6 +134,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             f" (wall time {_format(summary.get('wall_time'))} s)",
         ),
         ("computed by", _backend(summary)),
+        ("reference path", _path(summary)),
         *(_engine_rows(summary["engine"]) if isinstance(summary.get("engine"), dict) else []),
         (
             "final |e|",

@@ -5,12 +5,16 @@ Two ways:
 * ``CONFIG``, a scenario YAML file; ``--mode``, ``--q0``, ``--target`` and ``--gravity`` then
   change its scenario (:func:`apply_config_overrides`), and the options that only mean
   something without a config (``--tip``, ``--task-axes``, ``--lock``, ``--package-dir``,
-  ``--kinematic-error``, ``--actuator-error``, ``--seed``, ``--no-composite``) are refused
+  ``--kinematic-error``, ``--actuator-error``, ``--seed``, ``--no-composite``, and the path's
+  ``--no-path``, ``--allow-start-collision``, ``--planning-budget``) are refused
   rather than ignored;
 * any arm without a config file (``--robot NAME | --urdf PATH --tip FRAME --target X [Y
   [Z]]``, with ``--q0``, ``--kinematic-error``, ``--actuator-error``, ``--seed``, ``--mode``,
-  ``--no-composite``), loaded through :mod:`rled_control.commands.arm_options`; the scenario
-  is built by the default rules of :mod:`rled_control.design.from_arm`.
+  ``--no-composite``, ``--no-path``, ``--allow-start-collision``, ``--planning-budget S``),
+  loaded through :mod:`rled_control.commands.arm_options`; the scenario is built by the
+  default rules of :mod:`rled_control.design.from_arm` (with the path planned before the
+  run unless ``--no-path``: a refusal of the planner is an error, exit 2, before anything
+  is simulated).
 
 ``--set PATH=VALUE`` (repeatable) then sets any scenario field by its path, as on ``rled-control
 sweep`` (:func:`rled_control.scenario.paths.with_values`: validated, errors naming the path),
@@ -32,6 +36,7 @@ from rled_control.commands.argument_types import (
     add_plugin_argument,
     assignment,
     finite_number,
+    positive_number,
     relative_error,
     seed,
 )
@@ -127,6 +132,26 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, controller: bool 
         action="store_true",
         help="the paper's kinematic law (12) without the composite term (Gamma = 0)",
     )
+    arm.add_argument(
+        "--no-path",
+        action="store_true",
+        help="no planned path: the paper's constant set-point, the start searched by believed "
+        "flow (the builder before the path; default: a path planned on the believed model, "
+        "controller.reference_path)",
+    )
+    arm.add_argument(
+        "--allow-start-collision",
+        action="store_true",
+        help="plan the path from a --q0 in self-collision (its link pairs left unchecked) "
+        "instead of refusing it",
+    )
+    arm.add_argument(
+        "--planning-budget",
+        type=positive_number,
+        default=None,
+        metavar="S",
+        help="wall-time budget of the path's RRT-Connect search [s] (default 1)",
+    )
     if controller:
         parser.add_argument(
             "--controller",
@@ -147,6 +172,9 @@ _REFUSED_WITH_CONFIG = {
     "--actuator-error": "estimates",
     "--seed": "estimates",
     "--no-composite": "gains",
+    "--no-path": "path",
+    "--allow-start-collision": "path",
+    "--planning-budget": "path",
 }
 _REFUSAL_REASONS = {
     "task": "the config's estimates, bounds and target are stated for its own arm, tip and "
@@ -155,6 +183,8 @@ _REFUSAL_REASONS = {
     "estimates": "these options draw the initial estimates of an arm run without a config, and the "
     "config states its own (the estimates section; the measurement-noise seed is "
     "simulation.noise.seed)",
+    "path": "the path is planned when a scenario is built from an arm; a config states its "
+    "own (controller.reference_path, absent: no path)",
     "gains": "the config states its own gains (controller.gains.Gamma = 0 is the paper's "
     "law (12) without the composite term)",
 }
@@ -300,6 +330,9 @@ def _chosen_scenario(args: argparse.Namespace) -> tuple[Scenario, str]:
         mode=args.mode or "continuous",
         composite=not getattr(args, "no_composite", False),
         example_robot_data=args.robot,
+        path=not getattr(args, "no_path", False),
+        allow_start_collision=getattr(args, "allow_start_collision", False),
+        planning_budget=getattr(args, "planning_budget", None),
     )
     engine = getattr(args, "engine", None)
     if engine is not None:

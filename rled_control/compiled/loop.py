@@ -229,8 +229,10 @@ class CompiledLoop:
         """Compare the compiled measurement, plant and controller with the Python ones.
 
         On seeded states: inside the joint ranges, past the stops, in the barrier zones, with
-        the estimates on their bounds and the error saturated; and the sampled-data update
-        (``Controller.advance``, with its discrete projection) from each.
+        the estimates on their bounds and the error saturated; with a reference path, each
+        of them also with the clock τ inside the path and past T* (:func:`_clock_probes`);
+        and the sampled-data update (``Controller.advance``, with its discrete projection)
+        from each.
 
         Returns:
             The largest relative difference found (:data:`SELF_TEST_TOLERANCE` at most).
@@ -325,7 +327,34 @@ def _probe_states(
         probes.append(
             (np.concatenate((q, qd, current)), xc, rng.normal(0.0, 5.0, n), target + error)
         )
-    return probes
+    return probes + _clock_probes(controller, probes, rng)
+
+
+def _clock_probes(
+    controller: Controller,
+    probes: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    rng: np.random.Generator,
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """With a reference path, each probe again with its clock τ inside the path and past T*.
+
+    The probes above leave τ near 0 (the initial state, perturbed); these put it at a time
+    inside (0.05 T*, 0.95 T*) (the moving set-point, its feed-forward and null-space term)
+    and at T* (1 + U(0.01, 1)) (the path at rest at its goal: the paper's law), so that the
+    check covers the whole path. ``[]`` without a path.
+    """
+    law = getattr(controller, "desired_current_law", None)
+    path = None if law is None else getattr(law, "reference_path", None)
+    clock = None if path is None else law.slices.tau
+    if path is None or clock is None:
+        return []
+    end = float(path.trajectory.end_time)
+    more = []
+    for xp, xc, voltage, X in probes:
+        for tau in (end * rng.uniform(0.05, 0.95), end * (1.0 + rng.uniform(0.01, 1.0))):
+            moved = xc.copy()
+            moved[clock] = tau
+            more.append((xp, moved, voltage, X))
+    return more
 
 
 def _estimate_slices(controller: Controller) -> dict[str, slice]:

@@ -349,7 +349,8 @@ def scenario_from_arm(
             target_vector,
             seed=seed,
             budget=planning_budget,
-            allow_start_collision=allow_start_collision,
+            # a default start collides only when no sampled one is free (warned about then)
+            allow_start_collision=allow_start_collision or q0 is None,
         )
     if horizon is not None:
         run_horizon = float(horizon)

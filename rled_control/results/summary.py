@@ -23,6 +23,7 @@ import numpy as np
 from rled_control.errors import UrdfNotFoundError
 from rled_control.results.believed import KINEMATIC_ESTIMATE, believed_tip_error
 from rled_control.results.diagnosis import Diagnosis, RunChecks, check_run, diagnose
+from rled_control.results.path_note import NO_PATH, recorded_path
 
 if TYPE_CHECKING:
     from rled_control.arm.model import ArmModel
@@ -73,6 +74,12 @@ class RunSummary:
         estimate_units: {estimate name: unit}.
         engine: what a plant engine other than Pinocchio adds (the run's
             ``metadata["engine"]``: MuJoCo's first contact, contact forces, temperatures).
+        path_kind: the reference path's kind, from the record's scenario
+            (``controller.reference_path``, :func:`~rled_control.results.path_note.
+            recorded_path`): ``"straight"``, ``"planned"``, ``"given"`` (a section without the
+            planner's note) or ``"none"`` (no path: the paper's constant set-point).
+        planning_time: the planner's wall time (None without a path or the note). [s]
+        path_end_time: T*, the time the path arrives at X_d (None without a path). [s]
     """
 
     scenario: str | None
@@ -103,6 +110,9 @@ class RunSummary:
     estimates: Mapping[str, Any] = field(default_factory=dict)
     estimate_units: Mapping[str, str] = field(default_factory=dict)
     engine: Mapping[str, Any] | None = None
+    path_kind: str = NO_PATH
+    planning_time: float | None = None
+    path_end_time: float | None = None
 
     @property
     def reached(self) -> bool:
@@ -133,6 +143,9 @@ class RunSummary:
         data.update(
             {
                 "horizon": self.horizon,
+                "path_kind": self.path_kind,
+                "planning_time": self.planning_time,
+                "path_end_time": self.path_end_time,
                 "simulated_time": self.simulated_time,
                 "wall_time": self.wall_time,
                 "backend": self.backend,
@@ -234,6 +247,7 @@ def summarize(
     checks = check_run(result, arm_once.loaded, collisions)
     backend = result.record.backend
     settling = None if empty else result.settling_time(tolerance)
+    path = recorded_path(result.record)
     summary = RunSummary(
         scenario=result.record.name,
         controller=result.record.controller.type,
@@ -260,6 +274,9 @@ def summarize(
         checks=checks,
         collisions_checked=collisions,
         engine=result.metadata.get("engine"),
+        path_kind=NO_PATH if path is None else path.kind,
+        planning_time=None if path is None else path.planning_time,
+        path_end_time=None if path is None else path.end_time,
     )
     if empty:
         return summary

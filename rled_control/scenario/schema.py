@@ -186,6 +186,9 @@ class Scenario(ConfigSection):
         name: str | None = None,
         example_robot_data: str | None = None,
         controller: str = "spid",
+        path: bool = True,
+        allow_start_collision: bool = False,
+        planning_budget: float | None = None,
     ) -> Scenario:
         """Deprecated: use :func:`rled_control.scenario_from_arm`, the same function.
 
@@ -219,6 +222,9 @@ class Scenario(ConfigSection):
             name=name,
             example_robot_data=example_robot_data,
             controller=controller,
+            path=path,
+            allow_start_collision=allow_start_collision,
+            planning_budget=planning_budget,
         )
 
     # ------------------------------------------------------------------ entry points
