@@ -178,6 +178,33 @@ def start_configuration(arm: ArmModel, seed: int = 0) -> np.ndarray:
     return np.asarray(start_candidates(arm, seed)[0])
 
 
+def _plan(
+    arm: ArmModel,
+    regressor: Any,
+    theta: np.ndarray,
+    start: np.ndarray,
+    target: np.ndarray,
+    seed: int,
+    budget: float | None,
+    allow_start_collision: bool,
+) -> Any:
+    """The path (:func:`rled_control.design.path_rules.plan_scenario_path`) in the rules' zones."""
+    from rled_control.design.path_planning import PLANNING_BUDGET
+    from rled_control.design.path_rules import plan_scenario_path, rule_zones
+
+    return plan_scenario_path(
+        arm,
+        regressor,
+        theta,
+        start,
+        target,
+        rule_zones(arm),
+        budget=PLANNING_BUDGET if budget is None else float(budget),
+        seed=seed,
+        allow_start_collision=allow_start_collision,
+    )
+
+
 def _floats(values: Any) -> tuple[float, ...]:
     return tuple(float(v) for v in np.asarray(values, dtype=float).ravel())
 
@@ -290,13 +317,29 @@ def scenario_from_arm(
             composite=composite,
         )
 
+    planned = None
     if q0 is not None:
         start = np.asarray(q0, dtype=float)
         if not path or allow_start_collision:  # with a path the planner refuses it instead
             _check_given_start(arm, start)
+        if path:  # planned (or refused) before the rules run
+            planned = _plan(
+                arm,
+                regressor,
+                drawn.theta_J,
+                start,
+                target_vector,
+                seed,
+                planning_budget,
+                allow_start_collision,
+            )
         gains = rules(start)
     elif path:  # the path leads around what held the believed flow: the home pose
         start = start_candidates(arm)[0]
+        # a default start collides only when no sampled one is free (warned about then)
+        planned = _plan(
+            arm, regressor, drawn.theta_J, start, target_vector, seed, planning_budget, True
+        )
         gains = rules(start)
     else:
         # the home pose, unless the believed flow from it is held short of the target
@@ -337,20 +380,11 @@ def scenario_from_arm(
     )
     saturation = LinearSaturation(gamma=gains.gamma, knee=SATURATION_KNEE)
     barrier, reference_path, path_time = gains.limit_avoidance, None, None
-    if path:
+    if planned is not None:
         from rled_control.design.path_rules import path_section
 
         barrier, reference_path, path_time = path_section(
-            arm,
-            regressor,
-            drawn.theta_J,
-            gains,
-            start,
-            target_vector,
-            seed=seed,
-            budget=planning_budget,
-            # a default start collides only when no sampled one is free (warned about then)
-            allow_start_collision=allow_start_collision or q0 is None,
+            arm, regressor, drawn.theta_J, planned, gains
         )
     if horizon is not None:
         run_horizon = float(horizon)

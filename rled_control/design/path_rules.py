@@ -76,6 +76,7 @@ from rled_control.design.path_planning import (
     PlannedPath,
     plan_path,
 )
+from rled_control.design.reference_limits import default_limit_avoidance
 from rled_control.design.spid_rules import SETTLING_TOLERANCE, DefaultGains
 from rled_control.errors import PathPlanningError
 from rled_control.kinematics import KinematicRegressor
@@ -92,6 +93,7 @@ __all__ = [
     "plan_scenario_path",
     "reference_path_section",
     "regulation_settling_time",
+    "rule_zones",
 ]
 
 #: α k_N, the self-motion's rate toward the path: the slowest task direction's rate at the
@@ -249,38 +251,40 @@ def reference_path_section(
     )
 
 
+def rule_zones(arm: ArmModel) -> LimitAvoidance | None:
+    """The rules' barrier zones (their widths depend on the limits only; unit strengths).
+
+    The widths of :func:`~rled_control.design.reference_limits.default_limit_avoidance`,
+    which :func:`~rled_control.design.spid_rules.default_gains` gives the run: the plan can
+    be made, and refused, before the gains are.
+    """
+    return default_limit_avoidance(arm, [np.zeros((arm.m, arm.n))], 1.0)
+
+
 def path_section(
     arm: ArmModel,
     regressor: KinematicRegressor,
     theta: np.ndarray,
+    planned: ScenarioPath,
     gains: DefaultGains,
-    q0: np.ndarray,
-    target: np.ndarray,
-    *,
-    seed: int = 0,
-    budget: float | None = None,
-    allow_start_collision: bool = False,
 ) -> tuple[LimitAvoidance | None, ReferencePathConfig, float]:
-    """What the builder writes for a path: the barrier, the section and the horizon.
+    """What the builder writes for a plan: the barrier, the section and the horizon.
 
-    The plan is on the believed model ``theta`` = θ̂_J(0), the drawn estimates (``gains``
-    were set on them), with the rules' barrier (zones narrowed if the goal needs it) and the seed.
+    Args:
+        arm: the arm.
+        regressor: the believed kinematics.
+        theta: θ̂_J(0), the drawn estimates the plan was made on.
+        planned: :func:`plan_scenario_path` with the :func:`rule_zones`.
+        gains: the rules' gains (their barrier's strengths; α, σ̄, γ and the slowest mode).
 
     Returns:
-        (the run's barrier, its ``reference_path`` section, :func:`path_horizon` [s]).
+        (the run's barrier: the rules', with the plan's narrowed widths; its
+        ``reference_path`` section; :func:`path_horizon` [s]).
     """
-    planned = plan_scenario_path(
-        arm,
-        regressor,
-        theta,
-        q0,
-        target,
-        gains.limit_avoidance,
-        budget=PLANNING_BUDGET if budget is None else float(budget),
-        seed=seed,
-        allow_start_collision=allow_start_collision,
-    )
+    barrier = gains.limit_avoidance
+    if barrier is not None and planned.limit_avoidance is not None and planned.narrowed:
+        barrier = dataclasses.replace(barrier, width=planned.limit_avoidance.width)
     section = reference_path_section(
         planned.plan, regressor.names, theta, null_space_gain(arm, gains)
     )
-    return planned.limit_avoidance, section, path_horizon(planned.plan, gains, arm.m)
+    return barrier, section, path_horizon(planned.plan, gains, arm.m)
