@@ -303,7 +303,8 @@ def test_export_of_a_saved_run_draws_its_recorded_path(
     """``rled-control export`` of a saved result draws the ghost when its scenario has a path.
 
     The path is re-read from the record's YAML (``saved_path`` equals the scenario's knots);
-    the page then has the ``planned_path`` scene nodes, and a run without a path has none.
+    the page then draws it (its legend names the ghost, which it does exactly when the scene
+    has the ``planned_path`` nodes), and a run without a path has none.
     """
     from rled_control.commands.export import saved_path
     from rled_control.results.result import SimulationResult
@@ -321,5 +322,6 @@ def test_export_of_a_saved_run_draws_its_recorded_path(
     np.testing.assert_array_equal(trajectory.times, knots.times)
     np.testing.assert_array_equal(trajectory.positions, knots.positions)
     assert saved_path(without) is None
-    assert "planned_path" in path_page and "planned_path" not in plain_page
+    legend = "planned path q<sub>p</sub>(t): ghost arm"
+    assert legend in path_page and legend not in plain_page
     capsys.readouterr()
