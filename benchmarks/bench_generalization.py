@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_generalization.py [--quick] [--workers 2]
-        [--urdf PATH:TIP[:AXES] ...] [--json FILE]
+        [--urdf PATH:TIP[:AXES] ...] [--json FILE] [--no-path]
 
 For every fixed-base arm that example-robot-data's loader gives (:data:`ROBOTS`), generated
 serial chains (:func:`rled_control.arm.synthetic.serial_arm_urdf`, seeds the tests never use) and
@@ -12,13 +12,17 @@ of each joint range (25-75 %; ±π where a joint has no limit), and runs each fr
 start and from a random given start (also in the middle half), with three seeds of ±20 %
 kinematic and ±30 % actuator error, exactly as ``rled-control run --robot ... --target ...``
 (``--q0`` for the given starts) would: the default rules, the default horizon, continuous
-time.
+time, and the path planned on the believed model (``--no-path``: without it, the builder
+before the path, for a before/after table).
 
 It prints, per arm and overall: runs, the median move, the fraction within 1 mm by the end of
 the default horizon and by 10 s, the median and worst settling time, the reasons of the runs
 that missed, joint-limit excursions (beyond a limit by more than 1 mrad), stop contacts,
 self-collisions (and starts in collision), the largest voltage per unit of the supply, the
-largest current per unit of the rating, and the wall time (median, worst, worst/median).
+largest current per unit of the rating, the path kinds (straight / planned / none), the
+planning time (median / worst), the plans refused (by reason: they count as misses too), the
+time to build the scenario (median / worst: the start search and the plan) and the wall time
+of the simulation (median, worst, worst/median).
 """
 
 from __future__ import annotations
@@ -111,7 +115,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
     warnings.simplefilter("ignore")
     signal.signal(signal.SIGALRM, _alarm)
     from rled_control.design.from_arm import scenario_from_arm
-    from rled_control.errors import RLEDControlError, SimulationDivergedError
+    from rled_control.errors import PathPlanningError, RLEDControlError, SimulationDivergedError
     from rled_control.results.summary import summarize
     from rled_control.scenario import simulate
 
@@ -124,15 +128,29 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
             if task["start"] == "given"
             else None
         )
-        scenario = scenario_from_arm(
-            arm,
-            target,
-            q0=q0,
-            kinematic_error=KINEMATIC_ERROR,
-            actuator_error=ACTUATOR_ERROR,
-            seed=task["seed"],
-            example_robot_data=task["spec"].get("name"),
-        )
+        built = time.perf_counter()
+        try:
+            scenario = scenario_from_arm(
+                arm,
+                target,
+                q0=q0,
+                kinematic_error=KINEMATIC_ERROR,
+                actuator_error=ACTUATOR_ERROR,
+                seed=task["seed"],
+                example_robot_data=task["spec"].get("name"),
+                path=task["path"],
+            )
+        except PathPlanningError as refusal:
+            row.update(
+                reason=f"refused {refusal.reason}",
+                refusal=refusal.reason,
+                reached=False,
+                within10=False,
+                build=time.perf_counter() - built,
+                detail=str(refusal)[:300],
+            )
+            return row
+        row["build"] = time.perf_counter() - built
         start = np.asarray(scenario.initial_state.q0)
         row["move"] = float(np.linalg.norm(arm.position(start) - target))
         row["horizon"] = float(scenario.horizon)
@@ -156,6 +174,8 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
             excursion=max(summary["joint_limit_violations"].values(), default=0.0),
             stops=list(summary["stop_contact"]),
             collision=summary.get("self_collision"),
+            path_kind=summary["path_kind"],
+            planning=summary["planning_time"],
         )
         limit = result.record.actuators.voltage_limit
         row["voltage"] = (
@@ -203,7 +223,14 @@ def tasks(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
     targets = 1 if args.quick else 3
     seeds = [seed + args.draws_from for seed in (SEEDS[:1] if args.quick else SEEDS)]
     return [
-        {"arm": arm, "spec": spec, "target": target, "start": start, "seed": seed}
+        {
+            "arm": arm,
+            "spec": spec,
+            "target": target,
+            "start": start,
+            "seed": seed,
+            "path": not args.no_path,
+        }
         for arm, spec in specs.items()
         for target in range(args.draws_from, args.draws_from + targets)
         for start in ("default", "given")
@@ -222,6 +249,10 @@ def _row(name: str, rows: list[dict[str, Any]]) -> str:
     voltages = [r["voltage"] for r in rows if r.get("voltage") is not None]
     currents = [r["current"] for r in rows if r.get("current") is not None]
     moves = [r["move"] for r in rows if "move" in r]
+    kinds = Counter(r["path_kind"] for r in rows if "path_kind" in r)
+    planning = [r["planning"] for r in rows if r.get("planning") is not None]
+    refusals = Counter(r["refusal"] for r in rows if "refusal" in r)
+    builds = [r["build"] for r in rows if "build" in r]
     median_wall = statistics.median(walls) if walls else float("nan")
     cells = [
         name,
@@ -237,6 +268,10 @@ def _row(name: str, rows: list[dict[str, Any]]) -> str:
         str(sum(1 for r in rows if r.get("start_collides"))),
         f"{max(voltages):.2f}" if voltages else "-",
         f"{max(currents):.1f}" if currents else "-",
+        " / ".join(str(kinds.get(kind, 0)) for kind in ("straight", "planned", "none")),
+        f"{statistics.median(planning):.3f} / {max(planning):.3f}" if planning else "-",
+        ", ".join(f"{k} {v}" for k, v in refusals.most_common()) or "-",
+        f"{statistics.median(builds):.2f} / {max(builds):.2f}" if builds else "-",
         f"{median_wall:.1f} / {max(walls):.1f} / {max(walls) / median_wall:.1f}" if walls else "-",
     ]
     return "| " + " | ".join(cells) + " |"
@@ -246,8 +281,9 @@ HEADER = (
     "| arm | runs | median move [m] | within 1 mm in the default horizon | within 1 mm by 10 s "
     "| settling median / worst [s] | misses (reason) | limit excursions | stop contacts "
     "| self-collisions | starts in collision | max |u|/supply | max |I|/rating "
-    "| wall median / worst / worst÷median [s] |\n"
-    "|" + "---|" * 14
+    "| path straight / planned / none | planning median / worst [s] | refused (reason) "
+    "| build median / worst [s] | wall median / worst / worst÷median [s] |\n"
+    "|" + "---|" * 18
 )
 
 
@@ -259,6 +295,11 @@ def main() -> None:
     parser.add_argument("--urdf", action="append", help="extra arm PATH:TIP[:AXES]")
     parser.add_argument("--arms", nargs="+", help="only these arms (names as in the table)")
     parser.add_argument("--json", type=Path, help="also write every run's row here")
+    parser.add_argument(
+        "--no-path",
+        action="store_true",
+        help="the builder without the planned path (rled-control run --no-path): the 'before'",
+    )
     parser.add_argument(
         "--draws-from",
         type=int,

@@ -431,7 +431,8 @@ def test_deprecated_scenario_from_arm_warns_and_gives_the_builders_scenario(
     assert same_but_planning_time(deprecated, built)
     options["path"] = False
     with pytest.warns(DeprecationWarning):
-        assert Scenario.from_arm(arm, target, **options) == scenario_from_arm(arm, target, **options)
+        plain = Scenario.from_arm(arm, target, **options)
+    assert plain == scenario_from_arm(arm, target, **options)
 
 
 def same_but_planning_time(one: Any, two: Any) -> bool:

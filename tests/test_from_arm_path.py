@@ -19,7 +19,6 @@ from rled_control.design.path_rules import (
     NARROWING_SHARE,
     NULL_SPACE_RATE,
     null_space_gain,
-    regulation_settling_time,
 )
 from rled_control.errors import PathPlanningError
 from rled_control.kinematics import KinematicRegressor
@@ -72,7 +71,7 @@ def test_the_path_is_written_and_reaches_what_the_pathless_law_cannot(elbow, elb
 
     The scenario carries ``controller.reference_path`` (knots from q0 to the planner's goal,
     θ_J the drawn estimates, feed-forward on, k_N by the rule, the notes), it reads back from
-    its YAML, the horizon is T* + the default horizon of the regulation's settling; the
+    its YAML, the horizon is T* + the default horizon of the rules' predicted settling; the
     run reaches 1 mm before its horizon. Without the path the run is held > 0.5 m short.
     """
     arm, with_path, without = elbow
@@ -86,8 +85,8 @@ def test_the_path_is_written_and_reaches_what_the_pathless_law_cannot(elbow, elb
     assert Scenario.from_yaml_text(with_path.to_yaml()) == with_path
     resolved = with_path.resolve()
     end = section.knots.times[-1]
-    settling = regulation_settling_time(resolved_gains(arm, with_path), arm.m)
-    assert with_path.horizon == pytest.approx(end + default_horizon(settling), rel=1e-12)
+    settling = resolved_gains(arm, with_path).predicted_settling_time
+    assert with_path.horizon == end + default_horizon(settling)
     path_run, plain_run = elbow_runs
     assert path_run.record.backend.name == "compiled"
     assert resolved.controller().desired_current_law.reference_path is not None

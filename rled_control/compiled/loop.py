@@ -343,8 +343,8 @@ def _clock_probes(
     check covers the whole path. ``[]`` without a path.
     """
     law = getattr(controller, "desired_current_law", None)
-    path = None if law is None else getattr(law, "reference_path", None)
-    clock = None if path is None else law.slices.tau
+    path = getattr(law, "reference_path", None)
+    clock = getattr(getattr(law, "slices", None), "tau", None)
     if path is None or clock is None:
         return []
     end = float(path.trajectory.end_time)

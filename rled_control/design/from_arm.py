@@ -101,6 +101,17 @@ def default_horizon(predicted_settling_time: float) -> float:
     return float(min(LONGEST_DEFAULT_HORIZON, max(DEFAULT_HORIZON, wanted)))
 
 
+def path_horizon(end_time: float, gains: DefaultGains) -> float:
+    """The horizon with a path [s]: T* + :func:`default_horizon` of the rules' prediction.
+
+    From T* on the law is the paper's with X_r = X_d, and the arm starts that regulation off
+    the target by the kinematic error of θ̂_J(0) the path was planned on; the rules'
+    predicted settling (approach and slowest mode) covers it
+    (:mod:`rled_control.design.path_rules`, "The horizon", with the measurement).
+    """
+    return float(end_time + default_horizon(gains.predicted_settling_time))
+
+
 def manipulability(arm: ArmModel, q: np.ndarray) -> float:
     """Yoshikawa's measure sqrt(det(J Jᵀ)) of the task Jacobian at q."""
     jacobian = arm.jacobian(q)
@@ -383,9 +394,8 @@ def scenario_from_arm(
     if planned is not None:
         from rled_control.design.path_rules import path_section
 
-        barrier, reference_path, path_time = path_section(
-            arm, regressor, drawn.theta_J, planned, gains
-        )
+        barrier, reference_path = path_section(arm, regressor, drawn.theta_J, planned, gains)
+        path_time = path_horizon(planned.plan.end_time, gains)
     if horizon is not None:
         run_horizon = float(horizon)
     elif path_time is not None:
@@ -422,7 +432,7 @@ def scenario_from_arm(
                     width=_floats(barrier.width), strength=_floats(barrier.strength)
                 )
             ),
-            **({} if reference_path is None else {"reference_path": reference_path}),
+            reference_path=reference_path,
         ),
         initial_state=InitialStateConfig(q0=_floats(start)),
         target=_floats(target_vector),

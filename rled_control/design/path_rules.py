@@ -20,14 +20,17 @@ outer rate :math:`\alpha\bar\sigma^2` the velocity loop was designed for:
 It is arm-generic: a rate, the same for a Panda and a 9-joint generated chain (k_N itself is
 in the units of :math:`\hat J^T\hat J`, m²/rad²).
 
-**The horizon** (:func:`path_horizon`): :math:`T^*` (the path's end) plus the default
-horizon (:func:`~rled_control.design.from_arm.default_horizon`, at least 10 s) of the
-settling predicted for the regulation that follows: from :math:`T^*` on the law is the
-paper's with :math:`X_r = X_d`, and the arm, which tracked :math:`X_r`, starts it in the
-saturation's linear zone, so the prediction is the design model's slowest mode from the linear
-zone :math:`\sqrt m\,\gamma` down to 1 mm (the second term of
-:attr:`~rled_control.design.spid_rules.DefaultGains.predicted_settling_time`; the flow's
-approach is what the path replaces).
+**The horizon** (:func:`~rled_control.design.from_arm.path_horizon`): :math:`T^*` (the
+path's end) plus the default horizon (:func:`~rled_control.design.from_arm.default_horizon`,
+at least 10 s) of the rules' predicted settling
+(:attr:`~rled_control.design.spid_rules.DefaultGains.predicted_settling_time`: the approach,
+then the design model's slowest mode down to 1 mm). From :math:`T^*` on the law is the
+paper's with :math:`X_r = X_d`, but the arm does not start that regulation at the target:
+the path was planned on θ̂_J(0), so at :math:`T^*` the true tip is off by the kinematic
+error (a UR5 with ±20 % errors, a 1.8 m move: 7.6 cm at T* = 3.8 s, 1 mm 16 s later). The
+regulation's own prediction from the linear zone alone (the rule first tried here) gave that
+run 10 s after T* and it ended at 3.6 mm; the rules' whole prediction, whose approach term
+covers such an error, is kept.
 
 **Targets inside a barrier zone** (:func:`plan_scenario_path`). The planner's goal must lie
 :math:`(1 + \mu)\rho_j` from each limit (:mod:`~rled_control.design.path_planning.limits`).
@@ -77,7 +80,7 @@ from rled_control.design.path_planning import (
     plan_path,
 )
 from rled_control.design.reference_limits import default_limit_avoidance
-from rled_control.design.spid_rules import SETTLING_TOLERANCE, DefaultGains
+from rled_control.design.spid_rules import DefaultGains
 from rled_control.errors import PathPlanningError
 from rled_control.kinematics import KinematicRegressor
 
@@ -89,10 +92,8 @@ __all__ = [
     "narrowed_barrier",
     "path_section",
     "null_space_gain",
-    "path_horizon",
     "plan_scenario_path",
     "reference_path_section",
-    "regulation_settling_time",
     "rule_zones",
 ]
 
@@ -127,19 +128,6 @@ def null_space_gain(arm: ArmModel, gains: DefaultGains) -> float:
         return 0.0
     alpha = float(gains.gains.alpha)
     return float(min(NULL_SPACE_RATE, alpha * gains.sigma_max**2) / alpha)
-
-
-def regulation_settling_time(gains: DefaultGains, m: int) -> float:
-    r"""The slowest design mode from the linear zone √m γ to 1 mm [s] (module docstring)."""
-    linear = np.log(max(np.sqrt(m) * gains.gamma, SETTLING_TOLERANCE) / SETTLING_TOLERANCE)
-    return float(linear) / max(gains.slow_rate, 1e-9)
-
-
-def path_horizon(plan: PlannedPath, gains: DefaultGains, m: int) -> float:
-    """T* + default_horizon(the regulation's predicted settling) [s] (module docstring)."""
-    from rled_control.design.from_arm import default_horizon
-
-    return float(plan.end_time + default_horizon(regulation_settling_time(gains, m)))
 
 
 def narrowed_barrier(
@@ -267,19 +255,19 @@ def path_section(
     theta: np.ndarray,
     planned: ScenarioPath,
     gains: DefaultGains,
-) -> tuple[LimitAvoidance | None, ReferencePathConfig, float]:
-    """What the builder writes for a plan: the barrier, the section and the horizon.
+) -> tuple[LimitAvoidance | None, ReferencePathConfig]:
+    """What the builder writes for a plan: the barrier and the section.
 
     Args:
         arm: the arm.
         regressor: the believed kinematics.
         theta: θ̂_J(0), the drawn estimates the plan was made on.
         planned: :func:`plan_scenario_path` with the :func:`rule_zones`.
-        gains: the rules' gains (their barrier's strengths; α, σ̄, γ and the slowest mode).
+        gains: the rules' gains (their barrier's strengths; α and σ̄ for k_N).
 
     Returns:
         (the run's barrier: the rules', with the plan's narrowed widths; its
-        ``reference_path`` section; :func:`path_horizon` [s]).
+        ``reference_path`` section).
     """
     barrier = gains.limit_avoidance
     if barrier is not None and planned.limit_avoidance is not None and planned.narrowed:
@@ -287,4 +275,4 @@ def path_section(
     section = reference_path_section(
         planned.plan, regressor.names, theta, null_space_gain(arm, gains)
     )
-    return barrier, section, path_horizon(planned.plan, gains, arm.m)
+    return barrier, section
