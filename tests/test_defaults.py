@@ -393,6 +393,7 @@ def test_scenario_from_arm_is_reproducible(arms: tuple[ArmModel, ArmModel]) -> N
     Everything but the planner's note ``reference_path.planning_time`` (a wall time, which
     the law does not read) is the same text.
     """
+
     def text(scenario: Any) -> str:
         return re.sub(r"planning_time: \S+", "planning_time: T", scenario.to_yaml())
 

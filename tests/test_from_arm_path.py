@@ -324,3 +324,16 @@ def test_export_of_a_saved_run_draws_its_recorded_path(
     legend = "planned path q<sub>p</sub>(t): ghost arm"
     assert legend in path_page and legend not in plain_page
     capsys.readouterr()
+
+
+def test_two_builds_are_equal_but_for_the_wall_time_note(elbow) -> None:
+    """Two builds of one scenario are equal (and hash alike) though their planning times differ.
+
+    The note is a wall time the law does not read; any other field of the section counts.
+    """
+    arm, with_path, _ = elbow
+    again = scenario_from_arm(arm, PLANAR_TARGET, q0=PLANAR_Q0)
+    section, other = with_path.controller.reference_path, again.controller.reference_path
+    assert section.planning_time != other.planning_time
+    assert again == with_path and hash(other) == hash(section)
+    assert other.model_copy(update={"null_space_gain": 0.0}) != section

@@ -92,6 +92,8 @@ class ArmBase(SpecSection):
         name: the ``base`` column's value (default: ``<robot>_<tip>``).
         composite: the composite kinematic term with Γ by its rule (the builder's default);
             ``false``: Γ = 0, the paper's law (12) (``rled-control run --no-composite``).
+        path: the reference path planned on the believed model (the builder's default);
+            ``false``: none (``rled-control run --no-path``).
     """
 
     robot: str | None = None
@@ -105,6 +107,7 @@ class ArmBase(SpecSection):
     package_dirs: tuple[Path, ...] = ()
     name: str | None = None
     composite: bool = True
+    path: bool = True
 
     _absolute_urdf = field_validator("urdf", mode="before")(absolute_path)
     _absolute_package_dirs = field_validator("package_dirs", mode="before")(absolute_paths)

@@ -189,6 +189,7 @@ def _load_arm_base(where: str, base: ArmBase, spec: SweepSpec) -> _LoadedBase:
         locked_joints=tuple(sorted(base.locked_joints.items())),
         package_dirs=tuple(str(path) for path in base.package_dirs),
         composite=base.composite,
+        path=base.path,
     )
     try:
         arm = arm_of(recipe)

@@ -173,6 +173,9 @@ class ArmRecipe:
         locked_joints: ``(joint, value)`` of the joints locked off the chain.  # [rad] or [m]
         package_dirs: folders of ``package://`` meshes (with ``urdf``).
         composite: the composite kinematic term on (Γ by its rule) or off (Γ = 0).
+        path: the reference path planned on the believed model (the builder's default) or
+            not (``rled-control run --no-path``); part of the run's id, so a sweep resumed
+            across the change does not mix runs with and without it.
     """
 
     robot: str | None
@@ -185,6 +188,7 @@ class ArmRecipe:
     locked_joints: tuple[tuple[str, float], ...] = ()
     package_dirs: tuple[str, ...] = ()
     composite: bool = True
+    path: bool = True
 
 
 BaseRecipe = ScenarioRecipe | ArmRecipe
@@ -331,6 +335,7 @@ def scenario_data(
             mode=inputs.mode or "continuous",
             composite=recipe.composite,
             example_robot_data=recipe.robot,
+            path=recipe.path,
         )  # the call of `rled-control run --robot/--urdf` (commands.run.scenario_from_arguments)
         data = _apply(built.model_dump(mode="json"), overrides)
         return _seed_noise(_engine_mode(data, inputs, overrides), inputs.seed)

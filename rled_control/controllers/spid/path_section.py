@@ -83,6 +83,28 @@ class ReferencePathConfig(ConfigSection):
     planning_time: NonNegativeReal | None = None
     goal: Vector | None = None
 
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field but the ``planning_time`` note is.
+
+        The note is a wall time: two builds of one scenario (``scenario_from_arm`` with the
+        same arguments) differ in it and in nothing the run reads.
+        """
+        if not isinstance(other, ReferencePathConfig):
+            return NotImplemented
+        mine, theirs = dict(self.__dict__), dict(other.__dict__)
+        mine.pop("planning_time", None)
+        theirs.pop("planning_time", None)
+        return mine == theirs
+
+    def __hash__(self) -> int:
+        """A hash consistent with ``__eq__`` (the ``planning_time`` note left out)."""
+        values = [
+            tuple(sorted(value.items())) if isinstance(value, dict) else value
+            for name, value in self.__dict__.items()
+            if name != "planning_time"
+        ]
+        return hash((type(self), *values))
+
 
 def resolve_reference_path(
     section: ReferencePathConfig | None,
