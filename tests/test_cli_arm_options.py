@@ -64,9 +64,12 @@ def test_run_builds_the_same_scenario_from_either_spelling() -> None:
     """`run --robot ur5` and `run --urdf <ur5.urdf>` build the same motors, gains and start.
 
     The scenario names the robot in the first case and the file in the second; --lock is
-    recorded in both.
+    recorded in both. Without the path (``--no-path``): the file's meshes are not found here
+    (no ``--package-dir``), so its planner checks no self-collision and may choose another
+    goal than the robot's.
     """
     common = ["--tip", "tool0", "--target", "0.3", "0.2", "0.4", "--lock", "wrist_3_joint=0.5"]
+    common.append("--no-path")
     scenarios = []
     for source in (["--robot", "ur5"], ["--urdf", UR5_URDF]):
         args = build_parser().parse_args(["run", *source, *common])

@@ -112,8 +112,8 @@ def _panda() -> tuple[RLEDPlant, SPIDController, np.ndarray]:
     arm = ArmModel.from_example_robot_data("panda", tip="panda_hand_tcp")
     q0 = start_configuration(arm)
     target = arm.position(np.clip(q0 + 0.25, arm.lower_limits, arm.upper_limits))
-    resolved = scenario_from_arm(
-        arm, target, q0=q0, kinematic_error=0.2, actuator_error=0.3, seed=0
+    resolved = scenario_from_arm(  # the builder's scenario without its own path
+        arm, target, q0=q0, kinematic_error=0.2, actuator_error=0.3, seed=0, path=False
     ).resolve()
     controller = resolved.controller()
     assert isinstance(controller, SPIDController)
