@@ -29,6 +29,7 @@ from rled_control.analysis.lyapunov import (
     terms_at,
 )
 from rled_control.analysis.lyapunov_path import PATH_TERMS, near_a_knot
+from rled_control.analysis.lyapunov_shaping import SHAPING_TERMS
 from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -108,6 +109,8 @@ class AlongRun:
         rest: the rest (q*, z*) V is centred at (item 2), or ``None`` (the paper's origin).
         path: whether the law has a reference path (its terms join the identities,
             :mod:`rled_control.analysis.lyapunov_path`; they are 0 from T* on).
+        shaping: whether the law has a velocity shaping (its terms join the identities,
+            :mod:`rled_control.analysis.lyapunov_shaping`).
     """
 
     times: Array
@@ -118,6 +121,7 @@ class AlongRun:
     complete: bool
     rest: tuple[Array, Array] | None = None
     path: bool = False
+    shaping: bool = False
 
     def pull_minimum(self, fraction: float = 0.25) -> float:
         """Min of (24)'s ratio over the last ``fraction`` of the states (``nan``: none)."""
@@ -153,13 +157,15 @@ class AlongRun:
     def V2_terms(self) -> tuple[str, ...]:
         """The named terms of dV₂/dt (module docstring; with a path, its terms too)."""
         terms = ("gain_weight", "rate_approximation", "stops", "voltage_limit", "actuator_cross")
-        return terms + (*PATH_TERMS, "path_current") if self.path else terms
+        terms = terms + (*PATH_TERMS, "path_current") if self.path else terms
+        return terms + SHAPING_TERMS if self.shaping else terms
 
     @property
     def V1_terms(self) -> tuple[str, ...]:
         """The named terms of dV₁/dt (with a path, its terms but path_current too)."""
         terms = ("gain_weight", "current_coupling", "stops")
-        return terms + PATH_TERMS if self.path else terms
+        terms = terms + PATH_TERMS if self.path else terms
+        return terms + SHAPING_TERMS[:1] if self.shaping else terms
 
     @property
     def trajectory_agreement(self) -> float:
@@ -199,6 +205,15 @@ class AlongRun:
             f"and the item-3 term at {self.reverses('rate_approximation')} of the "
             f"{self.times.size} states",
             *_path_lines(self),
+            *(
+                [
+                    f"    velocity shaping (DESIGN.md section 13): shaping "
+                    f"{self.size('shaping'):.3g}, shaping_current "
+                    f"{self.size('shaping_current'):.3g}"
+                ]
+                if self.shaping
+                else []
+            ),
             f"  residual of dV₂/dt = −W₂ as (45) states it: {self.residual():.3g}",
             f"  residual with the item-1 term: {self.residual('gain_weight'):.3g}",
             f"  residual with the item-1 and item-3 terms: "
@@ -326,4 +341,5 @@ def along_run(
     if model.rest_q is not None and model.rest_z is not None:
         rest = (model.rest_q, model.rest_z)
     path = controller.desired_current_law.reference_path is not None
-    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete, rest, path)
+    shaping = controller.desired_current_law.velocity_shaping is not None
+    return AlongRun(t, terms, V1_dot, V2_dot, trajectory, model.complete, rest, path, shaping)

@@ -61,6 +61,7 @@ from rled_control.analysis.lyapunov_path import (
     path_set_point,
     path_terms,
 )
+from rled_control.analysis.lyapunov_shaping import shaping_offset, shaping_terms
 from rled_control.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -103,6 +104,7 @@ class LyapunovTerms(NamedTuple):
         path_reference, path_cross, path_feed_forward, path_null_space, path_current: the
             terms of a reference path (:mod:`rled_control.analysis.lyapunov_path`; 0 without
             one). [W]
+        shaping, shaping_current: the velocity shaping's (lyapunov_shaping; 0 without). [W]
         pull_ratio: (24)'s left side over (k_p + 1)‖s‖², [k_p pᵀK_N K̂_N⁻¹p + pᵀg]/((k_p +
             1)‖s‖²) (K_N K̂_N⁻¹ → I for the complete law, g → g − g(q*) centred at the rest;
             ``nan`` at s = 0): a k_0 > 0 of (24) needs it ≥ k_0 everywhere.
@@ -124,6 +126,8 @@ class LyapunovTerms(NamedTuple):
     path_feed_forward: float = 0.0
     path_null_space: float = 0.0
     path_current: float = 0.0
+    shaping: float = 0.0
+    shaping_current: float = 0.0
 
 
 def _vector(value: ArrayLike, size: int) -> Array:
@@ -343,6 +347,8 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
     if isinstance(set_point, PathSetPoint):  # y = y₀ + δ_ff + δ_N (lyapunov_path)
         offsets = path_offsets(set_point, J_hat, q, alpha)
         y0 = y - offsets[0] - offsets[1]
+    shaping_delta = shaping_offset(controller, q, s, J_hat)  # δ_S (lyapunov_shaping)
+    y0 = y0 if shaping_delta is None else y0 - shaping_delta
 
     mass = arm.mass_matrix(q)
     coriolis = arm.coriolis_matrix(q, qd)
@@ -433,6 +439,9 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
     extra = NO_PATH_TERMS
     if isinstance(set_point, PathSetPoint) and offsets is not None:
         extra = path_terms(model, part, set_point, offsets, mass=mass, I_tilde=I_tilde)
+    shaped = (0.0, 0.0)
+    if shaping_delta is not None:
+        shaped = shaping_terms(model, part, shaping_delta, I_tilde=I_tilde)
     V1, V2 = lyapunov_values(model, x)
     return LyapunovTerms(
         V1=V1,
@@ -447,6 +456,8 @@ def terms_at(model: LyapunovModel, x: Array) -> LyapunovTerms:
         actuator_cross=cross,
         pull_ratio=pull_ratio,
         **extra._asdict(),
+        shaping=shaped[0],
+        shaping_current=shaped[1],
     )
 
 

@@ -13,7 +13,8 @@ never computing something else:
   (revolute, continuous, prismatic; aligned or not);
 * the controller must have a describer in :data:`CONTROLLERS` (today SP-ID, exactly
   :class:`~rled_control.controllers.spid.law.SPIDController` with the settings, gains (the
-  composite term's Γ among them), saturations, barrier and reference path it knows: the
+  composite term's Γ among them), saturations, barrier, velocity shaping and reference path
+  it knows: the
   moving set-point, its feed-forward and the null-space term, with τ last in step 1's
   head of the state), its methods not
   replaced on the instance, and a regressor with the C backend (whose compiled functions the
@@ -38,6 +39,7 @@ from rled_control.controllers.base import Controller
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import LinearSaturation, Tanh
+from rled_control.controllers.parts.velocity_shaping import VelocityShaping
 from rled_control.controllers.spid.law import SPIDController
 from rled_control.errors import RLEDControlError
 from rled_control.plant.joint_stops import JointStops
@@ -87,6 +89,7 @@ SPID_SETTINGS = frozenset(
         "adapt",
         "limit_avoidance",
         "reference_path",
+        "velocity_shaping",
     }
 )
 #: The SP-ID gains the kernel implements (their sizes and order: rled_control.compiled.packing):
@@ -298,6 +301,7 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
         "barrier_lower_edge": zeros if barrier is None else barrier.lower + barrier.width,
         "barrier_inverse_width": zeros if barrier is None else 1.0 / barrier.width,
         "barrier_strength": zeros if barrier is None else barrier.strength,
+        **_shaping_values(law.velocity_shaping),
         **_path_values(path, n, l),
     }
     knots = 0 if path is None else len(path.trajectory.times)
@@ -312,6 +316,21 @@ def describe_spid(controller: SPIDController) -> ControllerDescription:
         pointers=_integers(pointers),
         floats=packing.SPID_FLOATS.pack(values, Dimensions(n, m, l, knots)),
     )
+
+
+def _shaping_values(shaping: VelocityShaping | None) -> dict[str, float]:
+    """The velocity shaping's fields of :data:`~rled_control.compiled.packing.SHAPING_FIELDS`."""
+    if shaping is None:
+        names = ("present", "nu", "damping", "metric_gain", "inverse_speed_limit")
+        return {"shaping_scale": 1.0, **{f"shaping_{name}": 0.0 for name in names}}
+    return {
+        "shaping_present": 1.0,
+        "shaping_nu": shaping.nu,
+        "shaping_damping": shaping.damping,
+        "shaping_scale": shaping.scale,
+        "shaping_metric_gain": shaping.metric_gain,
+        "shaping_inverse_speed_limit": 1.0 / shaping.speed_limit,  # 0.0 for inf
+    }
 
 
 def _path_values(path: ReferencePath | None, n: int, l: int) -> dict[str, Any]:  # noqa: E741

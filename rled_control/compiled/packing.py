@@ -27,6 +27,7 @@ __all__ = [
     "KERNEL_LAYOUTS",
     "PATH_FIELDS",
     "PLANT_FLOATS",
+    "SHAPING_FIELDS",
     "SPID_FLOATS",
     "SPID_GAIN_SIZES",
     "kernel_header",
@@ -119,8 +120,19 @@ PATH_FIELDS = (
 )
 
 
+#: The velocity shaping of step 1 (VelocityShaping, an extension; zeros without one).
+SHAPING_FIELDS = (
+    Field("shaping_present", "1", "1 when y has the velocity shaping alpha p_S, else 0"),
+    Field("shaping_nu", "1", "nu, the blend toward the damped task metric"),
+    Field("shaping_damping", "1", "lambda, the damping of (A + lambda^2 I)"),
+    Field("shaping_scale", "1", "c, the fixed scale of A (1 without a shaping)"),
+    Field("shaping_metric_gain", "1", "c_g, the joint-limit weight of the metric G"),
+    Field("shaping_inverse_speed_limit", "1", "1/omega_bar of the governor (0: none) [s/rad]"),
+)
+
+
 def spid_floats() -> Layout:
-    """The SP-ID floats' layout: saturation, gains, bounds, target, barrier, reference path.
+    """The SP-ID floats' layout: saturation, gains, bounds, target, barrier, shaping, path.
 
     The gains are in SPIDGains' order, the reference path's fields (:data:`PATH_FIELDS`) last.
     Built from :class:`SPIDGains`' fields each time it is called (module constant
@@ -147,6 +159,7 @@ def spid_floats() -> Layout:
             Field("barrier_lower_edge", "n", "where the barrier's lower zone starts [rad or m]"),
             Field("barrier_inverse_width", "n", "1/width of the barrier's zones (0: no barrier)"),
             Field("barrier_strength", "n", "the barrier's strength (0: no barrier)"),
+            *SHAPING_FIELDS,
             *PATH_FIELDS,
         ),
     )

@@ -2,8 +2,8 @@
  * the task-space PID with its filtered velocity (9)-(11), the kinematic and torque-constant
  * adaptation (12)-(15) with the composite term, the desired current's rate, and the voltage
  * law (36) with the actuator adaptation (37)-(40). The saturation, the barrier, the
- * projections and the reference path are their own parts (saturation.hpp, barrier.hpp,
- * projection.hpp, reference_path.hpp). */
+ * projections, the reference path and the velocity shaping are their own parts (saturation.hpp,
+ * barrier.hpp, projection.hpp, reference_path.hpp, velocity_shaping.hpp). */
 #pragma once
 
 #include "barrier.hpp"
@@ -11,6 +11,7 @@
 #include "projection.hpp"
 #include "reference_path.hpp"
 #include "saturation.hpp"
+#include "velocity_shaping.hpp"
 
 namespace rled {
 
@@ -29,11 +30,12 @@ struct SPID : ControllerKernel {
   std::vector<double> Gamma;
   Barrier barrier;
   ReferencePath path;  // the moving set-point (an extension); path.present false: X_d
+  VelocityShaping shaping;  // α p_S in y (an extension); shaping.present false: none
   /* layout of the state (SPIDState); at_tau: the path's clock τ, after θ̂_K (with a path) */
   int at_v, at_z, at_J, at_K, at_tau, at_L, at_R, at_E, at_N;
   /* scratch */
   std::vector<double> theta_J, theta_K, e, s, s_prime, J, JTs, Y, J_dot, w, w_dot, minus_inverse_K,
-      curvature, Jqd, gradient, believed, Y_h, weighted_error, null_space;
+      curvature, Jqd, gradient, believed, Y_h, weighted_error, null_space, JTs_plain;
 
   /* ints: n, m, l, adapt, saturation code, barrier flag, composite flag, the reference path's
    * knots k (0: no path); pointers: position, jacobian, regressor, jacobian_dot,
@@ -86,6 +88,7 @@ struct SPID : ControllerKernel {
       barrier.strength = floats.vector(field.barrier_strength);
     }
     path.read(floats, field, knots, n, m, position_function, jacobian_function);
+    shaping.read(floats, field, n, m);
     const int clock = path.present ? 1 : 0;
     at_v = 0;
     at_z = n;
@@ -116,6 +119,7 @@ struct SPID : ControllerKernel {
     Y_h.resize(m * l);
     weighted_error.resize(m);
     null_space.resize(n);
+    JTs_plain.resize(n);
   }
 
   /* SPIDController.step, eqs. (9)-(15) and (36)-(40) */
@@ -139,6 +143,7 @@ struct SPID : ControllerKernel {
       JTs[j] = sum;
     }
     // the barrier inside its zones: p = Ĵᵀ s(e) + ∇𝓑(q)
+    if (shaping.present) std::copy(JTs.begin(), JTs.end(), JTs_plain.begin());
     bool barrier_active = barrier.active(n, q);
     if (barrier_active) {
       barrier.terms(n, q, gradient.data(), curvature.data());
@@ -156,6 +161,8 @@ struct SPID : ControllerKernel {
         for (int i = 0; i < n; ++i) y[i] = y[i] + scale * null_space[i];
       }
     }
+    if (shaping.present)  // + α p_S (velocity_shaping.hpp)
+      shaping.add(J.data(), s.data(), q, barrier, alpha, JTs_plain.data(), y);
     for (int i = 0; i < n; ++i) v_dot[i] = y[i] - Lambda[i] * x[at_v + i];  // (10)
     double *theta_J_dot = derivative + at_J;
     double *theta_K_dot = derivative + at_K;

@@ -13,7 +13,8 @@ arithmetic below is part of the contract).
 It reads the law's own sized gains, bounds and regressor shortcuts (the attributes its
 constructor validated): it is the law's batch method, kept in its own module. With a
 reference path it takes the clock τ (N,) and changes e, y and ê̇ on the rows before T* only
-(:mod:`~rled_control.controllers.desired_current.moving_setpoint`).
+(:mod:`~rled_control.controllers.desired_current.moving_setpoint`). A velocity shaping adds
+α p_S to y (:mod:`~rled_control.controllers.desired_current.shaping`).
 """
 
 from __future__ import annotations
@@ -85,6 +86,8 @@ def evaluate_many(
         if path.null_space_gain > 0.0:
             pull = path.null_space_pull(J[before], q[before], setpoint.joints)
             y[before] = y[before] + law._alpha * pull
+    if law._shaping is not None:  # + α p_S (shaping.py)
+        y = y + law._shaping.offset(J, s, q)
     v_dot = -law._Lambda * v + y  # (10)
     if law._adapt:
         Y = np.array([law._Y(q[i], qd[i]) for i in range(count)])

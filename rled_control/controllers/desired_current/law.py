@@ -41,6 +41,8 @@ extension) replaces
 The optional reference path (:mod:`rled_control.controllers.parts.reference_path`, an
 extension) replaces X_d by the moving set-point X_r(τ) in e, adds its feed-forward and a
 null-space term to y and −Ẋ_r to ê̇; its clock τ ends the head; X_r = X_d exactly from T* on.
+The optional velocity shaping (:mod:`rled_control.controllers.parts.velocity_shaping`, an
+extension) adds α p_S to y only.
 
 :class:`DesiredCurrentLaw` is this step alone, shared by the controllers that use it: the
 SP-ID law (:mod:`rled_control.controllers.spid.law`, which adds the voltage (36)-(40)) and the
@@ -73,6 +75,7 @@ from rled_control.controllers.desired_current.moving_setpoint import (
     MovingSetpoint,
     check_reference_path,
 )
+from rled_control.controllers.desired_current.shaping import bind_shaping, check_limit_avoidance
 from rled_control.controllers.desired_current.step import evaluate
 from rled_control.controllers.desired_current.values import (
     TORQUE_ADAPTATIONS,
@@ -83,13 +86,10 @@ from rled_control.controllers.desired_current.values import (
     step_one_estimate_info,
 )
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
-from rled_control.controllers.parts.parameters import (
-    diagonal_gain,
-    sized,
-    vector,
-)
+from rled_control.controllers.parts.parameters import diagonal_gain, sized, vector
 from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import SaturationFunction, Tanh
+from rled_control.controllers.parts.velocity_shaping import VelocityShaping
 from rled_control.controllers.protocols import (
     KinematicRegressorLike,
     ProjectionBounds,
@@ -137,12 +137,13 @@ class DesiredCurrentLaw:
             null-space term (an extension,
             :mod:`rled_control.controllers.parts.reference_path`); the head then ends with the
             clock τ. ``None`` (default): X_d constant, the paper's law exactly.
+        velocity_shaping: the metric-shaped velocity reference α p_S in y (an extension,
+            :mod:`rled_control.controllers.parts.velocity_shaping`); ``None``: the paper's y.
 
     Raises:
         InvalidParameterError: wrong target shape, a gain of the wrong size or a negative Γ,
-            an adaptation
-            gain missing with ``adapt``, sizes that do not match the regressor, or a reference
-            path for another number of joints or parameters.
+            an adaptation gain missing with ``adapt``, sizes that do not match the regressor,
+            or a reference path for another number of joints or parameters.
         OutsideBoundsError: θ̂_J(0) outside its bounds, θ̂_K(0) below theta_K_min.
     """
 
@@ -167,20 +168,14 @@ class DesiredCurrentLaw:
         Gamma: Any = None,
         torque_adaptation: str = "paper",
         reference_path: ReferencePath | None = None,
+        velocity_shaping: VelocityShaping | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
         check_reference_path(reference_path, n, l)
         self._reference_path = reference_path
-        if limit_avoidance is not None and (
-            not isinstance(limit_avoidance, LimitAvoidance) or limit_avoidance.n != n
-        ):
-            raise InvalidParameterError(
-                "limit_avoidance",
-                limit_avoidance,
-                "must be a rled_control.controllers.parts.limit_avoidance.LimitAvoidance"
-                f" for n = {n} joints",
-            )
+        check_limit_avoidance(limit_avoidance, n)
         self._barrier = limit_avoidance
+        self._shaping = bind_shaping(velocity_shaping, limit_avoidance, float(alpha))
         saturation = Tanh() if saturation is None else saturation
         if not isinstance(saturation, SaturationFunction):
             raise InvalidParameterError(
@@ -293,6 +288,7 @@ class DesiredCurrentLaw:
         limit_avoidance: LimitAvoidance | None = None,
         torque_adaptation: str = "paper",
         reference_path: ReferencePath | None = None,
+        velocity_shaping: VelocityShaping | None = None,
     ) -> DesiredCurrentLaw:
         """The law with the step-1 gains of ``gains`` (an SPIDGains or a DesiredCurrentGains).
 
@@ -317,6 +313,7 @@ class DesiredCurrentLaw:
             Gamma=gains.Gamma,
             torque_adaptation=torque_adaptation,
             reference_path=reference_path,
+            velocity_shaping=velocity_shaping,
         )
 
     # ---------------------------------------------------------------------------- values
@@ -355,6 +352,11 @@ class DesiredCurrentLaw:
     def reference_path(self) -> ReferencePath | None:
         """The moving set-point on a believed path (an extension), or ``None``: X_d constant."""
         return self._reference_path
+
+    @property
+    def velocity_shaping(self) -> VelocityShaping | None:
+        """The metric-shaped velocity reference (an extension), or ``None``."""
+        return None if self._shaping is None else self._shaping.shaping
 
     @property
     def torque_adaptation(self) -> str:

@@ -22,7 +22,9 @@ estimates projected onto their bounds:
     \dot{\hat\theta}_K &= \Phi_2\!\left(-L_2 \operatorname{diag}(\dot q)\, p\right)
         \qquad (13), (15)
 
-and :math:`\dot I_d` by the product rule on (9), with :math:`\hat{\dot e} = \hat J\dot q`
+(with a velocity shaping, an extension, y gains :math:`\alpha p_S` of
+:mod:`rled_control.controllers.parts.velocity_shaping`, written here with W inverted) and
+:math:`\dot I_d` by the product rule on (9), with :math:`\hat{\dot e} = \hat J\dot q`
 (the law's one approximation) and :math:`\dot p = \dot{\hat J}^T s + \hat J^T (s'(e) \odot
 \hat{\dot e}) + \operatorname{diag}(\nabla^2\mathcal B)\dot q`:
 
@@ -136,6 +138,23 @@ def desired_current_reference(
             # exact projector onto the null space of Ĵ: I − Ĵᵀ(ĴĴᵀ)⁻¹Ĵ
             projector = np.eye(n) - J_hat.T @ np.linalg.solve(J_hat @ J_hat.T, J_hat)
             y = y + alpha * path.null_space_gain * c * (projector @ (q - q_p))
+    shaping = law.velocity_shaping
+    if shaping is not None:  # + α p_S, p_S = ϱ d − Ĵᵀ s (velocity_shaping.py)
+        G = np.ones(n)  # the diagonal of Ĝ(q): 1 + c_g (δ_j/ρ_j)² in a barrier zone
+        if barrier is not None:
+            upper, lower = barrier.upper - barrier.width, barrier.lower + barrier.width
+            depth = (np.maximum(q - upper, 0.0) + np.maximum(lower - q, 0.0)) / barrier.width
+            G = 1.0 + shaping.metric_gain * depth**2
+        G_inv = np.diag(1.0 / G)
+        A = J_hat @ G_inv @ J_hat.T
+        m = len(s)
+        W = np.linalg.inv(
+            (1.0 - shaping.nu) * np.eye(m)
+            + shaping.nu * (A + shaping.damping**2 * np.eye(m)) / shaping.scale
+        )
+        d = G_inv @ J_hat.T @ W @ s
+        governor = (1.0 + alpha**2 * (d @ d) / shaping.speed_limit**2) ** -0.5
+        y = y + alpha * (governor * d - J_hat.T @ s)
     v_dot = -Lambda * v + y  # (10)
     w = k_p * p + K_v * v + K_I * z
     I_d = -w / theta_K  # (9), K̂_N = diag(θ̂_K)

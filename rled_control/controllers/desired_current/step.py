@@ -17,6 +17,8 @@ its own module.
 With a reference path (:mod:`~rled_control.controllers.desired_current.moving_setpoint`),
 before T*: e = X − X_r(τ), y gets −q̇_p (feed-forward) then + α p_N (null space) after
 q̇ + α p, ê̇ = Ĵq̇ − Ẋ_r in ẇ, and τ̇ = 1 is written; from T* on only τ̇ = 1 differs.
+With a velocity shaping (:mod:`~rled_control.controllers.desired_current.shaping`) y gets
++ α p_S last; İ_d sees it through y only.
 """
 
 from __future__ import annotations
@@ -96,6 +98,8 @@ def evaluate(
             y -= setpoint.joint_rates
         if law._path.null_space_gain > 0.0:
             y += law._alpha * law._path.null_space_pull(J, q, setpoint.joints)
+    if law._shaping is not None:  # + α p_S, p_S = ϱ d − Ĵᵀ s(e) (shaping.py)
+        y += law._shaping.offset(J, s, q)
     v_dot = derivative[:n]
     np.multiply(law._Lambda, x[:n], out=v_dot)
     np.subtract(y, v_dot, out=v_dot)  # v̇ = −Λ v + y  (10)

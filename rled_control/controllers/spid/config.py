@@ -66,6 +66,7 @@ from rled_control.config.registry import (
 from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.parts.velocity_shaping import VelocityShaping
 from rled_control.controllers.spid.law import (
     SPIDBounds,
     SPIDController,
@@ -90,6 +91,10 @@ from rled_control.controllers.spid.sections import (
     resolve_gains,
     resolve_limit_avoidance,
     resolve_saturation,
+)
+from rled_control.controllers.spid.shaping_section import (
+    VelocityShapingConfig,
+    resolve_velocity_shaping,
 )
 from rled_control.errors import ConfigError, InvalidParameterError, OutsideBoundsError
 
@@ -137,6 +142,9 @@ class SPIDConfig(ControllerConfig):
         reference_path: the moving set-point on a path planned on the believed model (an
             extension, :mod:`~rled_control.controllers.spid.path_section`; Python path only),
             or ``None`` (default, and then not written): X_d constant, the paper's law.
+        velocity_shaping: the metric-shaped velocity reference (an extension,
+            :mod:`~rled_control.controllers.spid.shaping_section`), or ``None`` (default, not
+            written): the paper's y.
     """
 
     type: Literal["spid"] = "spid"
@@ -148,13 +156,15 @@ class SPIDConfig(ControllerConfig):
     limit_avoidance: LimitAvoidanceConfig | None = None
     torque_adaptation: Literal["paper", "complete"] = "paper"
     reference_path: ReferencePathConfig | None = None
+    velocity_shaping: VelocityShapingConfig | None = None
 
     @model_serializer(mode="wrap")
     def _without_absent_path(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         """The section as written; ``reference_path`` only when given (paper YAML unchanged)."""
         data: dict[str, Any] = handler(self)
-        if data.get("reference_path", True) is None:
-            data.pop("reference_path")
+        for name in ("reference_path", "velocity_shaping"):
+            if data.get(name, True) is None:
+                data.pop(name)
         return data
 
 
@@ -171,6 +181,7 @@ class SPIDSettings:
         limit_avoidance: the joint-limit barrier (an extension), or ``None``.
         torque_adaptation: ``"paper"`` (13) or ``"complete"`` (13c).
         reference_path: the moving set-point (an extension), or ``None``.
+        velocity_shaping: the metric-shaped velocity reference (an extension), or ``None``.
     """
 
     gains: SPIDGains
@@ -181,6 +192,7 @@ class SPIDSettings:
     limit_avoidance: LimitAvoidance | None = None
     torque_adaptation: str = "paper"
     reference_path: ReferencePath | None = None
+    velocity_shaping: VelocityShaping | None = None
 
 
 def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDController:
@@ -196,6 +208,7 @@ def build_spid(settings: SPIDSettings, inputs: ControllerInputs) -> SPIDControll
         limit_avoidance=settings.limit_avoidance,
         torque_adaptation=settings.torque_adaptation,
         reference_path=settings.reference_path,
+        velocity_shaping=settings.velocity_shaping,
     )
 
 
@@ -228,6 +241,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
     saturation = resolve_saturation(section.saturation, context)
     barrier = resolve_limit_avoidance(section.limit_avoidance, context)
     path = resolve_reference_path(section.reference_path, context, estimates.theta_J)
+    shaping = resolve_velocity_shaping(section.velocity_shaping, context)
     try:
         settings = SPIDSettings(
             gains=SPIDGains(**sized),
@@ -238,6 +252,7 @@ def resolve_spid(section: SPIDConfig, context: ResolutionContext) -> SPIDSetting
             limit_avoidance=barrier,
             torque_adaptation=section.torque_adaptation,
             reference_path=path,
+            velocity_shaping=shaping,
         )
         build_spid(settings, context.inputs())  # the controller's own checks
     except OutsideBoundsError as error:

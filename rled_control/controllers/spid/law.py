@@ -71,6 +71,7 @@ from rled_control.controllers.parts.limit_avoidance import LimitAvoidance
 from rled_control.controllers.parts.parameters import sized as _sized
 from rled_control.controllers.parts.reference_path import ReferencePath
 from rled_control.controllers.parts.saturation import SaturationFunction
+from rled_control.controllers.parts.velocity_shaping import VelocityShaping
 from rled_control.controllers.protocols import KinematicRegressorLike
 from rled_control.controllers.spid.batch import evaluate_many, prediction_error_many
 from rled_control.controllers.spid.state import (
@@ -124,9 +125,9 @@ class SPIDController(Controller):
             L₂ᶜ = L₂ θ̂_K(0)/k_p), whose Lyapunov argument has no missing term. The compiled
             kernel refuses it (Python path).
         reference_path: an **extension**: the moving set-point X_r(τ) on a path planned on
-            the believed model, its feed-forward and null-space term
-            (:mod:`rled_control.controllers.parts.reference_path`); ``None`` (default) is the
-            paper's law exactly. The compiled kernel refuses it (Python path).
+            the believed model, its feed-forward and null-space term (``parts.reference_path``);
+            ``None`` (default) is the paper's law exactly.
+        velocity_shaping: an **extension**, α p_S in y (``parts.velocity_shaping``); ``None``.
 
     Raises:
         InvalidParameterError: wrong target shape or non-finite target, wrong gain sizes
@@ -146,6 +147,7 @@ class SPIDController(Controller):
         limit_avoidance: LimitAvoidance | None = None,
         torque_adaptation: str = "paper",
         reference_path: ReferencePath | None = None,
+        velocity_shaping: VelocityShaping | None = None,
     ) -> None:
         n, m, l = int(regressor.n), int(regressor.m), int(regressor.l)  # noqa: E741
         if not isinstance(gains, SPIDGains):
@@ -170,6 +172,7 @@ class SPIDController(Controller):
             limit_avoidance=limit_avoidance,
             torque_adaptation=torque_adaptation,
             reference_path=reference_path,
+            velocity_shaping=velocity_shaping,
         )
         self._torque_adaptation = torque_adaptation
         self._barrier = limit_avoidance
@@ -221,15 +224,14 @@ class SPIDController(Controller):
         """Gains, initial estimates, bounds, saturation, ``adapt`` and the barrier, JSON-able.
 
         ``torque_adaptation`` is listed only when it is not the paper's (13), and
-        ``reference_path`` (its knots, θ_p and switches) only when there is one.
+        ``reference_path`` and ``velocity_shaping`` (the extensions) only when given.
         """
-        extra: dict[str, Any] = (
-            {}
-            if self._torque_adaptation == "paper"
-            else {"torque_adaptation": self._torque_adaptation}
-        )
-        if self.reference_path is not None:
-            extra["reference_path"] = self.reference_path.to_dict()
+        extra: dict[str, Any] = {}
+        if self._torque_adaptation != "paper":
+            extra["torque_adaptation"] = self._torque_adaptation
+        for name in ("reference_path", "velocity_shaping"):  # the extensions, when given
+            if (value := getattr(self._desired, name)) is not None:
+                extra[name] = value.to_dict()
         return {
             "gains": self._gains.to_dict(),
             "initial_estimates": self._initial_estimates.to_dict(),

@@ -4,7 +4,7 @@
 :meth:`~rled_control.controllers.spid.law.SPIDController.retargeted` and
 :meth:`~rled_control.controllers.spid.law.SPIDController.with_gains` delegate here: each is a
 controller of the same class built from the same regressor, estimates, bounds, saturation,
-barrier and torque law, with one of them changed.
+barrier, torque law and velocity shaping, with one of them changed.
 
 A reference path (the moving set-point, an extension) is planned for one target, from the
 start, on θ̂_J(0); what each variant does with it:
@@ -57,6 +57,7 @@ def rebuilt(
         limit_avoidance=controller.limit_avoidance,
         torque_adaptation=controller.torque_adaptation,
         reference_path=reference_path,
+        velocity_shaping=controller.desired_current_law.velocity_shaping,
     )
 
 
