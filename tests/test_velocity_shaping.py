@@ -97,13 +97,19 @@ def test_step_batch_and_kernel_equal_the_oracle(name: str) -> None:
         for got, where in ((controller.step(measurement, states[i]), "step"), (row, "batch")):
             for field in (*OUTPUTS, "y"):
                 np.testing.assert_allclose(
-                    getattr(got, field), getattr(expected, field), rtol=1e-10, atol=1e-9,
+                    getattr(got, field),
+                    getattr(expected, field),
+                    rtol=1e-10,
+                    atol=1e-9,
                     err_msg=f"{field} ({where} {i})",
                 )
         compiled = loop.step(measurement, states[i])
         for field in OUTPUTS:
             np.testing.assert_allclose(
-                getattr(compiled, field), getattr(expected, field), rtol=1e-10, atol=1e-9,
+                getattr(compiled, field),
+                getattr(expected, field),
+                rtol=1e-10,
+                atol=1e-9,
                 err_msg=f"{field} (compiled {i})",
             )
 
@@ -128,7 +134,7 @@ def test_governor_bounds_the_reference_speed() -> None:
 
 @pytest.mark.parametrize("name", RIGS)
 def test_the_neutral_shaping_is_the_paper_law_to_the_bit(name: str) -> None:
-    """ν = 0, c_g = 0, ω̄ = ∞: p_S = 0 exactly, every output equal to the bit (step, batch, kernel)."""
+    """ν = 0, c_g = 0, ω̄ = ∞: p_S = 0 exactly; step, batch and kernel equal to the bit."""
     r = rig(name)
     shaped, plain = _controller(r, NEUTRAL), _controller(r, None)
     measurements, states = _samples(r, shaped)
@@ -185,3 +191,89 @@ def test_section_errors_name_their_field() -> None:
         _paper_with({"nu": 1.0, "scale": 1.0}, "sampled", "python").resolve()
     with pytest.raises(InvalidParameterError, match="speed_limit"):
         VelocityShaping(scale=1.0, speed_limit=0.0)
+
+
+def _paper_controller(shaping: VelocityShaping | None, torque_adaptation: str = "paper") -> Any:
+    """Paper case 1's resolved scenario and its SP-ID with a barrier and ``shaping``."""
+    from rled_control.scenario.loading import load_scenario
+
+    resolved = load_scenario(CONFIGS / "paper_case1.yaml").resolve()
+    settings = resolved.controller_settings
+    barrier = LimitAvoidance(  # zones the states below enter (q0 ± 0.4)
+        lower=np.array([-0.5, -0.5]),
+        upper=np.array([1.4, 1.6]),
+        width=np.array([0.5, 0.5]),
+        strength=np.array([2.0, 3.0]),
+    )
+    controller = SPIDController(
+        resolved.regressor,
+        resolved.target,
+        settings.gains,
+        settings.estimates,
+        settings.bounds,
+        saturation=settings.saturation,
+        limit_avoidance=barrier,
+        torque_adaptation=torque_adaptation,
+        velocity_shaping=shaping,
+    )
+    return resolved, controller
+
+
+def _scale(resolved: Any) -> float:
+    """The scale c: σ_max(Ĵ)² at the start on the believed model."""
+    q = resolved.q0
+    J = resolved.regressor.jacobian(q, resolved.controller_settings.estimates.theta_J)
+    return float(np.linalg.svd(J, compute_uv=False)[0] ** 2)
+
+
+@pytest.mark.parametrize("torque_adaptation", ["paper", "complete"])
+def test_dV_dt_is_minus_W_plus_the_named_terms_with_the_shaping(torque_adaptation: str) -> None:
+    """At seeded states: dV₁/dt, dV₂/dt along the RHS = −W + named terms (shaping's included).
+
+    And each shaping term is needed: without it, or with its sign flipped, a residual far above
+    round-off remains.
+    """
+    from rled_control.analysis.along_run import along_run
+
+    resolved, _ = _paper_controller(None)
+    shaping = dataclasses.replace(SHAPING, scale=_scale(resolved), speed_limit=2.0)
+    resolved, controller = _paper_controller(shaping, torque_adaptation)
+    plant = resolved.plant()
+    rng = np.random.default_rng(7)
+    n = plant.n
+    rows = []
+    for _ in range(6):
+        q = np.asarray(resolved.q0) + rng.uniform(-0.4, 0.4, n)
+        x_plant = plant.pack_state(q, rng.uniform(-1.0, 1.0, n), rng.uniform(-2.0, 2.0, n))
+        x_controller = controller.initial_state()
+        x_controller[: 2 * n] = rng.uniform(-0.5, 0.5, 2 * n)
+        rows.append(np.concatenate((x_plant, x_controller)))
+    states = np.array(rows)
+    run = along_run(plant, controller, resolved.theta_J_true, np.arange(6.0), states)
+    assert run.shaping and "shaping" in run.V1_terms and "shaping_current" in run.V2_terms
+    assert run.residual(*run.V2_terms) < 1e-8
+    assert run.residual(*run.V1_terms, function="V1") < 1e-8
+    for name, function in (("shaping", "V1"), ("shaping_current", "V2")):
+        terms = run.V1_terms if function == "V1" else run.V2_terms
+        rest = tuple(t for t in terms if t != name)
+        assert run.residual(*rest, function=function) > 1e-4, name
+        flipped = dataclasses.replace(run, terms={**run.terms, name: -run.terms[name]})
+        assert flipped.residual(*terms, function=function) > 1e-4, name
+    assert "velocity shaping (DESIGN.md section 13)" in run.format()
+
+
+def test_closed_loop_with_the_shaping_converges() -> None:
+    """Paper case 1 with ν = 1, a joint-limit weight and a governor reaches 1 mm (compiled)."""
+    from rled_control.scenario.running import simulate
+
+    _kernel()
+    resolved, _ = _paper_controller(None)
+    shaping = {"nu": 1.0, "damping": 0.05, "scale": _scale(resolved), "speed_limit": 3.0}
+    scenario = _paper_with(shaping, "sampled", "compiled")
+    data = yaml.safe_load(scenario.to_yaml())
+    data["horizon"] = 10.0
+    result = simulate(type(scenario).from_yaml_text(yaml.safe_dump(data)), progress=False)
+    assert result.record is not None and result.record.backend is not None
+    assert result.record.backend.name == "compiled"
+    error = np.linalg.norm(result.e, axis=1)
+    assert error[-1] < 1e-3

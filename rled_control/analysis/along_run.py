@@ -156,14 +156,20 @@ class AlongRun:
     @property
     def V2_terms(self) -> tuple[str, ...]:
         """The named terms of dV₂/dt (module docstring; with a path, its terms too)."""
-        terms = ("gain_weight", "rate_approximation", "stops", "voltage_limit", "actuator_cross")
+        terms: tuple[str, ...] = (
+            "gain_weight",
+            "rate_approximation",
+            "stops",
+            "voltage_limit",
+            "actuator_cross",
+        )
         terms = terms + (*PATH_TERMS, "path_current") if self.path else terms
         return terms + SHAPING_TERMS if self.shaping else terms
 
     @property
     def V1_terms(self) -> tuple[str, ...]:
         """The named terms of dV₁/dt (with a path, its terms but path_current too)."""
-        terms = ("gain_weight", "current_coupling", "stops")
+        terms: tuple[str, ...] = ("gain_weight", "current_coupling", "stops")
         terms = terms + PATH_TERMS if self.path else terms
         return terms + SHAPING_TERMS[:1] if self.shaping else terms
 
