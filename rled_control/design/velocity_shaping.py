@@ -31,8 +31,9 @@ from rled_control.design.reference_limits import joint_speeds
 
 __all__ = ["DAMPING_RATIO", "METRIC_GAIN", "NU", "SPEED_RATIO", "velocity_shaping_section"]
 
-#: ν, the blend toward the damped task metric.
-NU = 1.0
+#: ν, the blend toward the damped task metric (0.5: ν = 1 stalled a UR5 run 1.2 m short on
+#: the sample of bench_velocity_shaping.py, DESIGN.md section 13).
+NU = 0.5
 #: λ / σ_max(Ĵ(q*)).
 DAMPING_RATIO = 0.1
 #: c_g, the joint-limit weight of Ĝ.
