@@ -337,3 +337,28 @@ def test_two_builds_are_equal_but_for_the_wall_time_note(elbow) -> None:
     assert section.planning_time != other.planning_time
     assert again == with_path and hash(other) == hash(section)
     assert other.model_copy(update={"null_space_gain": 0.0}) != section
+
+
+def test_velocity_shaping_switch(elbow, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """``--velocity-shaping`` writes the section by its rules at the planned goal.
+
+    Off by default; either spelling with a CONFIG is refused, exit 2.
+    """
+    from rled_control.design.velocity_shaping import NU, velocity_shaping_section
+
+    arm, with_path, _ = elbow
+    assert with_path.controller.velocity_shaping is None
+    shaped = scenario_from_arm(arm, PLANAR_TARGET, q0=PLANAR_Q0, velocity_shaping=True)
+    section = shaped.controller.velocity_shaping
+    assert section is not None and section.nu == NU
+    controller = shaped.resolve().controller()
+    assert controller.desired_current_law.velocity_shaping is not None
+    theta = np.asarray(controller.initial_estimates.theta_J, dtype=float)
+    goal = np.asarray(shaped.controller.reference_path.goal, dtype=float)
+    expected = velocity_shaping_section(arm, KinematicRegressor(arm), theta, goal)
+    assert section.scale == pytest.approx(expected["scale"], rel=1e-12)
+    config = tmp_path / "scenario.yaml"
+    config.write_text(with_path.to_yaml())
+    for flag in ("--velocity-shaping", "--no-velocity-shaping"):
+        code, err = run_cli(["check", str(config), flag], capsys)
+        assert code == 2 and "velocity-shaping cannot apply to CONFIG" in err

@@ -146,6 +146,13 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, controller: bool 
         "instead of refusing it",
     )
     arm.add_argument(
+        "--velocity-shaping",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="the metric-shaped velocity reference (controller.velocity_shaping, DESIGN.md "
+        "section 13, an extension; default off)",
+    )
+    arm.add_argument(
         "--planning-budget",
         type=positive_number,
         default=None,
@@ -175,6 +182,7 @@ _REFUSED_WITH_CONFIG = {
     "--no-path": "path",
     "--allow-start-collision": "path",
     "--planning-budget": "path",
+    "--[no-]velocity-shaping": "shaping",
 }
 _REFUSAL_REASONS = {
     "task": "the config's estimates, bounds and target are stated for its own arm, tip and "
@@ -185,6 +193,7 @@ _REFUSAL_REASONS = {
     "simulation.noise.seed)",
     "path": "the path is planned when a scenario is built from an arm; a config states its "
     "own (controller.reference_path, absent: no path)",
+    "shaping": "the config states its own (controller.velocity_shaping, absent: off)",
     "gains": "the config states its own gains (controller.gains.Gamma = 0 is the paper's "
     "law (12) without the composite term)",
 }
@@ -192,6 +201,8 @@ _REFUSAL_REASONS = {
 
 def _option_value(args: argparse.Namespace, flag: str) -> Any:
     """The option's value, ``None`` when not given (an empty ``--lock`` list, an unset switch)."""
+    if flag == "--[no-]velocity-shaping":  # either spelling given is a value (default None)
+        return getattr(args, "velocity_shaping", None)
     value = getattr(args, flag.removeprefix("--").replace("-", "_"), None)
     return None if value is False or (isinstance(value, list) and not value) else value
 
@@ -206,7 +217,7 @@ def apply_config_overrides(scenario: Scenario, args: argparse.Namespace) -> Scen
     Raises:
         UsageError: an option that cannot apply to a config (``--tip``, ``--task-axes``,
             ``--lock``, ``--package-dir``, ``--kinematic-error``, ``--actuator-error``,
-            ``--seed``, ``--no-composite``) was given.
+            ``--seed``, ``--no-composite``, the path's and the shaping's switches) was given.
         ConfigError: the changed scenario is invalid.
     """
     from rled_control.scenario import Scenario
@@ -333,6 +344,7 @@ def _chosen_scenario(args: argparse.Namespace) -> tuple[Scenario, str]:
         path=not getattr(args, "no_path", False),
         allow_start_collision=getattr(args, "allow_start_collision", False),
         planning_budget=getattr(args, "planning_budget", None),
+        velocity_shaping=bool(getattr(args, "velocity_shaping", None)),
     )
     engine = getattr(args, "engine", None)
     if engine is not None:

@@ -263,6 +263,7 @@ def scenario_from_arm(
     path: bool = True,
     allow_start_collision: bool = False,
     planning_budget: float | None = None,
+    velocity_shaping: bool = False,
 ) -> Scenario:
     """Build a scenario that regulates ``arm``'s tip to ``target`` with default rules.
 
@@ -301,6 +302,9 @@ def scenario_from_arm(
             left unchecked) rather than refuse it.
         planning_budget: the planner's RRT-Connect budget; by default
             :data:`~rled_control.design.path_planning.PLANNING_BUDGET`.  # [s]
+        velocity_shaping: add the metric-shaped velocity reference (DESIGN.md section 13,
+            an extension: its rules in :mod:`rled_control.design.velocity_shaping`, scaled at
+            the planned goal, or at the start without a path); off by default.
 
     Raises:
         InvalidParameterError: a target of the wrong length, or a relative error outside [0, 1).
@@ -420,6 +424,15 @@ def scenario_from_arm(
 
         barrier, reference_path = path_section(arm, regressor, drawn.theta_J, planned, gains)
         path_time = path_horizon(planned.plan.end_time, gains)
+    shaping = None
+    if velocity_shaping:
+        from rled_control.controllers.spid.shaping_section import VelocityShapingConfig
+        from rled_control.design.velocity_shaping import velocity_shaping_section
+
+        goal = start if planned is None else planned.plan.goal
+        shaping = VelocityShapingConfig.model_validate(
+            velocity_shaping_section(arm, regressor, drawn.theta_J, goal)
+        )
     if horizon is not None:
         run_horizon = float(horizon)
     elif path_time is not None:
@@ -457,6 +470,7 @@ def scenario_from_arm(
                 )
             ),
             reference_path=reference_path,
+            velocity_shaping=shaping,
         ),
         initial_state=InitialStateConfig(q0=_floats(start)),
         target=_floats(target_vector),
