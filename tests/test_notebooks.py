@@ -8,12 +8,17 @@ the kernel must report the same ``sys.executable`` as the test (the venv's pytho
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 from nbclient import NotebookClient
+
+from rled_control import ArmModel
+from rled_control.design.path_rules import rule_zones
 
 REPO = Path(__file__).resolve().parent.parent
 TIMEOUT = 600  # [s] per cell
@@ -96,18 +101,87 @@ def test_any_urdf_notebook_regulates_and_embeds_the_playback(
 ) -> None:
     """The UR5 notebook runs without error, converges to 1 mm, plots, and embeds the player.
 
-    Three figures are PNG outputs; the last cell's output is an HTML iframe holding the
-    self-contained meshcat page (the same one ``to_html`` writes).
+    Four figures are PNG outputs (the UR5's three, the UR10's two ‖e‖(t)); both playbacks are
+    HTML iframes holding the self-contained meshcat page (the same one ``to_html`` writes).
     """
     shown = _displayed(any_urdf_notebook)
     images = sum("image/png" in data for data in shown)
     html = [data["text/html"] for data in shown if "text/html" in data]
-    assert images == 3
-    assert html and "<iframe srcdoc=" in html[-1] and "meshcat" in html[-1].lower()
+    assert images == 4
+    assert len(html) == 2
+    assert all("<iframe srcdoc=" in page and "meshcat" in page.lower() for page in html)
     printed = "\n".join(_text(cell) for cell in any_urdf_notebook.cells if cell.cell_type == "code")
     assert "within 1 mm" in printed
     within = [line for line in printed.splitlines() if line.startswith("within 1 mm")]
     assert within and "never" not in within[0]
+
+
+def _code_cell(notebook: nbformat.NotebookNode, marker: str) -> nbformat.NotebookNode:
+    """The one code cell whose source contains ``marker``."""
+    cells = [c for c in notebook.cells if c.cell_type == "code" and marker in c.source]
+    assert len(cells) == 1, f"{len(cells)} code cells contain {marker!r}"
+    return cells[0]
+
+
+def _summary_blocks(printed: str) -> dict[str, dict[str, str]]:
+    """``== label`` blocks of summary rows (``name   value``), by label and row name."""
+    blocks: dict[str, dict[str, str]] = {}
+    for block in printed.split("== ")[1:]:
+        label, *rows = block.strip().splitlines()
+        blocks[label] = dict(re.split(r"\s{2,}", row.strip(), maxsplit=1) for row in rows)
+    return blocks
+
+
+@pytest.mark.slow
+def test_any_urdf_notebook_path_goes_round_the_limit(
+    any_urdf_notebook: nbformat.NotebookNode,
+) -> None:
+    """The UR10 section: a move of ≥ 1 m that the path-less law misses and the path makes.
+
+    From the executed cells' own outputs: the move is at least 1 m; without the path the run
+    ends not reached, held at a joint limit (reason ``joint_limit``), with no reference path
+    and never within 1 mm; with the path it is reached, its final ‖e‖ is within 1 mm, its
+    summary names the path's kind (straight or planned), T* and planning time, and it settles
+    no earlier than T* (X_r reaches X_d only then). The path-less run ends with a joint in
+    the rules' barrier zones (``rule_zones``), the path's goal with none. The last playback
+    draws the planned path (its legend's ghost entry, which the page has exactly when it has
+    the ghost's nodes); the UR5's, without ``planned_path=``, does not.
+    """
+    printed = _text(_code_cell(any_urdf_notebook, "path=path"))
+    move = re.search(r"^move ([0-9.]+) m$", printed, re.MULTILINE)
+    assert move and float(move.group(1)) >= 1.0
+    blocks = _summary_blocks(printed)
+    plain = blocks["without the path (path=False)"]
+    planned = blocks["with the planned path"]
+    assert plain["target"].startswith("NOT REACHED (joint_limit)")
+    assert plain["within 1 mm"] == "never"
+    assert plain["reference path"].startswith("none")
+    assert float(plain["final |e|"].split()[0]) > 1e-3
+    assert planned["target"] == "reached"
+    assert float(planned["final |e|"].split()[0]) <= 1e-3
+    kind = re.fullmatch(
+        r"(straight|planned), arrives at X_d at T\* = ([0-9.e+-]+) s "
+        r"\(planned in ([0-9.e+-]+) s\)",
+        planned["reference path"],
+    )
+    assert kind, planned["reference path"]
+    end_time, planning_time = float(kind.group(2)), float(kind.group(3))
+    assert end_time > 0.0 and planning_time > 0.0
+    settled = re.fullmatch(r"from t = ([0-9.e+-]+) s", planned["within 1 mm"])
+    assert settled and float(settled.group(1)) >= end_time
+    joints = _text(_code_cell(any_urdf_notebook, "the path's goal")).splitlines()
+    rows = {line[:16].strip(): np.array(line[16:].split(), float) for line in joints[1:4]}
+    zones = rule_zones(ArmModel.from_example_robot_data("ur10_limited", tip="tool0"))
+    assert zones is not None
+
+    def inside_a_zone(q: np.ndarray) -> np.ndarray:
+        return np.minimum(q - zones.lower, zones.upper - q) < zones.width
+
+    assert inside_a_zone(rows["path-less, end"]).any()
+    assert not inside_a_zone(rows["the path's goal"]).any()
+    pages = [data["text/html"] for data in _displayed(any_urdf_notebook) if "text/html" in data]
+    ghost = "planned path q<sub>p</sub>(t): ghost arm"
+    assert ghost in pages[-1] and ghost not in pages[0]
 
 
 @pytest.fixture(scope="module")
