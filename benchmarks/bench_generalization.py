@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_generalization.py [--quick] [--workers 2]
-        [--urdf PATH:TIP[:AXES] ...] [--json FILE] [--no-path]
+        [--urdf PATH:TIP[:AXES] ...] [--json FILE] [--no-path] [--velocity-shaping]
 
 For every fixed-base arm that example-robot-data's loader gives (:data:`ROBOTS`), generated
 serial chains (:func:`rled_control.arm.synthetic.serial_arm_urdf`, seeds the tests never use) and
@@ -139,6 +139,7 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
                 seed=task["seed"],
                 example_robot_data=task["spec"].get("name"),
                 path=task["path"],
+                velocity_shaping=task.get("shaping", False),
             )
         except PathPlanningError as refusal:
             row.update(
@@ -230,6 +231,7 @@ def tasks(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
             "start": start,
             "seed": seed,
             "path": not args.no_path,
+            "shaping": args.velocity_shaping,
         }
         for arm, spec in specs.items()
         for target in range(args.draws_from, args.draws_from + targets)
@@ -295,6 +297,11 @@ def main() -> None:
     parser.add_argument("--urdf", action="append", help="extra arm PATH:TIP[:AXES]")
     parser.add_argument("--arms", nargs="+", help="only these arms (names as in the table)")
     parser.add_argument("--json", type=Path, help="also write every run's row here")
+    parser.add_argument(
+        "--velocity-shaping",
+        action="store_true",
+        help="add the metric-shaped velocity reference (rled-control run --velocity-shaping)",
+    )
     parser.add_argument(
         "--no-path",
         action="store_true",
