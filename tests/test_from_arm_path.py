@@ -337,3 +337,47 @@ def test_two_builds_are_equal_but_for_the_wall_time_note(elbow) -> None:
     assert section.planning_time != other.planning_time
     assert again == with_path and hash(other) == hash(section)
     assert other.model_copy(update={"null_space_gain": 0.0}) != section
+
+
+def test_a_target_the_believed_arm_falls_short_of_is_planned_and_reached(folder: Path) -> None:
+    """A target the true arm reaches and the believed one does not: planned, run, reached.
+
+    A planar 2-link arm (0.4 m, 0.35 m) to a target 0.73 m out; seed 1 draws lengths summing
+    to 0.712 m (±20 %), so no believed configuration reaches X_d (residual 1.8 cm), far inside
+    the kinematic bound B = Σ max(θ̂ − θ_min, θ_max − θ̂). The plan's goal is the closest
+    believed one (its residual recorded in the section's notes), the offset of the moving
+    set-point makes X_r(T*) = X_d, and the run reaches 1 mm. A target out of the true reach
+    within B is planned and refused by the resolution (the true reach); one beyond B is
+    refused by the planner (``ik``, naming the bound).
+    """
+    from rled_control.design.uncertainty import draw_estimates
+    from rled_control.errors import ConfigError
+    from rled_control.scenario.resolution import resolve_scenario
+
+    arm = ArmModel.from_urdf(planar(folder, (0.4, 0.35)), "tip", task_axes="xy")
+    options: dict[str, Any] = {"q0": [0.3, 0.5], "kinematic_error": 0.2, "seed": 1}
+    built = scenario_from_arm(arm, [0.73, 0.0], **options)
+    section = built.controller.reference_path
+    theta = np.array(list(section.theta_J.values()))
+    assert float(np.sum(theta)) < 0.73  # the believed arm falls short
+    assert section.goal_residual == pytest.approx(0.73 - float(np.sum(theta)), abs=1e-4)
+    assert Scenario.from_yaml_text(built.to_yaml()).controller.reference_path == section
+    assert summarize(simulate(built, progress=False), arm=arm).reached
+    beyond_true = scenario_from_arm(arm, [0.8, 0.0], **options)  # 5 cm past the true reach
+    with pytest.raises(ConfigError, match="out of reach"):
+        resolve_scenario(beyond_true)
+    from rled_control.design.path_planning.goal import kinematic_reach_bound
+
+    regressor = KinematicRegressor(arm)
+    drawn = draw_estimates(regressor.theta_nominal, _actuators(arm), 0.2, 0.0, 1)
+    bound = kinematic_reach_bound(drawn.theta_J, drawn.theta_J_min, drawn.theta_J_max)
+    assert 0.8 - 0.712 < bound < 1.2 - 0.712
+    with pytest.raises(PathPlanningError) as far:
+        scenario_from_arm(arm, [1.2, 0.0], **options)
+    assert far.value.reason == "ik" and "kinematic bound" in far.value.blocker
+
+
+def _actuators(arm: ArmModel) -> Any:
+    from rled_control.design.motors import default_actuators
+
+    return default_actuators(arm)

@@ -272,3 +272,26 @@ def test_continuous_joints_take_the_nearest_equivalent_angle():
     plan = plan_path(arm, regressor, theta, q0, target)
     assert np.all(np.abs(plan.goal - q0)[wrap] <= np.pi)
     check_plan(arm, regressor, plan, q0, target)
+
+
+def test_reach_bound_takes_the_closest_goal_only_within_the_bound(folder):
+    """A target the believed arm falls short of: the closest goal within reach_bound, else ik.
+
+    The planar 3-link arm's reach is 1.05 m (nominal lengths); a target 1.1 m out leaves a
+    residual of 5 cm at the stretched configuration. With reach_bound 0.1 m the plan ends
+    there (residual recorded, collision-free, inside the box); with 0.01 m, or without a
+    bound, it is refused with reason ``ik`` naming the reach.
+    """
+    arm, regressor = planar(folder, True)
+    theta = regressor.theta_nominal
+    reach = float(np.sum(theta))
+    target = np.array([reach + 0.05, 0.0])
+    plan = plan_path(arm, regressor, theta, [0.3, 0.2, 0.1], target, reach_bound=0.1)
+    assert plan.goal_residual == pytest.approx(0.05, abs=1e-3)
+    assert np.linalg.norm(regressor.position(plan.goal, theta) - target) == pytest.approx(
+        plan.goal_residual
+    )
+    for bound in (0.01, None):
+        with pytest.raises(PathPlanningError) as refused:
+            plan_path(arm, regressor, theta, [0.3, 0.2, 0.1], target, reach_bound=bound)
+        assert refused.value.reason == "ik" and "reach" in refused.value.blocker

@@ -222,9 +222,16 @@ def _plan(
     seed: int,
     budget: float | None,
     allow_start_collision: bool,
+    bounds: tuple[np.ndarray, np.ndarray],
 ) -> Any:
-    """The path (:func:`rled_control.design.path_rules.plan_scenario_path`) in the rules' zones."""
+    """The path (:func:`rled_control.design.path_rules.plan_scenario_path`) in the rules' zones.
+
+    A target the believed arm's reach is short of is planned to the closest goal when the
+    shortfall is within :func:`~rled_control.design.path_planning.goal.kinematic_reach_bound`
+    of the θ̂_J bounds ``bounds`` (what a θ inside them can move the tip by).
+    """
     from rled_control.design.path_planning import PLANNING_BUDGET
+    from rled_control.design.path_planning.goal import kinematic_reach_bound
     from rled_control.design.path_rules import plan_scenario_path, rule_zones
 
     return plan_scenario_path(
@@ -237,6 +244,7 @@ def _plan(
         budget=PLANNING_BUDGET if budget is None else float(budget),
         seed=seed,
         allow_start_collision=allow_start_collision,
+        reach_bound=kinematic_reach_bound(theta, bounds[0], bounds[1]),
     )
 
 
@@ -367,13 +375,22 @@ def scenario_from_arm(
                 seed,
                 planning_budget,
                 allow_start_collision,
+                (drawn.theta_J_min, drawn.theta_J_max),
             )
         gains = rules(start)
     elif path:  # the path leads around what held the believed flow: the home pose
         start = start_candidates(arm)[0]
         # a default start collides only when no sampled one is free (warned about then)
         planned = _plan(
-            arm, regressor, drawn.theta_J, start, target_vector, seed, planning_budget, True
+            arm,
+            regressor,
+            drawn.theta_J,
+            start,
+            target_vector,
+            seed,
+            planning_budget,
+            True,
+            (drawn.theta_J_min, drawn.theta_J_max),
         )
         gains = rules(start)
     else:

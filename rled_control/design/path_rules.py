@@ -181,8 +181,13 @@ def plan_scenario_path(
     budget: float = PLANNING_BUDGET,
     seed: int = 0,
     allow_start_collision: bool = False,
+    reach_bound: float | None = None,
 ) -> ScenarioPath:
     """The builder's plan: :func:`plan_path` with the rules' barrier, zones narrowed if needed.
+
+    ``reach_bound``: the planner's (a goal short of X_d by at most this where the believed
+    arm's reach is short; the builder gives
+    :func:`~rled_control.design.path_planning.goal.kinematic_reach_bound` of its θ̂_J bounds).
 
     Raises:
         PathPlanningError: the planner's refusal (the first one when narrowing did not help).
@@ -200,6 +205,7 @@ def plan_scenario_path(
             budget=budget,
             seed=seed,
             allow_start_collision=allow_start_collision,
+            reach_bound=reach_bound,
         )
 
     try:
@@ -236,6 +242,7 @@ def reference_path_section(
         kind=plan.kind,  # type: ignore[arg-type]
         planning_time=float(plan.planning_time),
         goal=tuple(float(v) for v in plan.goal),
+        goal_residual=float(plan.goal_residual),
     )
 
 

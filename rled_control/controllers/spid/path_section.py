@@ -73,6 +73,9 @@ class ReferencePathConfig(ConfigSection):
         kind: the planner's note, ``straight`` or ``planned`` (the law ignores it).
         planning_time: the planner's note, how long it took (the law ignores it).  # [s]
         goal: the planner's note, the goal configuration (the law ignores it).
+        goal_residual: the planner's note, ‖h(goal, θ_p) − X_d‖: above the planner's tolerance
+            where the believed arm's reach is short of X_d (the law ignores it: its offset makes
+            X_r(T*) = X_d whatever the residual).  # [m]
     """
 
     knots: KnotsConfig
@@ -82,6 +85,7 @@ class ReferencePathConfig(ConfigSection):
     kind: Literal["straight", "planned"] | None = None
     planning_time: NonNegativeReal | None = None
     goal: Vector | None = None
+    goal_residual: NonNegativeReal | None = None
 
     def __eq__(self, other: object) -> bool:
         """Equal when every field but the ``planning_time`` note is.

@@ -13,6 +13,33 @@ well-conditioned ones (:math:`\sigma_{\min}/\sigma_{\max}(\hat J) \ge` :data:`CO
 come first, each group sorted by its distance from q0 in time at the path speed,
 :math:`\|(q - q_0) / v\|_2` (:class:`~.limits.PathLimits`): the nearest well-conditioned
 branch is the best, an ill-conditioned one is used only when no other exists.
+
+**A target the believed arm does not reach** (``reach_bound``). The run's set-point carries
+the offset :math:`X_r(\tau) = X_d + h(q_p(\tau), \hat\theta) - h(q_p(T^*), \hat\theta)`
+(:mod:`rled_control.controllers.parts.reference_path`), so :math:`X_r(T^*) = X_d` whatever the
+goal's residual: the path's goal need not reach X_d on the believed arm, it only has to lead
+the arm to where the true one does. When no start reaches the tolerance and the believed arm
+does not reach X_d inside the full joint limits either (its reach is short, not the barrier
+zones), the goal is the collision-free solution of least residual found in the goal box
+(:attr:`GoalCandidate.residual` > tolerance), provided that residual is at most
+``reach_bound``. The builder's bound (:func:`kinematic_reach_bound`) is the largest tip
+displacement a change of θ inside the adaptation's bounds box can make at any configuration:
+:math:`h = Y_h(q)\theta + h_0(q)` with θ the joint-origin translations, so every column of
+:math:`Y_h` is a row-restricted column of a rotation, of norm ≤ 1, and
+
+.. math::
+
+    \|h(q, \theta) - h(q, \hat\theta)\| \le \sum_j |\theta_j - \hat\theta_j|
+    \le \sum_j \max(\hat\theta_j - \underline\theta_j,\ \overline\theta_j - \hat\theta_j)
+    = B .
+
+A target the true arm reaches at some q* in the goal box (with the true θ in the bounds box,
+as the bounds are drawn to hold it) is therefore within B of the believed tip at q*: a least
+residual above B (up to the IK being a multi-start local search) proves no θ the adaptation
+may take reaches X_d there, and the target is refused (``ik``). A target out of the *true*
+reach but within B is planned and then refused by the scenario's resolution, which checks
+the true reach. Zones in the way (the believed arm reaches X_d inside the full limits) are
+refused as before: the builder narrows them (:mod:`rled_control.design.path_rules`).
 """
 
 from __future__ import annotations
@@ -39,6 +66,7 @@ __all__ = [
     "SAME_GOAL",
     "GoalCandidate",
     "goal_candidates",
+    "kinematic_reach_bound",
     "unlimited_revolute",
 ]
 
@@ -72,6 +100,19 @@ class GoalCandidate:
     residual: float
     condition: float
     distance: float
+
+
+def kinematic_reach_bound(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    r"""B = Σ_j max(θ̂_j − θ_min_j, θ_max_j − θ̂_j): the module docstring's bound [m].
+
+    Args:
+        theta: θ̂_J(0) (l,) [m].
+        lower: the adaptation's lower bounds θ_min (l,) [m].
+        upper: its upper bounds θ_max (l,) [m].
+    """
+    estimate = np.asarray(theta, dtype=float)
+    spread = np.maximum(estimate - np.asarray(lower, dtype=float), np.asarray(upper) - estimate)
+    return float(np.sum(np.maximum(spread, 0.0)))
 
 
 def unlimited_revolute(arm: ArmModel) -> np.ndarray:
@@ -141,8 +182,12 @@ def goal_candidates(
     speed: np.ndarray,
     tolerance: float,
     seed: int,
+    reach_bound: float | None = None,
 ) -> list[GoalCandidate]:
     """The collision-free IK solutions in the goal box, best first (the module's rule).
+
+    ``reach_bound``: the largest residual of a goal accepted when the believed arm's reach is
+    short (module docstring); ``None`` refuses every goal beyond the tolerance.
 
     Raises:
         PathPlanningError: ``reason="ik"`` when no start reaches the tolerance in the goal box
@@ -157,6 +202,7 @@ def goal_candidates(
     starts = [np.clip(q0, low, high)] + [rng.uniform(low, high) for _ in range(GOAL_STARTS)]
     solutions: list[GoalCandidate] = []
     colliding: list[tuple[np.ndarray, tuple[tuple[str, str], ...]]] = []
+    short: list[tuple[float, np.ndarray]] = []  # solutions beyond the tolerance
     best_residual, best_q = np.inf, q0
     for start in starts:
         solved = _solve(
@@ -172,6 +218,7 @@ def goal_candidates(
         if residual < best_residual:
             best_residual, best_q = residual, q
         if residual > tolerance:
+            short.append((residual, q))
             continue
         known = [c.q for c in solutions] + [c[0] for c in colliding]
         if any(np.max(np.abs(q - other)) < SAME_GOAL for other in known):
@@ -220,9 +267,14 @@ def goal_candidates(
             f"{', '.join(outside)} within {1.0 + box.margin:g} zone widths of a limit"
         )
     else:
+        closest = _closest(short, validity, regressor, theta, q0, speed, reach_bound)
+        if closest:
+            return closest
+        bound = "" if reach_bound is None else f", beyond the kinematic bound {reach_bound:.3g} m"
         blocker = (
             f"the believed arm's reach: the smallest residual found is {best_residual:.3g} m "
-            f"(tolerance {tolerance:.3g} m; inside the full joint limits {full.residual:.3g} m)"
+            f"(tolerance {tolerance:.3g} m; inside the full joint limits {full.residual:.3g} m"
+            f"{bound})"
         )
     raise PathPlanningError(
         "ik",
@@ -235,3 +287,30 @@ def goal_candidates(
             f"limit_margin (closest configuration found: {np.round(best_q, 3).tolist()})"
         ),
     )
+
+
+def _closest(
+    short: list[tuple[float, np.ndarray]],
+    validity: Validity,
+    regressor: KinematicRegressor,
+    theta: np.ndarray,
+    q0: np.ndarray,
+    speed: np.ndarray,
+    reach_bound: float | None,
+) -> list[GoalCandidate]:
+    """The collision-free goal of least residual within ``reach_bound`` (module docstring).
+
+    ``[]`` when there is none (or no bound).
+    """
+    if reach_bound is None:
+        return []
+    for residual, q in sorted(short, key=lambda item: item[0]):
+        if residual > reach_bound:
+            break
+        if validity.collides(q):
+            continue
+        singular = np.linalg.svd(regressor.jacobian(q, theta), compute_uv=False)
+        condition = float(singular[-1] / singular[0]) if singular[0] > 0.0 else 0.0
+        distance = float(np.linalg.norm((q - q0) / speed))
+        return [GoalCandidate(q, residual, condition, distance)]
+    return []

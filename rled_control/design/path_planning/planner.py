@@ -10,7 +10,8 @@ The steps, each in its module:
    keep them in contact or part them) and every other pair is checked as usual; the plan
    records them (:attr:`PlannedPath.ignored_pairs`).
 3. **The goal** (:mod:`.goal`): IK on :math:`h(q, \hat\theta_J(0))`, several branches, the best
-   by the rule there.
+   by the rule there; where the believed arm's reach is short, the closest goal within
+   ``reach_bound``.
 4. **The joint path** (:mod:`.joint_path`): the straight line where it is valid, else
    RRT-Connect (OMPL) within the budget, simplified.
 5. **Time** (:mod:`.timing`): ruckig's rest-to-rest segments, sampled into Hermite knots.
@@ -100,6 +101,7 @@ def plan_path(
     seed: int = 0,
     tolerance: float = GOAL_TOLERANCE,
     allow_start_collision: bool = False,
+    reach_bound: float | None = None,
 ) -> PlannedPath:
     r"""Plan a timed joint path from q0 to a configuration where the believed tip is at X_d.
 
@@ -118,6 +120,9 @@ def plan_path(
         seed: the seed of the IK starts and of OMPL: the same seed gives the same path.
         tolerance: the largest accepted goal residual ‖h(q_goal, θ̂) − X_d‖ [m].
         allow_start_collision: plan from a start in self-collision (module docstring).
+        reach_bound: when the believed arm's reach is short of X_d, the largest goal residual
+            accepted (:mod:`.goal`, e.g. :func:`~.goal.kinematic_reach_bound`) [m]; ``None``
+            refuses every goal beyond ``tolerance``.
 
     Returns:
         The plan (:class:`PlannedPath`).
@@ -139,6 +144,10 @@ def plan_path(
         raise InvalidParameterError("budget", budget, "must be a finite time > 0 [s]")
     if not (np.isfinite(tolerance) and tolerance > 0.0):
         raise InvalidParameterError("tolerance", tolerance, "must be a finite distance > 0 [m]")
+    if reach_bound is not None and not (np.isfinite(reach_bound) and reach_bound >= 0.0):
+        raise InvalidParameterError(
+            "reach_bound", reach_bound, "must be a finite distance ≥ 0 [m] or None"
+        )
     rates = limits if limits is not None else default_path_limits(arm)
     if rates.velocity.size != arm.n:
         raise InvalidParameterError("limits", rates.to_dict(), f"give {arm.n} values per rate")
@@ -166,6 +175,7 @@ def plan_path(
         rates.velocity,
         tolerance,
         seed,
+        reach_bound,
     )
     path = joint_path(start, candidates, validity, budget, seed, straight_only=checker is None)
     if not path.solved or path.goal is None:

@@ -26,7 +26,8 @@ class PlannedPath:
         kind: one of :data:`PATH_KINDS`.
         goal: q_goal (n,), the last knot: :math:`h(q_{goal}, \hat\theta_J(0)) \approx X_d`
             [rad or m].
-        goal_residual: ‖h(q_goal, θ̂_J(0)) − X_d‖ [m].
+        goal_residual: ‖h(q_goal, θ̂_J(0)) − X_d‖ [m]: within the planner's tolerance, or up
+            to its ``reach_bound`` where the believed arm's reach is short (:mod:`.goal`).
         planning_time: the wall time of the whole plan (IK, path, timing, checks) [s].
         collision_checked: whether self-collision was checked (``False``: the arm has no
             collision geometry, and only the joint box was).
