@@ -244,7 +244,10 @@ def test_broad_phase_check_agrees_with_every_pair(case: str) -> None:
 
 
 def test_always_colliding_pairs_are_the_overlaps_of_the_urdf() -> None:
-    """Baxter's sleeve/elbow overlap is found as always colliding; UR5 and Panda have none.
+    """Baxter's sleeve/elbow overlaps are found as always colliding; UR5 and Panda have none.
+
+    The forearm sleeve overlaps the lower forearm in 184 of the 200 samples (92 %): found by
+    the 90 % rule, where a 95 % one missed it and left Baxter no free start.
 
     With ``ignore_always_colliding`` those pairs are never reported, the others still are.
     """
@@ -254,6 +257,7 @@ def test_always_colliding_pairs_are_the_overlaps_of_the_urdf() -> None:
     baxter = load_arm("baxter")
     always = always_colliding_pairs(baxter)
     assert ("right_lower_elbow", "right_upper_elbow_visual") in always
+    assert ("right_lower_forearm", "right_upper_forearm_visual") in always
     assert always_colliding_pairs(load_arm("ur5")) == ()
     assert always_colliding_pairs(load_arm("panda")) == ()
     checker = SelfCollisionChecker(baxter, ignore_always_colliding=True)

@@ -23,6 +23,16 @@ more of a seeded sample of configurations inside the limits, the rule of MoveIt'
 assistant ("Always in collision"). The run checks of :mod:`rled_control.results.diagnosis` and the
 default start leave those out (``ignore_always_colliding=True``) and say so.
 
+The threshold, 90 % of :data:`ALWAYS_SAMPLE` = 200 samples, is below the fraction it is meant
+to catch, so that a 200-sample estimate does not miss it: Baxter's forearm sleeve
+(``right_upper_forearm_visual``, fixed to the lower elbow) overlaps ``right_lower_forearm`` in
+184 of the 200 (92 %), and a 95 % threshold left it checked and Baxter without one free start
+candidate. A pair that really overlaps in 93 % of the joint space is found with probability
+≈ 0.95 (binomial, mean 186, s.d. 3.6), one that overlaps in 80 % or less is taken for an
+overlap with probability < 10⁻³ (mean 160, s.d. 5.7). On the 14 example-robot-data arms with
+collision geometry the pairs fall into two groups: 92-100 % (Baxter's two sleeves, Panda's
+link1/link3, Talos's link5/link7) and at most 68.5 % (Baxter's shoulder/elbow), nothing between.
+
 The first collision of a record. :meth:`SelfCollisionChecker.first_collision` checks the
 record on a grid of at most :data:`GRID_RATE` samples per second, then scans at full
 resolution the samples between the last collision-free grid sample and the first colliding
@@ -63,8 +73,10 @@ GRID_RATE = 100.0
 LinkPair = tuple[str, str]
 #: Configurations sampled by :func:`always_colliding_pairs`.
 ALWAYS_SAMPLE = 200
-#: A pair in collision at this fraction of that sample or more is always in collision [-].
-ALWAYS_FRACTION = 0.95
+#: A pair in collision at this fraction of that sample or more is always in collision [-]
+#: (below the 92 % of Baxter's forearm sleeve with room for the sample's spread: module
+#: docstring).
+ALWAYS_FRACTION = 0.9
 #: The always-colliding pairs of each arm content (and collision mesh files) found in this
 #: process (:mod:`rled_control.arm.derived`).
 ALWAYS_COLLIDING: DerivedCache[tuple[tuple[str, str], ...]] = DerivedCache()
