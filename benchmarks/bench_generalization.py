@@ -18,8 +18,10 @@ before the path, for a before/after table).
 It prints, per arm and overall: runs, the median move, the fraction within 1 mm by the end of
 the default horizon and by 10 s, the median and worst settling time, the reasons of the runs
 that missed, joint-limit excursions (beyond a limit by more than 1 mrad), stop contacts,
-self-collisions (and starts in collision), the largest voltage per unit of the supply, the
-largest current per unit of the rating, the path kinds (straight / planned / none), the
+self-collisions (and starts in collision; given starts drawn in self-collision are drawn
+again, :func:`given_start`, and counted: "given starts redrawn"), the largest voltage per
+unit of the supply, the largest current per unit of the rating, the path kinds (straight /
+planned / none), the
 planning time (median / worst), the plans refused (by reason: they count as misses too), the
 time to build the scenario (median / worst: the start search and the plan) and the wall time
 of the simulation (median, worst, worst/median).
@@ -84,6 +86,9 @@ ACTUATOR_ERROR = 0.3
 SEEDS = (1, 2, 3)
 TOLERANCE = 1e-3  # [m]
 TIME_LIMIT = 600  # [s] of wall time per run, a safety net beside the solver's stall budget
+#: Draws of a given start at most: a draw in self-collision is drawn again (the issue's goal
+#: reads "from a collision-free start"; a user's q0 in collision is refused by design).
+GIVEN_DRAWS = 20
 
 
 class _Timeout(Exception):
@@ -110,6 +115,27 @@ def _middle(arm: Any, rng: np.random.Generator) -> np.ndarray:
     return rng.uniform(lower + 0.25 * (upper - lower), upper - 0.25 * (upper - lower))
 
 
+def given_start(arm: Any, target: int) -> tuple[np.ndarray, int]:
+    """The given start of target draw ``target``, and how many draws in collision it skipped.
+
+    Drawn in the middle half (seeded by the target draw), drawn again from the same generator
+    while it is in self-collision (the always-colliding pairs left out, as the planner does),
+    :data:`GIVEN_DRAWS` draws at most (the last is kept, and refused, when all collide). An arm
+    without collision geometry keeps its first draw.
+    """
+    from rled_control.arm.collision import SelfCollisionChecker
+
+    rng = np.random.default_rng(5000 + target)
+    q0 = _middle(arm, rng)
+    checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
+    if not checker.available:
+        return q0, 0
+    redrawn = 0
+    while redrawn < GIVEN_DRAWS - 1 and checker.collides(q0):
+        q0, redrawn = _middle(arm, rng), redrawn + 1
+    return q0, redrawn
+
+
 def run_one(task: dict[str, Any]) -> dict[str, Any]:
     """One run: the default rules on ``task``'s arm, target, start and seed."""
     warnings.simplefilter("ignore")
@@ -123,11 +149,9 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
     try:
         arm = _load(task["spec"])
         target = arm.position(_middle(arm, np.random.default_rng(1000 + task["target"])))
-        q0 = (
-            _middle(arm, np.random.default_rng(5000 + task["target"]))
-            if task["start"] == "given"
-            else None
-        )
+        q0 = None
+        if task["start"] == "given":
+            q0, row["redrawn"] = given_start(arm, task["target"])
         built = time.perf_counter()
         try:
             scenario = scenario_from_arm(
@@ -266,6 +290,7 @@ def _row(name: str, rows: list[dict[str, Any]]) -> str:
         str(sum(1 for r in rows if r.get("stops"))),
         str(sum(1 for r in rows if isinstance(r.get("collision"), dict))),
         str(sum(1 for r in rows if r.get("start_collides"))),
+        str(sum(1 for r in rows if r.get("redrawn"))),
         f"{max(voltages):.2f}" if voltages else "-",
         f"{max(currents):.1f}" if currents else "-",
         " / ".join(str(kinds.get(kind, 0)) for kind in ("straight", "planned", "none")),
@@ -280,10 +305,11 @@ def _row(name: str, rows: list[dict[str, Any]]) -> str:
 HEADER = (
     "| arm | runs | median move [m] | within 1 mm in the default horizon | within 1 mm by 10 s "
     "| settling median / worst [s] | misses (reason) | limit excursions | stop contacts "
-    "| self-collisions | starts in collision | max |u|/supply | max |I|/rating "
+    "| self-collisions | starts in collision | given starts redrawn | max |u|/supply "
+    "| max |I|/rating "
     "| path straight / planned / none | planning median / worst [s] | refused (reason) "
     "| build median / worst [s] | wall median / worst / worst÷median [s] |\n"
-    "|" + "---|" * 18
+    "|" + "---|" * 19
 )
 
 
