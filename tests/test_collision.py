@@ -277,3 +277,36 @@ def test_collides_agrees_with_in_collision():
     answers = [checker.collides(q) for q in sample]
     assert answers == [bool(checker.in_collision(q)) for q in sample]
     assert any(answers) and not all(answers)
+
+
+def test_a_security_margin_reports_pairs_closer_than_it() -> None:
+    """With security_margin d a pair counts as colliding iff coal's distance is below d.
+
+    Checked against ``pin.computeDistances`` on a seeded UR5 sample (configurations within
+    0.1 mm of the margin skipped); a pair in ``margin_exempt`` is checked for contact only.
+    """
+    arm = load_arm("ur5")
+    plain = SelfCollisionChecker(arm, ignore_always_colliding=True)
+    margin = 0.02
+    near = SelfCollisionChecker(arm, ignore_always_colliding=True, security_margin=margin)
+    model, data = arm.pinocchio_model, plain._data
+    compared = 0
+    for q in np.random.default_rng(5).uniform(-np.pi, np.pi, size=(30, arm.n)):
+        pin.computeDistances(
+            model, data, plain._geometry, plain._geometry_data, arm.to_pinocchio(q)
+        )
+        distances = [r.min_distance for r in plain._geometry_data.distanceResults]
+        if abs(min(distances) - margin) < 1e-4:
+            continue
+        compared += 1
+        assert near.collides(q) == (min(distances) < margin)
+        closer = {plain._pair_links[k] for k, d in enumerate(distances) if d < margin}
+        assert set(near.in_collision(q)) == closer
+        if closer and not plain.collides(q):  # near a contact, not in one
+            exempt = SelfCollisionChecker(
+                arm, ignore_always_colliding=True, security_margin=margin, margin_exempt=closer
+            )
+            assert not exempt.collides(q)
+    assert compared > 25
+    with pytest.raises(ValueError, match="security_margin"):
+        SelfCollisionChecker(arm, security_margin=-1.0)

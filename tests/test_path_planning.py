@@ -6,6 +6,7 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 
@@ -295,3 +296,36 @@ def test_reach_bound_takes_the_closest_goal_only_within_the_bound(folder):
         with pytest.raises(PathPlanningError) as refused:
             plan_path(arm, regressor, theta, [0.3, 0.2, 0.1], target, reach_bound=bound)
         assert refused.value.reason == "ik" and "reach" in refused.value.blocker
+
+
+def test_a_clearance_is_kept_along_the_plan(folder):
+    """plan_path(clearance=d) keeps every checked pair at least d apart, the goal included.
+
+    The planar 3-link arm with collision geometry, to a target whose every goal folds link3
+    within 5 cm of link1 (the contact-only plan passes 3.0 cm from it): with d = 3 cm the
+    timed path's samples all keep every pair ≥ d apart and the plan records d; with d = 5 cm
+    every goal is refused (``goal_collision``, naming the pairs).
+    """
+    arm, regressor = planar(folder, True)
+    theta = regressor.theta_nominal
+    q0 = np.array([0.3, 1.2, 1.2])
+    target = regressor.position(np.array([0.4, 2.5, 1.4]), theta)
+    plain = SelfCollisionChecker(arm, ignore_always_colliding=True)
+    model, data = arm.pinocchio_model, plain._data
+
+    def nearest(plan: PlannedPath) -> float:
+        samples, _ = plan.trajectory.evaluate_many(np.linspace(0.0, plan.end_time, 300))
+        least = np.inf
+        for q in samples:
+            pin.computeDistances(
+                model, data, plain._geometry, plain._geometry_data, arm.to_pinocchio(q)
+            )
+            least = min(least, *(r.min_distance for r in plain._geometry_data.distanceResults))
+        return float(least)
+
+    assert nearest(plan_path(arm, regressor, theta, q0, target)) < 0.05
+    kept = plan_path(arm, regressor, theta, q0, target, clearance=0.03)
+    assert kept.clearance == 0.03 and nearest(kept) >= 0.03 - 1e-6
+    with pytest.raises(PathPlanningError) as refused:
+        plan_path(arm, regressor, theta, q0, target, clearance=0.05)
+    assert refused.value.reason == "goal_collision" and refused.value.pairs

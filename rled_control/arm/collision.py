@@ -123,6 +123,10 @@ class SelfCollisionChecker:
         arm: the arm; its collision geometry is loaded once and kept by the arm.
         ignored_pairs: pairs of URDF link names not to check, in either order.
         ignore_always_colliding: also leave out the pairs of :func:`always_colliding_pairs`.
+        security_margin: a checked pair closer than this counts as in collision (coal's
+            ``CollisionRequest.security_margin``; 0: contact) [m]. With a margin every check
+            tests every pair (no broad phase, whose boxes are not inflated by it).
+        margin_exempt: pairs checked without the margin (for contact only), in either order.
 
     Attributes:
         arm: the arm.
@@ -142,7 +146,15 @@ class SelfCollisionChecker:
         ignored_pairs: Iterable[Sequence[str]] = (),
         *,
         ignore_always_colliding: bool = False,
+        security_margin: float = 0.0,
+        margin_exempt: Iterable[Sequence[str]] = (),
     ) -> None:
+        if not (np.isfinite(security_margin) and security_margin >= 0.0):
+            raise ValueError(
+                f"security_margin must be a finite distance >= 0 m, got {security_margin!r}"
+            )
+        self.security_margin = float(security_margin)
+        exempt = {frozenset(pair) for pair in margin_exempt}
         self.arm = arm
         ignored = [tuple(pair) for pair in ignored_pairs]
         if ignore_always_colliding:
@@ -181,6 +193,9 @@ class SelfCollisionChecker:
         self._data = model.createData()
         # Broad phase (a dynamic AABB tree) for the yes/no check: it tests only the pairs
         # whose bounding boxes overlap (Panda: 3x faster than every pair, UR5: as fast).
+        for k, pair in enumerate(self._pair_links):
+            if frozenset(pair) not in exempt:
+                self._geometry_data.collisionRequests[k].security_margin = self.security_margin
         self._broad_phase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
             model, geometry, self._geometry_data
         )
@@ -207,6 +222,17 @@ class SelfCollisionChecker:
 
     def _collides(self, q: np.ndarray) -> bool:
         """Whether any checked pair collides at q (broad phase, stops at the first that does)."""
+        if self.security_margin > 0.0:
+            return bool(
+                pin.computeCollisions(
+                    self.arm.pinocchio_model,
+                    self._data,
+                    self._geometry,
+                    self._geometry_data,
+                    self.arm.to_pinocchio(q),
+                    True,
+                )
+            )
         return bool(
             pin.computeCollisions(
                 self.arm.pinocchio_model,

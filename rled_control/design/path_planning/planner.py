@@ -9,6 +9,10 @@ The steps, each in its module:
    then the pairs in collision at q0 are left out of every check of this plan (the path may
    keep them in contact or part them) and every other pair is checked as usual; the plan
    records them (:attr:`PlannedPath.ignored_pairs`).
+2b. **The clearance** (``clearance`` > 0): every check below counts a pair closer than it as
+   in collision (coal's ``security_margin``), the goal's included, except the pairs already
+   closer than it at q0, which are checked for contact only (a start near a contact is
+   planned from, not refused).
 3. **The goal** (:mod:`.goal`): IK on :math:`h(q, \hat\theta_J(0))`, several branches, the best
    by the rule there; where the believed arm's reach is short, the closest goal within
    ``reach_bound``.
@@ -73,18 +77,33 @@ def _vector(name: str, value: ArrayLike, size: int, what: str) -> np.ndarray:
 
 
 def _checker(
-    arm: ArmModel, q0: np.ndarray, target: np.ndarray, allow_start_collision: bool
+    arm: ArmModel,
+    q0: np.ndarray,
+    target: np.ndarray,
+    allow_start_collision: bool,
+    clearance: float = 0.0,
 ) -> tuple[SelfCollisionChecker | None, tuple[tuple[str, str], ...]]:
-    """The collision checker of this plan and the start's pairs it leaves out (step 2)."""
+    """The collision checker of this plan and the start's pairs it leaves out (step 2).
+
+    With a clearance, the pairs closer than it at q0 are checked for contact only (step 2b).
+    """
     checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
     if not checker.available:
         return None, ()
     pairs = checker.in_collision(q0)
-    if not pairs:
-        return checker, ()
-    if not allow_start_collision:
+    if pairs and not allow_start_collision:
         raise StartInCollisionError(q0, target, pairs)
-    return SelfCollisionChecker(arm, pairs, ignore_always_colliding=True), pairs
+    if not pairs and clearance == 0.0:
+        return checker, ()
+    near: tuple[tuple[str, str], ...] = ()
+    if clearance > 0.0:
+        near = SelfCollisionChecker(
+            arm, pairs, ignore_always_colliding=True, security_margin=clearance
+        ).in_collision(q0)
+    checker = SelfCollisionChecker(
+        arm, pairs, ignore_always_colliding=True, security_margin=clearance, margin_exempt=near
+    )
+    return checker, pairs
 
 
 def plan_path(
@@ -102,6 +121,7 @@ def plan_path(
     tolerance: float = GOAL_TOLERANCE,
     allow_start_collision: bool = False,
     reach_bound: float | None = None,
+    clearance: float = 0.0,
 ) -> PlannedPath:
     r"""Plan a timed joint path from q0 to a configuration where the believed tip is at X_d.
 
@@ -123,6 +143,7 @@ def plan_path(
         reach_bound: when the believed arm's reach is short of X_d, the largest goal residual
             accepted (:mod:`.goal`, e.g. :func:`~.goal.kinematic_reach_bound`) [m]; ``None``
             refuses every goal beyond ``tolerance``.
+        clearance: the least distance kept between checked link pairs (step 2b) [m].
 
     Returns:
         The plan (:class:`PlannedPath`).
@@ -144,6 +165,8 @@ def plan_path(
         raise InvalidParameterError("budget", budget, "must be a finite time > 0 [s]")
     if not (np.isfinite(tolerance) and tolerance > 0.0):
         raise InvalidParameterError("tolerance", tolerance, "must be a finite distance > 0 [m]")
+    if not (np.isfinite(clearance) and clearance >= 0.0):
+        raise InvalidParameterError("clearance", clearance, "must be a finite distance ≥ 0 [m]")
     if reach_bound is not None and not (np.isfinite(reach_bound) and reach_bound >= 0.0):
         raise InvalidParameterError(
             "reach_bound", reach_bound, "must be a finite distance ≥ 0 [m] or None"
@@ -162,7 +185,7 @@ def plan_path(
             valid=f"its limits are [{arm.lower_limits[j]:.6g}, {arm.upper_limits[j]:.6g}]",
         )
     box = joint_box(arm, start, limit_avoidance, limit_margin)
-    checker, ignored = _checker(arm, start, goal_position, allow_start_collision)
+    checker, ignored = _checker(arm, start, goal_position, allow_start_collision, clearance)
     validity = Validity(box, checker, arm.joint_names)
     candidates = goal_candidates(
         arm,
@@ -192,6 +215,7 @@ def plan_path(
         waypoints=path.waypoints,
         limits=rates,
         ignored_pairs=ignored,
+        clearance=clearance if checker is not None else 0.0,
     )
 
 

@@ -35,6 +35,8 @@ class PlannedPath:
         limits: the rate limits the path was timed under.
         ignored_pairs: link pairs left unchecked because the start was allowed in collision
             with them (``()`` otherwise).
+        clearance: the least distance the path keeps between checked link pairs (but those
+            closer than it at q0), 0 for contact only [m].
     """
 
     trajectory: JointTrajectory
@@ -46,6 +48,7 @@ class PlannedPath:
     waypoints: np.ndarray
     limits: PathLimits
     ignored_pairs: tuple[tuple[str, str], ...] = ()
+    clearance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in PATH_KINDS:
@@ -80,6 +83,7 @@ class PlannedPath:
             "waypoints": self.waypoints.tolist(),
             "limits": self.limits.to_dict(),
             "ignored_pairs": [list(pair) for pair in self.ignored_pairs],
+            "clearance": float(self.clearance),
             "trajectory": self.trajectory.to_dict(),
         }
 
@@ -96,4 +100,5 @@ class PlannedPath:
             waypoints=np.asarray(data["waypoints"], dtype=float),
             limits=PathLimits.from_dict(data["limits"]),
             ignored_pairs=tuple(tuple(pair) for pair in data.get("ignored_pairs", ())),
+            clearance=float(data.get("clearance", 0.0)),
         )
