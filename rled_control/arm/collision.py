@@ -23,6 +23,16 @@ more of a seeded sample of configurations inside the limits, the rule of MoveIt'
 assistant ("Always in collision"). The run checks of :mod:`rled_control.results.diagnosis` and the
 default start leave those out (``ignore_always_colliding=True``) and say so.
 
+The threshold, 90 % of :data:`ALWAYS_SAMPLE` = 200 samples, is below the fraction it is meant
+to catch, so that a 200-sample estimate does not miss it: Baxter's forearm sleeve
+(``right_upper_forearm_visual``, fixed to the lower elbow) overlaps ``right_lower_forearm`` in
+184 of the 200 (92 %), and a 95 % threshold left it checked and Baxter without one free start
+candidate. A pair that really overlaps in 93 % of the joint space is found with probability
+≈ 0.95 (binomial, mean 186, s.d. 3.6), one that overlaps in 80 % or less is taken for an
+overlap with probability < 10⁻³ (mean 160, s.d. 5.7). On the 14 example-robot-data arms with
+collision geometry the pairs fall into two groups: 92-100 % (Baxter's two sleeves, Panda's
+link1/link3, Talos's link5/link7) and at most 68.5 % (Baxter's shoulder/elbow), nothing between.
+
 The first collision of a record. :meth:`SelfCollisionChecker.first_collision` checks the
 record on a grid of at most :data:`GRID_RATE` samples per second, then scans at full
 resolution the samples between the last collision-free grid sample and the first colliding
@@ -63,8 +73,10 @@ GRID_RATE = 100.0
 LinkPair = tuple[str, str]
 #: Configurations sampled by :func:`always_colliding_pairs`.
 ALWAYS_SAMPLE = 200
-#: A pair in collision at this fraction of that sample or more is always in collision [-].
-ALWAYS_FRACTION = 0.95
+#: A pair in collision at this fraction of that sample or more is always in collision [-]
+#: (below the 92 % of Baxter's forearm sleeve with room for the sample's spread: module
+#: docstring).
+ALWAYS_FRACTION = 0.9
 #: The always-colliding pairs of each arm content (and collision mesh files) found in this
 #: process (:mod:`rled_control.arm.derived`).
 ALWAYS_COLLIDING: DerivedCache[tuple[tuple[str, str], ...]] = DerivedCache()
@@ -111,6 +123,10 @@ class SelfCollisionChecker:
         arm: the arm; its collision geometry is loaded once and kept by the arm.
         ignored_pairs: pairs of URDF link names not to check, in either order.
         ignore_always_colliding: also leave out the pairs of :func:`always_colliding_pairs`.
+        security_margin: a checked pair closer than this counts as in collision (coal's
+            ``CollisionRequest.security_margin``; 0: contact) [m]. With a margin every check
+            tests every pair (no broad phase, whose boxes are not inflated by it).
+        margin_exempt: pairs checked without the margin (for contact only), in either order.
 
     Attributes:
         arm: the arm.
@@ -130,7 +146,15 @@ class SelfCollisionChecker:
         ignored_pairs: Iterable[Sequence[str]] = (),
         *,
         ignore_always_colliding: bool = False,
+        security_margin: float = 0.0,
+        margin_exempt: Iterable[Sequence[str]] = (),
     ) -> None:
+        if not (np.isfinite(security_margin) and security_margin >= 0.0):
+            raise ValueError(
+                f"security_margin must be a finite distance >= 0 m, got {security_margin!r}"
+            )
+        self.security_margin = float(security_margin)
+        exempt = {frozenset(pair) for pair in margin_exempt}
         self.arm = arm
         ignored = [tuple(pair) for pair in ignored_pairs]
         if ignore_always_colliding:
@@ -169,6 +193,9 @@ class SelfCollisionChecker:
         self._data = model.createData()
         # Broad phase (a dynamic AABB tree) for the yes/no check: it tests only the pairs
         # whose bounding boxes overlap (Panda: 3x faster than every pair, UR5: as fast).
+        for k, pair in enumerate(self._pair_links):
+            if frozenset(pair) not in exempt:
+                self._geometry_data.collisionRequests[k].security_margin = self.security_margin
         self._broad_phase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
             model, geometry, self._geometry_data
         )
@@ -195,6 +222,17 @@ class SelfCollisionChecker:
 
     def _collides(self, q: np.ndarray) -> bool:
         """Whether any checked pair collides at q (broad phase, stops at the first that does)."""
+        if self.security_margin > 0.0:
+            return bool(
+                pin.computeCollisions(
+                    self.arm.pinocchio_model,
+                    self._data,
+                    self._geometry,
+                    self._geometry_data,
+                    self.arm.to_pinocchio(q),
+                    True,
+                )
+            )
         return bool(
             pin.computeCollisions(
                 self.arm.pinocchio_model,

@@ -26,7 +26,8 @@ class PlannedPath:
         kind: one of :data:`PATH_KINDS`.
         goal: q_goal (n,), the last knot: :math:`h(q_{goal}, \hat\theta_J(0)) \approx X_d`
             [rad or m].
-        goal_residual: ‖h(q_goal, θ̂_J(0)) − X_d‖ [m].
+        goal_residual: ‖h(q_goal, θ̂_J(0)) − X_d‖ [m]: within the planner's tolerance, or up
+            to its ``reach_bound`` where the believed arm's reach is short (:mod:`.goal`).
         planning_time: the wall time of the whole plan (IK, path, timing, checks) [s].
         collision_checked: whether self-collision was checked (``False``: the arm has no
             collision geometry, and only the joint box was).
@@ -34,6 +35,8 @@ class PlannedPath:
         limits: the rate limits the path was timed under.
         ignored_pairs: link pairs left unchecked because the start was allowed in collision
             with them (``()`` otherwise).
+        clearance: the least distance the path keeps between checked link pairs (but those
+            closer than it at q0), 0 for contact only [m].
     """
 
     trajectory: JointTrajectory
@@ -45,6 +48,7 @@ class PlannedPath:
     waypoints: np.ndarray
     limits: PathLimits
     ignored_pairs: tuple[tuple[str, str], ...] = ()
+    clearance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in PATH_KINDS:
@@ -79,6 +83,7 @@ class PlannedPath:
             "waypoints": self.waypoints.tolist(),
             "limits": self.limits.to_dict(),
             "ignored_pairs": [list(pair) for pair in self.ignored_pairs],
+            "clearance": float(self.clearance),
             "trajectory": self.trajectory.to_dict(),
         }
 
@@ -95,4 +100,5 @@ class PlannedPath:
             waypoints=np.asarray(data["waypoints"], dtype=float),
             limits=PathLimits.from_dict(data["limits"]),
             ignored_pairs=tuple(tuple(pair) for pair in data.get("ignored_pairs", ())),
+            clearance=float(data.get("clearance", 0.0)),
         )
