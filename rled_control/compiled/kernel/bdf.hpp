@@ -43,11 +43,14 @@ struct Bdf {
   int order = 1, n_equal_steps = 0;
   long long evaluations = 0, jacobians = 0, factorizations = 0, steps = 0;
   double gamma[MAX_ORDER + 1], alpha[MAX_ORDER + 1], error_const[MAX_ORDER + 1];
-  Eigen::VectorXd y, f, f_new, trial, y_predict, psi, d, dy, scale, y_new, error;
+  Eigen::VectorXd y, f, f_new, trial, y_predict, psi, d, dy, scale, y_new;
   Eigen::VectorXd jac_factor, y_scale, h_jac, max_diff, diff_scale, diff_new;
   Eigen::MatrixXd D;  // (N, MAX_ORDER + 3): column j is SciPy's D[j]
+  Eigen::MatrixXd D_scratch;  // (N, MAX_ORDER + 1): change_D's product
   Eigen::MatrixXd J, M;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  Eigen::VectorXi row_of;  // lu's row permutation: row i of P b is b[row_of[i]]
+  Eigen::VectorXd inverse_diagonal;  // 1 / U's diagonal
   bool lu_valid = false, has_factor = false;
   double bad_t = 0.0;
   Eigen::VectorXd bad_x;  // the state whose derivative was not finite
@@ -63,15 +66,30 @@ struct Bdf {
       error_const[j] = kappa[j] * gamma[j] + 1.0 / (j + 1);
     }
     newton_tol = std::max(10.0 * EPS / rtol, std::min(0.03, std::sqrt(rtol)));
-    for (auto *v : {&y, &f, &f_new, &trial, &y_predict, &psi, &d, &dy, &scale, &y_new, &error,
+    for (auto *v : {&y, &f, &f_new, &trial, &y_predict, &psi, &d, &dy, &scale, &y_new,
                     &jac_factor, &y_scale, &h_jac, &max_diff, &diff_scale, &diff_new, &bad_x})
       v->resize(N);
+    row_of.resize(N);
+    inverse_diagonal.resize(N);
     D.resize(N, MAX_ORDER + 3);
+    D_scratch.resize(N, MAX_ORDER + 1);
     J.resize(N, N);
     M.resize(N, N);
   }
 
   static double rms(const Eigen::VectorXd &x) { return x.norm() / std::sqrt((double)x.size()); }
+
+  /* rms(factor * x / scale) without a temporary (the same sums as rms of that vector) */
+  template <class Vector>
+  static double scaled_rms(double factor, const Vector &x, const Eigen::VectorXd &scale) {
+    const Eigen::Index size = scale.size();
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < size; ++i) {
+      double value = factor * x[i] / scale[i];
+      sum += value * value;
+    }
+    return std::sqrt(sum) / std::sqrt((double)size);
+  }
 
   /* the closed loop's derivative, counted; NonFiniteDerivative when it is not finite */
   void fun(double time, const Eigen::VectorXd &x, Eigen::VectorXd &out) {
@@ -172,26 +190,37 @@ struct Bdf {
     }
   }
 
-  /* compute_R(order, factor) */
-  static Eigen::MatrixXd compute_R(int k, double factor) {
-    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(k + 1, k + 1);
+  typedef Eigen::Matrix<double, MAX_ORDER + 1, MAX_ORDER + 1> Small;
+
+  /* compute_R(order, factor), in the leading (k + 1) block of R */
+  static void compute_R(int k, double factor, Small &R) {
+    R.setZero();
     R.row(0).setOnes();
     for (int i = 1; i <= k; ++i)
       for (int j = 1; j <= k; ++j) R(i, j) = (i - 1 - factor * j) / (double)i;
     for (int i = 1; i <= k; ++i) R.row(i) = R.row(i).cwiseProduct(R.row(i - 1));
-    return R;
   }
 
-  /* change_D: the differences rescaled to a step ``factor`` times the old one */
+  /* change_D: the differences rescaled to a step ``factor`` times the old one (no heap) */
   void change_D(int k, double factor) {
-    Eigen::MatrixXd RU = compute_R(k, factor) * compute_R(k, 1.0);
-    D.leftCols(k + 1) = D.leftCols(k + 1) * RU;
+    Small R, U, RU;
+    compute_R(k, factor, R);
+    compute_R(k, 1.0, U);
+    RU.noalias() = R * U;
+    for (int j = 0; j <= k; ++j) {
+      D_scratch.col(j).setZero();
+      for (int i = 0; i <= k; ++i) D_scratch.col(j) += D.col(i) * RU(i, j);
+    }
+    D.leftCols(k + 1) = D_scratch.leftCols(k + 1);
   }
 
   void factorize(double c) {
     M = -c * J;
     M.diagonal().array() += 1.0;
     lu.compute(M);
+    const Eigen::VectorXi &moved_to = lu.permutationP().indices();  // (P b)[moved_to[i]] = b[i]
+    for (int i = 0; i < N; ++i) row_of[moved_to[i]] = i;
+    inverse_diagonal = lu.matrixLU().diagonal().cwiseInverse();
     ++factorizations;
     lu_valid = true;
   }
@@ -204,8 +233,9 @@ struct Bdf {
     for (int k = 0; k < NEWTON_MAXITER; ++k) {
       iterations = k + 1;
       fun(t_new, y_new, f_new);
-      dy = lu.solve(c * f_new - psi - d);
-      double dy_norm = rms((dy.array() / scale.array()).matrix());
+      for (int i = 0; i < N; ++i) trial[i] = c * f_new[i] - psi[i] - d[i];
+      solve(trial, dy);
+      double dy_norm = scaled_rms(1.0, dy, scale);
       bool has_rate = dy_norm_old >= 0.0;
       double rate = has_rate ? dy_norm / dy_norm_old : 0.0;
       if (has_rate &&
@@ -217,6 +247,27 @@ struct Bdf {
       dy_norm_old = dy_norm;
     }
     return false;
+  }
+
+  /* x = M⁻¹ b by lu's factors P M = L U: forward, then back substitution, by columns, with
+   * the reciprocals of U's diagonal (a division's latency per row is most of a small solve) */
+  void solve(const Eigen::VectorXd &b, Eigen::VectorXd &x) const {
+    typedef Eigen::Map<Eigen::VectorXd> Part;
+    typedef Eigen::Map<const Eigen::VectorXd> ConstPart;
+    const int size = N;
+    const double *factors = lu.matrixLU().data();  // column-major
+    double *out = x.data();
+    for (int i = 0; i < size; ++i) out[i] = b[row_of[i]];
+    for (int j = 0; j + 1 < size; ++j) {
+      const double *column = factors + (std::ptrdiff_t)j * size;
+      Part(out + j + 1, size - j - 1) -= out[j] * ConstPart(column + j + 1, size - j - 1);
+    }
+    for (int j = size - 1; j > 0; --j) {
+      const double *column = factors + (std::ptrdiff_t)j * size;
+      out[j] *= inverse_diagonal[j];
+      Part(out, j) -= out[j] * ConstPart(column, j);
+    }
+    out[0] *= inverse_diagonal[0];
   }
 
   bool finished() const { return t >= t_bound; }
@@ -251,8 +302,9 @@ struct Bdf {
       h = t_new - t;
       y_predict = D.leftCols(order + 1).rowwise().sum();
       scale = (atol + rtol * y_predict.array().abs()).matrix();
-      psi = D.middleCols(1, order) * Eigen::Map<const Eigen::VectorXd>(gamma + 1, order) /
-            alpha[order];
+      psi.setZero();
+      for (int j = 1; j <= order; ++j) psi += D.col(j) * gamma[j];
+      psi /= alpha[order];
       bool converged = false;
       int iterations = 0;
       double c = h / alpha[order];
@@ -275,8 +327,7 @@ struct Bdf {
       }
       safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + iterations);
       scale = (atol + rtol * y_new.array().abs()).matrix();
-      error = error_const[order] * d;
-      error_norm = rms((error.array() / scale.array()).matrix());
+      error_norm = scaled_rms(error_const[order], d, scale);
       if (error_norm > 1.0) {
         double factor = std::max(MIN_FACTOR, safety * std::pow(error_norm, -1.0 / (order + 1)));
         h *= factor;
@@ -299,11 +350,8 @@ struct Bdf {
     if (n_equal_steps < order + 1) return true;
     double inf = std::numeric_limits<double>::infinity();
     double norms[3] = {inf, error_norm, inf};
-    if (order > 1) norms[0] = rms(((error_const[order - 1] * D.col(order)).array() /
-                                   scale.array()).matrix());
-    if (order < MAX_ORDER)
-      norms[2] = rms(((error_const[order + 1] * D.col(order + 2)).array() / scale.array())
-                         .matrix());
+    if (order > 1) norms[0] = scaled_rms(error_const[order - 1], D.col(order), scale);
+    if (order < MAX_ORDER) norms[2] = scaled_rms(error_const[order + 1], D.col(order + 2), scale);
     double best = -inf;
     int delta = 0;
     for (int j = 0; j < 3; ++j) {
