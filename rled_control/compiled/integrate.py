@@ -12,8 +12,9 @@ than Radau's or LSODA's, so the trajectories agree at the tolerance, not to the 
 (``tests/test_compiled_integrator.py``; docs/DESIGN.md section 10).
 
 :meth:`KernelSolver.run` calls the kernel stretch by stretch: a stretch ends at the next 1 %
-of the horizon (the progress bar) or after :data:`MAX_STEPS` steps, so that a KeyboardInterrupt
-arrives between stretches, as in the sampled mode's :func:`rled_control.compiled.drive.run_sampled`.
+of the horizon (the progress bar; not when the bar is disabled, ``progress=False``) or after
+:data:`MAX_STEPS` steps, so that a KeyboardInterrupt arrives between stretches, as in the
+sampled mode's :func:`rled_control.compiled.drive.run_sampled`.
 A step shorter than the crawl threshold returns to Python, which asks
 :func:`~rled_control.simulation.continuous.restart_on_a_bound` (through ``restart``) whether
 to restart from the projected state. The stops are the Python loop's: ``Diverged`` with the
@@ -140,8 +141,10 @@ class KernelSolver:
         per_second = settings.max_evaluations_per_second
         self.index = 1
         shown = 0.0
+        # a hidden bar (progress=False) needs no stop at each 1 %: stretches of MAX_STEPS steps
+        progress_step = horizon if getattr(bar, "disable", False) else 0.01 * horizon
         while True:
-            next_progress = min(horizon, shown + 0.01 * horizon)
+            next_progress = min(horizon, shown + progress_step)
             remaining = -1.0
             if wall_limit is not None:
                 remaining = max(0.0, wall_limit - (time.perf_counter() - started))
