@@ -9,6 +9,10 @@ configurations inside the joint limits (:func:`workspace_sample`): the largest i
 of step :data:`GRAVITY_STEP`), :math:`\bar\sigma = \max_{\mathcal Q}\sigma_{\max}(J)` and the
 :math:`\lambda_m` of the paper's condition (20) (:class:`ArmBounds`). A tip whose Jacobian
 vanishes on the whole sample cannot be steered, and :func:`check_tip_moves` refuses it.
+
+:func:`arm_bounds` depends on the arm's content and the seed only: it is computed once per
+process for each (:func:`~rled_control.arm.derived.content_key`, seed) and served as copies
+(:data:`ARM_BOUNDS`), so that a sweep's runs on one arm do not redo its 64-configuration sample.
 """
 
 from __future__ import annotations
@@ -17,10 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rled_control.arm.derived import DerivedCache, content_key
 from rled_control.arm.model import ArmModel
 from rled_control.errors import StationaryTipError
 
 __all__ = [
+    "ARM_BOUNDS",
     "GRAVITY_STEP",
     "SAMPLE_COUNT",
     "STATIONARY_TIP",
@@ -61,6 +67,20 @@ class ArmBounds:
     sigma_max: float
     lambda_m: float
 
+    def copy(self) -> ArmBounds:
+        """The same bounds in new arrays."""
+        return ArmBounds(
+            self.inertia.copy(),
+            self.gravity.copy(),
+            self.gravity_stiffness.copy(),
+            self.sigma_max,
+            self.lambda_m,
+        )
+
+
+#: The bounds of each arm content and seed computed in this process (:func:`arm_bounds`).
+ARM_BOUNDS: DerivedCache[ArmBounds] = DerivedCache()
+
 
 def workspace_sample(arm: ArmModel, count: int = SAMPLE_COUNT, seed: int = 0) -> np.ndarray:
     """Seeded configurations (count, n) inside the joint limits (±π where there are none)."""
@@ -92,7 +112,16 @@ def check_tip_moves(arm: ArmModel, start: np.ndarray | None = None, seed: int = 
 
 
 def arm_bounds(arm: ArmModel, seed: int = 0) -> ArmBounds:
-    """The bounds :class:`ArmBounds` over :func:`workspace_sample` (finite-difference ∂g/∂q)."""
+    """The bounds :class:`ArmBounds` over :func:`workspace_sample` (finite-difference ∂g/∂q).
+
+    Computed once per arm content and seed in a process (:data:`ARM_BOUNDS`); a copy returned.
+    """
+    key = (content_key(arm), int(seed))
+    return ARM_BOUNDS.get(key, lambda: _sampled_bounds(arm, int(seed))).copy()
+
+
+def _sampled_bounds(arm: ArmModel, seed: int) -> ArmBounds:
+    """:func:`arm_bounds` computed on the sample."""
     n = arm.n
     inertia = np.zeros(n)
     gravity = np.zeros(n)
