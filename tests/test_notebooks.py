@@ -213,7 +213,9 @@ def test_sweep_notebook_text_matches_its_results(sweep_notebook: nbformat.Notebo
     over = next(line for line in printed.splitlines() if "above the motors' rated current" in line)
     assert not over.split(": ")[1].startswith("0 of")
     collisions = next(line for line in printed.splitlines() if line.startswith("self-collisions"))
-    assert collisions == "self-collisions: []"  # "No UR5 run here brings two of its links ..."
+    # "The self-collisions printed above, if any, are UR5 runs ..." (the paper is not checked)
+    assert collisions.startswith("self-collisions: [")
+    assert "'paper'" not in collisions and (collisions.endswith("[]") or "'ur5'" in collisions)
     assert "not checked for self-collision: ['paper']" in printed
 
 

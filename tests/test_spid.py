@@ -191,6 +191,7 @@ def test_constructor_takes_no_plant_or_arm() -> None:
         "limit_avoidance",
         "torque_adaptation",
         "reference_path",
+        "velocity_shaping",
     ]
 
 

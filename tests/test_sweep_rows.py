@@ -161,12 +161,14 @@ def test_a_collision_is_in_the_row_as_the_run_command_reports_it() -> None:
     """A UR5 run that folds its wrist into its upper arm has the summary's first collision.
 
     From a bent elbow (q3 = 2.2 rad, collision-free) to a target close to the shoulder (the
-    tip of a configuration with q3 = 2.9 rad, where the links overlap); the row's columns
-    equal ``run_summary``'s ``self_collision``, and are empty when collisions are not checked.
+    tip of a configuration with q3 = 2.9 rad, where the links overlap; without the planned
+    path, which refuses a goal in collision); the row's columns equal ``run_summary``'s
+    ``self_collision``, and are empty when collisions are not checked.
     """
     folded = (0.0, -1.5, 2.2, 0.0, 0.0, 0.0)
+    base = {"robot": "ur5", "tip": "tool0", "target": [0.005, 0.167, 0.165], "q0": folded}
     spec = SweepSpec(
-        bases=[{"robot": "ur5", "tip": "tool0", "target": [0.005, 0.167, 0.165], "q0": folded}],
+        bases=[{**base, "path": False}],
         overrides={"horizon": 1.0},
     )
     (run,) = plan_sweep(spec).runs

@@ -32,8 +32,9 @@ from rled_control.design.motors import RATED_CURRENT, default_actuators, default
 from rled_control.design.reference_limits import SATURATION_KNEE
 from rled_control.design.spid_rules import DefaultGains, default_gains
 from rled_control.design.uncertainty import draw_estimates
+from rled_control.design.velocity_shaping import velocity_shaping_config
 from rled_control.design.workspace import check_tip_moves
-from rled_control.errors import InvalidParameterError, StartCollisionWarning
+from rled_control.errors import ConfigError, InvalidParameterError, StartCollisionWarning
 from rled_control.integration.settings import MODES
 from rled_control.plant.actuators import Actuators
 from rled_control.scenario import (
@@ -51,6 +52,7 @@ from rled_control.scenario import (
     controller_type,
     scenario_for,
 )
+from rled_control.scenario.resolution import out_of_reach
 
 #: Number of seeded configurations :func:`start_configuration` chooses from.
 START_SAMPLE_COUNT = 256
@@ -106,13 +108,7 @@ def default_horizon(predicted_settling_time: float) -> float:
 
 
 def path_horizon(end_time: float, gains: DefaultGains) -> float:
-    """The horizon with a path [s]: T* + :func:`default_horizon` of the rules' prediction.
-
-    From T* on the law is the paper's with X_r = X_d, and the arm starts that regulation off
-    the target by the kinematic error of θ̂_J(0) the path was planned on; the rules'
-    predicted settling (approach and slowest mode) covers it
-    (:mod:`rled_control.design.path_rules`, "The horizon", with the measurement).
-    """
+    """T* + :func:`default_horizon` of the rules' prediction [s] (path_rules, "The horizon")."""
     return float(end_time + default_horizon(gains.predicted_settling_time))
 
 
@@ -320,7 +316,8 @@ def scenario_from_arm(
         StationaryTipError: the tip does not move along the task axes anywhere on a seeded
             workspace sample (J = 0: e.g. a tip on the joint axis); no controller can move it
             and the gain rules divide by σ_max(J).
-        ConfigError: the target is out of reach (checked on the true model when resolved).
+        ConfigError: the target is out of reach (on the true model: first with a path, else
+            when resolved).
         PathPlanningError: with a path, the planner's refusal (its ``reason`` and
             ``blocker``), before anything is simulated.
         StartInCollisionError: with a path, a given q0 in self-collision without
@@ -339,6 +336,10 @@ def scenario_from_arm(
     if mode not in MODES:
         raise InvalidParameterError("mode", mode, f"must be one of {list(MODES)}")
     arm.check_inertias()  # the default rules divide by the inertias
+    if path:  # out of the true reach is that, not a failed plan (the resolution checks it too)
+        unreachable = out_of_reach(arm, target_vector)
+        if unreachable is not None:
+            raise ConfigError("target", unreachable)
     check_tip_moves(arm, None if q0 is None else np.asarray(q0, dtype=float))  # ... and by σ_max(J)
     true_actuators = actuators if actuators is not None else default_actuators(arm)
     true_damping = np.asarray(damping, dtype=float) if damping is not None else default_damping(arm)
@@ -422,7 +423,6 @@ def scenario_from_arm(
         **source,
     )
     limit = true_actuators.voltage_limit
-    rating = true_actuators.rated_current
     estimates = SPIDEstimates(
         theta_J=drawn.theta_J,
         theta_K=drawn.torque_constant,
@@ -443,13 +443,8 @@ def scenario_from_arm(
         path_time = path_horizon(planned.plan.end_time, gains)
     shaping = None
     if velocity_shaping:
-        from rled_control.controllers.spid.shaping_section import VelocityShapingConfig
-        from rled_control.design.velocity_shaping import velocity_shaping_section
-
         goal = start if planned is None else planned.plan.goal
-        shaping = VelocityShapingConfig.model_validate(
-            velocity_shaping_section(arm, regressor, drawn.theta_J, goal)
-        )
+        shaping = velocity_shaping_config(arm, regressor, drawn.theta_J, goal)
     if horizon is not None:
         run_horizon = float(horizon)
     elif path_time is not None:

@@ -27,9 +27,17 @@ from typing import Any
 import numpy as np
 
 from rled_control.arm.model import ArmModel
+from rled_control.controllers.spid.shaping_section import VelocityShapingConfig
 from rled_control.design.reference_limits import joint_speeds
 
-__all__ = ["DAMPING_RATIO", "METRIC_GAIN", "NU", "SPEED_RATIO", "velocity_shaping_section"]
+__all__ = [
+    "DAMPING_RATIO",
+    "METRIC_GAIN",
+    "NU",
+    "SPEED_RATIO",
+    "velocity_shaping_config",
+    "velocity_shaping_section",
+]
 
 #: ν, the blend toward the damped task metric (0.5: ν = 1 stalled a UR5 run 1.2 m short on
 #: the sample of bench_velocity_shaping.py, DESIGN.md section 13).
@@ -75,3 +83,15 @@ def velocity_shaping_section(
         "metric_gain": float(metric_gain),
         "speed_limit": None if math.isinf(speed) else speed,
     }
+
+
+def velocity_shaping_config(
+    arm: ArmModel,
+    regressor: Any,
+    theta_J: np.ndarray,  # noqa: N803 (paper symbol)
+    goal: np.ndarray,
+) -> VelocityShapingConfig:
+    """:func:`velocity_shaping_section` by the default rules, as the scenario's config section."""
+    return VelocityShapingConfig.model_validate(
+        velocity_shaping_section(arm, regressor, theta_J, goal)
+    )

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yaml
 
 from rled_control.controllers.parts.reference_path import JointTrajectory
+from rled_control.support.safe_yaml import load_yaml
 
 if TYPE_CHECKING:
     from rled_control.results.record import RunRecord
@@ -46,7 +46,7 @@ class RecordedPath:
 
 
 def _section(text: str) -> dict[str, Any] | None:
-    data = yaml.safe_load(text)
+    data = load_yaml(text)
     controller = data.get("controller") if isinstance(data, dict) else None
     section = controller.get("reference_path") if isinstance(controller, dict) else None
     return section if isinstance(section, dict) else None

@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from rled_control.plant.actuators import Actuators
     from rled_control.plant.rled_plant import RLEDPlant
 
-__all__ = ["ResolutionContext", "ResolvedScenario", "resolve_scenario"]
+__all__ = ["ResolutionContext", "ResolvedScenario", "out_of_reach", "resolve_scenario"]
 
 Array = np.ndarray
 
@@ -231,6 +231,25 @@ class ResolutionContext:
         return key_path(name) if isinstance(value, dict) else f"[{index}]"
 
 
+def out_of_reach(arm: ArmModel, target: Array) -> str | None:
+    """Why the true arm cannot put its tip at ``target`` X_d (m,), or ``None`` when it can.
+
+    Inverse kinematics within the joint limits (:func:`~rled_control.arm.ik.inverse_kinematics`),
+    solved once per arm content and target (a sweep's runs share their targets).
+    """
+    reach = REACH.get(
+        (content_key(arm), tuple(target.tolist())), lambda: inverse_kinematics(arm, target)
+    )
+    if reach.converged:
+        return None
+    axes = f"task axes '{arm.task_axes}'"
+    return (
+        f"X_d = {target.tolist()} m is out of reach of the arm (tip '{arm.tip}', {axes}): "
+        f"no joint position within the joint limits puts the tip there; the closest found "
+        f"is {reach.residual:.4g} m away"
+    )
+
+
 def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedScenario:
     """Resolve ``scenario`` against its arm (see :meth:`Scenario.resolve`)."""
     from rled_control.kinematics import KinematicRegressor
@@ -270,16 +289,9 @@ def resolve_scenario(scenario: Scenario, source: str | None = None) -> ResolvedS
     # Target and initial state, on the true model.
     axes = f"task axes '{arm.task_axes}'"
     target = check.vector("target", scenario.target, arm.m, f"one per task axis, {axes}")
-    reach = REACH.get(  # a sweep's runs share their targets: solved once per arm content
-        (content_key(arm), tuple(target.tolist())), lambda: inverse_kinematics(arm, target)
-    )
-    if not reach.converged:
-        raise check.fail(
-            "target",
-            f"X_d = {target.tolist()} m is out of reach of the arm (tip '{arm.tip}', {axes}): "
-            f"no joint position within the joint limits puts the tip there; the closest found "
-            f"is {reach.residual:.4g} m away",
-        )
+    unreachable = out_of_reach(arm, target)
+    if unreachable is not None:
+        raise check.fail("target", unreachable)
     q0 = _initial_joints(scenario.initial_state, arm, check)
 
     # The controller, by its registered type.
