@@ -20,7 +20,7 @@ from rled_control.design.path_rules import (
     NULL_SPACE_RATE,
     null_space_gain,
 )
-from rled_control.errors import PathPlanningError
+from rled_control.errors import ConfigError, PathPlanningError
 from rled_control.kinematics import KinematicRegressor
 from rled_control.scenario import Scenario
 
@@ -166,7 +166,8 @@ def test_a_goal_inside_a_barrier_zone_narrows_that_zone(folder: Path) -> None:
     planner refuses it with reason ``ik``): the builder writes a zone ρ'₂ = β d/(1 + μ) (d
     the goal's distance from the limit), keeps the other zone and every strength, and the run
     reaches the target. The fold q2 = 2.7 of tests/test_path_planning.py, closer to the limit
-    than the floor allows (ρ' ≥ ρ/4), and a target out of reach, are still refused.
+    than the floor allows (ρ' ≥ ρ/4), is still refused by the planner, and a target out of the
+    true reach by the builder before it plans (ConfigError).
     """
     urdf = planar(folder, (0.4, 0.35))
     arm = ArmModel.from_urdf(urdf, "tip", task_axes="xy")
@@ -190,9 +191,8 @@ def test_a_goal_inside_a_barrier_zone_narrows_that_zone(folder: Path) -> None:
     with pytest.raises(PathPlanningError) as refused:
         scenario_from_arm(arm, at_limit, q0=[0.3, 0.5])
     assert refused.value.reason == "ik" and "barrier zones" in refused.value.blocker
-    with pytest.raises(PathPlanningError) as far:
+    with pytest.raises(ConfigError, match="out of reach of the arm"):  # the true reach, first
         scenario_from_arm(arm, [3.0, 0.0], q0=[0.3, 0.5])
-    assert far.value.reason == "ik" and "reach" in far.value.blocker
 
 
 def test_summary_names_the_path(elbow, elbow_runs) -> None:
@@ -224,7 +224,7 @@ def test_cli_refusals_exit_2_before_simulating(
 ) -> None:
     """A refused plan exits 2 with one line naming the reason and the blocker; nothing written.
 
-    A target out of reach (``ik``, the reach), a start in self-collision
+    A target out of the true reach (the builder's check, before planning), a start in self-collision
     (``start_in_collision``, the pair, and how to allow it); with ``--allow-start-collision``
     the same start is planned from (``check`` then evaluates it: exit 0); the path's flags
     with a CONFIG are refused.
@@ -234,8 +234,7 @@ def test_cli_refusals_exit_2_before_simulating(
     out = tmp_path / "out"
     code, err = run_cli(["run", *arm_options, "--target", "3", "0", "--out", str(out)], capsys)
     assert code == 2 and not out.exists()
-    assert err.count("\n") == 1 and "path planning refused (ik)" in err
-    assert "blocked by the believed arm's reach" in err
+    assert err.count("\n") == 1 and "target: X_d = [3.0, 0.0] m is out of reach" in err
     folded = ["--q0", "0", "2.5", "2.5", "--target", "0.3", "0.5"]
     code, err = run_cli(["run", *arm_options, *folded, "--out", str(out)], capsys)
     assert code == 2 and not out.exists()
@@ -377,7 +376,6 @@ def test_a_target_the_believed_arm_falls_short_of_is_planned_and_reached(folder:
     """
     from rled_control.design.uncertainty import draw_estimates
     from rled_control.errors import ConfigError
-    from rled_control.scenario.resolution import resolve_scenario
 
     arm = ArmModel.from_urdf(planar(folder, (0.4, 0.35)), "tip", task_axes="xy")
     options: dict[str, Any] = {"q0": [0.3, 0.5], "kinematic_error": 0.2, "seed": 1}
@@ -388,18 +386,18 @@ def test_a_target_the_believed_arm_falls_short_of_is_planned_and_reached(folder:
     assert section.goal_residual == pytest.approx(0.73 - float(np.sum(theta)), abs=1e-4)
     assert Scenario.from_yaml_text(built.to_yaml()).controller.reference_path == section
     assert summarize(simulate(built, progress=False), arm=arm).reached
-    beyond_true = scenario_from_arm(arm, [0.8, 0.0], **options)  # 5 cm past the true reach
-    with pytest.raises(ConfigError, match="out of reach"):
-        resolve_scenario(beyond_true)
+    with pytest.raises(ConfigError, match="out of reach"):  # 5 cm past the true reach
+        scenario_from_arm(arm, [0.8, 0.0], **options)  # the builder checks it before planning
     from rled_control.design.path_planning.goal import kinematic_reach_bound
 
     regressor = KinematicRegressor(arm)
     drawn = draw_estimates(regressor.theta_nominal, _actuators(arm), 0.2, 0.0, 1)
     bound = kinematic_reach_bound(drawn.theta_J, drawn.theta_J_min, drawn.theta_J_max)
     assert 0.8 - 0.712 < bound < 1.2 - 0.712
-    with pytest.raises(PathPlanningError) as far:
+    # past the bound is also past the true reach (the true θ_J is in the box): the builder's
+    # reach check refuses it first; the planner's own refusal is tests/test_path_planning.py's
+    with pytest.raises(ConfigError, match="out of reach"):
         scenario_from_arm(arm, [1.2, 0.0], **options)
-    assert far.value.reason == "ik" and "kinematic bound" in far.value.blocker
 
 
 def _actuators(arm: ArmModel) -> Any:
