@@ -329,3 +329,20 @@ def test_a_clearance_is_kept_along_the_plan(folder):
     with pytest.raises(PathPlanningError) as refused:
         plan_path(arm, regressor, theta, q0, target, clearance=0.05)
     assert refused.value.reason == "goal_collision" and refused.value.pairs
+
+
+def test_a_singular_jacobian_on_the_way_is_a_refused_step_not_an_error(tmp_path: Path) -> None:
+    """A target near a planar 3-link arm's base, where the IK meets J = 0.
+
+    The tip of q = [0.3, 2.3, 2.0]: the planner answers (a plan or a PathPlanningError), never
+    a raw LinAlgError from the damped solve.
+    """
+    urdf = tmp_path / "planar3.urdf"
+    urdf.write_text(planar_arm_urdf())
+    arm = ArmModel.from_urdf(urdf, "tip", task_axes="xy")
+    regressor = KinematicRegressor(arm)
+    target = regressor.position(np.array([0.3, 2.3, 2.0]), regressor.theta_nominal)
+    try:
+        plan_path(arm, regressor, regressor.theta_nominal, np.array([0.3, 0.5, 0.2]), target)
+    except PathPlanningError as refused:
+        assert refused.reason

@@ -151,13 +151,23 @@ def _solve(
             break
         matrix = jacobian(q)
         free = np.ones(q.size, dtype=bool)
+        singular = False
         for _ in range(2):  # the step, then again with the joints it pushes out held
             reduced = matrix * free
-            step = reduced.T @ np.linalg.solve(reduced @ reduced.T + damping**2 * eye, error)
+            try:
+                step = reduced.T @ np.linalg.solve(reduced @ reduced.T + damping**2 * eye, error)
+            except np.linalg.LinAlgError:  # J = 0 at a singularity and λ² below round-off
+                singular = True
+                break
             pushed = ((q <= box.goal_lower) & (step < 0.0)) | ((q >= box.goal_upper) & (step > 0.0))
             if not np.any(pushed & free):
                 break
             free &= ~pushed
+        if singular:  # refuse the step: a larger λ regularises the next one
+            damping *= 4.0
+            if damping > IK_DAMPING_MAX:
+                break
+            continue
         trial = np.clip(q + step, box.goal_lower, box.goal_upper)
         trial_error = target - position(trial)
         trial_norm = float(np.linalg.norm(trial_error))
