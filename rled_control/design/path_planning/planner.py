@@ -9,17 +9,17 @@ The steps, each in its module:
    then the pairs in collision at q0 are left out of every check of this plan (the path may
    keep them in contact or part them) and every other pair is checked as usual; the plan
    records them (:attr:`PlannedPath.ignored_pairs`).
-2b. **The clearance** (``clearance`` > 0): every check below counts a pair closer than it as
+3. **The clearance** (``clearance`` > 0): every check below counts a pair closer than it as
    in collision (coal's ``security_margin``), the goal's included, except the pairs already
    closer than it at q0, which are checked for contact only (a start near a contact is
    planned from, not refused).
-3. **The goal** (:mod:`.goal`): IK on :math:`h(q, \hat\theta_J(0))`, several branches, the best
+4. **The goal** (:mod:`.goal`): IK on :math:`h(q, \hat\theta_J(0))`, several branches, the best
    by the rule there; where the believed arm's reach is short, the closest goal within
    ``reach_bound``.
-4. **The joint path** (:mod:`.joint_path`): the straight line where it is valid, else
+5. **The joint path** (:mod:`.joint_path`): the straight line where it is valid, else
    RRT-Connect (OMPL) within the budget, simplified.
-5. **Time** (:mod:`.timing`): ruckig's rest-to-rest segments, sampled into Hermite knots.
-6. **The final check**: the Hermite interpolant itself (not only its knots) is evaluated at a
+6. **Time** (:mod:`.timing`): ruckig's rest-to-rest segments, sampled into Hermite knots.
+7. **The final check**: the Hermite interpolant itself (not only its knots) is evaluated at a
    step of at most :data:`~.validity.RESOLUTION` in every joint and must stay in the path box
    and free of self-collision; its exact largest rates must be within the limits.
 
@@ -85,7 +85,7 @@ def _checker(
 ) -> tuple[SelfCollisionChecker | None, tuple[tuple[str, str], ...]]:
     """The collision checker of this plan and the start's pairs it leaves out (step 2).
 
-    With a clearance, the pairs closer than it at q0 are checked for contact only (step 2b).
+    With a clearance, the pairs closer than it at q0 are checked for contact only (step 3).
     """
     checker = SelfCollisionChecker(arm, ignore_always_colliding=True)
     if not checker.available:
@@ -143,7 +143,7 @@ def plan_path(
         reach_bound: when the believed arm's reach is short of X_d, the largest goal residual
             accepted (:mod:`.goal`, e.g. :func:`~.goal.kinematic_reach_bound`) [m]; ``None``
             refuses every goal beyond ``tolerance``.
-        clearance: the least distance kept between checked link pairs (step 2b) [m].
+        clearance: the least distance kept between checked link pairs (step 3) [m].
 
     Returns:
         The plan (:class:`PlannedPath`).
