@@ -365,28 +365,8 @@ def scenario_from_arm(
             composite=composite,
         )
 
-    planned = None
-    if q0 is not None:
-        start = np.asarray(q0, dtype=float)
-        if not path or allow_start_collision:  # with a path the planner refuses it instead
-            _check_given_start(arm, start)
-        if path:  # planned (or refused) before the rules run
-            planned = _plan(
-                arm,
-                regressor,
-                drawn.theta_J,
-                start,
-                target_vector,
-                seed,
-                planning_budget,
-                allow_start_collision,
-                (drawn.theta_J_min, drawn.theta_J_max),
-            )
-        gains = rules(start)
-    elif path:  # the path leads around what held the believed flow: the home pose
-        start = start_candidates(arm)[0]
-        # a default start collides only when no sampled one is free (warned about then)
-        planned = _plan(
+    def plan(start: np.ndarray, allow_collision: bool) -> Any:
+        return _plan(
             arm,
             regressor,
             drawn.theta_J,
@@ -394,9 +374,22 @@ def scenario_from_arm(
             target_vector,
             seed,
             planning_budget,
-            True,
+            allow_collision,
             (drawn.theta_J_min, drawn.theta_J_max),
         )
+
+    planned = None
+    if q0 is not None:
+        start = np.asarray(q0, dtype=float)
+        if not path or allow_start_collision:  # with a path the planner refuses it instead
+            _check_given_start(arm, start)
+        if path:  # planned (or refused) before the rules run
+            planned = plan(start, allow_start_collision)
+        gains = rules(start)
+    elif path:  # the path leads around what held the believed flow: the home pose
+        start = start_candidates(arm)[0]
+        # a default start collides only when no sampled one is free (warned about then)
+        planned = plan(start, True)
         gains = rules(start)
     else:
         # the home pose, unless the believed flow from it is held short of the target
