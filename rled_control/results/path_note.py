@@ -13,8 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from rled_control.controllers.parts.reference_path import JointTrajectory
 from rled_control.support.safe_yaml import load_yaml
 
@@ -63,12 +61,7 @@ def recorded_path(record: RunRecord) -> RecordedPath | None:
     section = _section(record.scenario.yaml)
     if section is None:
         return None
-    knots = section["knots"]
-    trajectory = JointTrajectory(
-        np.asarray(knots["times"], dtype=float),
-        np.asarray(knots["positions"], dtype=float),
-        np.asarray(knots["velocities"], dtype=float),
-    )
+    trajectory = JointTrajectory.from_dict(section["knots"])
     planning_time = section.get("planning_time")
     return RecordedPath(
         kind=str(section.get("kind") or "given"),
